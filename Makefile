@@ -1,0 +1,145 @@
+# gyrocart: firmware, host tools and HIL.  `make help` lists the targets.
+#
+# Every target depends on `deps` (Debian packages and the Python environment),
+# which is cheap once its stamp files exist.
+
+SHELL        := /bin/sh
+PYTHON       ?= python3
+VENV         := .venv
+VPY          := $(VENV)/bin/python
+STAMPS       := build/stamps
+
+# ---- firmware (avr-gcc) ---------------------------------------------------
+MCU          := atmega128
+F_CPU        := 16000000UL
+FW_BUILD     := firmware/build
+FW_ELF       := $(FW_BUILD)/gyrocart.elf
+FW_HEX       := $(FW_BUILD)/gyrocart.hex
+FW_CSTD      := -std=gnu99
+FW_OPT       := -Os
+FW_WARN      := -Wall -Wextra -Werror
+FW_SECTIONS  := -ffunction-sections -fdata-sections
+FW_DEFS      := -DF_CPU=$(F_CPU)
+FW_INC       := -Ifirmware -I$(FW_BUILD)
+FW_CFLAGS    := -mmcu=$(MCU) $(FW_CSTD) $(FW_OPT) $(FW_WARN) $(FW_SECTIONS) $(FW_DEFS) -g
+FW_LDFLAGS   := -mmcu=$(MCU) -Wl,--gc-sections -Wl,-u,fw_identity
+# Pure modules (firmware/logic: no <avr/...>) are also built for the host.
+FW_LOGIC     := $(sort $(wildcard firmware/logic/*.c))
+FW_SRCS      := firmware/main.c firmware/identity.c $(sort $(wildcard firmware/drv/*.c)) $(FW_LOGIC)
+FW_OBJS      := $(patsubst firmware/%.c,$(FW_BUILD)/obj/%.o,$(FW_SRCS))
+FLASH_LIMIT  := 65536
+RAM_LIMIT    := 3072
+
+# ---- host build of the pure modules (gcc + sanitizers) ---------------------
+HOST_BUILD   := build/host
+HOST_CC      ?= gcc
+HOST_CFLAGS  := -std=c99 -O1 -g $(FW_WARN) -fsanitize=address,undefined \
+                -fno-sanitize-recover=all -fno-omit-frame-pointer \
+                -Ifirmware -Itests/fw/shim -Itests/fw
+HOST_TESTS   := $(patsubst tests/fw/%.c,$(HOST_BUILD)/%,$(sort $(wildcard tests/fw/test_*.c)))
+
+# ---- flashing --------------------------------------------------------------
+PROGRAMMER   ?= avrispmkII
+PORT         ?= usb
+AVRDUDE      ?= avrdude
+AVRDUDE_CMD  := $(AVRDUDE) -p m128 -c $(PROGRAMMER) -P $(PORT)
+include firmware/fuses.mk
+
+.PHONY: all help deps firmware host-tests test sim bench flash fuses eeprom-dump fw-vars clean distclean
+.DEFAULT_GOAL := firmware
+
+all: firmware host-tests
+
+help:
+	@echo "make deps          install Debian packages and the Python environment (.venv)"
+	@echo "make firmware      build $(FW_ELF) and .hex, with a size report (default)"
+	@echo "make test          build everything and run the whole test suite"
+	@echo "make sim           run the firmware on the simulated cart (HIL)"
+	@echo "make flash         write the firmware with avrdude (PROGRAMMER=$(PROGRAMMER) PORT=$(PORT))"
+	@echo "make fuses         write the Robostix fuse bytes (see firmware/fuses.mk)"
+	@echo "make eeprom-dump   read the EEPROM into $(FW_BUILD)/eeprom-dump.hex"
+	@echo "make clean         remove build outputs (keeps .venv)"
+
+# ---- deps ------------------------------------------------------------------
+deps: $(STAMPS)/apt $(VENV)/.stamp
+
+$(STAMPS)/apt: tools/apt-packages.txt tools/deps-apt.sh
+	@tools/deps-apt.sh tools/apt-packages.txt
+	@mkdir -p $(STAMPS) && touch $@
+
+$(VENV)/.stamp: host/pyproject.toml $(STAMPS)/apt
+	@echo "deps: Python environment in $(VENV)"
+	@test -x $(VPY) || $(PYTHON) -m venv $(VENV)
+	@$(VPY) -m pip install -q --disable-pip-version-check --upgrade pip
+	@$(VPY) -m pip install -q --disable-pip-version-check -e 'host[test]'
+	@touch $@
+
+# ---- firmware --------------------------------------------------------------
+firmware: $(FW_HEX)
+
+$(FW_BUILD)/version.h: FORCE | $(STAMPS)/apt
+	@$(PYTHON) firmware/tools/fwversion.py $@ "$(FW_CFLAGS) $(FW_LDFLAGS)" $(FW_SRCS) $(wildcard firmware/*.h firmware/*/*.h)
+
+$(FW_BUILD)/obj/%.o: firmware/%.c $(FW_BUILD)/version.h | $(STAMPS)/apt
+	@mkdir -p $(dir $@)
+	avr-gcc $(FW_CFLAGS) $(FW_INC) -MMD -MP -c $< -o $@
+
+$(FW_ELF): $(FW_OBJS)
+	avr-gcc $(FW_LDFLAGS) $(FW_OBJS) -o $@
+	@tools/fw-size.sh $@ $(FLASH_LIMIT) $(RAM_LIMIT)
+
+$(FW_HEX): $(FW_ELF)
+	avr-objcopy -O ihex -R .eeprom $< $@
+
+-include $(FW_OBJS:.o=.d)
+
+# Variables the platformio.ini consistency test compares against.
+fw-vars:
+	@echo "MCU=$(MCU)"
+	@echo "F_CPU=$(F_CPU)"
+	@echo "FW_SRCS=$(FW_SRCS)"
+	@echo "FW_CFLAGS=$(FW_CSTD) $(FW_OPT) $(FW_WARN) $(FW_SECTIONS) $(FW_DEFS)"
+	@echo "FW_LDFLAGS=$(filter-out -mmcu=%,$(FW_LDFLAGS))"
+
+# ---- host-side tests of the pure modules ---------------------------------------
+host-tests: $(HOST_TESTS)
+
+$(HOST_BUILD)/logic/%.o: firmware/logic/%.c | $(STAMPS)/apt
+	@mkdir -p $(dir $@)
+	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP -c $< -o $@
+
+$(HOST_BUILD)/liblogic.a: $(patsubst firmware/logic/%.c,$(HOST_BUILD)/logic/%.o,$(FW_LOGIC))
+	@rm -f $@
+	ar rcs $@ $^
+
+$(HOST_BUILD)/test_%: tests/fw/test_%.c tests/fw/check.h $(HOST_BUILD)/liblogic.a
+	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP $< $(HOST_BUILD)/liblogic.a -o $@ -lm
+
+-include $(wildcard $(HOST_BUILD)/logic/*.d $(HOST_BUILD)/*.d)
+
+# ---- test ------------------------------------------------------------------
+test: deps firmware host-tests
+	$(VPY) -m pytest tests -q
+
+sim: deps firmware
+	@echo "make sim: the HIL harness has not landed yet (issue: HIL)." >&2
+	@exit 1
+
+# ---- flashing --------------------------------------------------------------
+flash: $(FW_HEX)
+	$(AVRDUDE_CMD) -U flash:w:$(FW_HEX):i
+
+fuses: | $(STAMPS)/apt
+	$(AVRDUDE_CMD) -U lfuse:w:$(LFUSE):m -U hfuse:w:$(HFUSE):m -U efuse:w:$(EFUSE):m
+
+eeprom-dump: | $(STAMPS)/apt
+	@mkdir -p $(FW_BUILD)
+	$(AVRDUDE_CMD) -U eeprom:r:$(FW_BUILD)/eeprom-dump.hex:i
+
+clean:
+	rm -rf $(FW_BUILD) build
+
+distclean: clean
+	rm -rf $(VENV)
+
+FORCE:

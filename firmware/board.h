@@ -1,0 +1,107 @@
+/*
+ * board.h - the one place that says which pin of the Robostix (ATmega128,
+ * 16 MHz) carries which signal of the gyrocart.
+ *
+ * Plain C99, no <avr/io.h>: the firmware, the simavr harness (hil/) and the
+ * documentation generator (firmware/tools/board_table.py) all read this file,
+ * so a wiring change here reaches every one of them.
+ *
+ * Each pin is written as "LETTER, BIT" (for example `E, 4` is PE4).  Helper
+ * macros turn that into register names in the drivers (BOARD_PORT(p) ->
+ * PORTE, BOARD_DDR(p), BOARD_PIN(p), BOARD_BIT(p)) and into the port letter
+ * the harness passes to simavr (BOARD_PORT_CHAR(p) -> 'E').
+ *
+ * Why these pins:
+ *  - Quadrature inputs need an interrupt on *any* edge.  On the ATmega128
+ *    only INT4-INT7 (PE4-PE7) can sense any edge (ISCn = 01 is reserved on
+ *    INT0-INT3), so the tilt and gimbal encoders take all four.
+ *  - The tilt index only needs one (rising) edge: INT0 on PD0 (TWI unused).
+ *  - The flywheel tachometer is counted by Timer2 clocked from its T2 pin
+ *    (PD7), so high wheel speeds cost no interrupt per edge.  Timer1 cannot
+ *    be used (it makes the PWM) and Timer3's T3 pin (PE6) is an encoder.
+ *  - PWM comes from Timer1: OC1A (PB5) gimbal, OC1B (PB6) flywheel.
+ *  - ATmega128 ISP uses PE0/PE1 (shared with USART0) and PB1 (SCK), so the
+ *    H-bridge DIR/BRAKE lines sit on PORTC, away from the programmer.
+ *  - THERMAL FLAG inputs use pull-ups on PORTA, a port the firmware never
+ *    writes after start-up (a PORT write re-asserts pull-ups in simavr).
+ */
+#ifndef GYROCART_BOARD_H
+#define GYROCART_BOARD_H
+
+/* ---- clock and host link ---------------------------------------------- */
+#define BOARD_F_CPU_HZ      16000000UL  /* external crystal, CKOPT programmed */
+#define BOARD_HOST_BAUD     250000UL    /* USART0 8N1; 16 MHz / (16 * 4): 0 % error */
+#define BOARD_PWM_HZ        20000UL     /* Timer1 fast PWM, TOP = ICR1 = 799 */
+
+/* ---- pins: LETTER, BIT ------------------------------------------------- */
+#define PIN_TILT_A          E, 4        /* INT4, any edge */
+#define PIN_TILT_B          E, 5        /* INT5, any edge */
+#define PIN_TILT_INDEX      D, 0        /* INT0, rising edge: cart upright */
+#define PIN_GIMBAL_A        E, 6        /* INT6, any edge */
+#define PIN_GIMBAL_B        E, 7        /* INT7, any edge */
+#define PIN_WHEEL_TACH      D, 7        /* T2: Timer2 external clock, rising edge */
+
+#define PIN_GIMBAL_PWM      B, 5        /* OC1A */
+#define PIN_WHEEL_PWM       B, 6        /* OC1B */
+#define PIN_GIMBAL_DIR      C, 0
+#define PIN_GIMBAL_BRAKE    C, 1
+#define PIN_WHEEL_DIR       C, 2
+#define PIN_WHEEL_BRAKE     C, 3
+#define PIN_GIMBAL_THERMAL  A, 0        /* LMD18201 THERMAL FLAG, active low, pull-up */
+#define PIN_WHEEL_THERMAL   A, 1        /* LMD18201 THERMAL FLAG, active low, pull-up */
+
+#define PIN_HOST_RXD        E, 0        /* RXD0 (also ISP PDI) */
+#define PIN_HOST_TXD        E, 1        /* TXD0 (also ISP PDO) */
+#define PIN_STATUS_LED      G, 3        /* LED to ground through a resistor, active high */
+
+/* ADC channels (PORTF): LMD18201 current sense, 377 uA/A into a resistor */
+#define ADC_GIMBAL_CURRENT  0           /* ADC0, PF0 */
+#define ADC_WHEEL_CURRENT   1           /* ADC1, PF1 */
+#define BOARD_SENSE_OHMS    2000        /* sense resistor: 1 A -> 0.754 V */
+
+/* External interrupt numbers of the encoder inputs (for the harness and drivers) */
+#define EXTINT_TILT_A       4
+#define EXTINT_TILT_B       5
+#define EXTINT_TILT_INDEX   0
+#define EXTINT_GIMBAL_A     6
+#define EXTINT_GIMBAL_B     7
+
+/*
+ * The whole wiring as one table, for code that walks every signal (the
+ * harness checks, the documentation generator).
+ * X(name, pin, direction, function, description)
+ */
+#define BOARD_SIGNALS(X) \
+    X(TILT_A,         PIN_TILT_A,         IN,  "INT4",  "Tilt encoder channel A (1800 counts/rev, x4)") \
+    X(TILT_B,         PIN_TILT_B,         IN,  "INT5",  "Tilt encoder channel B") \
+    X(TILT_INDEX,     PIN_TILT_INDEX,     IN,  "INT0",  "Tilt encoder index: cart upright") \
+    X(GIMBAL_A,       PIN_GIMBAL_A,       IN,  "INT6",  "Gimbal (precession) encoder channel A") \
+    X(GIMBAL_B,       PIN_GIMBAL_B,       IN,  "INT7",  "Gimbal (precession) encoder channel B") \
+    X(WHEEL_TACH,     PIN_WHEEL_TACH,     IN,  "T2",    "Flywheel motor encoder channel A (tachometer)") \
+    X(GIMBAL_PWM,     PIN_GIMBAL_PWM,     OUT, "OC1A",  "Gimbal LMD18201 PWM input (pin 5)") \
+    X(WHEEL_PWM,      PIN_WHEEL_PWM,      OUT, "OC1B",  "Flywheel LMD18201 PWM input (pin 5)") \
+    X(GIMBAL_DIR,     PIN_GIMBAL_DIR,     OUT, "GPIO",  "Gimbal LMD18201 DIRECTION input (pin 3)") \
+    X(GIMBAL_BRAKE,   PIN_GIMBAL_BRAKE,   OUT, "GPIO",  "Gimbal LMD18201 BRAKE input (pin 4)") \
+    X(WHEEL_DIR,      PIN_WHEEL_DIR,      OUT, "GPIO",  "Flywheel LMD18201 DIRECTION input (pin 3)") \
+    X(WHEEL_BRAKE,    PIN_WHEEL_BRAKE,    OUT, "GPIO",  "Flywheel LMD18201 BRAKE input (pin 4)") \
+    X(GIMBAL_THERMAL, PIN_GIMBAL_THERMAL, IN,  "GPIO",  "Gimbal LMD18201 THERMAL FLAG (pin 9), active low") \
+    X(WHEEL_THERMAL,  PIN_WHEEL_THERMAL,  IN,  "GPIO",  "Flywheel LMD18201 THERMAL FLAG (pin 9), active low") \
+    X(HOST_RXD,       PIN_HOST_RXD,       IN,  "RXD0",  "Host serial receive (USART0)") \
+    X(HOST_TXD,       PIN_HOST_TXD,       OUT, "TXD0",  "Host serial transmit (USART0)") \
+    X(STATUS_LED,     PIN_STATUS_LED,     OUT, "GPIO",  "Status LED")
+
+/* ---- helpers: LETTER, BIT -> register names / letters ----------------- */
+#define BOARD_PORT_(l, b)       PORT##l
+#define BOARD_DDR_(l, b)        DDR##l
+#define BOARD_PINREG_(l, b)     PIN##l
+#define BOARD_BIT_(l, b)        (b)
+#define BOARD_PORT_CHAR_(l, b)  (#l[0])
+
+#define BOARD_PORT(p)           BOARD_PORT_(p)
+#define BOARD_DDR(p)            BOARD_DDR_(p)
+#define BOARD_PINREG(p)         BOARD_PINREG_(p)
+#define BOARD_BIT(p)            BOARD_BIT_(p)
+#define BOARD_MASK(p)           (1u << BOARD_BIT_(p))
+#define BOARD_PORT_CHAR(p)      BOARD_PORT_CHAR_(p)
+
+#endif /* GYROCART_BOARD_H */

@@ -1,0 +1,60 @@
+/*
+ * param_table.h - every tunable parameter of the firmware, once.
+ *
+ * This table is the single source of truth: the firmware builds its
+ * parameter store, validation, EEPROM record and the self-description it
+ * sends over the wire (name, type, unit, min, max, default, scale) from it,
+ * and the host discovers parameters from that description instead of
+ * repeating them.
+ *
+ * X(ID, NAME, TYPE, UNIT, MIN, MAX, DEFAULT, Q)
+ *   ID       C identifier; PARAM_<ID> is its index (the wire id, 0-based, in order)
+ *   NAME     wire name (<= 15 characters), lower case
+ *   TYPE     PT_I16, PT_U16 or PT_U8 (raw storage type)
+ *   UNIT     unit of the *scaled* value (raw / 2^Q), <= 11 characters
+ *   MIN, MAX, DEFAULT  in raw units
+ *   Q        fixed-point scale: value = raw / 2^Q
+ *
+ * Units in firmware terms: "count" is an encoder count (tilt: 20 per degree;
+ * gimbal: see gimbal_cpr), "tick" is one control period (1/CONTROL_HZ),
+ * "duty" is a PWM step out of BOARD TOP (799 = 100 %).  The host converts the
+ * paper's SI gains to these through the motor, H-bridge and encoder models.
+ *
+ * Append new parameters at the end where possible: ids are positions, and
+ * the EEPROM record is versioned by a hash of this table's layout.
+ */
+#ifndef GYROCART_PARAM_TABLE_H
+#define GYROCART_PARAM_TABLE_H
+
+#define PARAM_TABLE(X) \
+    /* control law: u = -K_alpha*alpha - C_alpha*alpha_rate + K_phi*phi + K_phidot*phi_rate + M_2 */ \
+    X(K_ALPHA,      "k_alpha",      PT_I16, "duty/count",  -32768, 32767,   -256, 10) \
+    X(C_ALPHA,      "c_alpha",      PT_I16, "duty/cnt/tk", -32768, 32767,  20480, 10) \
+    X(K_PHI,        "k_phi",        PT_I16, "duty/count",  -32768, 32767,   1024, 10) \
+    X(K_PHIDOT,     "k_phidot",     PT_I16, "duty/cnt/tk", -32768, 32767,      0, 10) \
+    X(M2,           "m2",           PT_I16, "duty",          -799,   799,      0,  0) \
+    X(RATE_CUTOFF,  "rate_cutoff",  PT_U16, "Hz",               1,   400,     40,  0) \
+    X(DUTY_MAX,     "duty_max",     PT_U16, "duty",             0,   799,    600,  0) \
+    /* supervisor */ \
+    X(PHI_LIMIT,    "phi_limit",    PT_I16, "count",           20,   600,    300,  0) \
+    X(ALPHA_LIMIT,  "alpha_limit",  PT_I16, "count",           10, 30000,   1000,  0) \
+    X(ENC_ERR_MAX,  "enc_err_max",  PT_U16, "count",            1, 10000,     10,  0) \
+    X(AUTO_REARM,   "auto_rearm",   PT_U8,  "bool",             0,     1,      1,  0) \
+    /* sensors and wiring */ \
+    X(TILT_SIGN,    "tilt_sign",    PT_I16, "sign",            -1,     1,      1,  0) \
+    X(TILT_TRIM,    "tilt_trim",    PT_I16, "count",         -200,   200,      0,  0) \
+    X(GIMBAL_SIGN,  "gimbal_sign",  PT_I16, "sign",            -1,     1,      1,  0) \
+    X(GIMBAL_CPR,   "gimbal_cpr",   PT_U16, "count/rev",        4, 65535,   2000,  0) \
+    X(GIMBAL_GEAR,  "gimbal_gear",  PT_U16, "ratio",          256, 65535,   1024,  8) \
+    X(GMOTOR_SIGN,  "gmotor_sign",  PT_I16, "sign",            -1,     1,      1,  0) \
+    /* flywheel */ \
+    X(WHEEL_CPR,    "wheel_cpr",    PT_U16, "count/rev",        1, 10000,    100,  0) \
+    X(WHEEL_SIGN,   "wheel_sign",   PT_I16, "sign",            -1,     1,      1,  0) \
+    X(WHEEL_RPM,    "wheel_rpm",    PT_U16, "rpm",              0,  9000,   5000,  0) \
+    X(WHEEL_ARM,    "wheel_arm",    PT_U16, "rpm",              0,  9000,   4000,  0) \
+    X(WHEEL_RAMP,   "wheel_ramp",   PT_U16, "rpm/s",           10, 10000,    800,  0) \
+    X(WHEEL_KP,     "wheel_kp",     PT_U16, "duty/rpm",         0, 32767,     64,  8) \
+    X(WHEEL_KI,     "wheel_ki",     PT_U16, "duty/rpm/s",       0, 32767,     32,  8) \
+    X(WHEEL_DUTY,   "wheel_duty",   PT_U16, "duty",             0,   799,    700,  0)
+
+#endif
