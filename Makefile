@@ -45,7 +45,7 @@ AVRDUDE      ?= avrdude
 AVRDUDE_CMD  := $(AVRDUDE) -p m128 -c $(PROGRAMMER) -P $(PORT)
 include firmware/fuses.mk
 
-.PHONY: all help deps firmware host-tests test sim bench flash fuses eeprom-dump fw-vars clean distclean
+.PHONY: all help deps firmware host-tests test sim bench docs flash fuses eeprom-dump fw-vars clean distclean
 .DEFAULT_GOAL := firmware
 
 all: firmware host-tests
@@ -58,10 +58,13 @@ help:
 	@echo "make flash         write the firmware with avrdude (PROGRAMMER=$(PROGRAMMER) PORT=$(PORT))"
 	@echo "make fuses         write the Robostix fuse bytes (see firmware/fuses.mk)"
 	@echo "make eeprom-dump   read the EEPROM into $(FW_BUILD)/eeprom-dump.hex"
+	@echo "make docs          regenerate generated documentation (docs/pins.md)"
 	@echo "make clean         remove build outputs (keeps .venv)"
 
 # ---- deps ------------------------------------------------------------------
-deps: $(STAMPS)/apt $(VENV)/.stamp
+DEPS         := $(STAMPS)/apt $(VENV)/.stamp
+
+deps: $(DEPS)
 
 $(STAMPS)/apt: tools/apt-packages.txt tools/deps-apt.sh
 	@tools/deps-apt.sh tools/apt-packages.txt
@@ -77,10 +80,10 @@ $(VENV)/.stamp: host/pyproject.toml $(STAMPS)/apt
 # ---- firmware --------------------------------------------------------------
 firmware: $(FW_HEX)
 
-$(FW_BUILD)/version.h: FORCE | $(STAMPS)/apt
+$(FW_BUILD)/version.h: FORCE | $(DEPS)
 	@$(PYTHON) firmware/tools/fwversion.py $@ "$(FW_CFLAGS) $(FW_LDFLAGS)" $(FW_SRCS) $(wildcard firmware/*.h firmware/*/*.h)
 
-$(FW_BUILD)/obj/%.o: firmware/%.c $(FW_BUILD)/version.h | $(STAMPS)/apt
+$(FW_BUILD)/obj/%.o: firmware/%.c $(FW_BUILD)/version.h | $(DEPS)
 	@mkdir -p $(dir $@)
 	avr-gcc $(FW_CFLAGS) $(FW_INC) -MMD -MP -c $< -o $@
 
@@ -94,7 +97,7 @@ $(FW_HEX): $(FW_ELF)
 -include $(FW_OBJS:.o=.d)
 
 # Variables the platformio.ini consistency test compares against.
-fw-vars:
+fw-vars: | $(DEPS)
 	@echo "MCU=$(MCU)"
 	@echo "F_CPU=$(F_CPU)"
 	@echo "FW_SRCS=$(FW_SRCS)"
@@ -104,7 +107,7 @@ fw-vars:
 # ---- host-side tests of the pure modules ---------------------------------------
 host-tests: $(HOST_TESTS)
 
-$(HOST_BUILD)/logic/%.o: firmware/logic/%.c | $(STAMPS)/apt
+$(HOST_BUILD)/logic/%.o: firmware/logic/%.c | $(DEPS)
 	@mkdir -p $(dir $@)
 	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP -c $< -o $@
 
@@ -125,14 +128,20 @@ sim: deps firmware
 	@echo "make sim: the HIL harness has not landed yet (issue: HIL)." >&2
 	@exit 1
 
+# ---- generated documentation -----------------------------------------------
+docs: docs/pins.md
+
+docs/pins.md: firmware/board.h firmware/tools/board_table.py | $(DEPS)
+	$(PYTHON) firmware/tools/board_table.py > $@
+
 # ---- flashing --------------------------------------------------------------
 flash: $(FW_HEX)
 	$(AVRDUDE_CMD) -U flash:w:$(FW_HEX):i
 
-fuses: | $(STAMPS)/apt
+fuses: | $(DEPS)
 	$(AVRDUDE_CMD) -U lfuse:w:$(LFUSE):m -U hfuse:w:$(HFUSE):m -U efuse:w:$(EFUSE):m
 
-eeprom-dump: | $(STAMPS)/apt
+eeprom-dump: | $(DEPS)
 	@mkdir -p $(FW_BUILD)
 	$(AVRDUDE_CMD) -U eeprom:r:$(FW_BUILD)/eeprom-dump.hex:i
 

@@ -97,11 +97,13 @@
 #define BOARD_BIT_(l, b)        (b)
 #define BOARD_PORT_CHAR_(l, b)  (#l[0])
 
-#define BOARD_PORT(p)           BOARD_PORT_(p)
-#define BOARD_DDR(p)            BOARD_DDR_(p)
-#define BOARD_PINREG(p)         BOARD_PINREG_(p)
-#define BOARD_BIT(p)            BOARD_BIT_(p)
-#define BOARD_MASK(p)           (1u << BOARD_BIT_(p))
-#define BOARD_PORT_CHAR(p)      BOARD_PORT_CHAR_(p)
+/* Variadic so that they also take a pin already expanded to `E, 4`, as the
+ * pin argument of a BOARD_SIGNALS callback is. */
+#define BOARD_PORT(...)         BOARD_PORT_(__VA_ARGS__)
+#define BOARD_DDR(...)          BOARD_DDR_(__VA_ARGS__)
+#define BOARD_PINREG(...)       BOARD_PINREG_(__VA_ARGS__)
+#define BOARD_BIT(...)          BOARD_BIT_(__VA_ARGS__)
+#define BOARD_MASK(...)         (1u << BOARD_BIT_(__VA_ARGS__))
+#define BOARD_PORT_CHAR(...)    BOARD_PORT_CHAR_(__VA_ARGS__)
 
 #endif /* GYROCART_BOARD_H */
