@@ -1,0 +1,122 @@
+"""`gyrocart sim`: run the firmware on the simulated cart (HIL).
+
+    gyrocart sim [SCENARIO] [--duration S] [--pty] [--speed X] [--csv F] [--plot F.png]
+                 [--vcd F] [--json] [--eeprom F] [--out DIR]
+
+SCENARIO is a name in hil/scenarios (default: balance) or a path to a .toml file.
+Without --pty the run is as fast as the machine allows and deterministic; with
+--pty USART0 is on a pseudo-terminal (its path is printed), the run is paced to
+the wall clock (--speed) and lasts until Ctrl-C / SIGTERM or --duration.
+"""
+
+import os
+import sys
+
+from ..errors import UsageError
+
+EXIT_CRITERIA_FAILED = 4
+
+
+def register(sub):
+    p = sub.add_parser("sim", help="run the firmware on the simulated cart (HIL)",
+                       description=__doc__.split("\n\n")[0])
+    p.add_argument("scenario", nargs="?", default="balance",
+                   help="scenario name in hil/scenarios or a .toml path (default: balance)")
+    p.add_argument("--duration", type=float, help="seconds after release (default: the scenario's)")
+    p.add_argument("--pty", action="store_true", help="expose USART0 on a pseudo-terminal, paced to the wall clock")
+    p.add_argument("--speed", type=float, default=1.0, help="with --pty: simulated seconds per wall second (1)")
+    p.add_argument("--csv", metavar="F", help="write every control tick as CSV")
+    p.add_argument("--plot", metavar="F.png", help="plot phi, alpha, command and flywheel speed")
+    p.add_argument("--vcd", metavar="F", help="value change dump of the exchanged signals")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.add_argument("--eeprom", metavar="F", help="EEPROM image kept between runs "
+                   "(default: none, or OUT/eeprom.bin with --pty)")
+    p.add_argument("--out", metavar="DIR", help="write DIR/run.csv and DIR/run.png (make sim)")
+    p.add_argument("--elf", help="firmware ELF (default: firmware/build/gyrocart.elf)")
+    p.add_argument("--seed", type=int, help="override the scenario's noise seed")
+    p.add_argument("--list", action="store_true", help="list the scenarios and exit")
+    p.add_argument("--no-pin", action="store_true", help="do not pin both processes to one CPU")
+    p.set_defaults(func=run_sim)
+
+
+def _progress_bar(stream):
+    width = 30
+
+    def show(frac):
+        n = int(frac * width)
+        stream.write("\r[%s%s] %3d%%" % ("#" * n, "." * (width - n), int(frac * 100)))
+        if frac >= 1.0:
+            stream.write("\n")
+        stream.flush()
+    return show
+
+
+def run_sim(args):
+    from .harness import repo_root
+    from .scenario import list_scenarios, load_scenario
+    from .fwparams import load_table, table_path
+    root = repo_root()
+    if args.list:
+        for name in list_scenarios(root):
+            s = load_scenario(name, root)
+            print("%-16s %s" % (name, s.description))
+        return 0
+    if args.duration is not None and not args.duration > 0:
+        raise UsageError("--duration must be positive")
+    if not args.speed > 0:
+        raise UsageError("--speed must be positive")
+    table = load_table(table_path(root))
+    scn = load_scenario(args.scenario, root, table)
+    if args.seed is not None:
+        scn = scn.with_(seed=args.seed)
+    elf = args.elf or os.path.join(root, "firmware", "build", "gyrocart.elf")
+    out_dir = args.out
+    if out_dir:
+        os.makedirs(out_dir, exist_ok=True)
+    eeprom = args.eeprom
+    if eeprom is None and args.pty:
+        d = out_dir or "sim-output"
+        os.makedirs(d, exist_ok=True)
+        eeprom = os.path.join(d, "eeprom.bin")
+
+    from .runner import Runner, open_pty
+    from . import outputs, results
+    pty = None
+    keep = None
+    if args.pty:
+        master, path, keep = open_pty()
+        pty = (master, path)
+        print("USART0 on %s (250000 baud); Ctrl-C ends the run" % path, flush=True)
+    duration = args.duration if args.duration is not None else (None if args.pty else scn.duration)
+    progress = None
+    if not args.pty and sys.stderr.isatty() and (duration or 0) >= 2.0:
+        progress = _progress_bar(sys.stderr)
+    try:
+        run = Runner(scn, elf, eeprom=eeprom, pty=pty, speed=args.speed, duration=duration,
+                     pin=not args.no_pin, progress=progress).run()
+    finally:
+        if pty is not None:
+            os.close(pty[0])
+            os.close(keep)
+    cart = scn.make_cart()
+    lim = results.phi_limit_rad(scn, table, cart)
+    summary = results.summarize(run, lim)
+    crit = results.check_criteria(run, summary, lim) if not args.pty else []
+    csv_path = args.csv or (os.path.join(out_dir, "run.csv") if out_dir else None)
+    png_path = args.plot or (os.path.join(out_dir, "run.png") if out_dir else None)
+    if csv_path:
+        outputs.write_csv(run, csv_path)
+    if png_path:
+        outputs.write_plot(run, png_path)
+    if args.vcd:
+        outputs.write_vcd(run, args.vcd)
+    if args.json:
+        print(outputs.to_json(summary, crit))
+    else:
+        print(outputs.format_summary(summary, crit))
+        for p in (csv_path, png_path, args.vcd):
+            if p:
+                print("  wrote %s" % p)
+    if run.stopped:
+        return 0
+    return 0 if all(ok for _, ok, _ in crit) else EXIT_CRITERIA_FAILED

@@ -1,0 +1,81 @@
+"""The harness boundary: plant angles -> encoder positions, bridge pins -> plant inputs.
+
+Encoder positions go to the harness in quadrature states (one per x4 count) for the
+tilt and gimbal and in pulses for the tachometer, as real numbers; the harness
+moves linearly between the points we give and times every edge to the cycle
+(docs/hil.md).  We give `n_sub` points per step on the plant's cubic Hermite
+path (Plant.interpolate), so edges follow the curved trajectory inside the step.
+
+    tilt state   = (tilt_sensor + tilt_offset) * tilt_cpr / 2 pi  (+ noise, + injected jump)
+    gimbal state = (alpha + gimbal_offset) * gimbal_cpr / 2 pi
+    tach pulses  = theta * tach_cpr / 2 pi
+
+(the cart file's counts per revolution are x4 counts, as gyrocart.model.sensors.count).
+
+The bridges: the harness reports, at the end of each step, each PWM channel's high
+time per period (from the Timer1 registers), and the DIR/BRAKE pins.  The firmware
+commits new commands once per tick, just after the tick interrupt's entry; the
+runner puts its step boundaries just after that commit, so the values read at the
+end of step k are the ones the bridge holds for all of step k+1.
+"""
+
+import math
+
+from . import harness as H
+
+TWO_PI = 2.0 * math.pi
+SENSE_MV_PER_A = 754.0          # LMD18201 377 uA/A into BOARD_SENSE_OHMS = 2000 ohm
+
+
+class Bridge:
+    __slots__ = ("gimbal_duty", "gimbal_brake", "wheel_duty", "wheel_brake")
+
+    def __init__(self, gd=0.0, gb=False, wd=0.0, wb=False):
+        self.gimbal_duty, self.gimbal_brake, self.wheel_duty, self.wheel_brake = gd, gb, wd, wb
+
+    def gimbal_driving(self):
+        """True when the gimbal bridge is driving the motor (not braked, not shorted-off)."""
+        return self.gimbal_duty != 0.0 and not self.gimbal_brake
+
+
+def bridge_from(out):
+    """The bridge inputs the MCU holds at the end of a step (a harness StepOut)."""
+    top1 = out.pwm_top + 1
+    pins = out.pins
+    g = out.gimbal_high / top1
+    w = out.wheel_high / top1
+    return Bridge(g if pins & H.PIN_GIMBAL_DIR else -g, bool(pins & H.PIN_GIMBAL_BRAKE),
+                  w if pins & H.PIN_WHEEL_DIR else -w, bool(pins & H.PIN_WHEEL_BRAKE))
+
+
+class Encoders:
+    """Scales and offsets from the cart file; `jump_*` are injected count errors (faults)."""
+
+    def __init__(self, cart):
+        self.k_tilt = cart.tilt_cpr / TWO_PI
+        self.k_gimbal = cart.gimbal_cpr / TWO_PI
+        self.k_tach = cart.tach_cpr / TWO_PI
+        self.tilt_offset = cart.tilt_offset
+        self.gimbal_offset = cart.gimbal_offset
+        self.jump_tilt = 0.0
+        self.jump_gimbal = 0.0
+
+    def tilt(self, tilt_angle):
+        return (tilt_angle + self.tilt_offset) * self.k_tilt + self.jump_tilt
+
+    def gimbal(self, alpha):
+        return (alpha + self.gimbal_offset) * self.k_gimbal + self.jump_gimbal
+
+    def tach(self, theta):
+        return theta * self.k_tach
+
+    def tilt_count(self, tilt_angle):
+        return math.floor(self.tilt(tilt_angle))
+
+    def gimbal_count(self, alpha):
+        return math.floor(self.gimbal(alpha))
+
+
+def sense_mv(current):
+    """Current-sense voltage (mV) of an LMD18201 carrying `current` A, clipped to the ADC range."""
+    return int(min(5000.0, abs(current) * SENSE_MV_PER_A))

@@ -1,0 +1,204 @@
+"""The C harness (hil/build/gyrocart-hil) as a Python object: one process, two pipes.
+
+    with Harness(elf, eeprom="sim.eeprom", watch=[(0x151, 4)]) as h:
+        out = h.step(16000, tilt=[(0, 40.0), (16000, 41.5)], gimbal=..., wheel=...)
+        out.cycle, out.pins, out.gimbal_high, out.uart, out.watch
+
+The wire format is hil/hil_proto.h (protocol version 1): packed little-endian
+structs, a request on the harness's stdin and a reply on its stdout per step.
+This module only moves bytes; what they mean for the cart is coupling.py.
+
+Why a separate process and pipes (not simavr in-process): the harness already
+is one, and measured on this 2-core VM the exchange costs ~10 us when both
+processes share one CPU (docs/sim.md, "Speed"); waking the other vCPU costs
+~90 us.  So by default both are pinned to the same CPU (`pin`).
+"""
+
+import os
+import struct
+import subprocess
+from collections import namedtuple
+
+from ..errors import GyrocartError, InputFileError
+
+PROTO_VERSION = 1
+HELLO = struct.Struct("<4sIIHH")
+STEP_HDR = struct.Struct("<4sIHHBBBBHH")
+SAMPLE = struct.Struct("<Id")
+UART_BYTE = struct.Struct("<IB")
+POKE = struct.Struct("<HB")
+STEP_OUT = struct.Struct("<4sQIBBHHHIIHHH")
+
+LVL_GIMBAL_THERMAL = 0x01
+LVL_WHEEL_THERMAL = 0x02
+OUT_RESET = 0x01
+OUT_STOPPED = 0x02
+PIN_GIMBAL_DIR = 0x01
+PIN_GIMBAL_BRAKE = 0x02
+PIN_WHEEL_DIR = 0x04
+PIN_WHEEL_BRAKE = 0x08
+PIN_STATUS_LED = 0x10
+MAX_SAMPLES = 255        # per channel per step (u8 counts in the header)
+
+StepOut = namedtuple("StepOut", "dead cycle resets flags pins pwm_top gimbal_high wheel_high "
+                                "gimbal_high_sum wheel_high_sum n_duty_samples uart watch")
+
+
+class HarnessError(GyrocartError):
+    """The harness process failed or broke the protocol."""
+
+
+def default_harness_path(root=None):
+    """hil/build/gyrocart-hil in the source tree (or $GYROCART_HIL)."""
+    if os.environ.get("GYROCART_HIL"):
+        return os.environ["GYROCART_HIL"]
+    return os.path.join(root or repo_root(), "hil", "build", "gyrocart-hil")
+
+
+def repo_root():
+    # host/gyrocart/hil/harness.py -> the repository
+    return os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+
+
+def pick_cpu():
+    """The CPU both processes share: spread concurrent runs over the allowed CPUs by pid."""
+    cpus = sorted(os.sched_getaffinity(0))
+    return cpus[os.getpid() % len(cpus)]
+
+
+class Harness:
+    """A running gyrocart-hil in lockstep mode.
+
+    elf       firmware ELF; eeprom: image file (loaded if present, saved at exit) or None
+    watch     [(data_address, length), ...] returned with every reply, in order
+    pin       True: run this process and the harness on one CPU (see module doc); an int: that CPU
+    binary    path of gyrocart-hil (default: hil/build/gyrocart-hil or $GYROCART_HIL)
+    extra     further command-line options for the harness (e.g. ["--duty-sample", "0"])
+    """
+
+    def __init__(self, elf, eeprom=None, watch=(), pin=True, binary=None, extra=(), log=None):
+        binary = binary or default_harness_path()
+        if not os.path.isfile(binary):
+            raise InputFileError("%s: no HIL harness (build it with `make hil`)" % binary)
+        if not os.path.isfile(elf):
+            raise InputFileError("%s: no firmware ELF (build it with `make firmware`)" % elf)
+        argv = [binary]
+        if eeprom:
+            argv += ["--eeprom", str(eeprom)]
+        for addr, length in watch:
+            argv += ["--watch", "0x%x:%d" % (addr, length)]
+        if log:
+            argv += ["--log", str(log)]
+        argv += list(extra) + [str(elf)]
+        self.watch_len = sum(length for _, length in watch)
+        self.cpu = None
+        if pin is not False and pin is not None:
+            self.cpu = pick_cpu() if pin is True else int(pin)
+            self._saved_affinity = os.sched_getaffinity(0)
+            os.sched_setaffinity(0, {self.cpu})
+        # The harness inherits the affinity at fork; stdin/stdout carry the protocol.
+        self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, bufsize=0)
+        self._in = self.proc.stdin
+        self._out = self.proc.stdout
+        self._closed = False
+        hello = self._read(HELLO.size, "hello")
+        magic, version, self.f_cpu, wlen, _ = HELLO.unpack(hello)
+        if magic != b"GCH1" or version != PROTO_VERSION:
+            self.close()
+            raise HarnessError("%s speaks %r version %d, expected GCH1 version %d"
+                               % (binary, magic, version, PROTO_VERSION))
+        if wlen != self.watch_len:
+            self.close()
+            raise HarnessError("harness watches %d bytes, asked for %d" % (wlen, self.watch_len))
+        self.cycle = 0
+
+    # ---- plumbing ----
+    def _read(self, n, what):
+        buf = self._out.read(n)
+        if buf is None or len(buf) < n:
+            # read() on an unbuffered pipe may return short: loop until EOF
+            parts = [buf or b""]
+            got = len(parts[0])
+            while got < n:
+                more = self._out.read(n - got)
+                if not more:
+                    raise HarnessError("harness ended while sending the %s: %s" % (what, self._stderr()))
+                parts.append(more)
+                got += len(more)
+            buf = b"".join(parts)
+        return buf
+
+    def _stderr(self):
+        try:
+            self.proc.wait(timeout=2)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        err = self.proc.stderr.read().decode(errors="replace").strip()
+        return err.splitlines()[-1] if err else "exit status %s" % self.proc.returncode
+
+    # ---- one step ----
+    def step(self, cycles, tilt=(), gimbal=(), wheel=(), uart=(), pokes=(), levels=0x03, adc_mv=(0, 0)):
+        """Run the MCU for `cycles` cycles.
+
+        tilt, gimbal: [(offset, position in x4 counts)], wheel: [(offset, position in pulses)];
+        the harness moves each encoder linearly between the points and times every edge.
+        uart: [(offset, byte)] injected at the earliest free slot from offset on.
+        pokes: [(data_address, value)] written before the step (fault injection).
+        levels: LVL_* thermal-flag pin levels (1 = no warning); adc_mv: (gimbal, wheel) sense mV.
+        """
+        if len(tilt) > MAX_SAMPLES or len(gimbal) > MAX_SAMPLES or len(wheel) > MAX_SAMPLES:
+            raise ValueError("at most %d samples per channel per step" % MAX_SAMPLES)
+        parts = [STEP_HDR.pack(b"STEP", cycles, adc_mv[0], adc_mv[1], levels, len(tilt), len(gimbal),
+                               len(wheel), len(uart), len(pokes))]
+        pack = SAMPLE.pack
+        for chan in (tilt, gimbal, wheel):
+            parts.extend([pack(o, p) for o, p in chan])
+        parts.extend([UART_BYTE.pack(o, b) for o, b in uart])
+        parts.extend([POKE.pack(a, v) for a, v in pokes])
+        try:
+            self._in.write(b"".join(parts))
+        except BrokenPipeError:
+            raise HarnessError("harness ended: %s" % self._stderr()) from None
+        head = self._read(STEP_OUT.size, "reply")
+        (magic, cycle, resets, flags, pins, top, gh, wh, ghs, whs, nds, nu, _) = STEP_OUT.unpack(head)
+        if magic not in (b"DONE", b"DEAD"):
+            raise HarnessError("bad reply magic %r" % magic)
+        rx = ()
+        if nu:
+            raw = self._read(nu * UART_BYTE.size, "UART bytes")
+            rx = [UART_BYTE.unpack_from(raw, i * UART_BYTE.size) for i in range(nu)]
+        watch = self._read(self.watch_len, "watched memory") if self.watch_len else b""
+        self.cycle = cycle
+        return StepOut(magic == b"DEAD", cycle, resets, flags, pins, top, gh, wh, ghs, whs, nds, rx, watch)
+
+    # ---- ending ----
+    def close(self):
+        """Ask the harness to save its EEPROM and end; wait for it (never leaves it behind)."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self._in.write(STEP_HDR.pack(b"QUIT", 1, 0, 0, 0, 0, 0, 0, 0, 0))
+            self._in.close()
+        except (BrokenPipeError, ValueError, OSError):
+            pass
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        self.proc.stdout.close()
+        self.proc.stderr.close()
+        if self.cpu is not None:
+            try:
+                os.sched_setaffinity(0, self._saved_affinity)
+            except OSError:
+                pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -1,0 +1,116 @@
+"""What a run means: settle time, extremes, faults, and the scenario's pass criteria.
+
+Everything is computed from the recorded rows (runner.Run.rows) over scenario
+time t >= 0 (after release), and from the firmware's own telemetry for its state.
+"""
+
+import math
+
+import numpy as np
+
+from . import frames
+
+SETTLE_HOLD_S = 0.5        # |phi| must stay inside the tolerance at least this long to count
+
+
+def settle_time(t, phi, tol):
+    """(settled, time): the time after which |phi| <= tol until the end of the run.
+
+    Settled only if that leaves at least SETTLE_HOLD_S of the run inside the tolerance."""
+    if len(t) == 0:
+        return False, math.nan
+    out = np.nonzero(np.abs(phi) > tol)[0]
+    ts = t[0] if len(out) == 0 else (t[out[-1] + 1] if out[-1] + 1 < len(t) else math.inf)
+    ok = math.isfinite(ts) and t[-1] - ts >= SETTLE_HOLD_S
+    return ok, max(0.0, float(ts)) if math.isfinite(ts) else math.nan
+
+
+def fall_time(t, phi, limit):
+    idx = np.nonzero(np.abs(phi) >= limit)[0]
+    return float(t[idx[0]]) if len(idx) else None
+
+
+def phi_limit_rad(scenario, table, cart):
+    """The supervisor's tilt limit (phi_limit counts: the scenario's value or the default) in rad."""
+    raw = scenario.firmware["params"].get("phi_limit", table["phi_limit"].default)
+    return raw * 2.0 * math.pi / cart.tilt_cpr
+
+
+def summarize(run, phi_limit_rad=None):
+    """A dict for people and --json."""
+    scn = run.scenario
+    R = run.rows
+    mask = R["t"] >= 0 if len(R["t"]) else np.zeros(0, bool)
+    t, phi, alpha = R["t"][mask], R["phi"][mask], R["alpha"][mask]
+    tol = math.radians(scn.criteria["settle_tol_deg"])
+    settled, ts = settle_time(t, phi, tol)
+    states = [frames.STATES[s] if 0 <= s < len(frames.STATES) else str(s) for s in R["state"][mask]] \
+        if len(t) else []
+    last_tel = run.telemetry[-1][1] if run.telemetry else None
+    faults = [text for _, text in run.events if text.startswith(("fault", "MCU"))]
+    s = {
+        "scenario": scn.name,
+        "duration_s": float(t[-1]) if len(t) else 0.0,
+        "settled": bool(settled),
+        "settle_time_s": None if not settled else round(ts, 4),
+        "max_abs_phi_deg": float(np.degrees(np.max(np.abs(phi)))) if len(t) else None,
+        "max_abs_alpha_deg": float(np.degrees(np.max(np.abs(alpha)))) if len(t) else None,
+        "final_phi_deg": float(np.degrees(phi[-1])) if len(t) else None,
+        "final_state": states[-1] if states and states[-1] != "-1" else None,
+        "firmware_faults": last_tel.faults if last_tel else None,
+        "injected_faults": faults,
+        "resets": run.resets,
+        "mcu_stopped": run.dead,
+        "telemetry_frames": len(run.telemetry),
+        "sim_s": run.sim_s,
+        "wall_s": run.wall_s,
+        "speed_factor": run.sim_s / run.wall_s if run.wall_s > 0 else None,
+        "phase_locked": run.phase_locked,
+    }
+    if phi_limit_rad is not None:
+        s["fall_time_s"] = fall_time(t, phi, phi_limit_rad)
+    return s
+
+
+def check_criteria(run, summary, phi_limit_rad):
+    """[(criterion, passed, detail)] for the scenario's [criteria]."""
+    c = run.scenario.criteria
+    R = run.rows
+    mask = R["t"] >= 0
+    t = R["t"][mask]
+    out = []
+    want = c["final_state"]
+    if want != "any":
+        got = summary["final_state"]
+        if got is None:
+            out.append(("final_state", False, "want %s, but the firmware sent no telemetry" % want.upper()))
+        else:
+            out.append(("final_state", got == want.upper(), "want %s, got %s" % (want.upper(), got)))
+    if c["settle_within_s"] >= 0:
+        ok = summary["settled"] and summary["settle_time_s"] <= c["settle_within_s"]
+        out.append(("settle_within_s", ok, "settled=%s in %s s (limit %g s, tol %g deg)" % (
+            summary["settled"], summary["settle_time_s"], c["settle_within_s"], c["settle_tol_deg"])))
+    if c["max_phi_deg"] < 1e9:
+        m = summary["max_abs_phi_deg"]
+        out.append(("max_phi_deg", m is not None and m <= c["max_phi_deg"],
+                    "max |phi| %.3f deg (limit %g)" % (m or 0, c["max_phi_deg"])))
+    if c["max_alpha_deg"] < 1e9:
+        m = summary["max_abs_alpha_deg"]
+        out.append(("max_alpha_deg", m is not None and m <= c["max_alpha_deg"],
+                    "max |alpha| %.3f deg (limit %g)" % (m or 0, c["max_alpha_deg"])))
+    if want == "fallen":
+        tf = fall_time(t, R["phi"][mask], phi_limit_rad)
+        if tf is None:
+            out.append(("gimbal_safe", False, "the cart never reached phi_limit"))
+        else:
+            after = mask.copy()
+            after[mask] = t >= tf + c["gimbal_safe_after_s"]
+            driving = (R["gimbal_cmd"][after] != 0) & ~R["gimbal_brake"][after]
+            n = int(np.count_nonzero(driving))
+            out.append(("gimbal_safe", n == 0 and np.count_nonzero(after) > 0,
+                        "fell at %.3f s; gimbal bridge driving in %d of %d ticks from %.3f s on"
+                        % (tf, n, int(np.count_nonzero(after)), tf + c["gimbal_safe_after_s"])))
+    if c["no_resets"]:
+        out.append(("no_resets", run.resets == 0 and not run.dead,
+                    "%d MCU resets%s" % (run.resets, ", MCU stopped" if run.dead else "")))
+    return out

@@ -1,0 +1,427 @@
+"""One HIL run: the firmware in the harness, the plant in this process, in lockstep.
+
+The simulation owns time.  Each exchange is one control tick (1 ms = 16000 cycles):
+
+  1. the bridge inputs the MCU held at the end of the last step (coupling.bridge_from)
+     hold for the whole of the next step (the firmware commits commands once per tick,
+     and the step boundaries sit just after that commit: "phase lock" below);
+  2. the plant integrates that step (Plant.step: one RK4 step of 1 ms; the fastest mode,
+     the nutation, has w_n dt = 0.04, see docs/sim.md);
+  3. the encoder path over the step (n_sub points on the plant's Hermite curve) goes to
+     the harness, which times every edge to the cycle and runs the MCU for the step;
+  4. the reply gives the new bridge state, the UART bytes the MCU sent (with their cycle)
+     and the watched firmware variables.
+
+Nothing depends on wall-clock time (except pacing with --pty), so pausing either
+process changes nothing and the same scenario and seed give the same run, bit for bit.
+
+Timeline of a run (t = scenario time, 0 at release):
+  boot   the MCU starts; the cart is held still; short steps until the first control
+         tick has ended (phase lock: the ISR's entry = its end - its own duration, from
+         the watched `ticks` and `timing.cycles_last`);
+  hold   initial.hold_s seconds: the tilt encoder is moved through the index to phi0 and
+         the gimbal to alpha0 (a person setting the cart up), parameters and TELEM_RATE are
+         sent; the flywheel runs as its motor drives it;
+  run    from t = 0 the plant is free: phi0, alpha0 and the given rates; ARM at arm_at.
+"""
+
+import math
+import os
+import select
+import signal
+import time
+
+import numpy as np
+
+from ..model.plant import Plant
+from . import frames
+from . import harness as H
+from .coupling import Encoders, bridge_from, sense_mv, Bridge
+from .symbols import data_symbols
+
+F_CPU = 16_000_000
+TICK = 16_000                 # cycles per control tick (firmware/config.h CONTROL_HZ = 1000)
+DT = TICK / F_CPU
+BOOT_STEP = 250               # cycles per step while looking for the first tick
+COMMIT_MARGIN = 400           # cycles after the tick ISR's entry: motors_commit() is done by then
+INDEX_LEAD = 5.0              # the tilt starts this many states on the far side of the index
+MOVE_S = 0.05                 # setting up the initial pose takes this long
+N_SUB = 2                     # encoder points per step (docs/sim.md: error < 0.05 count)
+
+COLUMNS = ("t", "phi", "alpha", "phidot", "alphadot", "omega_rpm", "gimbal_cmd", "gimbal_brake",
+           "wheel_cmd", "wheel_brake", "F_d", "state", "tilt_count", "gimbal_count", "fw_tilt",
+           "fw_gimbal", "fw_tick", "led")
+
+
+class Stop(Exception):
+    """SIGTERM or SIGINT during a run: end it cleanly."""
+
+
+class Run:
+    """Everything a run produced: rows (numpy arrays by column), events, telemetry, timing."""
+
+    def __init__(self, scenario):
+        self.scenario = scenario
+        self.rows = {}
+        self.events = []          # (t, text): state changes, replies, faults
+        self.telemetry = []       # (t, frames.Telemetry)
+        self.replies = []         # (t, frames.Frame) replies to requests
+        self.uart_out = bytearray()
+        self.wall_s = 0.0
+        self.sim_s = 0.0
+        self.resets = 0
+        self.dead = False
+        self.stopped = False
+        self.phase_locked = False
+        self.watched = ()
+        self.harness_cpu = None
+
+
+def _phase_watch(syms):
+    watch, where = [], {}
+    off = 0
+    for name, length in (("ticks", 4), ("timing", 2), ("enc_tilt", 2), ("enc_gimbal", 2)):
+        if name in syms and syms[name][1] >= length:
+            watch.append((syms[name][0], length))
+            where[name] = (off, length)
+            off += length
+    return watch, where
+
+
+class Runner:
+    """Run a Scenario on a firmware ELF.
+
+    eeprom    EEPROM image file (persists between runs) or None (blank each run)
+    pty       None, or a (master_fd, path) pair from open_pty(): USART0 is bridged to it,
+              the run is paced to the wall clock by `speed`, and lasts `duration` (None: until stopped)
+    pin       CPU pinning of both processes (harness.Harness)
+    progress  callable(fraction) or None
+    pause_hook  callable(step_index, harness) for tests (e.g. stopping the harness a while)
+    """
+
+    def __init__(self, scenario, elf, eeprom=None, pty=None, speed=1.0, duration=None, pin=True,
+                 binary=None, progress=None, pause_hook=None, n_sub=N_SUB, substeps=1):
+        self.scn = scenario
+        self.elf = str(elf)
+        self.eeprom = eeprom
+        self.pty = pty
+        self.speed = speed
+        self.duration = scenario.duration if duration is None and pty is None else duration
+        self.pin = pin
+        self.binary = binary
+        self.progress = progress
+        self.pause_hook = pause_hook
+        self.n_sub = n_sub
+        self.substeps = substeps
+
+    # ---- serial requests at simulated times ----
+    def _queue(self, frame_bytes):
+        self._tx.append(frame_bytes)
+
+    def _send_params(self, params):
+        from .fwparams import load_table, table_path
+        from .harness import repo_root
+        table = load_table(table_path(repo_root()))
+        items = [(table[n], v) for n, v in params.items()]
+        for i in range(0, len(items), 31):      # PROTO_MAX_IDS per PARAM_SET
+            self._request(frames.PARAM_SET, frames.param_set_payload(items[i:i + 31]))
+
+    def _request(self, mtype, payload=b""):
+        self._seq = (self._seq + 1) & 0xFF
+        self._queue(frames.encode(mtype, self._seq, payload))
+
+    def _do_serial(self, ev):
+        if ev["send"] == "params":
+            self._send_params(ev["params"])
+        else:
+            self._request(frames.SEND_TYPES[ev["send"]])
+
+    # ---- the run ----
+    def run(self):
+        scn = self.scn
+        cart = scn.make_cart()
+        enc = Encoders(cart)
+        ini = scn.initial
+        rng = np.random.default_rng(scn.seed)
+        n_tilt, n_gim = scn.noise["tilt_counts"], scn.noise["gimbal_counts"]
+        ground = math.radians(scn.plant["ground_deg"])
+        res = Run(scn)
+        self._tx = []
+        self._seq = 0
+        rx = frames.Receiver()
+
+        syms = data_symbols(self.elf)
+        watch, where = _phase_watch(syms)
+        res.watched = tuple(where)
+
+        def wval(out, name, signed=False):
+            if name not in where:
+                return None
+            o, n = where[name]
+            return int.from_bytes(out.watch[o:o + n], "little", signed=signed)
+
+        omega0 = 0.0 if ini["flywheel"] == "rest" else (
+            ini["flywheel_rpm"] * math.pi / 30 if ini["flywheel_rpm"] >= 0 else cart.Omega)
+        # Held plant: only the flywheel moves (phi, alpha forced after each step).
+        plant = Plant(cart, phi=0.0, alpha=0.0, Omega=omega0, substeps=self.substeps)
+        theta_base = 0.0
+        held = True
+        grounded = False
+
+        phi0, alpha0 = ini["phi"], ini["alpha"]
+        tilt_start = -INDEX_LEAD / enc.k_tilt if phi0 >= 0 else INDEX_LEAD / enc.k_tilt
+        hold_cycles = int(round(ini["hold_s"] * 1000)) * TICK
+
+        # events in scenario time
+        dist = [(d["t"], d["t"] + d["duration"], d["force_n"]) for d in scn.disturbances]
+        faults = list(scn.faults)
+        serial = list(scn.serial)
+        fw = scn.firmware
+        if fw["arm"]:
+            serial.append({"t": fw["arm_at"], "send": "arm", "params": {}})
+        serial.sort(key=lambda e: e["t"])
+        end_t = self.duration   # None: until stopped (pty)
+
+        cols = {c: [] for c in COLUMNS}
+        state = -1
+        stopping = []
+
+        def on_signal(signum, frame):
+            stopping.append(signum)
+
+        old = {}
+        if self.pty is not None:
+            for s in (signal.SIGTERM, signal.SIGINT):
+                old[s] = signal.signal(s, on_signal)
+        else:
+            old[signal.SIGTERM] = signal.signal(signal.SIGTERM, on_signal)
+
+        h = H.Harness(self.elf, eeprom=self.eeprom, watch=watch, pin=self.pin, binary=self.binary)
+        res.harness_cpu = h.cpu
+        wall0 = time.perf_counter()
+        try:
+            # ---------------- boot: find the tick phase ----------------
+            out = h.step(1, tilt=[(0, enc.tilt(tilt_start))], gimbal=[(0, enc.gimbal(0.0))],
+                         wheel=[(0, 0.0)])
+            boundary = None
+            if "ticks" in where and "timing" in where:
+                while h.cycle < 40 * TICK:
+                    out = h.step(BOOT_STEP)
+                    if out.dead:
+                        break
+                    if wval(out, "ticks"):
+                        entry = out.cycle - wval(out, "timing")
+                        boundary = entry + COMMIT_MARGIN
+                        while boundary <= out.cycle:
+                            boundary += TICK
+                        res.phase_locked = True
+                        break
+            if boundary is None:
+                boundary = ((h.cycle // TICK) + 1) * TICK
+            if boundary > h.cycle:
+                out = h.step(boundary - h.cycle)
+            release = h.cycle + hold_cycles
+            move_end = h.cycle + int(MOVE_S * F_CPU)
+            move_start = h.cycle
+            # boot-time requests (in order): parameters, telemetry rate
+            if self.pty is None and fw["telemetry_hz"]:
+                self._request(frames.TELEM_RATE, frames.telem_rate_payload(fw["telemetry_hz"]))
+            if fw["params"]:
+                self._send_params(fw["params"])
+            bridge = bridge_from(out)
+            si = 0
+            step_i = 0
+            last_progress = wall0
+            pty_in = b""
+            while True:
+                c0 = h.cycle
+                t0 = (c0 - release) / F_CPU
+                if end_t is not None and t0 >= end_t - 1e-12:
+                    break
+                if stopping:
+                    res.stopped = True
+                    break
+                if held and c0 >= release:
+                    # release: the plant is free from here, at the initial state
+                    theta_base += plant.theta
+                    plant = Plant(cart, phi=phi0, alpha=alpha0, phidot=ini["phidot"],
+                                  alphadot=ini["alphadot"], Omega=plant.Omega, substeps=self.substeps)
+                    held = False
+                    res.events.append((0.0, "released"))
+                tm = t0 + 0.5 * DT
+                # serial requests due in this step
+                while si < len(serial) and serial[si]["t"] <= tm:
+                    self._do_serial(serial[si])
+                    res.events.append((serial[si]["t"], "sent " + serial[si]["send"]))
+                    si += 1
+                # faults active in this step
+                levels = H.LVL_GIMBAL_THERMAL | H.LVL_WHEEL_THERMAL
+                stuck = False
+                for f in faults:
+                    if f["t"] <= tm and (f["duration"] == 0 or tm < f["t"] + f["duration"]):
+                        k = f["kind"]
+                        if k == "thermal_gimbal":
+                            levels &= ~H.LVL_GIMBAL_THERMAL
+                        elif k == "thermal_wheel":
+                            levels &= ~H.LVL_WHEEL_THERMAL
+                        elif k == "tilt_encoder_stuck":
+                            stuck = True
+                        elif not f.get("_done"):
+                            if k == "tilt_encoder_jump":
+                                enc.jump_tilt += f["counts"]
+                            else:
+                                enc.jump_gimbal += f["counts"]
+                            f["_done"] = True
+                            res.events.append((f["t"], "fault %s %+g counts" % (k, f["counts"])))
+                F_d = 0.0
+                for a, b, F in dist:
+                    if a <= tm < b:
+                        F_d += F
+                # ---- the plant over this step ----
+                plant.step(DT, bridge.gimbal_duty, bridge.gimbal_brake, bridge.wheel_duty,
+                           bridge.wheel_brake, F_d)
+                if held:
+                    s_end = min(1.0, max(0.0, (c0 + TICK - move_start) / (move_end - move_start)))
+                    phi_h = tilt_start + (phi0 - tilt_start) * s_end
+                    alpha_h = alpha0 * s_end
+                    plant.phi = plant.tilt = phi_h
+                    plant.alpha = alpha_h
+                    plant.phidot = plant.alphadot = 0.0
+                    tilt_pts = [(TICK, enc.tilt(phi_h))]
+                    gim_pts = [(TICK, enc.gimbal(alpha_h))]
+                    wheel_pts = [(TICK, enc.tach(theta_base + plant.theta))]
+                else:
+                    if not grounded and abs(plant.phi) >= ground:
+                        grounded = True
+                        res.events.append((t0 + DT, "on the ground"))
+                    if grounded:
+                        plant.phi = plant.tilt = math.copysign(ground, plant.phi)
+                        plant.phidot = 0.0
+                        tilt_pts = [(TICK, enc.tilt(plant.tilt))]
+                        gim_pts = [(TICK, enc.gimbal(plant.alpha))]
+                        wheel_pts = [(TICK, enc.tach(theta_base + plant.theta))]
+                    else:
+                        tilt_pts, gim_pts, wheel_pts = [], [], []
+                        n = self.n_sub
+                        for j in range(1, n + 1):
+                            _, al, th, ti = plant.interpolate(j / n)
+                            off = TICK * j // n
+                            tilt_pts.append((off, enc.tilt(ti)))
+                            gim_pts.append((off, enc.gimbal(al)))
+                            wheel_pts.append((off, enc.tach(theta_base + th)))
+                if stuck:
+                    tilt_pts = []
+                if n_tilt and tilt_pts:
+                    z = rng.standard_normal(len(tilt_pts)) * n_tilt
+                    tilt_pts = [(o, p + dz) for (o, p), dz in zip(tilt_pts, z)]
+                if n_gim and gim_pts:
+                    z = rng.standard_normal(len(gim_pts)) * n_gim
+                    gim_pts = [(o, p + dz) for (o, p), dz in zip(gim_pts, z)]
+                # ---- serial bytes for this step ----
+                uart = []
+                if self._tx:
+                    data = b"".join(self._tx)
+                    self._tx = []
+                    uart = [(0, b) for b in data]
+                if pty_in:
+                    uart += [(0, b) for b in pty_in]
+                    pty_in = b""
+                adc = (sense_mv(plant.i_gimbal), sense_mv(plant.i_wheel))
+                if self.pause_hook:
+                    self.pause_hook(step_i, h)
+                out = h.step(TICK, tilt=tilt_pts, gimbal=gim_pts, wheel=wheel_pts, uart=uart,
+                             levels=levels, adc_mv=adc)
+                step_i += 1
+                t1 = (out.cycle - release) / F_CPU
+                if out.flags & H.OUT_RESET:
+                    res.events.append((t1, "MCU reset"))
+                res.resets = out.resets
+                bridge = bridge_from(out)
+                # ---- what the MCU sent ----
+                if out.uart:
+                    data = bytes(b for _, b in out.uart)
+                    res.uart_out += data
+                    if self.pty is not None:
+                        try:
+                            os.write(self.pty[0], data)
+                        except OSError:
+                            pass
+                    for fr in rx.feed(data):
+                        if fr.type == frames.TELEMETRY:
+                            tm_ = frames.parse_telemetry(fr.payload)
+                            if tm_ is not None:
+                                res.telemetry.append((t1, tm_))
+                                if tm_.state != state:
+                                    name = frames.STATES[tm_.state] if tm_.state < len(frames.STATES) else str(tm_.state)
+                                    res.events.append((t1, "state " + name))
+                                    state = tm_.state
+                        else:
+                            res.replies.append((t1, fr))
+                            st = fr.payload[0] if fr.payload else -1
+                            res.events.append((t1, "reply 0x%02X status %d" % (fr.type, st)))
+                # ---- record ----
+                cols["t"].append(t1)
+                cols["phi"].append(plant.phi)
+                cols["alpha"].append(plant.alpha)
+                cols["phidot"].append(plant.phidot)
+                cols["alphadot"].append(plant.alphadot)
+                cols["omega_rpm"].append(plant.Omega * 30 / math.pi)
+                cols["gimbal_cmd"].append(bridge.gimbal_duty)
+                cols["gimbal_brake"].append(bridge.gimbal_brake)
+                cols["wheel_cmd"].append(bridge.wheel_duty)
+                cols["wheel_brake"].append(bridge.wheel_brake)
+                cols["F_d"].append(F_d)
+                cols["state"].append(state)
+                cols["tilt_count"].append(math.floor(tilt_pts[-1][1]) if tilt_pts else
+                                          (cols["tilt_count"][-1] if cols["tilt_count"] else 0))
+                cols["gimbal_count"].append(math.floor(gim_pts[-1][1]))
+                ft = wval(out, "enc_tilt", True)
+                fg = wval(out, "enc_gimbal", True)
+                cols["fw_tilt"].append(ft if ft is not None else 0)
+                cols["fw_gimbal"].append(fg if fg is not None else 0)
+                tk = wval(out, "ticks")
+                cols["fw_tick"].append(tk if tk is not None else -1)
+                cols["led"].append(bool(out.pins & H.PIN_STATUS_LED))
+                if out.dead:
+                    res.dead = True
+                    res.events.append((t1, "MCU stopped"))
+                    break
+                # ---- pacing and the pseudo-terminal ----
+                if self.pty is not None:
+                    target = wall0 + (out.cycle / F_CPU) / self.speed
+                    while True:
+                        wait = target - time.perf_counter()
+                        r, _, _ = select.select([self.pty[0]], [], [], max(0.0, wait))
+                        if r:
+                            try:
+                                pty_in += os.read(self.pty[0], 4096)
+                            except OSError:
+                                pass
+                        if wait <= 0 or stopping:
+                            break
+                if self.progress and end_t:
+                    now = time.perf_counter()
+                    if now - last_progress > 0.25:
+                        last_progress = now
+                        self.progress(max(0.0, min(1.0, t1 / end_t)))
+            res.sim_s = h.cycle / F_CPU
+        finally:
+            res.wall_s = time.perf_counter() - wall0
+            h.close()
+            for s, hnd in old.items():
+                signal.signal(s, hnd)
+        if self.progress and end_t:
+            self.progress(1.0)
+        res.rows = {c: np.asarray(v) for c, v in cols.items()}
+        res.stopped = res.stopped or bool(stopping)
+        return res
+
+
+def open_pty():
+    """A pseudo-terminal pair in raw mode: (master_fd, slave_path).  The slave stays open
+    here too, so the path keeps working while a client closes and reopens it."""
+    import tty
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    os.set_blocking(master, False)
+    return master, os.ttyname(slave), slave

@@ -1,0 +1,307 @@
+"""Scenario files (hil/scenarios/*.toml): what the simulated cart does in one HIL run.
+
+Every key is listed in SCHEMA below with its type; an unknown key, a missing required
+key, a value of the wrong type or out of range, or a cart file that does not exist is a
+one-line InputFileError naming the file and the key.  docs/sim.md documents each key.
+
+Units in scenario files are those a person sets up a cart in: degrees, seconds,
+newtons, metres, kilograms, rpm.  load_scenario() converts them to SI (radians) in
+the returned Scenario; nothing else in the HIL reads the TOML.
+"""
+
+import math
+import os
+from dataclasses import dataclass, field
+
+try:
+    import tomllib
+except ImportError:  # Python < 3.11
+    import tomli as tomllib
+
+from ..errors import InputFileError
+
+# key -> (kind, default); default REQUIRED means the key must be given.
+REQUIRED = object()
+_NUM, _POS, _NONNEG, _INT, _STR, _BOOL, _TABLE = "number", "positive number", \
+    "non-negative number", "integer", "string", "boolean", "table"
+
+TOP = {
+    "name": (_STR, REQUIRED),
+    "description": (_STR, ""),
+    "cart": (_STR, "default"),
+    "configuration": (_STR, "cart"),     # "cart" (as in the cart file), "single", "double"
+    "duration": (_POS, REQUIRED),        # s of scenario time after release
+    "seed": (_INT, 0),
+}
+SECTIONS = {
+    "initial": {
+        "phi_deg": (_NUM, REQUIRED),
+        "alpha_deg": (_NUM, REQUIRED),
+        "phidot_dps": (_NUM, 0.0),
+        "alphadot_dps": (_NUM, 0.0),
+        "flywheel": (_STR, "at_speed"),  # "at_speed" or "rest"
+        "flywheel_rpm": (_NONNEG, -1.0),  # at_speed: this speed (default: the cart file's)
+        "hold_s": (_NONNEG, 0.2),        # the cart is held at the initial pose this long before release
+    },
+    "firmware": {
+        "params": (_TABLE, {}),          # wire name -> raw value (firmware/logic/param_table.h)
+        "arm": (_BOOL, True),            # send ARM at release
+        "arm_at": (_NUM, 0.0),           # s of scenario time (negative: during the hold)
+        "telemetry_hz": (_INT, 100),     # TELEM_RATE sent at boot; 0 = none
+    },
+    "track": {
+        "turn_radius_m": (_NUM, 0.0),    # 0 = straight; > 0 turns left
+        "wheelbase_m": (_NONNEG, 0.3),
+        "speed_mps": (_NUM, 0.0),
+        "incline_deg": (_NUM, 0.0),
+    },
+    "load": {
+        "mass_kg": (_NONNEG, 0.0),
+        "y_m": (_NUM, 0.0),              # sideways offset in the body frame (ERRATA: y_l)
+        "z_m": (_NUM, 0.0),              # height above the wheelbase line
+    },
+    "noise": {
+        "tilt_counts": (_NONNEG, 0.0),   # std dev of the tilt encoder position noise (x4 counts)
+        "gimbal_counts": (_NONNEG, 0.0),
+    },
+    "plant": {
+        "ground_deg": (_POS, 30.0),      # the cart lies on the ground at this |phi|
+    },
+    "criteria": {
+        "final_state": (_STR, "balancing"),   # "balancing", "fallen" or "any"
+        "settle_within_s": (_NONNEG, -1.0),   # |phi| <= settle_tol_deg from then on; < 0: not checked
+        "settle_tol_deg": (_POS, 0.5),
+        "max_phi_deg": (_POS, 1e9),
+        "max_alpha_deg": (_POS, 1e9),
+        "gimbal_safe_after_s": (_NONNEG, 0.05),  # fallen: gimbal bridge not driving within this
+        "no_resets": (_BOOL, True),
+    },
+}
+ARRAYS = {
+    "disturbance": {              # force pulses F_d
+        "t": (_NONNEG, REQUIRED),
+        "duration": (_POS, REQUIRED),
+        "force_n": (_NUM, REQUIRED),
+    },
+    "fault": {
+        "t": (_NONNEG, REQUIRED),
+        "duration": (_NONNEG, 0.0),     # 0 = until the end
+        "kind": (_STR, REQUIRED),       # FAULT_KINDS
+        "counts": (_NUM, 0.0),          # encoder_jump: size of the jump
+    },
+    "serial": {                   # protocol requests sent at scenario times
+        "t": (_NUM, REQUIRED),
+        "send": (_STR, REQUIRED),       # "arm", "disarm", "clear_fault", "params", "status"
+        "params": (_TABLE, {}),         # for send = "params"
+    },
+}
+FAULT_KINDS = ("thermal_gimbal", "thermal_wheel", "tilt_encoder_jump", "gimbal_encoder_jump",
+               "tilt_encoder_stuck")
+SENDS = ("arm", "disarm", "clear_fault", "params", "status", "hello")
+FINAL_STATES = ("balancing", "fallen", "any")
+
+
+@dataclass
+class Scenario:
+    path: str
+    name: str
+    description: str
+    cart_path: str          # resolved path of the cart file
+    configuration: str
+    duration: float
+    seed: int
+    initial: dict
+    firmware: dict
+    track: dict
+    load: dict
+    noise: dict
+    plant: dict
+    criteria: dict
+    disturbances: list = field(default_factory=list)
+    faults: list = field(default_factory=list)
+    serial: list = field(default_factory=list)
+
+    def make_cart(self):
+        """The cart of this scenario: the cart file with track, load and configuration applied."""
+        from ..model.cart import load_cart
+        cart = load_cart(self.cart_path)
+        ch = {}
+        if self.configuration != "cart":
+            ch["configuration"] = self.configuration
+        tr = self.track
+        if tr["turn_radius_m"]:
+            ch.update(r=tr["turn_radius_m"], d_w=tr["wheelbase_m"])
+        if tr["speed_mps"]:
+            ch["speed"] = tr["speed_mps"]
+        if tr["incline_deg"]:
+            ch["gamma"] = math.radians(tr["incline_deg"])
+        ld = self.load
+        if ld["mass_kg"]:
+            ch.update(m_L=ld["mass_kg"], x_l=0.0, y_l=ld["y_m"], z_l=ld["z_m"])
+        return cart.with_(**ch) if ch else cart
+
+    def with_(self, **changes):
+        import dataclasses
+        return dataclasses.replace(self, **changes)
+
+
+def _fail(path, key, msg):
+    raise InputFileError("%s: %s: %s" % (path, key, msg))
+
+
+def _value(path, key, v, kind):
+    if kind == _STR:
+        if not isinstance(v, str):
+            _fail(path, key, "must be a string, got %r" % (v,))
+        return v
+    if kind == _BOOL:
+        if not isinstance(v, bool):
+            _fail(path, key, "must be true or false, got %r" % (v,))
+        return v
+    if kind == _TABLE:
+        if not isinstance(v, dict):
+            _fail(path, key, "must be a table, got %r" % (v,))
+        return v
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        _fail(path, key, "must be a number, got %r" % (v,))
+    if kind == _INT:
+        if not isinstance(v, int):
+            _fail(path, key, "must be a whole number, got %r" % (v,))
+        return v
+    v = float(v)
+    if not math.isfinite(v):
+        _fail(path, key, "must be finite, got %r" % v)
+    if kind == _POS and v <= 0:
+        _fail(path, key, "must be positive, got %g" % v)
+    if kind == _NONNEG and v < 0:
+        _fail(path, key, "must not be negative, got %g" % v)
+    return v
+
+
+def _fields(path, prefix, table, spec):
+    for k in table:
+        if k not in spec:
+            _fail(path, prefix + k, "unknown key")
+    out = {}
+    for k, (kind, default) in spec.items():
+        if k in table:
+            out[k] = _value(path, prefix + k, table[k], kind)
+        elif default is REQUIRED:
+            _fail(path, prefix + k, "missing key")
+        else:
+            out[k] = default
+    return out
+
+
+def _choice(path, key, v, allowed):
+    if v not in allowed:
+        _fail(path, key, "must be one of %s, got %r" % (", ".join(map(repr, allowed)), v))
+
+
+def _check_params(path, key, params, table):
+    for name, raw in params.items():
+        k = "%s.%s" % (key, name)
+        if name not in table:
+            _fail(path, k, "no such firmware parameter (firmware/logic/param_table.h)")
+        if isinstance(raw, bool) or not isinstance(raw, int):
+            _fail(path, k, "must be a whole number (the raw value), got %r" % (raw,))
+        p = table[name]
+        if not p.min <= raw <= p.max:
+            _fail(path, k, "raw value %d outside [%d, %d]" % (raw, p.min, p.max))
+
+
+def parse_scenario(doc, path, param_table):
+    """Build a Scenario from a parsed TOML document; relative cart paths are relative to `path`."""
+    for k in doc:
+        if k not in TOP and k not in SECTIONS and k not in ARRAYS:
+            _fail(path, k, "unknown key")
+    top = _fields(path, "", {k: v for k, v in doc.items() if k in TOP}, TOP)
+    _choice(path, "configuration", top["configuration"], ("cart", "single", "double"))
+    sec = {}
+    for name, spec in SECTIONS.items():
+        t = doc.get(name, {})
+        if not isinstance(t, dict):
+            _fail(path, name, "must be a table [%s]" % name)
+        sec[name] = _fields(path, name + ".", t, spec)
+    arrays = {}
+    for name, spec in ARRAYS.items():
+        items = doc.get(name, [])
+        if not isinstance(items, list) or not all(isinstance(x, dict) for x in items):
+            _fail(path, name, "must be an array of tables [[%s]]" % name)
+        arrays[name] = [_fields(path, "%s[%d]." % (name, i), x, spec) for i, x in enumerate(items)]
+
+    _choice(path, "initial.flywheel", sec["initial"]["flywheel"], ("at_speed", "rest"))
+    _choice(path, "criteria.final_state", sec["criteria"]["final_state"], FINAL_STATES)
+    _check_params(path, "firmware.params", sec["firmware"]["params"], param_table)
+    if not 0 <= sec["firmware"]["telemetry_hz"] <= 200:
+        _fail(path, "firmware.telemetry_hz", "must be 0..200, got %d" % sec["firmware"]["telemetry_hz"])
+    for i, f in enumerate(arrays["fault"]):
+        _choice(path, "fault[%d].kind" % i, f["kind"], FAULT_KINDS)
+    for i, s in enumerate(arrays["serial"]):
+        _choice(path, "serial[%d].send" % i, s["send"], SENDS)
+        if s["send"] == "params":
+            if not s["params"]:
+                _fail(path, "serial[%d].params" % i, "send = \"params\" needs a params table")
+            _check_params(path, "serial[%d].params" % i, s["params"], param_table)
+        elif s["params"]:
+            _fail(path, "serial[%d].params" % i, "only for send = \"params\"")
+    tr = sec["track"]
+    if tr["turn_radius_m"] and tr["incline_deg"]:
+        _fail(path, "track.incline_deg", "an incline is modelled on straight track only (paper)")
+    if tr["turn_radius_m"] and tr["wheelbase_m"] >= 2 * abs(tr["turn_radius_m"]):
+        _fail(path, "track.wheelbase_m", "does not fit the turn radius")
+
+    # the cart file: "default" is the shipped scaled cart
+    cart = top["cart"]
+    if cart == "default":
+        from ..model.cart import SCALED_CART
+        cart_path = SCALED_CART
+    else:
+        cart_path = cart if os.path.isabs(cart) else os.path.join(os.path.dirname(os.path.abspath(path)), cart)
+        if not os.path.isfile(cart_path):
+            _fail(path, "cart", "no such cart file: %s" % cart_path)
+    ini = dict(sec["initial"])
+    ini["phi"] = math.radians(ini["phi_deg"])
+    ini["alpha"] = math.radians(ini["alpha_deg"])
+    ini["phidot"] = math.radians(ini["phidot_dps"])
+    ini["alphadot"] = math.radians(ini["alphadot_dps"])
+    return Scenario(path=path, name=top["name"], description=top["description"], cart_path=cart_path,
+                    configuration=top["configuration"], duration=top["duration"], seed=top["seed"],
+                    initial=ini, firmware=sec["firmware"], track=tr, load=sec["load"],
+                    noise=sec["noise"], plant=sec["plant"], criteria=sec["criteria"],
+                    disturbances=sorted(arrays["disturbance"], key=lambda d: d["t"]),
+                    faults=sorted(arrays["fault"], key=lambda f: f["t"]),
+                    serial=sorted(arrays["serial"], key=lambda s: s["t"]))
+
+
+def scenario_dir(root):
+    return os.path.join(root, "hil", "scenarios")
+
+
+def find_scenario(name_or_path, root):
+    """A path, or a name in hil/scenarios (with or without .toml)."""
+    if os.path.sep in name_or_path or name_or_path.endswith(".toml"):
+        return name_or_path
+    return os.path.join(scenario_dir(root), name_or_path + ".toml")
+
+
+def load_scenario(name_or_path, root, param_table=None):
+    from .fwparams import load_table, table_path
+    path = find_scenario(name_or_path, root)
+    if param_table is None:
+        param_table = load_table(table_path(root))
+    try:
+        with open(path, "rb") as f:
+            doc = tomllib.load(f)
+    except FileNotFoundError:
+        raise InputFileError("%s: no such scenario file" % path) from None
+    except OSError as exc:
+        raise InputFileError("%s: cannot read: %s" % (path, exc.strerror)) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputFileError("%s: not valid TOML: %s" % (path, exc)) from None
+    return parse_scenario(doc, path, param_table)
+
+
+def list_scenarios(root):
+    d = scenario_dir(root)
+    return sorted(f[:-5] for f in os.listdir(d) if f.endswith(".toml")) if os.path.isdir(d) else []
