@@ -1,0 +1,91 @@
+"""The lockstep itself, on whatever firmware is built (it need not balance):
+determinism, pausing, the firmware counting exactly what the plant did, noise seeds."""
+
+import os
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from gyrocart.hil.runner import Runner
+from gyrocart.hil.scenario import load_scenario
+
+DURATION = 1.0      # s after release (plus the 0.2 s hold): about 0.2 s of CPU per run
+
+
+@pytest.fixture(scope="module")
+def scn(root, plant_model):
+    return load_scenario("balance", str(root)).with_(duration=DURATION)
+
+
+def run(scn, elf, binary, **kw):
+    return Runner(scn, elf, binary=binary, **kw).run()
+
+
+@pytest.fixture(scope="module")
+def baseline(scn, hil_elf, hil_binary):
+    return run(scn, hil_elf, hil_binary)
+
+
+def same(a, b):
+    assert a.rows.keys() == b.rows.keys()
+    for k in a.rows:
+        assert a.rows[k].dtype == b.rows[k].dtype
+        assert a.rows[k].tobytes() == b.rows[k].tobytes(), k
+    assert a.uart_out == b.uart_out
+    assert a.events == b.events
+
+
+def test_phase_locked_to_the_control_tick(baseline):
+    assert baseline.phase_locked
+    ticks = baseline.rows["fw_tick"]
+    # exactly one control tick per exchange, every exchange
+    assert np.all(np.diff(ticks) == 1)
+
+
+def test_same_scenario_same_trajectory_bit_for_bit(scn, baseline, hil_elf, hil_binary):
+    same(baseline, run(scn, hil_elf, hil_binary))
+
+
+def test_pausing_either_side_changes_nothing(scn, baseline, hil_elf, hil_binary):
+    def pause(i, h):
+        if i in (50, 600):
+            os.kill(h.proc.pid, signal.SIGSTOP)       # the harness stops ...
+            time.sleep(0.05)                           # ... and so does the plant
+            os.kill(h.proc.pid, signal.SIGCONT)
+        elif i == 300:
+            time.sleep(0.05)
+    same(baseline, run(scn, hil_elf, hil_binary, pause_hook=pause))
+
+
+def test_pinning_changes_nothing(scn, baseline, hil_elf, hil_binary):
+    same(baseline, run(scn, hil_elf, hil_binary, pin=False))
+
+
+def test_the_firmware_counts_what_the_plant_did(baseline):
+    """The firmware's own decoder state (enc_tilt, enc_gimbal in its RAM) against the plant's
+    encoder position at the end of every step: equal but for an edge in the last cycles."""
+    R = baseline.rows
+    # the firmware counts from its power-up state: take the first step's difference as zero
+    d_tilt = (R["fw_tilt"] - R["tilt_count"]) - (R["fw_tilt"][0] - R["tilt_count"][0])
+    d_gim = (R["fw_gimbal"] - R["gimbal_count"]) - (R["fw_gimbal"][0] - R["gimbal_count"][0])
+    for d, count in ((d_tilt, R["tilt_count"]), (d_gim, R["gimbal_count"])):
+        # a difference is only ever the firmware one count behind, in the direction of
+        # motion: an edge the harness applied in the step's last cycles whose interrupt
+        # had not run yet
+        motion = np.sign(np.diff(count, prepend=count[0]))
+        lag = d != 0
+        assert np.all(d[lag] == -motion[lag]), d[lag]
+        assert np.mean(lag) < 0.05
+    # and the encoders did move: tens of tilt counts, hundreds of gimbal counts
+    assert np.ptp(R["tilt_count"]) > 20 and np.ptp(R["gimbal_count"]) > 200
+
+
+def test_noise_seed_reproduces_and_differs(scn, hil_elf, hil_binary):
+    noisy = scn.with_(noise={"tilt_counts": 0.4, "gimbal_counts": 0.4}, duration=0.3)
+    a = run(noisy, hil_elf, hil_binary)
+    b = run(noisy, hil_elf, hil_binary)
+    c = run(noisy.with_(seed=noisy.seed + 1), hil_elf, hil_binary)
+    same(a, b)
+    assert a.rows["fw_tilt"].tobytes() != c.rows["fw_tilt"].tobytes()

@@ -1,0 +1,82 @@
+"""Scenario files: every shipped one loads; every kind of mistake is one line naming file and key."""
+
+import pytest
+
+from gyrocart.errors import InputFileError
+from gyrocart.hil import scenario as S
+from gyrocart.hil.fwparams import load_table, table_path
+
+GOOD = """
+name = "t"
+duration = 1.0
+[initial]
+phi_deg = 2.0
+alpha_deg = 25.0
+"""
+
+
+@pytest.fixture(scope="module")
+def table(root):
+    return load_table(table_path(str(root)))
+
+
+def load(tmp_path, text, table, name="s.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return S.load_scenario(str(p), None, table)
+
+
+REQUIRED_NAMES = {"balance", "push", "turn", "incline", "offset_load", "double_gyro", "spinup", "unstable"}
+
+
+def test_the_required_scenarios_exist_and_load(root, table, plant_model):
+    names = set(S.list_scenarios(str(root)))
+    assert REQUIRED_NAMES <= names
+    for n in names:
+        s = S.load_scenario(n, str(root), table)
+        s.make_cart()           # the cart file and the track/load changes are valid too
+
+
+def test_defaults_and_units(tmp_path, table, plant_model):
+    s = load(tmp_path, GOOD, table)
+    assert s.initial["phi"] == pytest.approx(0.0349065850)
+    assert s.initial["flywheel"] == "at_speed"
+    assert s.criteria["final_state"] == "balancing"
+    assert s.firmware["arm"] is True
+
+
+@pytest.mark.parametrize("text, key, words", [
+    (GOOD + "colour = 1\n", "colour", "unknown key"),
+    (GOOD.replace('name = "t"\n', ""), "name", "missing key"),
+    (GOOD.replace("alpha_deg = 25.0\n", ""), "initial.alpha_deg", "missing key"),
+    (GOOD.replace("duration = 1.0", 'duration = "long"'), "duration", "must be a number"),
+    (GOOD.replace("duration = 1.0", "duration = -1.0"), "duration", "must be positive"),
+    (GOOD + "[track]\nspeed = 1\n", "track.speed", "unknown key"),
+    (GOOD + '[initial2]\nx = 1\n', "initial2", "unknown key"),
+    (GOOD.replace('name = "t"', 'name = "t"\ncart = "nowhere.toml"'), "cart", "no such cart file"),
+    (GOOD + "[firmware]\nparams = { k_alfa = 3 }\n", "firmware.params.k_alfa", "no such firmware parameter"),
+    (GOOD + "[firmware]\nparams = { duty_max = 900 }\n", "firmware.params.duty_max", "outside [0, 799]"),
+    (GOOD + "[firmware]\nparams = { k_alpha = 1.5 }\n", "firmware.params.k_alpha", "whole number"),
+    (GOOD + "[[fault]]\nt = 1.0\nkind = \"gremlin\"\n", "fault[0].kind", "must be one of"),
+    (GOOD + "[[disturbance]]\nt = 1.0\nforce_n = 2.0\n", "disturbance[0].duration", "missing key"),
+    (GOOD + "[criteria]\nfinal_state = \"upright\"\n", "criteria.final_state", "must be one of"),
+    (GOOD + "[[serial]]\nt = 1.0\nsend = \"params\"\n", "serial[0].params", "needs a params table"),
+    ('name = "t"\nduration = 1.0\ninitial = 3\n', "initial", "must be a table"),
+    ("name = \n", "", "not valid TOML"),
+])
+def test_bad_file_is_one_line_naming_file_and_key(tmp_path, table, text, key, words):
+    with pytest.raises(InputFileError) as e:
+        load(tmp_path, text, table, "bad.toml")
+    msg = str(e.value)
+    assert "\n" not in msg
+    assert msg.startswith(str(tmp_path / "bad.toml") + ": ")
+    assert key in msg and words in msg
+
+
+def test_missing_scenario_file(tmp_path, table):
+    with pytest.raises(InputFileError, match="no such scenario file"):
+        S.load_scenario(str(tmp_path / "nope.toml"), None, table)
+
+
+def test_scenario_by_name_resolves_in_hil_scenarios(root):
+    assert S.find_scenario("balance", str(root)) == str(root / "hil" / "scenarios" / "balance.toml")
