@@ -96,9 +96,11 @@ class Harness:
             self.cpu = pick_cpu() if pin is True else int(pin)
             self._saved_affinity = os.sched_getaffinity(0)
             os.sched_setaffinity(0, {self.cpu})
-        # The harness inherits the affinity at fork; stdin/stdout carry the protocol.
+        # The harness inherits the affinity at fork; stdin/stdout carry the protocol.  Its
+        # own session keeps a terminal's Ctrl-C away from it: this process ends it with QUIT
+        # (saving the EEPROM), and if this process dies the harness reads EOF and ends too.
         self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, bufsize=0)
+                                     stderr=subprocess.PIPE, bufsize=0, start_new_session=True)
         self._in = self.proc.stdin
         self._out = self.proc.stdout
         self._closed = False

@@ -46,11 +46,14 @@ BOOT_STEP = 250               # cycles per step while looking for the first tick
 COMMIT_MARGIN = 400           # cycles after the tick ISR's entry: motors_commit() is done by then
 INDEX_LEAD = 5.0              # the tilt starts this many states on the far side of the index
 MOVE_S = 0.05                 # setting up the initial pose takes this long
+PTY_KEEP_S = 600.0            # rows kept of a --pty session (the last 10 minutes)
 N_SUB = 2                     # encoder points per step (docs/sim.md: error < 0.05 count)
 
 COLUMNS = ("t", "phi", "alpha", "phidot", "alphadot", "omega_rpm", "gimbal_cmd", "gimbal_brake",
            "wheel_cmd", "wheel_brake", "F_d", "state", "tilt_count", "gimbal_count", "fw_tilt",
            "fw_gimbal", "fw_tick", "led")
+# fw_tick: the control tick whose sensor snapshot fell in this step (the firmware's
+# `ticks` at the step's end, + 1 if that tick's interrupt was still running then)
 
 
 class Stop(Exception):
@@ -80,7 +83,7 @@ class Run:
 def _phase_watch(syms):
     watch, where = [], {}
     off = 0
-    for name, length in (("ticks", 4), ("timing", 2), ("enc_tilt", 2), ("enc_gimbal", 2)):
+    for name, length in (("ticks", 4), ("timing", 2), ("tick_busy", 1), ("enc_tilt", 2), ("enc_gimbal", 2)):
         if name in syms and syms[name][1] >= length:
             watch.append((syms[name][0], length))
             where[name] = (off, length)
@@ -182,7 +185,12 @@ class Runner:
         serial.sort(key=lambda e: e["t"])
         end_t = self.duration   # None: until stopped (pty)
 
-        cols = {c: [] for c in COLUMNS}
+        # A paced (--pty) session may last hours: keep its last PTY_KEEP_S of rows only.
+        if self.pty is not None:
+            from collections import deque
+            cols = {c: deque(maxlen=int(PTY_KEEP_S / DT)) for c in COLUMNS}
+        else:
+            cols = {c: [] for c in COLUMNS}
         state = -1
         stopping = []
 
@@ -380,7 +388,7 @@ class Runner:
                 cols["fw_tilt"].append(ft if ft is not None else 0)
                 cols["fw_gimbal"].append(fg if fg is not None else 0)
                 tk = wval(out, "ticks")
-                cols["fw_tick"].append(tk if tk is not None else -1)
+                cols["fw_tick"].append(tk + (wval(out, "tick_busy") or 0) if tk is not None else -1)
                 cols["led"].append(bool(out.pins & H.PIN_STATUS_LED))
                 if out.dead:
                     res.dead = True

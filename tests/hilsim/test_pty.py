@@ -1,0 +1,75 @@
+"""`gyrocart sim --pty`: USART0 on a pseudo-terminal that pyserial opens like a port,
+paced to the wall clock, ended cleanly by SIGTERM or Ctrl-C (SIGINT) with nothing left behind."""
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import serial
+
+from gyrocart.hil import frames
+
+
+def children(pid):
+    out = set()
+    for task in os.listdir("/proc/%d/task" % pid):
+        with open("/proc/%d/task/%s/children" % (pid, task)) as f:
+            out |= {int(x) for x in f.read().split()}
+    return out
+
+
+def start(args, hil_elf, hil_binary, tmp_path):
+    env = dict(os.environ, GYROCART_HIL=hil_binary)
+    p = subprocess.Popen([sys.executable, "-m", "gyrocart", "sim", "--pty", "--elf", hil_elf,
+                          "--eeprom", str(tmp_path / "ee.bin")] + args,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                         cwd=str(tmp_path))
+    line = p.stdout.readline()
+    m = re.search(r"(/dev/pts/\d+)", line)
+    assert m, line + p.stderr.read()
+    return p, m.group(1)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_pty_talks_to_the_firmware_and_ends_cleanly(sig, hil_elf, hil_binary, tmp_path):
+    p, path = start(["--speed", "2"], hil_elf, hil_binary, tmp_path)
+    try:
+        time.sleep(0.3)
+        kids = children(p.pid)
+        assert kids, "no harness process under the sim"
+        hello = frames.encode(frames.HELLO, 7)
+        with serial.Serial(path, 250000, timeout=0.1) as port:
+            port.write(hello)
+            got = b""
+            deadline = time.monotonic() + 5
+            while time.monotonic() < deadline and not frames.Receiver().feed(got):
+                got += port.read(256)
+        found = frames.Receiver().feed(got)
+        # the firmware answers HELLO (0x81); a firmware without the protocol echoes it
+        assert found and found[0].type in (frames.HELLO | 0x80, frames.HELLO), got
+        p.send_signal(sig)
+        out, err = p.communicate(timeout=15)
+        assert p.returncode == 0, err
+        for k in kids:
+            assert not os.path.exists("/proc/%d" % k) or open("/proc/%d/stat" % k).read().split()[2] == "Z"
+        assert (tmp_path / "ee.bin").stat().st_size == 4096     # the EEPROM was saved at the end
+        m = re.search(r"([\d.]+) s simulated in ([\d.]+) s", out)
+        assert m, out
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+
+
+def test_pty_run_is_paced_and_ends_at_duration(hil_elf, hil_binary, tmp_path):
+    p, path = start(["--speed", "2", "--duration", "1.0"], hil_elf, hil_binary, tmp_path)
+    out, err = p.communicate(timeout=30)
+    assert p.returncode == 0, err
+    sim, wall = map(float, re.search(r"([\d.]+) s simulated in ([\d.]+) s", out).groups())
+    # 1 s after release plus the scenario's hold and the boot, at twice real time
+    assert 1.0 <= sim <= 1.3
+    assert 0.85 * sim / 2 <= wall <= 1.5 * sim / 2 + 0.3
