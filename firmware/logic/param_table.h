@@ -26,12 +26,16 @@
 #ifndef GYROCART_PARAM_TABLE_H
 #define GYROCART_PARAM_TABLE_H
 
+/* Q formats of the control law are derived in docs/control.md: the law sums
+ * K*angle (Q12 gains x Q0 counts) and K*rate (Q6 gains x Q8 counts/tick) in a
+ * Q11 duty accumulator; the defaults are for the scaled cart of the paper
+ * (H ~ 0.276 N m s, 3e-3 N m per duty step, gimbal 8000 counts/rev). */
 #define PARAM_TABLE(X) \
     /* control law: u = -K_alpha*alpha - C_alpha*alpha_rate + K_phi*phi + K_phidot*phi_rate + M_2 */ \
-    X(K_ALPHA,      "k_alpha",      PT_I16, "duty/count",  -32768, 32767,   -256, 10) \
-    X(C_ALPHA,      "c_alpha",      PT_I16, "duty/cnt/tk", -32768, 32767,  20480, 10) \
-    X(K_PHI,        "k_phi",        PT_I16, "duty/count",  -32768, 32767,   1024, 10) \
-    X(K_PHIDOT,     "k_phidot",     PT_I16, "duty/cnt/tk", -32768, 32767,      0, 10) \
+    X(K_ALPHA,      "k_alpha",      PT_I16, "duty/count",  -32768, 32767,   -322, 12) \
+    X(C_ALPHA,      "c_alpha",      PT_I16, "duty*tk/cnt", -32768, 32767,    503,  6) \
+    X(K_PHI,        "k_phi",        PT_I16, "duty/count",  -32768, 32767,   2383, 12) \
+    X(K_PHIDOT,     "k_phidot",     PT_I16, "duty*tk/cnt", -32768, 32767,      0,  6) \
     X(M2,           "m2",           PT_I16, "duty",          -799,   799,      0,  0) \
     X(RATE_CUTOFF,  "rate_cutoff",  PT_U16, "Hz",               1,   400,     40,  0) \
     X(DUTY_MAX,     "duty_max",     PT_U16, "duty",             0,   799,    600,  0) \
@@ -39,7 +43,7 @@
     X(PHI_LIMIT,    "phi_limit",    PT_I16, "count",           20,   600,    300,  0) \
     X(ALPHA_LIMIT,  "alpha_limit",  PT_I16, "count",           10, 30000,   1000,  0) \
     X(ENC_ERR_MAX,  "enc_err_max",  PT_U16, "count",            1, 10000,     10,  0) \
-    X(AUTO_REARM,   "auto_rearm",   PT_U8,  "bool",             0,     1,      1,  0) \
+    X(AUTO_REARM,   "auto_rearm",   PT_U8,  "count",            0,     3,      1,  0) \
     /* sensors and wiring */ \
     X(TILT_SIGN,    "tilt_sign",    PT_I16, "sign",            -1,     1,      1,  0) \
     X(TILT_TRIM,    "tilt_trim",    PT_I16, "count",         -200,   200,      0,  0) \
@@ -55,6 +59,9 @@
     X(WHEEL_RAMP,   "wheel_ramp",   PT_U16, "rpm/s",           10, 10000,    800,  0) \
     X(WHEEL_KP,     "wheel_kp",     PT_U16, "duty/rpm",         0, 32767,     64,  8) \
     X(WHEEL_KI,     "wheel_ki",     PT_U16, "duty/rpm/s",       0, 32767,     32,  8) \
-    X(WHEEL_DUTY,   "wheel_duty",   PT_U16, "duty",             0,   799,    700,  0)
+    X(WHEEL_DUTY,   "wheel_duty",   PT_U16, "duty",             0,   799,    700,  0) \
+    X(WMOTOR_SIGN,  "wmotor_sign",  PT_I16, "sign",            -1,     1,      1,  0) \
+    X(WHEEL_STALL,  "wheel_stall",  PT_U16, "rpm",              0,  9000,    300,  0) \
+    X(WHEEL_STALL_T,"wheel_stall_t",PT_U16, "ms",             100, 60000,   2000,  0)
 
 #endif

@@ -1,0 +1,93 @@
+/*
+ * control.h - the balance law, fixed point, one call per control tick.
+ *
+ *   u = -K_alpha*alpha - C_alpha*alpha_rate + K_phi*phi + K_phidot*phi_rate + M_2
+ *
+ * Units and Q formats (derivation and overflow proof: docs/control.md):
+ *   phi, alpha        encoder counts, Q0 (int16), after sign/trim (angles.h)
+ *   phi_rate, ...     counts per tick, Q8 (int16), from filter.h
+ *   K_alpha, K_phi    duty per count,          Q12 (int16): +-8,   step 2.4e-4
+ *   C_alpha, K_phidot duty per (count/tick),   Q6  (int16): +-512, step 1.6e-2
+ *   M_2               duty, Q0
+ *   u                 duty steps, rounded to nearest, saturated to +-duty_max
+ *
+ * The sum is formed in a Q11 duty accumulator from 16x16->32 products only
+ * (cheap on the AVR), with no division and no float, and cannot overflow
+ * for any int16 inputs and gains (tests/fw/test_control.c checks the
+ * extremes).  Result vs the exact real-valued law: |u - sat(u_exact)| <=
+ * 1/2 + 11/16384 duty for the law itself; the rate filters add at most
+ * (|C_alpha| + |K_phidot|) / 2^14 duty.
+ *
+ * Gains live in struct ctl_gains so a later gain schedule (speed -> gains,
+ * interpolated in the tick) can rewrite them without touching the law.
+ */
+#ifndef GYROCART_CONTROL_H
+#define GYROCART_CONTROL_H
+
+#include <stdint.h>
+
+#include "filter.h"
+
+#define CTL_KPOS_Q   12   /* K_alpha, K_phi */
+#define CTL_KRATE_Q  6    /* C_alpha, K_phidot */
+#define CTL_ACC_Q    11   /* accumulator */
+#define CTL_DUTY_TOP 799  /* |duty_max| ceiling: Timer1 TOP */
+
+struct ctl_gains {
+    int16_t k_alpha;    /* Q12 duty/count */
+    int16_t c_alpha;    /* Q6 duty/(count/tick) */
+    int16_t k_phi;      /* Q12 duty/count */
+    int16_t k_phidot;   /* Q6 duty/(count/tick) */
+    int16_t m2;         /* duty */
+};
+
+struct ctl_config {
+    struct ctl_gains g;
+    uint16_t rate_a;    /* rate filter coefficient, Q16 (rate_coef) */
+    int16_t duty_max;   /* 0..CTL_DUTY_TOP */
+    int8_t gmotor_sign; /* +1 or -1: gimbal motor wiring */
+};
+
+struct ctl_state {
+    struct rate_filter phi_f;
+    struct rate_filter alpha_f;
+};
+
+struct ctl_input {
+    int16_t phi;        /* tilt, counts (angles.h: tilt_phi) */
+    int16_t alpha;      /* gimbal, counts (angles.h: gimbal_alpha) */
+};
+
+struct ctl_output {
+    int16_t u;          /* law output, duty, saturated, in the paper's M_u sense */
+    int16_t duty;       /* u times the motor sign: what the gimbal PWM gets */
+    int16_t phi_rate;   /* counts/tick Q8 */
+    int16_t alpha_rate; /* counts/tick Q8 */
+    uint8_t saturated;  /* 1 if |u| was clipped to duty_max */
+};
+
+/* Fill *cfg from parameter values (raw table units).  Out-of-range values
+ * are clamped (duty_max to 0..CTL_DUTY_TOP, sign to +-1, cutoff to >= 1):
+ * the parameter store validates first, this is the last line.  Not for the
+ * tick: it computes the filter coefficient. */
+void control_configure(struct ctl_config *cfg, int16_t k_alpha, int16_t c_alpha,
+                       int16_t k_phi, int16_t k_phidot, int16_t m2,
+                       uint16_t rate_cutoff_hz, uint16_t duty_max, int16_t gmotor_sign);
+
+/* Start the rate filters at rest at the given angles. */
+void control_reset(struct ctl_state *st, const struct ctl_input *in);
+
+/* The law alone on given rates (no state): exposed for tests and the gain
+ * schedule.  Saturated to +-duty_max; *saturated set if clipped. */
+int16_t control_law(const struct ctl_gains *g, int16_t duty_max,
+                    int16_t phi, int16_t alpha, int16_t phi_rate, int16_t alpha_rate,
+                    uint8_t *saturated);
+
+/* One control tick: update the rate filters from the new angles and apply
+ * the law.  Always call it every tick (also when not balancing) so the
+ * rates are settled when balance is armed; the supervisor decides whether
+ * out->duty reaches the motor. */
+void control_tick(const struct ctl_config *cfg, struct ctl_state *st,
+                  const struct ctl_input *in, struct ctl_output *out);
+
+#endif

@@ -1,0 +1,40 @@
+/*
+ * filter.h - rate estimate: first-order low-pass of the per-tick difference
+ * of an encoder count.  Pure C99, integer only, no division in the tick.
+ *
+ *   x[n] = 256 * clamp(count[n] - count[n-1], -RATE_DIFF_MAX, RATE_DIFF_MAX)
+ *   y[n] = y[n-1] + a * (x[n] - y[n-1])          (y: counts/tick, Q8)
+ *
+ * a = 1 - exp(-2*pi*fc/CONTROL_HZ) (the pole of a sampled first-order
+ * low-pass) is held in Q16 and computed by rate_coef() outside the tick.
+ * The product a*(x - y) keeps its fractional part (the `frac` residue) from
+ * tick to tick, so the filter has no dead band: the output stays within one
+ * Q8 step of the exact real-valued filter (proof in docs/control.md, test in
+ * tests/fw/test_filter.c).
+ */
+#ifndef GYROCART_FILTER_H
+#define GYROCART_FILTER_H
+
+#include <stdint.h>
+
+#define RATE_Q          8       /* rates are counts per tick in Q8 */
+#define RATE_DIFF_MAX   127     /* |per-tick difference| clamp: 256*127 fits int16 */
+
+struct rate_filter {
+    int16_t last;    /* count at the previous tick */
+    int16_t y;       /* output, counts/tick Q8 */
+    uint16_t frac;   /* fractional residue of a*(x - y), Q16 of one Q8 step */
+};
+
+/* Coefficient a in Q16 for a cutoff of cutoff_hz at rate_hz ticks/s.
+ * Integer arithmetic only (used when parameters change, not in the tick).
+ * Returns 0 for cutoff_hz == 0 and saturates at 65535 (a < 1 always). */
+uint16_t rate_coef(uint16_t cutoff_hz, uint16_t rate_hz);
+
+/* Start at rest at count `now` (output 0). */
+void rate_reset(struct rate_filter *f, int16_t now);
+
+/* One tick: take the new count, return the filtered rate (counts/tick, Q8). */
+int16_t rate_update(struct rate_filter *f, uint16_t a, int16_t now);
+
+#endif
