@@ -1,0 +1,90 @@
+/*
+ * test_angles.c - tilt index/trim/sign and gimbal zero/sign
+ * (firmware/logic/angles.c), including wrap-around of the raw counts.
+ */
+#include <stdint.h>
+
+#include "check.h"
+#include "logic/angles.h"
+
+static void test_tilt(void)
+{
+    struct angle_config c;
+    struct tilt t;
+    angles_configure(&c, 1, 0, 1);
+    tilt_init(&t, 0);
+    CHECK(t.ref_state == TILT_REF_NONE, "power-up: no absolute reference");
+    CHECK_EQ_INT(tilt_phi(&t, &c, 37), 37, "before the index phi is relative to power-up");
+    tilt_index(&t, &c, 120);
+    CHECK(t.ref_state == TILT_REF_INDEX && t.last_slip == 0, "index seen: absolute");
+    CHECK_EQ_INT(tilt_phi(&t, &c, 120), 0, "phi = 0 at the index");
+    CHECK_EQ_INT(tilt_phi(&t, &c, 420), 300, "15 degrees = 300 counts past the index");
+    angles_configure(&c, -1, 0, 1);
+    CHECK_EQ_INT(tilt_phi(&t, &c, 420), -300, "tilt_sign -1 reverses phi");
+    angles_configure(&c, -1, 7, 1);
+    CHECK_EQ_INT(tilt_phi(&t, &c, 420), -293, "trim is added after the sign");
+    CHECK_EQ_INT(tilt_phi(&t, &c, 120), 7, "at the index phi reads the trim");
+    angles_configure(&c, 0, 0, 0);
+    CHECK(c.tilt_sign == 1 && c.gimbal_sign == 1, "sign 0 reads +1");
+
+    /* re-latching: within the tolerance nothing changes */
+    angles_configure(&c, 1, 0, 1);
+    tilt_index(&t, &c, 121);
+    CHECK(t.ref == 120 && t.slips == 0, "index 1 count off (edge direction): not re-latched");
+    tilt_index(&t, &c, 119);
+    CHECK(t.ref == 120 && t.slips == 0, "-1 count: not re-latched");
+    tilt_index(&t, &c, 125);
+    CHECK(t.ref == 125 && t.slips == 1 && t.last_slip == 5, "5 lost counts: re-latched, slip counted and reported");
+    angles_configure(&c, -1, 0, 1);
+    tilt_index(&t, &c, 115);
+    CHECK(t.ref == 115 && t.slips == 2 && t.last_slip == 10, "slip is reported in phi units (sign applied)");
+
+    /* wrap-around of the raw counter */
+    angles_configure(&c, 1, 0, 1);
+    tilt_init(&t, 0);
+    tilt_index(&t, &c, 32760);
+    CHECK_EQ_INT(tilt_phi(&t, &c, -32766), 10, "raw wrapping 32767 -> -32768 keeps phi continuous");
+    tilt_index(&t, &c, -32760);
+    CHECK(t.slips == 1 && t.last_slip == 16, "a slip across the wrap is measured right (%d)", t.last_slip);
+    angles_configure(&c, -1, 200, 1);
+    CHECK_EQ_INT(tilt_phi(&t, &c, (int16_t)(uint16_t)(65536 - 32760 - 600)), 800, "sign -1, trim 200, 600 counts back: 800");
+    /* extreme differences: wraps, no undefined behaviour */
+    t.ref = INT16_MIN;
+    angles_configure(&c, -1, -200, -1);
+    int16_t p = tilt_phi(&t, &c, INT16_MAX);
+    CHECK_EQ_INT(p, -199, "extreme raw/ref differences wrap modulo 2^16");
+
+    /* restore after a reset */
+    angles_configure(&c, -1, 13, 1);
+    tilt_init(&t, 0);
+    tilt_restore(&t, &c, 0, 42);
+    CHECK(t.ref_state == TILT_REF_RESTORED && tilt_phi(&t, &c, 0) == 42, "restore: the current count reads the recorded phi");
+    CHECK_EQ_INT(tilt_phi(&t, &c, 10), 32, "and moves with the counts (sign -1)");
+    /* estimate: ref = 0 - (-1)*(42 - 13) = 29; the true index is at 25,
+     * i.e. the cart was really 4 counts further (in phi) than recorded */
+    tilt_index(&t, &c, 25);
+    CHECK(t.ref_state == TILT_REF_INDEX && t.ref == 25 && t.slips == 0 && t.last_slip == 4,
+          "first index after a restore re-references and reports the estimate's error (%d)", t.last_slip);
+}
+
+static void test_gimbal(void)
+{
+    struct angle_config c;
+    angles_configure(&c, 1, 0, 1);
+    CHECK_EQ_INT(gimbal_alpha(&c, 500, 0), 500, "alpha = raw - zero");
+    angles_configure(&c, 1, 0, -1);
+    CHECK_EQ_INT(gimbal_alpha(&c, 500, 100), -400, "gimbal_sign -1 reverses alpha");
+    CHECK_EQ_INT(gimbal_alpha(&c, -32768, 32767), -1, "wrap: -32768 - 32767 = +1 count, reversed");
+    int16_t z = gimbal_zero_for(&c, 1234, -777);
+    CHECK_EQ_INT(gimbal_alpha(&c, 1234, z), -777, "gimbal_zero_for makes the current count read the recorded alpha");
+    angles_configure(&c, 1, 0, 1);
+    z = gimbal_zero_for(&c, -32768, 30000);
+    CHECK_EQ_INT(gimbal_alpha(&c, -32768, z), 30000, "and across the wrap");
+}
+
+int main(void)
+{
+    test_tilt();
+    test_gimbal();
+    return check_done();
+}
