@@ -47,6 +47,7 @@ struct recovery_record {
     int16_t phi;         /* last phi, counts */
     int16_t alpha;       /* last alpha, counts */
     int16_t wheel_rpm;   /* last flywheel speed */
+    int16_t wheel_duty;  /* last flywheel duty (struct flywheel .u) */
     uint16_t crc;
 };
 

@@ -1,0 +1,83 @@
+/*
+ * flywheel.h - flywheel speed measurement, spin-up ramp, speed loop, stall
+ * detection.  Pure C99; flywheel_tick() runs every control tick and does no
+ * division (conversion factors come from flywheel_configure()).
+ *
+ * Speed: encoder counts summed over a sliding window of FW_WINDOW ticks
+ * (FW_NRING blocks of FW_PERIOD ticks), converted to rpm with a Q16 factor.
+ * With wheel_cpr = 100 one count in the window is 9.4 rpm.
+ * Drive: when told to run, a set point starts at the measured speed and
+ * ramps at wheel_ramp rpm/s to wheel_rpm (FW_RAMP), then holds it (FW_LOOP);
+ * a PI loop (wheel_kp, wheel_ki) follows the set point with duty in
+ * 0..wheel_duty (the flywheel is driven one way only, never braked: its
+ * energy would go into the bridge).  Anti-windup: the integral is clamped
+ * to the same range.
+ * Stall: running and the measured speed below wheel_stall for wheel_stall_t
+ * ms (a jammed wheel, a dead motor or encoder, or a reversed encoder sign,
+ * which reads as negative speed): `stalled` is set and the duty drops to 0
+ * until the wheel is told to stop.  A healthy spin-up must pass wheel_stall
+ * within wheel_stall_t: wheel_ramp * wheel_stall_t / 1000 > wheel_stall.
+ */
+#ifndef GYROCART_FLYWHEEL_H
+#define GYROCART_FLYWHEEL_H
+
+#include <stdint.h>
+
+#define FW_PERIOD  16   /* ticks per speed update and PI step */
+#define FW_NRING   4    /* blocks in the window */
+#define FW_WINDOW  (FW_PERIOD * FW_NRING)   /* 64 ticks */
+
+enum fw_mode { FW_OFF = 0, FW_RAMP = 1, FW_LOOP = 2 };
+
+struct fw_config {
+    uint32_t k_rpm;       /* rpm per window count, Q16 */
+    int32_t cmax;         /* |window counts| beyond which rpm saturates */
+    int16_t target_rpm;   /* wheel_rpm */
+    uint16_t ramp_q8;     /* set-point step per period, rpm Q8 */
+    int16_t kp;           /* duty/rpm Q8 */
+    int32_t ki_p;         /* duty per rpm per period, Q16 */
+    int16_t duty_max;     /* wheel_duty, 0..799 */
+    int8_t enc_sign;      /* wheel_sign */
+    int8_t motor_sign;    /* wmotor_sign */
+    int16_t stall_rpm;
+    uint16_t stall_periods;
+};
+
+struct flywheel {
+    int16_t last;         /* count at the previous tick */
+    int16_t acc;          /* counts in the current block */
+    int16_t ring[FW_NRING];
+    uint8_t ri;           /* next ring slot */
+    uint8_t filled;       /* blocks in the ring so far */
+    uint8_t phase;        /* tick within the block */
+    uint8_t valid;        /* the window is full: rpm is a measurement */
+    int16_t rpm;          /* measured speed (sign applied), saturating at +-32767 */
+    uint8_t mode;         /* enum fw_mode */
+    uint8_t stalled;
+    uint16_t stall_cnt;   /* periods below stall_rpm */
+    int32_t sp_q8;        /* set point, rpm Q8 */
+    int32_t integ;        /* integral term, duty Q16 */
+    int16_t u;            /* duty 0..duty_max, before the motor sign */
+};
+
+void flywheel_configure(struct fw_config *c, uint16_t wheel_cpr, int16_t wheel_sign,
+                        uint16_t wheel_rpm, uint16_t wheel_ramp, uint16_t wheel_kp,
+                        uint16_t wheel_ki, uint16_t wheel_duty, int16_t wmotor_sign,
+                        uint16_t wheel_stall, uint16_t wheel_stall_ms);
+
+/* Power-up: stopped, no measurement yet. */
+void flywheel_init(struct flywheel *w, int16_t count_now);
+
+/* Reset recovery: take `rpm` and `duty` (from the record: last measured
+ * speed and last duty before the motor sign) as the measurement and the
+ * loop's integral, filling the window consistently, and keep running from
+ * there.  Uses a division: call it at start-up, not in the tick. */
+void flywheel_resume(struct flywheel *w, const struct fw_config *c, uint16_t wheel_cpr,
+                     int16_t count_now, int16_t rpm, int16_t duty);
+
+/* One tick: new encoder count, run (1) or coast (0).  Returns the signed
+ * duty for the flywheel PWM (motor sign applied); 0 when coasting. */
+int16_t flywheel_tick(struct flywheel *w, const struct fw_config *c, int16_t count_now,
+                      uint8_t run);
+
+#endif
