@@ -18,8 +18,9 @@
  * 1/2 + 11/16384 duty for the law itself; the rate filters add at most
  * (|C_alpha| + |K_phidot|) / 2^14 duty.
  *
- * Gains live in struct ctl_gains so a later gain schedule (speed -> gains,
- * interpolated in the tick) can rewrite them without touching the law.
+ * The four gains live in struct ctl_gains so a later gain schedule (speed ->
+ * gains, interpolated in the tick) can rewrite cfg->g directly; M_2 and the
+ * saturation are precomputed into accumulator units by control_set_law().
  */
 #ifndef GYROCART_CONTROL_H
 #define GYROCART_CONTROL_H
@@ -38,13 +39,16 @@ struct ctl_gains {
     int16_t c_alpha;    /* Q6 duty/(count/tick) */
     int16_t k_phi;      /* Q12 duty/count */
     int16_t k_phidot;   /* Q6 duty/(count/tick) */
-    int16_t m2;         /* duty */
 };
 
 struct ctl_config {
     struct ctl_gains g;
-    uint16_t rate_a;    /* rate filter coefficient, Q16 (rate_coef) */
+    int32_t bias;       /* M_2 * 2^11 + 2^10: M_2 and the rounding half step, Q11 */
+    int32_t acc_hi;     /* (duty_max + 1) * 2^11: at or above, u = +duty_max */
+    int32_t acc_lo;     /* -duty_max * 2^11: below, u = -duty_max */
+    int16_t m2;         /* duty, as configured */
     int16_t duty_max;   /* 0..CTL_DUTY_TOP */
+    uint16_t rate_a;    /* rate filter coefficient, Q16 (rate_coef) */
     int8_t gmotor_sign; /* +1 or -1: gimbal motor wiring */
 };
 
@@ -74,14 +78,18 @@ void control_configure(struct ctl_config *cfg, int16_t k_alpha, int16_t c_alpha,
                        int16_t k_phi, int16_t k_phidot, int16_t m2,
                        uint16_t rate_cutoff_hz, uint16_t duty_max, int16_t gmotor_sign);
 
+/* The law's part of the configuration alone: gains, M_2 (any int16) and
+ * duty_max (clamped to 0..CTL_DUTY_TOP).  No division; cheap. */
+void control_set_law(struct ctl_config *cfg, const struct ctl_gains *g, int16_t m2,
+                     uint16_t duty_max);
+
 /* Start the rate filters at rest at the given angles. */
 void control_reset(struct ctl_state *st, const struct ctl_input *in);
 
-/* The law alone on given rates (no state): exposed for tests and the gain
- * schedule.  Saturated to +-duty_max; *saturated set if clipped. */
-int16_t control_law(const struct ctl_gains *g, int16_t duty_max,
-                    int16_t phi, int16_t alpha, int16_t phi_rate, int16_t alpha_rate,
-                    uint8_t *saturated);
+/* The law alone on given rates (no state), with cfg's gains, M_2 and
+ * duty_max.  Saturated to +-duty_max; *saturated (may be NULL) set if clipped. */
+int16_t control_law(const struct ctl_config *cfg, int16_t phi, int16_t alpha,
+                    int16_t phi_rate, int16_t alpha_rate, uint8_t *saturated);
 
 /* One control tick: update the rate filters from the new angles and apply
  * the law.  Always call it every tick (also when not balancing) so the

@@ -46,22 +46,5 @@ void rate_reset(struct rate_filter *f, int16_t now)
 
 int16_t rate_update(struct rate_filter *f, uint16_t a, int16_t now)
 {
-    /* wrapping difference of a wrapping counter */
-    int16_t d = (int16_t)(uint16_t)((uint16_t)now - (uint16_t)f->last);
-    f->last = now;
-    if (d > RATE_DIFF_MAX)
-        d = RATE_DIFF_MAX;
-    else if (d < -RATE_DIFF_MAX)
-        d = -RATE_DIFF_MAX;
-    /* |x|, |y| <= 256*127 + 1, so e fits int16 except after a jump of more
-     * than 128 counts/tick in one tick; clamping e then only slows the slew. */
-    int16_t x = (int16_t)(d * 256);
-    int32_t e32 = (int32_t)x - f->y;
-    int16_t e = e32 > INT16_MAX ? INT16_MAX : e32 < INT16_MIN ? INT16_MIN : (int16_t)e32;
-    /* |a*e| < 2^16 * 2^15 = 2^31; + frac < 2^16 still fits int32 */
-    int32_t acc = (int32_t)e * (int32_t)a + (int32_t)f->frac;
-    /* arithmetic shift = floor; the low 16 bits are the residue 0..65535 */
-    f->y = (int16_t)(f->y + (int16_t)(acc >> 16));
-    f->frac = (uint16_t)((uint32_t)acc & 0xFFFFu);
-    return f->y;
+    return rate_step(f, a, now);
 }

@@ -17,8 +17,14 @@
 
 #include <stdint.h>
 
+#include "mul16.h"
+
 #define RATE_Q          8       /* rates are counts per tick in Q8 */
-#define RATE_DIFF_MAX   127     /* |per-tick difference| clamp: 256*127 fits int16 */
+/* |per-tick difference| clamp.  With |x|, |y| <= 256*63 + 1 the error
+ * x - y always fits int16 (|x - y| <= 32257), so the tick needs no 32-bit
+ * compare.  63 counts/tick is 63000 counts/s: 55 rad/s of tilt, 49 rad/s
+ * of gimbal at 1273 counts/rad - far beyond any real motion. */
+#define RATE_DIFF_MAX   63
 
 struct rate_filter {
     int16_t last;    /* count at the previous tick */
@@ -36,5 +42,27 @@ void rate_reset(struct rate_filter *f, int16_t now);
 
 /* One tick: take the new count, return the filtered rate (counts/tick, Q8). */
 int16_t rate_update(struct rate_filter *f, uint16_t a, int16_t now);
+
+/* The same, inline, for the control tick (one implementation: rate_update
+ * calls this). */
+TICK_INLINE int16_t rate_step(struct rate_filter *f, uint16_t a, int16_t now)
+{
+    /* wrapping difference of a wrapping counter */
+    int16_t d = (int16_t)(uint16_t)((uint16_t)now - (uint16_t)f->last);
+    f->last = now;
+    if (d > RATE_DIFF_MAX)
+        d = RATE_DIFF_MAX;
+    else if (d < -RATE_DIFF_MAX)
+        d = -RATE_DIFF_MAX;
+    /* x = 256 d; y stays within one step of a convex combination of past
+     * x, so |y| <= 256*63 + 1 and |x - y| <= 32257 fits int16 */
+    int16_t e = (int16_t)((int16_t)(d * 256) - f->y);
+    /* |a*e| < 2^16 * 2^15 = 2^31; + frac < 2^16 still fits int32 */
+    int32_t acc = mul_su16(e, a) + (int32_t)f->frac;
+    /* arithmetic shift = floor; the low 16 bits are the residue 0..65535 */
+    f->y = (int16_t)(f->y + (int16_t)(acc >> 16));
+    f->frac = (uint16_t)((uint32_t)acc & 0xFFFFu);
+    return f->y;
+}
 
 #endif

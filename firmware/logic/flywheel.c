@@ -1,9 +1,10 @@
 #include "flywheel.h"
 
 #include "config.h"
+#include "mul16.h"
 
-#if FW_NRING & (FW_NRING - 1)
-#error "FW_NRING must be a power of two"
+#if FW_NRING != 4 || (FW_PERIOD & (FW_PERIOD - 1)) || FW_PERIOD < 4
+#error "flywheel_tick assumes 4 blocks of a power-of-two period >= 4 ticks"
 #endif
 
 void flywheel_configure(struct fw_config *c, uint16_t wheel_cpr, int16_t wheel_sign,
@@ -21,8 +22,9 @@ void flywheel_configure(struct fw_config *c, uint16_t wheel_cpr, int16_t wheel_s
     uint32_t r = ((uint32_t)wheel_ramp * 256u * FW_PERIOD + CONTROL_HZ / 2u) / CONTROL_HZ;
     c->ramp_q8 = (uint16_t)(r > 65535u ? 65535u : (r ? r : 1u));
     c->kp = (int16_t)(wheel_kp > 32767u ? 32767u : wheel_kp);
-    uint32_t ki = wheel_ki > 32767u ? 32767u : wheel_ki;
-    c->ki_p = (int32_t)((ki * 256u * FW_PERIOD + CONTROL_HZ / 2u) / CONTROL_HZ);
+    /* ki_p must fit int16 for the 16x16 multiply: wheel_ki <= 7999 */
+    uint32_t ki = wheel_ki > FW_KI_MAX ? FW_KI_MAX : wheel_ki;
+    c->ki_p = (int16_t)((ki * 256u * FW_PERIOD + CONTROL_HZ / 2u) / CONTROL_HZ);
     c->duty_max = (int16_t)(wheel_duty > 799u ? 799u : wheel_duty);
     c->enc_sign = (int8_t)(wheel_sign < 0 ? -1 : 1);
     c->motor_sign = (int8_t)(wmotor_sign < 0 ? -1 : 1);
@@ -48,8 +50,9 @@ void flywheel_init(struct flywheel *w, int16_t count_now)
         w->ring[i] = 0;
     w->ri = 0;
     w->filled = 0;
-    w->phase = 0;
+    w->phase = 1;   /* the first block closes after FW_PERIOD ticks */
     w->valid = 0;
+    w->window = 0;
     w->rpm = 0;
     w->sp_q8 = 0;
     stop(w);
@@ -68,6 +71,7 @@ void flywheel_resume(struct flywheel *w, const struct fw_config *c, uint16_t whe
         w->ring[i] = (int16_t)per;
     w->filled = FW_NRING;
     w->valid = 1;
+    w->window = per * FW_NRING;
     w->rpm = rpm;
     w->mode = FW_RAMP;
     w->sp_q8 = (int32_t)(rpm > 0 ? rpm : 0) * 256;
@@ -77,21 +81,29 @@ void flywheel_resume(struct flywheel *w, const struct fw_config *c, uint16_t whe
     w->integ = (int32_t)duty * 65536;
 }
 
-static int16_t window_rpm(const struct flywheel *w, const struct fw_config *c)
+/* The steps below stay out of line: inlined, their register needs would
+ * make every tick save and restore a dozen registers. */
+#define SLOW_STEP static __attribute__((noinline)) void
+
+/* Phase 1: the window sum to rpm (one 32-bit multiply). */
+SLOW_STEP measure(struct flywheel *w, const struct fw_config *c)
 {
-    int32_t n = 0;
-    for (int i = 0; i < FW_NRING; i++)
-        n += w->ring[i];
+    int32_t n = w->window;
     if (n > c->cmax)
-        return 32767;
-    if (n < -c->cmax)
-        return -32767;
-    return (int16_t)((n * (int32_t)c->k_rpm) >> 16);
+        w->rpm = 32767;
+    else if (n < -c->cmax)
+        w->rpm = -32767;
+    else
+        w->rpm = (int16_t)((n * (int32_t)c->k_rpm) >> 16);
 }
 
-static void speed_loop(struct flywheel *w, const struct fw_config *c)
+/* Phase 2: the set point ramps toward the target, either way; stall check. */
+SLOW_STEP ramp_and_stall(struct flywheel *w, const struct fw_config *c)
 {
-    /* the set point ramps toward the target, either way */
+    if (w->mode == FW_OFF) {
+        w->mode = FW_RAMP;
+        w->sp_q8 = w->valid && w->rpm > 0 ? (int32_t)w->rpm * 256 : 0;
+    }
     int32_t target = (int32_t)c->target_rpm * 256;
     if (w->sp_q8 < target) {
         w->sp_q8 += c->ramp_q8;
@@ -104,20 +116,7 @@ static void speed_loop(struct flywheel *w, const struct fw_config *c)
     }
     w->mode = w->sp_q8 == target ? FW_LOOP : FW_RAMP;
 
-    /* PI; |err| <= 10000 keeps kp*err < 2^29 and ki_p*err < 2^31 */
-    int32_t err = (w->sp_q8 >> 8) - w->rpm;
-    if (err > 10000) err = 10000;
-    if (err < -10000) err = -10000;
-    int32_t imax = (int32_t)c->duty_max * 65536;
-    w->integ += c->ki_p * err;
-    if (w->integ > imax) w->integ = imax;
-    if (w->integ < 0) w->integ = 0;
-    int32_t u = (((int32_t)c->kp * err) >> 8) + (w->integ >> 16);
-    if (u > c->duty_max) u = c->duty_max;
-    if (u < 0) u = 0;
-    w->u = (int16_t)u;
-
-    /* stall: too slow for too long while driven */
+    /* too slow for too long while driven */
     if (!w->valid || w->rpm < c->stall_rpm) {
         if (w->stall_cnt < 0xFFFFu)
             w->stall_cnt++;
@@ -126,37 +125,68 @@ static void speed_loop(struct flywheel *w, const struct fw_config *c)
     } else {
         w->stall_cnt = 0;
     }
-    if (w->stalled)
-        w->u = 0;
 }
 
+/* Phase 3: PI with 16x16 products: |err| <= 10000, kp and ki_p <= 32767. */
+SLOW_STEP pi(struct flywheel *w, const struct fw_config *c)
+{
+    int32_t e = (w->sp_q8 >> 8) - w->rpm;
+    int16_t err = (int16_t)(e > 10000 ? 10000 : e < -10000 ? -10000 : e);
+    int32_t imax = (int32_t)c->duty_max * 65536;
+    w->integ += mul_ss16(c->ki_p, err);           /* |step| < 2^29 */
+    if (w->integ > imax) w->integ = imax;
+    if (w->integ < 0) w->integ = 0;
+    int32_t u = (mul_ss16(c->kp, err) >> 8) + (w->integ >> 16);
+    if (u > c->duty_max) u = c->duty_max;
+    if (u < 0 || w->stalled) u = 0;
+    w->u = (int16_t)u;
+}
+
+/*
+ * The work of a block is spread over its first ticks so that no tick
+ * carries more than one of the heavier steps:
+ *   phase 0  close the block (FW_PERIOD ticks after the last), window sum
+ *   phase 1  rpm from the window (one 32x32 multiply); valid once the
+ *            ring is full
+ *   phase 2  ramp and stall check (run only)
+ *   phase 3  PI (run only)
+ */
 int16_t flywheel_tick(struct flywheel *w, const struct fw_config *c, int16_t count_now,
                       uint8_t run)
 {
     int16_t d = (int16_t)(uint16_t)((uint16_t)count_now - (uint16_t)w->last);
     w->last = count_now;
     /* |d| per tick is far below 2048 at any real speed, so a block of 16 fits */
-    w->acc = (int16_t)(w->acc + (c->enc_sign < 0 ? -d : d));
+    w->acc = (int16_t)(c->enc_sign < 0 ? w->acc - d : w->acc + d);
 
-    if (++w->phase >= FW_PERIOD) {
-        /* block complete: measure (phase 0) */
-        w->phase = 0;
+    switch (w->phase) {
+    case 0:
         w->ring[w->ri] = w->acc;
         w->acc = 0;
         w->ri = (uint8_t)((w->ri + 1u) & (FW_NRING - 1u));
-        if (w->filled < FW_NRING && ++w->filled == FW_NRING)
+        if (w->filled < FW_NRING)
+            w->filled++;
+        w->window = (int32_t)w->ring[0] + w->ring[1] + w->ring[2] + w->ring[3];
+        break;
+    case 1:
+        if (w->filled == FW_NRING) {
+            measure(w, c);
             w->valid = 1;
-        if (w->valid)
-            w->rpm = window_rpm(w, c);
-    } else if (w->phase == 1 && run) {
-        /* control one tick later, so the two 32-bit steps share no tick */
-        if (w->mode == FW_OFF) {
-            w->mode = FW_RAMP;
-            w->sp_q8 = w->valid && w->rpm > 0 ? (int32_t)w->rpm * 256 : 0;
         }
-        speed_loop(w, c);
+        break;
+    case 2:
+        if (run)
+            ramp_and_stall(w, c);
+        break;
+    case 3:
+        if (run)
+            pi(w, c);
+        break;
+    default:
+        break;
     }
-    if (!run)
+    w->phase = (uint8_t)((w->phase + 1u) & (FW_PERIOD - 1u));
+    if (!run && w->mode != FW_OFF)
         stop(w);
     return c->motor_sign < 0 ? (int16_t)-w->u : w->u;
 }

@@ -4,7 +4,9 @@
  * division (conversion factors come from flywheel_configure()).
  *
  * Speed: encoder counts summed over a sliding window of FW_WINDOW ticks
- * (FW_NRING blocks of FW_PERIOD ticks), converted to rpm with a Q16 factor.
+ * (FW_NRING blocks of FW_PERIOD ticks), converted to rpm with a Q16 factor,
+ * updated once per block; the block's work is spread over four ticks so no
+ * tick carries more than one heavy step.
  * With wheel_cpr = 100 one count in the window is 9.4 rpm.
  * Drive: when told to run, a set point starts at the measured speed and
  * ramps at wheel_ramp rpm/s to wheel_rpm (FW_RAMP), then holds it (FW_LOOP);
@@ -26,6 +28,7 @@
 #define FW_PERIOD  16   /* ticks per speed update and PI step */
 #define FW_NRING   4    /* blocks in the window */
 #define FW_WINDOW  (FW_PERIOD * FW_NRING)   /* 64 ticks */
+#define FW_KI_MAX  7999u /* wheel_ki limit (Q8): keeps the per-period gain in int16 */
 
 enum fw_mode { FW_OFF = 0, FW_RAMP = 1, FW_LOOP = 2 };
 
@@ -35,7 +38,7 @@ struct fw_config {
     int16_t target_rpm;   /* wheel_rpm */
     uint16_t ramp_q8;     /* set-point step per period, rpm Q8 */
     int16_t kp;           /* duty/rpm Q8 */
-    int32_t ki_p;         /* duty per rpm per period, Q16 */
+    int16_t ki_p;         /* duty per rpm per period, Q16 */
     int16_t duty_max;     /* wheel_duty, 0..799 */
     int8_t enc_sign;      /* wheel_sign */
     int8_t motor_sign;    /* wmotor_sign */
@@ -51,6 +54,7 @@ struct flywheel {
     uint8_t filled;       /* blocks in the ring so far */
     uint8_t phase;        /* tick within the block */
     uint8_t valid;        /* the window is full: rpm is a measurement */
+    int32_t window;       /* counts in the window (sum of the ring) */
     int16_t rpm;          /* measured speed (sign applied), saturating at +-32767 */
     uint8_t mode;         /* enum fw_mode */
     uint8_t stalled;

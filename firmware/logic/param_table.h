@@ -58,7 +58,7 @@
     X(WHEEL_ARM,    "wheel_arm",    PT_U16, "rpm",              0,  9000,   4000,  0) \
     X(WHEEL_RAMP,   "wheel_ramp",   PT_U16, "rpm/s",           10, 10000,    800,  0) \
     X(WHEEL_KP,     "wheel_kp",     PT_U16, "duty/rpm",         0, 32767,     64,  8) \
-    X(WHEEL_KI,     "wheel_ki",     PT_U16, "duty/rpm/s",       0, 32767,     32,  8) \
+    X(WHEEL_KI,     "wheel_ki",     PT_U16, "duty/rpm/s",       0,  7999,     32,  8) \
     X(WHEEL_DUTY,   "wheel_duty",   PT_U16, "duty",             0,   799,    700,  0) \
     X(WMOTOR_SIGN,  "wmotor_sign",  PT_I16, "sign",            -1,     1,      1,  0) \
     X(WHEEL_STALL,  "wheel_stall",  PT_U16, "rpm",              0,  9000,    300,  0) \

@@ -1,5 +1,7 @@
 #include "supervisor.h"
 
+#include "mul16.h"   /* TICK_INLINE */
+
 void supervisor_configure(struct sup_config *c, int16_t phi_limit, int16_t alpha_limit,
                           uint16_t enc_err_max, uint16_t wheel_arm)
 {
@@ -44,7 +46,7 @@ uint8_t supervisor_wheel_mode(uint8_t state)
     }
 }
 
-static uint16_t abs16(int16_t v)
+TICK_INLINE uint16_t abs16(int16_t v)
 {
     return v < 0 ? (uint16_t)(-(int32_t)v) : (uint16_t)v;
 }
@@ -52,18 +54,20 @@ static uint16_t abs16(int16_t v)
 /* Count new illegal transitions from a counter read as-is.  The quadrature
  * counter saturates at 255; a delta mod 256 is exact for fewer than 256 new
  * errors per tick. */
-static void count_errors(uint8_t now, uint8_t *last, uint16_t *total)
+TICK_INLINE void count_errors(uint8_t now, uint8_t *last, uint16_t *total)
 {
     uint8_t d = (uint8_t)(now - *last);
-    *last = now;
-    uint32_t t = (uint32_t)*total + d;
-    *total = t > 0xFFFFu ? 0xFFFFu : (uint16_t)t;
+    if (d) {
+        *last = now;
+        uint16_t t = (uint16_t)(*total + d);
+        *total = t < *total ? 0xFFFFu : t;   /* saturate */
+    }
 }
 
 /* Conditions that are faults in every state.  For CLEAR (clearing = 1) the
  * encoder counts do not stand in the way, since CLEAR restarts them; but a
  * saturated counter (255) can no longer count, so it stays a fault. */
-static uint16_t standing_faults(const struct supervisor *s, const struct sup_config *c,
+TICK_INLINE uint16_t standing_faults(const struct supervisor *s, const struct sup_config *c,
                                 const struct sup_input *in, int clearing)
 {
     uint16_t f = 0;
@@ -95,7 +99,7 @@ static uint8_t try_arm(const struct sup_config *c, const struct sup_input *in)
     return SUP_R_OK;
 }
 
-static void enter(struct supervisor *s, uint8_t state)
+TICK_INLINE void enter(struct supervisor *s, uint8_t state)
 {
     if (state != s->state)
         s->balanced_ticks = 0;

@@ -35,10 +35,10 @@ static int32_t rnd(int32_t lo, int32_t hi)
     return lo + (int32_t)(xs32() % (uint32_t)(hi - lo + 1));
 }
 
-static double law_exact(const struct ctl_gains *g, int phi, int alpha, int phir, int alphar)
+static double law_exact(const struct ctl_gains *g, int m2, int phi, int alpha, int phir, int alphar)
 {
     return ((double)g->k_phi * phi - (double)g->k_alpha * alpha) / 4096.0 +
-           ((double)g->k_phidot * phir - (double)g->c_alpha * alphar) / 16384.0 + g->m2;
+           ((double)g->k_phidot * phir - (double)g->c_alpha * alphar) / 16384.0 + m2;
 }
 
 static double sat(double v, int lim)
@@ -49,12 +49,13 @@ static double sat(double v, int lim)
 /* One comparison; returns the error, counts failures of value and flag. */
 static long law_fail, flag_fail, unsaturated;
 static double law_worst;
-static void compare(const struct ctl_gains *g, int dmax, int phi, int alpha, int phir, int alphar)
+static void compare(const struct ctl_gains *g, int m2, int dmax, int phi, int alpha, int phir, int alphar)
 {
     uint8_t s = 9;
-    int16_t u = control_law(g, (int16_t)dmax, (int16_t)phi, (int16_t)alpha, (int16_t)phir,
-                            (int16_t)alphar, &s);
-    double v = law_exact(g, phi, alpha, phir, alphar);
+    struct ctl_config c;
+    control_set_law(&c, g, (int16_t)m2, (uint16_t)dmax);
+    int16_t u = control_law(&c, (int16_t)phi, (int16_t)alpha, (int16_t)phir, (int16_t)alphar, &s);
+    double v = law_exact(g, m2, phi, alpha, phir, alphar);
     double e = fabs(u - sat(v, dmax));
     if (e > law_worst)
         law_worst = e;
@@ -73,34 +74,48 @@ static void reset_stats(void)
     law_worst = 0.0;
 }
 
+static int16_t law1(const struct ctl_gains *g, int m2, int dmax, int phi, int alpha, int phir,
+                    int alphar, uint8_t *s)
+{
+    struct ctl_config c;
+    control_set_law(&c, g, (int16_t)m2, (uint16_t)dmax);
+    return control_law(&c, (int16_t)phi, (int16_t)alpha, (int16_t)phir, (int16_t)alphar, s);
+}
+
 static void test_exact_cases(void)
 {
-    struct ctl_gains g = {0, 0, 0, 0, 0};
+    struct ctl_gains g = {0, 0, 0, 0};
     uint8_t s;
     g.k_phi = 4096;     /* 1 duty per count */
-    CHECK_EQ_INT(control_law(&g, 799, 100, 0, 0, 0, &s), 100, "K_phi = 1 duty/count, phi = 100: u = 100");
+    CHECK_EQ_INT(law1(&g, 0, 799, 100, 0, 0, 0, &s), 100, "K_phi = 1 duty/count, phi = 100: u = 100");
     g.k_phi = 0;
     g.k_alpha = -4096;
-    CHECK_EQ_INT(control_law(&g, 799, 0, 10, 0, 0, &s), 10, "K_alpha = -1 duty/count, alpha = 10: u = -K_alpha*alpha = 10");
+    CHECK_EQ_INT(law1(&g, 0, 799, 0, 10, 0, 0, &s), 10, "K_alpha = -1 duty/count, alpha = 10: u = -K_alpha*alpha = 10");
     g.k_alpha = 0;
     g.c_alpha = 64;     /* 1 duty per count/tick */
-    CHECK_EQ_INT(control_law(&g, 799, 0, 0, 0, 256, &s), -1, "C_alpha = 1, alpha_rate = 1 count/tick: u = -1");
+    CHECK_EQ_INT(law1(&g, 0, 799, 0, 0, 0, 256, &s), -1, "C_alpha = 1, alpha_rate = 1 count/tick: u = -1");
     g.c_alpha = 0;
     g.k_phidot = 640;   /* 10 duty per count/tick */
-    CHECK_EQ_INT(control_law(&g, 799, 0, 0, 128, 0, &s), 5, "K_phidot = 10, phi_rate = 0.5 count/tick: u = 5");
+    CHECK_EQ_INT(law1(&g, 0, 799, 0, 0, 128, 0, &s), 5, "K_phidot = 10, phi_rate = 0.5 count/tick: u = 5");
     g.k_phidot = 0;
-    g.m2 = -7;
-    CHECK_EQ_INT(control_law(&g, 799, 0, 0, 0, 0, &s), -7, "M_2 = -7 passes through");
-    g.m2 = 0;
+    CHECK_EQ_INT(law1(&g, -7, 799, 0, 0, 0, 0, &s), -7, "M_2 = -7 passes through");
     g.k_phi = 2048;     /* 0.5 duty/count: ties round up */
-    CHECK_EQ_INT(control_law(&g, 799, 1, 0, 0, 0, &s), 1, "V = +0.5 rounds to 1");
-    CHECK_EQ_INT(control_law(&g, 799, -1, 0, 0, 0, &s), 0, "V = -0.5 rounds to 0");
-    CHECK_EQ_INT(control_law(&g, 799, 3, 0, 0, 0, &s), 2, "V = 1.5 rounds to 2");
+    CHECK_EQ_INT(law1(&g, 0, 799, 1, 0, 0, 0, &s), 1, "V = +0.5 rounds to 1");
+    CHECK_EQ_INT(law1(&g, 0, 799, -1, 0, 0, 0, &s), 0, "V = -0.5 rounds to 0");
+    CHECK_EQ_INT(law1(&g, 0, 799, 3, 0, 0, 0, &s), 2, "V = 1.5 rounds to 2");
+    CHECK_EQ_INT(law1(&g, 0, 799, -3, 0, 0, 0, &s), -1, "V = -1.5 rounds to -1");
     g.k_phi = 4096;
-    CHECK(control_law(&g, 600, 601, 0, 0, 0, &s) == 600 && s == 1, "u = 601 clips to duty_max 600, flagged");
-    CHECK(control_law(&g, 600, -700, 0, 0, 0, &s) == -600 && s == 1, "u = -700 clips to -600, flagged");
-    CHECK(control_law(&g, 600, 600, 0, 0, 0, &s) == 600 && s == 0, "u = 600 exactly is not flagged");
-    CHECK(control_law(&g, 0, 5, 0, 0, 0, NULL) == 0, "duty_max 0 forces 0 (and a NULL flag pointer is allowed)");
+    CHECK(law1(&g, 0, 600, 601, 0, 0, 0, &s) == 600 && s == 1, "u = 601 clips to duty_max 600, flagged");
+    CHECK(law1(&g, 0, 600, -700, 0, 0, 0, &s) == -600 && s == 1, "u = -700 clips to -600, flagged");
+    CHECK(law1(&g, 0, 600, 600, 0, 0, 0, &s) == 600 && s == 0, "u = 600 exactly is not flagged");
+    CHECK(law1(&g, 0, 600, -600, 0, 0, 0, &s) == -600 && s == 0, "u = -600 exactly is not flagged");
+    g.k_phi = 2048;
+    CHECK(law1(&g, 0, 600, 1201, 0, 0, 0, &s) == 600 && s == 1, "V = 600.5 rounds to 601: clipped, flagged");
+    CHECK(law1(&g, 0, 600, -1201, 0, 0, 0, &s) == -600 && s == 0, "V = -600.5 rounds to -600: not flagged");
+    CHECK(law1(&g, 0, 0, 5, 0, 0, 0, NULL) == 0, "duty_max 0 forces 0 (and a NULL flag pointer is allowed)");
+    struct ctl_config c;
+    control_set_law(&c, &g, 0, 5000);
+    CHECK_EQ_INT(c.duty_max, CTL_DUTY_TOP, "control_set_law clamps duty_max to 799");
 }
 
 /* >= 10^5 random inputs in three regimes, each against the exact law. */
@@ -116,8 +131,7 @@ static void test_random(void)
         g.c_alpha = (int16_t)rnd(-32768, 32767);
         g.k_phi = (int16_t)rnd(-32768, 32767);
         g.k_phidot = (int16_t)rnd(-32768, 32767);
-        g.m2 = (int16_t)rnd(-32768, 32767);
-        compare(&g, rnd(0, 799), rnd(-32768, 32767), rnd(-32768, 32767), rnd(-32768, 32767),
+        compare(&g, rnd(-32768, 32767), rnd(0, 799), rnd(-32768, 32767), rnd(-32768, 32767), rnd(-32768, 32767),
                 rnd(-32768, 32767));
     }
     CHECK(law_fail == 0 && flag_fail == 0,
@@ -132,8 +146,7 @@ static void test_random(void)
         g.c_alpha = (int16_t)rnd(-2000, 2000);
         g.k_phi = (int16_t)rnd(-9500, 9500);
         g.k_phidot = (int16_t)rnd(-1000, 1000);
-        g.m2 = (int16_t)rnd(-799, 799);
-        compare(&g, rnd(0, 799) | (rnd(0, 1) ? 0 : 799), rnd(-600, 600), rnd(-3000, 3000),
+        compare(&g, rnd(-799, 799), rnd(0, 1) ? rnd(0, 799) : 799, rnd(-600, 600), rnd(-3000, 3000),
                 rnd(-2560, 2560), rnd(-6400, 6400));
     }
     CHECK(law_fail == 0 && flag_fail == 0,
@@ -148,8 +161,7 @@ static void test_random(void)
         g.c_alpha = (int16_t)rnd(-32768, 32767);
         g.k_phi = (int16_t)rnd(-32768, 32767);
         g.k_phidot = (int16_t)rnd(-32768, 32767);
-        g.m2 = (int16_t)rnd(-3, 3);
-        compare(&g, 799, rnd(-3, 3), rnd(-3, 3), rnd(-12, 12), rnd(-12, 12));
+        compare(&g, rnd(-3, 3), 799, rnd(-3, 3), rnd(-3, 3), rnd(-12, 12), rnd(-12, 12));
     }
     CHECK(law_fail == 0 && flag_fail == 0 && unsaturated == n,
           "%ld random small-signal inputs: within the bound (worst %.6f), none saturated", n, law_worst);
@@ -178,8 +190,7 @@ static void test_extremes(void)
                 g.c_alpha = (int16_t)v[b];
                 g.k_phi = (int16_t)v[c];
                 g.k_phidot = (int16_t)v[d];
-                g.m2 = (int16_t)m2v[m];
-                compare(&g, dm[count % 3], v[e], v[f], v[h], v[k]);
+                compare(&g, m2v[m], dm[count % 3], v[e], v[f], v[h], v[k]);
                 count++;
             }
     CHECK(law_fail == 0 && flag_fail == 0,
@@ -187,12 +198,12 @@ static void test_extremes(void)
           count, law_worst);
 
     /* the two largest sums the proof allows, each way */
-    g.k_phi = -32768; g.k_alpha = 32767; g.k_phidot = -32768; g.c_alpha = 32767; g.m2 = 32767;
+    g.k_phi = -32768; g.k_alpha = 32767; g.k_phidot = -32768; g.c_alpha = 32767;
     uint8_t s;
-    int16_t u = control_law(&g, 799, -32768, -32768, -32768, -32768, &s);
+    int16_t u = law1(&g, 32767, 799, -32768, -32768, -32768, -32768, &s);
     CHECK(u == 799 && s == 1, "largest positive sum saturates to +799");
-    g.k_phi = 32767; g.k_alpha = -32768; g.k_phidot = 32767; g.c_alpha = -32768; g.m2 = -32768;
-    u = control_law(&g, 799, -32768, -32768, -32768, -32768, &s);
+    g.k_phi = 32767; g.k_alpha = -32768; g.k_phidot = 32767; g.c_alpha = -32768;
+    u = law1(&g, -32768, 799, -32768, -32768, -32768, -32768, &s);
     CHECK(u == -799 && s == 1, "largest negative sum saturates to -799");
 }
 
@@ -201,7 +212,7 @@ static void test_configure(void)
     struct ctl_config c;
     control_configure(&c, -322, 503, 2383, 0, 0, 40, 600, 1);
     CHECK(c.g.k_alpha == -322 && c.g.c_alpha == 503 && c.g.k_phi == 2383 && c.g.k_phidot == 0 &&
-          c.g.m2 == 0 && c.duty_max == 600 && c.gmotor_sign == 1, "configure copies the gains");
+          c.m2 == 0 && c.duty_max == 600 && c.gmotor_sign == 1, "configure copies the gains");
     CHECK_EQ_INT(c.rate_a, rate_coef(40, CONTROL_HZ), "configure computes the filter coefficient");
     control_configure(&c, 0, 0, 0, 0, 0, 0, 5000, 0);
     CHECK(c.duty_max == CTL_DUTY_TOP && c.gmotor_sign == 1 && c.rate_a == rate_coef(1, CONTROL_HZ),
@@ -246,7 +257,7 @@ static void test_tick_vs_reference(void)
             rp += a * (256.0 * vp - rp);
             ra += a * (256.0 * va - ra);
             double v = ((double)kp * in.phi - (double)ka * in.alpha) / 4096.0 +
-                       ((double)kpd * rp - (double)ca * ra) / 16384.0 + cfg.g.m2;
+                       ((double)kpd * rp - (double)ca * ra) / 16384.0 + cfg.m2;
             double e = fabs(out.u - sat(v, 799));
             if (e > worst)
                 worst = e;

@@ -5,8 +5,8 @@
  * Claim under test (docs/control.md, "Rate filter"): with the fractional
  * residue carried, the Q8 output differs from the real-valued filter
  *   R[n] = R[n-1] + (a/2^16) * (x[n] - R[n-1])
- * on the same input by strictly less than one Q8 step, for ever, as long as
- * |x - y| fits int16 (always true for |difference| <= 63 counts/tick).
+ * on the same input by strictly less than one Q8 step, for ever (the input
+ * difference is clamped to +-63 counts/tick, so |x - y| always fits int16).
  */
 #include <math.h>
 #include <stdint.h>
@@ -142,17 +142,17 @@ static void test_wrap_and_clamp(void)
     CHECK(y >= 255 && y <= 256, "a count wrapping 32767 -> -32768 is +1 count/tick (y = %d)", y);
     rate_reset(&f, 0);
     y = rate_update(&f, a, 1000);
-    CHECK(y >= 127 * 256 - 1 && y <= 127 * 256, "a 1000-count jump is clamped to 127 counts/tick (y = %d)", y);
+    CHECK(y >= 63 * 256 - 1 && y <= 63 * 256, "a 1000-count jump is clamped to 63 counts/tick (y = %d)", y);
     /* slam between the clamps: x - y exceeds int16, e is clamped */
     int16_t c = 0;
     int ok = 1;
     for (int n = 0; n < 1000; n++) {
         c = (int16_t)(c + ((n & 1) ? 20000 : -20000));
         y = rate_update(&f, a, c);
-        if (y < -127 * 256 - 1 || y > 127 * 256 + 1)
+        if (y < -63 * 256 - 1 || y > 63 * 256 + 1)
             ok = 0;
     }
-    CHECK(ok, "alternating +-20000-count steps keep |y| <= 127*256+1 (no overflow)");
+    CHECK(ok, "alternating +-20000-count steps keep |y| <= 63*256+1 (no overflow)");
     /* the same with slow and mid coefficients and full-range random counts */
     static const uint16_t as[] = {0, 1, 410, 14000, 65535};
     ok = 1;
@@ -160,7 +160,7 @@ static void test_wrap_and_clamp(void)
         rate_reset(&f, 0);
         for (int n = 0; n < 20000; n++) {
             y = rate_update(&f, as[i], (int16_t)rnd(-32768, 32767));
-            if (y < -127 * 256 - 1 || y > 127 * 256 + 1)
+            if (y < -63 * 256 - 1 || y > 63 * 256 + 1)
                 ok = 0;
         }
     }

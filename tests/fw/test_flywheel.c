@@ -82,8 +82,8 @@ static void test_measure(void)
             }
             /* one count of quantization in the window, plus the Q16 rounding */
             double res = 60.0 * CONTROL_HZ / (cprs[i] * FW_WINDOW) + 1.0;
-            CHECK(valid_at == FW_WINDOW && worst <= res,
-                  "cpr %u at %.0f rpm: valid after %d ticks, error %.2f <= %.2f rpm", cprs[i], speeds[j],
+            CHECK(valid_at == FW_WINDOW + 1 && worst <= res,
+                  "cpr %u at %.0f rpm: valid after %d ticks (window + 1), error %.2f <= %.2f rpm", cprs[i], speeds[j],
                   valid_at, worst, res);
         }
     }

@@ -1,0 +1,80 @@
+/*
+ * mul16.h - 16x16 -> 32-bit multiplies for the tick path.
+ *
+ * avr-gcc calls __mulhisi3 / __usmulhisi3 for these, which with the call,
+ * the fixed-register ABI and the sign fix-up cost about 45 cycles each; the
+ * same products from the AVR's muls/mulsu/mul take 17-18 cycles inline (the
+ * sequence of Atmel application note AVR201).  On the host (and on AVRs
+ * without a multiplier) the plain C expression is used, so the sanitizer
+ * tests check the C form and tests/test_control_avr.py checks that the AVR
+ * build gives bit-identical results on the same inputs.
+ */
+#ifndef GYROCART_MUL16_H
+#define GYROCART_MUL16_H
+
+#include <stdint.h>
+
+/* -Os does not inline even small static functions called more than once;
+ * the tick path needs them inlined (a call costs a full register save). */
+#define TICK_INLINE static inline __attribute__((always_inline))
+
+/* signed * signed */
+TICK_INLINE int32_t mul_ss16(int16_t a, int16_t b)
+{
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+    int32_t r;
+    uint8_t z;
+    __asm__("clr   %[z]"          "\n\t"
+            "muls  %B[a], %B[b]"  "\n\t"   /* ah * bh, signed */
+            "movw  %C[r], r0"     "\n\t"
+            "mul   %A[a], %A[b]"  "\n\t"   /* al * bl */
+            "movw  %A[r], r0"     "\n\t"
+            "mulsu %B[a], %A[b]"  "\n\t"   /* ah (signed) * bl */
+            "sbc   %D[r], %[z]"   "\n\t"   /* carry = sign of the product */
+            "add   %B[r], r0"     "\n\t"
+            "adc   %C[r], r1"     "\n\t"
+            "adc   %D[r], %[z]"   "\n\t"
+            "mulsu %B[b], %A[a]"  "\n\t"   /* bh (signed) * al */
+            "sbc   %D[r], %[z]"   "\n\t"
+            "add   %B[r], r0"     "\n\t"
+            "adc   %C[r], r1"     "\n\t"
+            "adc   %D[r], %[z]"   "\n\t"
+            "clr   __zero_reg__"
+            : [r] "=&r"(r), [z] "=&r"(z)
+            : [a] "a"(a), [b] "a"(b));
+    return r;
+#else
+    return (int32_t)a * (int32_t)b;
+#endif
+}
+
+/* signed * unsigned */
+TICK_INLINE int32_t mul_su16(int16_t a, uint16_t b)
+{
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+    int32_t r;
+    uint8_t z;
+    __asm__("clr   %[z]"          "\n\t"
+            "mulsu %B[a], %B[b]"  "\n\t"   /* ah (signed) * bh */
+            "movw  %C[r], r0"     "\n\t"
+            "mul   %A[a], %A[b]"  "\n\t"   /* al * bl */
+            "movw  %A[r], r0"     "\n\t"
+            "mulsu %B[a], %A[b]"  "\n\t"   /* ah (signed) * bl */
+            "sbc   %D[r], %[z]"   "\n\t"
+            "add   %B[r], r0"     "\n\t"
+            "adc   %C[r], r1"     "\n\t"
+            "adc   %D[r], %[z]"   "\n\t"
+            "mul   %B[b], %A[a]"  "\n\t"   /* bh * al, both unsigned */
+            "add   %B[r], r0"     "\n\t"
+            "adc   %C[r], r1"     "\n\t"
+            "adc   %D[r], %[z]"   "\n\t"
+            "clr   __zero_reg__"
+            : [r] "=&r"(r), [z] "=&r"(z)
+            : [a] "a"(a), [b] "a"(b));
+    return r;
+#else
+    return (int32_t)a * (int32_t)b;
+#endif
+}
+
+#endif
