@@ -288,7 +288,7 @@ static void do_telem_rate(uint8_t seq, uint16_t hz)
         status = ST_E_BAD_VALUE;
     } else {
         telem_period = hz ? (uint16_t)(CONTROL_HZ / hz) : 0u;
-        telem_due = now;
+        telem_due = now + telem_period;
     }
     R[0] = status;
     put16(R + 1, telem_period);

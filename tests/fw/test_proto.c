@@ -1,0 +1,693 @@
+/*
+ * test_proto.c - the dispatcher end to end with fake UART rings, fake
+ * control state and a fake EEPROM: every request type, validation of sets
+ * as a whole, commit at a tick boundary, deferred acknowledgements, retries,
+ * saves running while requests are answered, telemetry, back-pressure,
+ * garbage and truncated input, and a fuzz run under the sanitizers.
+ *
+ * Run with --device [TICKS], it is instead a stand-in device for the
+ * cross-language test (tests/host/test_protocol_cross.py): request bytes on
+ * stdin, reply bytes on stdout, TICKS control ticks simulated.
+ */
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "check.h"
+#include "logic/frame.h"
+#include "logic/params.h"
+#include "logic/proto.h"
+#include "logic/storage.h"
+
+/* ---- fakes -------------------------------------------------------------- */
+static uint8_t rxq[1 << 16];
+static size_t rx_head, rx_tail;
+static uint8_t txcap[1 << 20];
+static size_t txn;
+static unsigned tx_room = 128;          /* free bytes the transmit ring reports */
+static uint8_t ee[4096];
+static long ee_writes;
+static int ee_busy;                     /* ticks until the EEPROM is ready again */
+static int ee_write_ticks = 0;          /* 0: always ready */
+static int arm_calls, disarm_calls, clear_calls;
+static uint8_t arm_reason;              /* what app_arm() answers */
+static uint8_t state = 3;
+static uint32_t tick;
+
+uint8_t app_rx_byte(uint8_t *b)
+{
+    if (rx_head == rx_tail)
+        return 0;
+    *b = rxq[rx_tail++];
+    return 1;
+}
+
+uint8_t app_tx_space(void)
+{
+    return (uint8_t)(tx_room > 255 ? 255 : tx_room);
+}
+
+void app_tx_write(const uint8_t *p, uint8_t n)
+{
+    if (n > app_tx_space()) {
+        CHECK(0, "app_tx_write of %u bytes with %u free", n, app_tx_space());
+        return;
+    }
+    if (txn + n <= sizeof txcap) {
+        memcpy(txcap + txn, p, n);
+        txn += n;
+    }
+}
+
+uint8_t app_arm(void) { arm_calls++; if (!arm_reason) state = 4; return arm_reason; }
+uint8_t app_disarm(void) { disarm_calls++; state = 3; return 0; }
+uint8_t app_clear_fault(void) { clear_calls++; return 0; }
+uint8_t app_state(void) { return state; }
+
+void app_telemetry(struct telemetry *t)
+{
+    t->tick = tick;
+    t->phi = (int16_t)(tick * 3u - 500u);
+    t->alpha = (int16_t)-(int32_t)tick;
+    t->phi_rate = 256;
+    t->alpha_rate = -256;
+    t->command = -799;
+    t->wheel_rpm = 5000;
+    t->state = state;
+    t->faults = 0x8001;
+    t->cycles = 1234;
+}
+
+void app_status(struct proto_app_status *s)
+{
+    s->state = state;
+    s->fault = 7;
+    s->reset_cause = 0x08;
+    s->uptime = tick;
+    s->uart_frame_errors = 11;
+    s->uart_overruns = 12;
+    s->encoder_errors = 13;
+    s->deadline_misses = 14;
+    for (int k = 0; k < 5; k++)
+        s->resets[k] = (uint16_t)(100 + k);
+    s->stack_free = 1500;
+}
+
+void app_identity(struct proto_app_identity *id)
+{
+    id->build_id = 0xDEADBEEFu;
+    strcpy(id->version, "v1.2-3-gabcdef0-dirty");
+    strcpy(id->mcu, "atmega128");
+}
+
+uint8_t app_ee_read(uint16_t addr) { return addr < sizeof ee ? ee[addr] : 0xFF; }
+void app_ee_write(uint16_t addr, uint8_t v)
+{
+    if (addr < sizeof ee)
+        ee[addr] = v;
+    ee_writes++;
+    ee_busy = ee_write_ticks;
+}
+uint8_t app_ee_ready(void) { return ee_busy == 0; }
+
+/* ---- helpers -------------------------------------------------------------- */
+static void send_raw(const uint8_t *p, size_t n)
+{
+    memcpy(rxq + rx_head, p, n);
+    rx_head += n;
+}
+
+static void send(uint8_t type, uint8_t seq, const uint8_t *payload, uint8_t len)
+{
+    uint8_t f[FRAME_MAX];
+    if (len)
+        memcpy(f + FRAME_HEADER, payload, len);
+    send_raw(f, frame_finish(f, type, seq, len));
+}
+
+/* One control tick: the interrupt commits, then the main loop polls. */
+static void run(int ticks)
+{
+    while (ticks-- > 0) {
+        tick++;
+        params_commit_pending();
+        if (ee_busy)
+            ee_busy--;
+        proto_poll(tick);
+    }
+}
+
+/* Poll without a tick in between (the interrupt does not run). */
+static void poll_only(int n)
+{
+    while (n-- > 0)
+        proto_poll(tick);
+}
+
+struct reply {
+    uint8_t type, seq, len;
+    uint8_t p[FRAME_MAX_PAYLOAD];
+};
+static struct reply got[4096];
+static int ngot;
+static unsigned out_errors;
+
+/* Decode everything transmitted since the last call. */
+static int collect(void)
+{
+    struct frame_rx rx;
+    frame_rx_init(&rx);
+    ngot = 0;
+    for (size_t i = 0; i < txn; i++) {
+        frame_rx_feed(&rx, txcap[i]);
+        while (rx.ready) {
+            if (ngot < 4096) {
+                got[ngot].type = frame_rx_type(&rx);
+                got[ngot].seq = frame_rx_seq(&rx);
+                got[ngot].len = frame_rx_len(&rx);
+                memcpy(got[ngot].p, frame_rx_payload(&rx), frame_rx_len(&rx));
+            }
+            ngot++;
+            frame_rx_release(&rx);
+        }
+    }
+    out_errors = rx.crc_errors + rx.frame_errors + rx.total;   /* leftovers = broken output */
+    txn = 0;
+    return ngot;
+}
+
+static uint16_t u16(const uint8_t *p) { return (uint16_t)(p[0] | (p[1] << 8)); }
+static uint32_t u32(const uint8_t *p) { return u16(p) | ((uint32_t)u16(p + 2) << 16); }
+
+/* Send one request, run a few ticks, expect exactly one reply of type|0x80. */
+static struct reply *transact(uint8_t type, uint8_t seq, const uint8_t *payload, uint8_t len)
+{
+    send(type, seq, payload, len);
+    run(3);
+    int n = collect();
+    if (n != 1 || got[0].type != (type | MSG_REPLY) || got[0].seq != seq || out_errors) {
+        CHECK(0, "request %02x seq %u: %d replies, first type %02x", type, seq, n, n ? got[0].type : 0);
+        static struct reply none;
+        memset(&none, 0xEE, sizeof none);
+        none.len = 0;
+        return &none;
+    }
+    return &got[0];
+}
+
+static void reset_device(int blank)
+{
+    rx_head = rx_tail = 0;
+    txn = 0;
+    tx_room = 128;
+    tick = 0;
+    ee_busy = 0;
+    ee_write_ticks = 0;
+    arm_reason = 0;
+    if (blank)
+        memset(ee, 0xFF, sizeof ee);
+    proto_boot();
+}
+
+static struct param_desc desc(uint8_t id)
+{
+    struct param_desc d;
+    params_desc(id, &d);
+    return d;
+}
+
+/* struct params may have padding: compare values, not bytes. */
+static int same(const struct params *a, const struct params *b)
+{
+    for (uint8_t id = 0; id < PARAM_COUNT; id++)
+        if (params_get(a, id) != params_get(b, id))
+            return 0;
+    return 1;
+}
+
+/* A valid value different from the current one. */
+static int32_t other_value(uint8_t id)
+{
+    struct param_desc d = desc(id);
+    int32_t v = params_get(&params_live, id);
+    return v == d.max ? d.min : v + 1;
+}
+
+/* ---- tests ------------------------------------------------------------------ */
+static void test_boot(void)
+{
+    memset(ee, 0xFF, sizeof ee);
+    CHECK_EQ_INT(proto_boot(), BOOT_DEFAULTS | BOOT_EE_BLANK, "blank EEPROM: boots with defaults, says so");
+    struct params d;
+    params_defaults(&d);
+    CHECK(same(&d, &params_live), "defaults in force");
+}
+
+static void test_hello(void)
+{
+    reset_device(1);
+    struct reply *r = transact(MSG_HELLO, 42, 0, 0);
+    CHECK(r->len >= 17 && r->p[0] == ST_OK && r->p[1] == PROTO_VERSION, "identity: status and protocol version");
+    CHECK(u32(r->p + 2) == 0xDEADBEEFu && u32(r->p + 6) == BOARD_F_CPU_HZ && u16(r->p + 10) == CONTROL_HZ,
+          "identity: build id, F_CPU, control rate");
+    CHECK(r->p[12] == PARAM_COUNT && u16(r->p + 13) == params_table_hash() && r->p[15] == FRAME_MAX_PAYLOAD &&
+          r->p[16] == PROTO_TELEM_MAX_HZ, "identity: parameter count, table hash, limits");
+    const char *ver = (const char *)r->p + 17;
+    const char *mcu = ver + strlen(ver) + 1;
+    CHECK(strcmp(ver, "v1.2-3-gabcdef0-dirty") == 0 && strcmp(mcu, "atmega128") == 0 &&
+          r->len == 17 + strlen(ver) + 1 + strlen(mcu) + 1, "identity: version and MCU strings");
+    r = transact(MSG_HELLO, 43, (const uint8_t *)"x", 1);
+    CHECK(r->len == 1 && r->p[0] == ST_E_BAD_LENGTH, "HELLO with a payload: bad length, status only");
+}
+
+static void test_status(void)
+{
+    reset_device(1);
+    uint8_t bad[FRAME_MAX];
+    uint8_t n = frame_finish(bad, MSG_STATUS, 1, 0);
+    bad[n - 1] ^= 0x40;                              /* one CRC error */
+    send_raw(bad, n);
+    uint8_t over[3] = {FRAME_SYNC0, FRAME_SYNC1, 200}; /* one framing error */
+    send_raw(over, 3);
+    struct reply *r = transact(MSG_STATUS, 2, 0, 0);
+    CHECK(r->len == 38 && r->p[0] == ST_OK && r->p[1] == 3 && r->p[2] == 7 && r->p[3] == 0x08, "status: state, fault, reset cause");
+    CHECK_EQ_INT(r->p[4], BOOT_DEFAULTS | BOOT_EE_BLANK, "status: boot flags");
+    CHECK(u32(r->p + 5) <= tick && u32(r->p + 5) + 3 > tick && u16(r->p + 9) == 1 && u16(r->p + 11) == 1, "status: uptime, crc and framing errors counted");
+    CHECK(u16(r->p + 13) == 11 && u16(r->p + 15) == 12 && u16(r->p + 17) == 13 && u16(r->p + 19) == 14,
+          "status: driver counters passed through");
+    CHECK(u16(r->p + 23) == 100 && u16(r->p + 31) == 104 && u16(r->p + 33) == 1500 && u16(r->p + 35) == 0 && r->p[37] == 0xFF,
+          "status: resets by cause, stack, no EEPROM record");
+}
+
+static void test_desc(void)
+{
+    reset_device(1);
+    int ok = 0;
+    for (uint8_t id = 0; id < PARAM_COUNT; id++) {
+        struct reply *r = transact(MSG_PARAM_DESC, id, &id, 1);
+        struct param_desc d = desc(id);
+        const char *name = (const char *)r->p + 11;
+        const char *unit = name + strlen(name) + 1;
+        int32_t mn = d.type == PT_I16 ? (int16_t)u16(r->p + 5) : u16(r->p + 5);
+        int32_t mx = d.type == PT_I16 ? (int16_t)u16(r->p + 7) : u16(r->p + 7);
+        int32_t df = d.type == PT_I16 ? (int16_t)u16(r->p + 9) : u16(r->p + 9);
+        ok += r->p[0] == ST_OK && r->p[1] == id && r->p[2] == PARAM_COUNT && r->p[3] == d.type && r->p[4] == d.q &&
+              mn == d.min && mx == d.max && df == d.def && strcmp(name, d.name) == 0 && strcmp(unit, d.unit) == 0;
+    }
+    CHECK_EQ_INT(ok, PARAM_COUNT, "every parameter describes itself");
+    uint8_t id = PARAM_COUNT;
+    struct reply *r = transact(MSG_PARAM_DESC, 0, &id, 1);
+    CHECK(r->p[0] == ST_E_UNKNOWN_ID && r->p[1] == PARAM_COUNT && r->p[2] == PARAM_COUNT, "unknown id described as unknown");
+}
+
+static void test_get(void)
+{
+    reset_device(1);
+    uint8_t ids[PROTO_MAX_IDS + 1];
+    for (int k = 0; k < (int)sizeof ids; k++)
+        ids[k] = (uint8_t)(k % PARAM_COUNT);
+    struct reply *r = transact(MSG_PARAM_GET, 1, ids, PROTO_MAX_IDS);
+    int ok = r->len == 2 + 3 * PROTO_MAX_IDS && r->p[0] == ST_OK && r->p[1] == 0xFF;
+    for (int k = 0; ok && k < (int)PROTO_MAX_IDS; k++)
+        ok = r->p[2 + 3 * k] == ids[k] && u16(r->p + 3 + 3 * k) == (uint16_t)params_get(&params_live, ids[k]);
+    CHECK(ok, "GET of %u ids gives their values", PROTO_MAX_IDS);
+    r = transact(MSG_PARAM_GET, 2, ids, PROTO_MAX_IDS + 1);
+    CHECK(r->len == 1 && r->p[0] == ST_E_BAD_LENGTH, "GET of too many ids: bad length");
+    r = transact(MSG_PARAM_GET, 3, ids, 0);
+    CHECK(r->len == 1 && r->p[0] == ST_E_BAD_LENGTH, "GET of no id: bad length");
+    uint8_t mixed[3] = {0, PARAM_COUNT, 1};
+    r = transact(MSG_PARAM_GET, 4, mixed, 3);
+    CHECK(r->len == 11 && r->p[0] == ST_E_UNKNOWN_ID && r->p[1] == 1 && r->p[5] == PARAM_COUNT && u16(r->p + 6) == 0 &&
+          u16(r->p + 9) == (uint16_t)params_get(&params_live, 1), "unknown id in GET: status, index, known values still given");
+}
+
+static uint8_t set_entry(uint8_t *p, uint8_t id, int32_t v)
+{
+    p[0] = id;
+    p[1] = (uint8_t)(uint16_t)v;
+    p[2] = (uint8_t)((uint16_t)v >> 8);
+    return 3;
+}
+
+static void test_set(void)
+{
+    reset_device(1);
+    uint8_t last = PARAM_COUNT - 1;
+    int32_t v0 = other_value(0), vl = other_value(last);
+    uint8_t p[3 * PROTO_MAX_IDS + 3];
+    uint8_t n = set_entry(p, 0, v0);
+    n = (uint8_t)(n + set_entry(p + n, last, vl));
+    send(MSG_PARAM_SET, 9, p, n);
+    poll_only(5);                                     /* no tick: no commit yet */
+    CHECK_EQ_INT(collect(), 0, "no reply before the control tick commits the set");
+    CHECK(params_get(&params_live, 0) != v0 && params_pending(), "set staged, not yet in force");
+    run(1);
+    CHECK_EQ_INT(collect(), 1, "reply after the tick");
+    struct reply *r = &got[0];
+    CHECK(r->type == (MSG_PARAM_SET | MSG_REPLY) && r->seq == 9 && r->len == 8 && r->p[0] == ST_OK && r->p[1] == 0xFF,
+          "set acknowledged");
+    CHECK(r->p[2] == 0 && u16(r->p + 3) == (uint16_t)v0 && r->p[5] == last && u16(r->p + 6) == (uint16_t)vl,
+          "ack carries the new values");
+    CHECK(params_get(&params_live, 0) == v0 && params_get(&params_live, last) == vl, "both in force");
+
+    /* whole-set rejection: the last entry out of range -> nothing changes */
+    int range_cases = 0, rejected = 0;
+    for (uint8_t id = 0; id < PARAM_COUNT; id++) {
+        struct param_desc d = desc(id);
+        long tmax = d.type == PT_I16 ? 32767 : d.type == PT_U8 ? 255 : 65535;
+        long tmin = d.type == PT_I16 ? -32768 : 0;
+        for (int side = 0; side < 2; side++) {
+            if (side == 0 && d.max >= tmax)
+                continue;
+            if (side == 1 && d.min <= tmin)
+                continue;
+            struct params before = params_live;
+            uint8_t other = (uint8_t)((id + 1) % PARAM_COUNT);
+            n = set_entry(p, other, other_value(other));
+            n = (uint8_t)(n + set_entry(p + n, id, side == 0 ? d.max + 1 : d.min - 1));
+            r = transact(MSG_PARAM_SET, (uint8_t)(id + side), p, n);
+            rejected += r->p[0] == ST_E_RANGE && r->p[1] == 1 && same(&before, &params_live) &&
+                        u16(r->p + 3) == (uint16_t)params_get(&before, other) && !params_pending();
+            range_cases++;
+        }
+    }
+    CHECK(range_cases > 0 && rejected == range_cases,
+          "%d sets with one value just out of range: all rejected whole, old values reported", range_cases);
+
+    struct params before = params_live;
+    n = set_entry(p, 0, other_value(0));
+    n = (uint8_t)(n + set_entry(p + n, PARAM_COUNT, 0));
+    r = transact(MSG_PARAM_SET, 50, p, n);
+    CHECK(r->p[0] == ST_E_UNKNOWN_ID && r->p[1] == 1 && same(&before, &params_live), "unknown id: whole set rejected");
+    n = set_entry(p, 0, other_value(0));
+    n = (uint8_t)(n + set_entry(p + n, 0, other_value(0)));
+    r = transact(MSG_PARAM_SET, 51, p, n);
+    CHECK(r->p[0] == ST_E_DUPLICATE_ID && r->p[1] == 1 && same(&before, &params_live), "duplicate id: rejected");
+    r = transact(MSG_PARAM_SET, 52, p, 4);
+    CHECK(r->len == 1 && r->p[0] == ST_E_BAD_LENGTH, "length not a multiple of 3: bad length");
+
+    /* a signed parameter takes 0xFFFF as -1 when -1 is allowed */
+    for (uint8_t id = 0; id < PARAM_COUNT; id++) {
+        struct param_desc d = desc(id);
+        if (d.type == PT_I16 && d.min <= -1 && d.max >= -1) {
+            uint8_t e[3] = {id, 0xFF, 0xFF};
+            r = transact(MSG_PARAM_SET, 53, e, 3);
+            CHECK(r->p[0] == ST_OK && params_get(&params_live, id) == -1, "0xFFFF is -1 for i16 %s", d.name);
+            break;
+        }
+    }
+
+    /* requests behind a pending set wait for it, and are answered in order */
+    n = set_entry(p, 0, other_value(0));
+    send(MSG_PARAM_SET, 60, p, n);
+    send(MSG_STATUS, 61, 0, 0);
+    poll_only(3);
+    CHECK_EQ_INT(collect(), 0, "nothing answered while the set waits for its tick");
+    run(2);
+    CHECK(collect() == 2 && got[0].seq == 60 && got[1].seq == 61, "then the set's ack, then the status");
+}
+
+static void test_defaults_and_storage(void)
+{
+    reset_device(1);
+    ee_write_ticks = 2;                       /* the EEPROM needs time per byte */
+    uint8_t p[6];
+    int32_t v0 = other_value(0);
+    uint8_t n = set_entry(p, 0, v0);
+    transact(MSG_PARAM_SET, 1, p, n);
+    struct params saved = params_live;
+
+    long w0 = ee_writes;
+    send(MSG_PARAM_SAVE, 2, 0, 0);
+    run(5);
+    CHECK_EQ_INT(collect(), 0, "save reply only when the save is done");
+    CHECK(storage_saving(), "save in progress");
+    struct reply *r = transact(MSG_STATUS, 3, 0, 0);
+    CHECK(r->p[0] == ST_OK, "status answered during the save");
+    r = transact(MSG_PARAM_LOAD, 4, 0, 0);
+    CHECK(r->p[0] == ST_E_BUSY && r->p[1] == 0xFF, "load during save: busy");
+    r = transact(MSG_PARAM_SAVE, 5, 0, 0);
+    CHECK(r->p[0] == ST_E_BUSY, "second save during save: busy");
+    /* a set during the save is fine: the save has its snapshot */
+    n = set_entry(p, 0, other_value(0));
+    r = transact(MSG_PARAM_SET, 6, p, n);
+    CHECK(r->p[0] == ST_OK, "set during save accepted");
+    run(3 * (int)STORAGE_RECORD_LEN + 10);
+    CHECK(collect() == 1 && got[0].type == (MSG_PARAM_SAVE | MSG_REPLY) && got[0].seq == 2 && got[0].p[0] == ST_OK &&
+          got[0].p[1] == 0 && u16(got[0].p + 2) == 1, "save reply: OK, slot A, seq 1");
+    long w1 = ee_writes;
+    CHECK_EQ_INT(w1 - w0, STORAGE_RECORD_LEN + 1, "one save's writes");
+
+    struct params loaded;
+    uint16_t seq;
+    CHECK(storage_load(&loaded, 0, &seq) == 0 && same(&loaded, &saved),
+          "the EEPROM holds the values of when the save was asked");
+
+    /* DEFAULTS, then LOAD brings the saved set back */
+    r = transact(MSG_PARAM_DEFAULTS, 7, 0, 0);
+    struct params d;
+    params_defaults(&d);
+    CHECK(r->p[0] == ST_OK && same(&d, &params_live), "defaults in force");
+    r = transact(MSG_PARAM_LOAD, 8, 0, 0);
+    CHECK(r->p[0] == ST_OK && r->p[1] == 0 && u16(r->p + 2) == 1 && same(&saved, &params_live),
+          "load restores the saved set");
+    r = transact(MSG_STATUS, 9, 0, 0);
+    CHECK(u16(r->p + 35) == 1 && r->p[37] == 0, "status reports the record in use");
+
+    /* reboot: the saved set is loaded at start-up, no flags */
+    CHECK_EQ_INT(proto_boot(), 0, "reboot with a record: no boot flags");
+    CHECK(same(&saved, &params_live), "saved values in force after reboot");
+
+    reset_device(1);
+    r = transact(MSG_PARAM_LOAD, 1, 0, 0);
+    CHECK(r->p[0] == ST_E_NO_RECORD && r->p[1] == 0xFF, "load from a blank EEPROM: no record");
+}
+
+static void test_save_retry(void)
+{
+    reset_device(1);
+    send(MSG_PARAM_SAVE, 77, 0, 0);
+    run(3);
+    send(MSG_PARAM_SAVE, 77, 0, 0);           /* host timed out early and resent */
+    run((int)STORAGE_RECORD_LEN + 10);
+    CHECK(collect() == 1 && got[0].seq == 77 && got[0].p[0] == ST_OK, "retried save while running: one reply");
+    long w = ee_writes;
+    struct reply *r = transact(MSG_PARAM_SAVE, 77, 0, 0);   /* reply lost, resent again */
+    CHECK(r->p[0] == ST_OK && r->p[1] == 0 && u16(r->p + 2) == 1 && ee_writes == w, "retried finished save: same reply, no writes");
+    send(MSG_PARAM_SAVE, 78, 0, 0);
+    run((int)STORAGE_RECORD_LEN + 10);
+    CHECK(collect() == 1 && got[0].p[0] == ST_OK && got[0].p[1] == 1 && u16(got[0].p + 2) == 2 && ee_writes > w,
+          "a new save (new seq) writes slot B, seq 2");
+}
+
+static void test_arm(void)
+{
+    reset_device(1);
+    arm_calls = disarm_calls = clear_calls = 0;
+    arm_reason = 5;
+    struct reply *r = transact(MSG_ARM, 10, 0, 0);
+    CHECK(r->len == 3 && r->p[0] == ST_E_REFUSED && r->p[1] == 5 && r->p[2] == 3 && arm_calls == 1, "arm refused with the reason");
+    arm_reason = 0;
+    r = transact(MSG_ARM, 10, 0, 0);
+    CHECK(r->p[0] == ST_E_REFUSED && r->p[1] == 5 && arm_calls == 1, "a retry is not executed again: same answer");
+    r = transact(MSG_ARM, 11, 0, 0);
+    CHECK(r->p[0] == ST_OK && r->p[2] == 4 && arm_calls == 2, "new seq: armed");
+    state = 6;                               /* faulted after arming */
+    r = transact(MSG_ARM, 11, 0, 0);
+    CHECK(r->p[0] == ST_OK && r->p[2] == 6 && arm_calls == 2, "retried arm does not re-arm a faulted cart, shows the state");
+    r = transact(MSG_DISARM, 12, 0, 0);
+    CHECK(r->p[0] == ST_OK && disarm_calls == 1 && r->p[2] == 3, "disarm");
+    r = transact(MSG_CLEAR_FAULT, 13, 0, 0);
+    CHECK(r->p[0] == ST_OK && clear_calls == 1, "clear fault");
+    transact(MSG_HELLO, 14, 0, 0);
+    r = transact(MSG_CLEAR_FAULT, 13, 0, 0);
+    CHECK(clear_calls == 2, "after HELLO the same frame is a new request");
+    r = transact(MSG_DISARM, 15, (const uint8_t *)"\1", 1);
+    CHECK(r->p[0] == ST_E_BAD_LENGTH && disarm_calls == 1, "disarm with a payload: bad length, not executed");
+}
+
+static void test_telemetry(void)
+{
+    reset_device(1);
+    uint8_t hz[2] = {201, 0};
+    struct reply *r = transact(MSG_TELEM_RATE, 1, hz, 2);
+    CHECK(r->p[0] == ST_E_BAD_VALUE && u16(r->p + 1) == 0, "201 Hz refused, stream stays off");
+    hz[0] = 200;
+    send(MSG_TELEM_RATE, 2, hz, 2);
+    run(1000);
+    int n = collect(), ok = 0;
+    CHECK(n >= 1 && got[0].type == (MSG_TELEM_RATE | MSG_REPLY) && got[0].p[0] == ST_OK &&
+          u16(got[0].p + 1) == CONTROL_HZ / 200, "200 Hz: period %u ticks", CONTROL_HZ / 200);
+    uint16_t s0 = n > 1 ? u16(got[1].p) : 0;
+    for (int k = 1; k < n; k++) {
+        struct reply *t = &got[k];
+        uint32_t tk = u32(t->p + 2);
+        ok += t->type == MSG_TELEMETRY && t->len == TELEMETRY_PAYLOAD && u16(t->p) == (uint16_t)(s0 + k - 1) &&
+              t->seq == (uint8_t)(s0 + k - 1) && (int16_t)u16(t->p + 6) == (int16_t)(tk * 3u - 500u) &&
+              (int16_t)u16(t->p + 8) == (int16_t)-(int32_t)tk && (int16_t)u16(t->p + 10) == 256 &&
+              (int16_t)u16(t->p + 12) == -256 && (int16_t)u16(t->p + 14) == -799 && u16(t->p + 16) == 5000 &&
+              t->p[18] == state && u16(t->p + 19) == 0x8001 && u16(t->p + 21) == 1234 &&
+              (k == 1 || tk - u32(got[k - 1].p + 2) == CONTROL_HZ / 200);
+    }
+    CHECK(n - 1 >= 199 && n - 1 <= 200 && ok == n - 1, "1000 ticks at 200 Hz: %d frames, %d well-formed and %u ticks apart",
+          n - 1, ok, CONTROL_HZ / 200);
+    s0 = (uint16_t)(s0 + n - 1);
+    tx_room = 20;                            /* the transmit ring is full */
+    run(100);
+    tx_room = 128;
+    run(5);
+    n = collect();
+    CHECK(n == 1 && proto_telem_dropped() == 20 && u16(got[0].p) == (uint16_t)(s0 + 20),
+          "frames dropped for lack of room are counted, and show as a gap in seq");
+    hz[0] = 0;
+    send(MSG_TELEM_RATE, 3, hz, 2);
+    run(3);
+    n = collect();              /* a telemetry frame may come before the reply */
+    r = &got[n - 1];
+    int stopped_reply = n >= 1 && r->type == (MSG_TELEM_RATE | MSG_REPLY) && r->p[0] == ST_OK && u16(r->p + 1) == 0;
+    run(100);
+    CHECK(stopped_reply && collect() == 0, "rate 0 stops the stream");
+}
+
+static void test_backpressure(void)
+{
+    reset_device(1);
+    tx_room = 10;                            /* no room for any reply */
+    send(MSG_STATUS, 1, 0, 0);
+    send(MSG_STATUS, 2, 0, 0);
+    run(10);
+    CHECK_EQ_INT(collect(), 0, "no reply written without room");
+    CHECK(rx_tail < rx_head, "input left in the receive ring meanwhile");
+    tx_room = 128;
+    run(2);
+    CHECK(collect() == 2 && got[0].seq == 1 && got[1].seq == 2, "both replies once there is room, in order");
+}
+
+static void test_bad_input(void)
+{
+    reset_device(1);
+    uint8_t bogus = 0x7E;
+    struct reply *r = transact(bogus, 1, 0, 0);
+    CHECK(r->len == 1 && r->p[0] == ST_E_UNKNOWN_TYPE, "unknown request type: status only");
+    send(MSG_STATUS | MSG_REPLY, 2, 0, 0);   /* a reply echoed back */
+    run(3);
+    CHECK_EQ_INT(collect(), 0, "frames of reply types are never answered");
+
+    /* garbage between requests: every request answered */
+    uint32_t r32 = 1;
+    int sent = 0;
+    for (int k = 0; k < 50; k++) {
+        for (int g = 0; g < 40; g++) {
+            r32 = r32 * 1103515245u + 12345u;
+            uint8_t b = (uint8_t)(r32 >> 16);
+            if ((r32 >> 8) % 5u == 0)
+                b = FRAME_SYNC0;
+            send_raw(&b, 1);
+        }
+        send(MSG_STATUS, (uint8_t)k, 0, 0);
+        sent++;
+    }
+    run(200);
+    int n = collect(), inorder = 1;
+    for (int k = 0; k < n; k++)
+        inorder &= got[k].seq == k;
+    CHECK(n == sent && inorder, "%d requests hidden in garbage: %d answered in order", sent, n);
+
+    /* a truncated request followed by a good one: answered after the idle timeout */
+    uint8_t f[FRAME_MAX];
+    uint8_t id = 0;
+    memset(f + FRAME_HEADER, 0, 40);
+    uint8_t len = frame_finish(f, MSG_PARAM_GET, 90, 40);   /* announces 40 bytes */
+    send_raw(f, len - 27);
+    send(MSG_PARAM_DESC, 91, &id, 1);
+    run((int)PROTO_RX_IDLE_TICKS - 2);
+    CHECK_EQ_INT(collect(), 0, "the good request waits behind the truncated one");
+    run(4);
+    CHECK(collect() == 1 && got[0].seq == 91, "after the idle timeout it is answered");
+}
+
+/* Random bytes, random frames, random ticks: the output is always clean frames. */
+static void test_fuzz(void)
+{
+    reset_device(1);
+    ee_write_ticks = 1;
+    uint32_t r32 = 7;
+    long frames_out = 0;
+    unsigned errors = 0;
+    for (int round = 0; round < 3000; round++) {
+        r32 = r32 * 1664525u + 1013904223u;
+        if (rx_head > sizeof rxq - 200) {
+            run(50);
+            if (rx_tail < rx_head)
+                break;
+            rx_head = rx_tail = 0;
+        }
+        uint8_t payload[FRAME_MAX_PAYLOAD];
+        uint8_t len = (uint8_t)((r32 >> 8) % 12u);
+        static const uint8_t types[] = {MSG_HELLO, MSG_STATUS, MSG_PARAM_DESC, MSG_PARAM_GET, MSG_PARAM_SET,
+                                        MSG_PARAM_SAVE, MSG_PARAM_LOAD, MSG_PARAM_DEFAULTS, MSG_ARM, MSG_DISARM,
+                                        MSG_CLEAR_FAULT, MSG_TELEM_RATE, 0x55, 0x99};
+        for (int i = 0; i < len; i++) {
+            r32 = r32 * 1664525u + 1013904223u;
+            payload[i] = (uint8_t)(r32 >> 24) % (i % 3 == 0 ? PARAM_COUNT + 2u : 256u);
+        }
+        if (r32 & 1)
+            send(types[(r32 >> 4) % sizeof types], (uint8_t)round, payload, len);
+        else
+            send_raw(payload, len);
+        tx_room = (r32 >> 12) % 4u ? 128u : 5u;
+        run((int)((r32 >> 16) % 4u));
+        frames_out += collect();
+        errors += out_errors;
+    }
+    tx_room = 128;
+    run(500);
+    frames_out += collect();
+    errors += out_errors;
+    CHECK(frames_out > 100 && errors == 0, "fuzz: %ld frames out, %u broken", frames_out, errors);
+    CHECK(params_all_in_range(&params_live), "fuzz: every value in force is valid");
+}
+
+/* ---- stand-in device for the cross-language test ------------------------------ */
+static int device(int ticks)
+{
+    size_t n = fread(rxq, 1, sizeof rxq, stdin);
+    rx_head = 0;
+    memset(ee, 0xFF, sizeof ee);
+    proto_boot();
+    /* bytes arrive at the link's pace: 22 per tick at 250 kbaud */
+    size_t fed = 0;
+    for (int t = 0; t < ticks; t++) {
+        fed = fed + 22 < n ? fed + 22 : n;
+        rx_head = fed;
+        tick++;
+        params_commit_pending();
+        if (ee_busy)
+            ee_busy--;
+        proto_poll(tick);
+        if (txn > sizeof txcap - 4096)
+            break;
+    }
+    fwrite(txcap, 1, txn, stdout);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc >= 2 && strcmp(argv[1], "--device") == 0)
+        return device(argc >= 3 ? atoi(argv[2]) : 2000);
+    test_boot();
+    test_hello();
+    test_status();
+    test_desc();
+    test_get();
+    test_set();
+    test_defaults_and_storage();
+    test_save_retry();
+    test_arm();
+    test_telemetry();
+    test_backpressure();
+    test_bad_input();
+    test_fuzz();
+    return check_done();
+}
