@@ -301,7 +301,7 @@ static void dispatch(void)
     uint8_t type = frame_rx_type(&rx), seq = frame_rx_seq(&rx), len = frame_rx_len(&rx);
     const uint8_t *p = frame_rx_payload(&rx);
     uint16_t crc = frame_rx_crc(&rx);
-    if (type & MSG_REPLY) {             /* not a request: never answer it */
+    if (type > MSG_REQUEST_LAST) {      /* not a request: never answer it */
         frame_rx_release(&rx);
         return;
     }

@@ -41,8 +41,9 @@
 #define MSG_DISARM          0x21u
 #define MSG_CLEAR_FAULT     0x22u
 #define MSG_TELEM_RATE      0x30u
-#define MSG_REPLY           0x80u   /* reply type = request type | MSG_REPLY */
-#define MSG_TELEMETRY       0xC0u
+#define MSG_REQUEST_LAST    0x3Fu   /* requests are 0x00..0x3F; others are never answered */
+#define MSG_REPLY           0x80u   /* reply type = request type | MSG_REPLY: 0x80..0xBF */
+#define MSG_TELEMETRY       0xC0u   /* unsolicited frames: 0xC0..0xFF */
 
 /* Status codes: first byte of every reply. */
 #define ST_OK               0u

@@ -303,8 +303,38 @@ static void test_fuzz(void)
     CHECK(rx.crc_errors > 100, "noise produced CRC rejections");
 }
 
-int main(void)
+/*
+ * --decode: the stand-in receiver for tests/host/test_protocol_cross.py: decode
+ * stdin, then drain as an idle line would, and print each frame and the counters.
+ */
+static int decode_stdin(void)
 {
+    struct frame_rx rx;
+    frame_rx_init(&rx);
+    int c;
+    for (;;) {
+        while (rx.ready) {
+            printf("frame %02x %02x ", frame_rx_type(&rx), frame_rx_seq(&rx));
+            for (uint8_t i = 0; i < frame_rx_len(&rx); i++)
+                printf("%02x", frame_rx_payload(&rx)[i]);
+            printf("%s\n", frame_rx_len(&rx) ? "" : "-");
+            frame_rx_release(&rx);
+        }
+        if ((c = getchar()) != EOF)
+            frame_rx_feed(&rx, (uint8_t)c);
+        else if (rx.total)
+            frame_rx_idle(&rx);
+        else
+            break;
+    }
+    printf("counters %u %u\n", rx.crc_errors, rx.frame_errors);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc >= 2 && strcmp(argv[1], "--decode") == 0)
+        return decode_stdin();
     test_crc_vectors();
     test_frame_vectors();
     test_back_to_back();

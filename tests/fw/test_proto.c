@@ -5,9 +5,10 @@
  * saves running while requests are answered, telemetry, back-pressure,
  * garbage and truncated input, and a fuzz run under the sanitizers.
  *
- * Run with --device [TICKS], it is instead a stand-in device for the
- * cross-language test (tests/host/test_protocol_cross.py): request bytes on
- * stdin, reply bytes on stdout, TICKS control ticks simulated.
+ * Run with --device [TICKS [EEPROM_FILE]], it is instead a stand-in device
+ * for the cross-language test (tests/host/test_protocol_cross.py): request
+ * bytes on stdin (from a blank EEPROM), reply bytes on stdout, TICKS control
+ * ticks simulated, and the EEPROM image written to EEPROM_FILE at the end.
  */
 #include <stdint.h>
 #include <stdlib.h>
@@ -566,12 +567,17 @@ static void test_backpressure(void)
 static void test_bad_input(void)
 {
     reset_device(1);
-    uint8_t bogus = 0x7E;
+    uint8_t bogus = 0x3E;
     struct reply *r = transact(bogus, 1, 0, 0);
     CHECK(r->len == 1 && r->p[0] == ST_E_UNKNOWN_TYPE, "unknown request type: status only");
     send(MSG_STATUS | MSG_REPLY, 2, 0, 0);   /* a reply echoed back */
+    send(MSG_TELEMETRY, 3, 0, 0);
+    send(0x40, 4, 0, 0);                     /* reserved */
+    send(0xFF, 5, 0, 0);
+    send(MSG_REQUEST_LAST, 6, 0, 0);         /* the last request type: unknown, answered */
     run(3);
-    CHECK_EQ_INT(collect(), 0, "frames of reply types are never answered");
+    CHECK(collect() == 1 && got[0].seq == 6 && got[0].type == (MSG_REQUEST_LAST | MSG_REPLY) && got[0].p[0] == ST_E_UNKNOWN_TYPE,
+          "frames of reply, unsolicited and reserved types are never answered");
 
     /* garbage between requests: every request answered */
     uint32_t r32 = 1;
@@ -624,7 +630,7 @@ static void test_fuzz(void)
         }
         uint8_t payload[FRAME_MAX_PAYLOAD];
         uint8_t len = (uint8_t)((r32 >> 8) % 12u);
-        static const uint8_t types[] = {MSG_HELLO, MSG_STATUS, MSG_PARAM_DESC, MSG_PARAM_GET, MSG_PARAM_SET,
+        static const uint8_t types[] = {MSG_HELLO, 0x3F, 0x40, MSG_STATUS, MSG_PARAM_DESC, MSG_PARAM_GET, MSG_PARAM_SET,
                                         MSG_PARAM_SAVE, MSG_PARAM_LOAD, MSG_PARAM_DEFAULTS, MSG_ARM, MSG_DISARM,
                                         MSG_CLEAR_FAULT, MSG_TELEM_RATE, 0x55, 0x99};
         for (int i = 0; i < len; i++) {
@@ -649,7 +655,7 @@ static void test_fuzz(void)
 }
 
 /* ---- stand-in device for the cross-language test ------------------------------ */
-static int device(int ticks)
+static int device(int ticks, const char *eeprom_out)
 {
     size_t n = fread(rxq, 1, sizeof rxq, stdin);
     rx_head = 0;
@@ -669,13 +675,19 @@ static int device(int ticks)
             break;
     }
     fwrite(txcap, 1, txn, stdout);
+    if (eeprom_out) {
+        FILE *f = fopen(eeprom_out, "wb");
+        if (!f || fwrite(ee, 1, sizeof ee, f) != sizeof ee)
+            return 1;
+        fclose(f);
+    }
     return 0;
 }
 
 int main(int argc, char **argv)
 {
     if (argc >= 2 && strcmp(argv[1], "--device") == 0)
-        return device(argc >= 3 ? atoi(argv[2]) : 2000);
+        return device(argc >= 3 ? atoi(argv[2]) : 2000, argc >= 4 ? argv[3] : 0);
     test_boot();
     test_hello();
     test_status();

@@ -1,0 +1,23 @@
+"""The host side of the gyrocart serial protocol (docs/protocol.md).
+
+    frame      CRC-16/XMODEM, frame encoding, a streaming decoder that resynchronizes
+    messages   message types, status codes, request builders, reply and telemetry parsers,
+               parameter descriptions
+    eeprom     the A/B parameter record in an EEPROM image (e.g. from `make eeprom-dump`)
+
+No serial-port code lives here: these functions turn messages into bytes and bytes
+into messages, so the same code serves a real port, simavr and tests.
+"""
+
+from .frame import (FRAME_MAX, FRAME_MAX_PAYLOAD, FRAME_OVERHEAD, SYNC, Frame, FrameDecoder,
+                    crc16, encode_frame)
+from .messages import (PROTO_VERSION, Ack, ArmResult, ErrorReply, Identity, MsgType, ParamDesc,
+                       ParamTable, ParamType, ParamValues, ProtocolError, Status, StatusReport,
+                       StorageResult, TelemRate, Telemetry, parse_frame, parse_reply, request)
+
+__all__ = [
+    "FRAME_MAX", "FRAME_MAX_PAYLOAD", "FRAME_OVERHEAD", "SYNC", "Frame", "FrameDecoder",
+    "crc16", "encode_frame", "PROTO_VERSION", "Ack", "ArmResult", "ErrorReply", "Identity",
+    "MsgType", "ParamDesc", "ParamTable", "ParamType", "ParamValues", "ProtocolError", "Status", "StatusReport", "StorageResult",
+    "TelemRate", "Telemetry", "parse_frame", "parse_reply", "request",
+]

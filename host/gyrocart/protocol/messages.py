@@ -1,0 +1,443 @@
+"""Messages of the gyrocart link (docs/protocol.md): request builders, reply and
+telemetry parsers, and the parameter descriptions the firmware sends about itself.
+
+Builders return complete frames (bytes).  Parsers take a Frame (from FrameDecoder)
+and return a dataclass, or raise ProtocolError when the payload does not have the
+documented layout.  Values of parameters are "raw" integers (the firmware's
+storage); ParamDesc converts them to and from physical values (raw / 2**q).
+"""
+
+import enum
+import struct
+from dataclasses import dataclass, field
+from typing import Dict, Iterable, List, Optional, Sequence, Tuple
+
+from ..errors import GyrocartError
+from .frame import Frame, encode_frame
+
+PROTO_VERSION = 1
+REPLY = 0x80
+MAX_IDS = 31            # entries in one PARAM_GET / PARAM_SET
+TELEM_MAX_HZ = 200
+NO_INDEX = 0xFF
+NO_SLOT = 0xFF
+REQUEST_LAST = 0x3F     # requests 0x00..0x3F, replies 0x80..0xBF, unsolicited 0xC0..0xFF
+UNSOLICITED = 0xC0
+
+
+class ProtocolError(GyrocartError):
+    """A frame from the device that does not follow docs/protocol.md."""
+
+    exit_status = 4
+
+
+class MsgType(enum.IntEnum):
+    HELLO = 0x01
+    STATUS = 0x02
+    PARAM_DESC = 0x10
+    PARAM_GET = 0x11
+    PARAM_SET = 0x12
+    PARAM_SAVE = 0x13
+    PARAM_LOAD = 0x14
+    PARAM_DEFAULTS = 0x15
+    ARM = 0x20
+    DISARM = 0x21
+    CLEAR_FAULT = 0x22
+    TELEM_RATE = 0x30
+    TELEMETRY = 0xC0
+
+
+class Status(enum.IntEnum):
+    OK = 0
+    E_UNKNOWN_TYPE = 1
+    E_BAD_LENGTH = 2
+    E_UNKNOWN_ID = 3
+    E_RANGE = 4
+    E_DUPLICATE_ID = 5
+    E_BUSY = 6
+    E_NO_RECORD = 7
+    E_EEPROM = 8
+    E_REFUSED = 9
+    E_BAD_VALUE = 10
+
+
+def status_name(code):
+    try:
+        return Status(code).name
+    except ValueError:
+        return "status %d" % code
+
+
+class ParamType(enum.IntEnum):
+    U8 = 1
+    U16 = 2
+    I16 = 3
+
+
+TYPE_RANGE = {ParamType.U8: (0, 255), ParamType.U16: (0, 65535), ParamType.I16: (-32768, 32767)}
+
+# STATUS boot_flags
+BOOT_DEFAULTS = 0x01
+BOOT_EE_BLANK = 0x02
+BOOT_EE_CORRUPT = 0x04
+BOOT_EE_OTHER = 0x08
+# STATUS reset_cause (MCUCSR bits) and the order of the resets-by-cause counters
+RESET_CAUSES = ("por", "ext", "bor", "wdt", "jtag")
+
+
+def wire_to_raw(word, ptype):
+    """A 16-bit wire value as the parameter's raw value (signed for i16)."""
+    if ParamType(ptype) == ParamType.I16 and word >= 0x8000:
+        return word - 0x10000
+    return word
+
+
+def raw_to_wire(raw):
+    """A raw value (-32768..65535) as its 16-bit wire value."""
+    if not -32768 <= raw <= 65535:
+        raise ValueError("raw value %r does not fit 16 bits" % (raw,))
+    return raw & 0xFFFF
+
+
+# ---- requests ------------------------------------------------------------------
+
+def request(type_, seq, payload=b""):
+    """Any request frame (the builders below check their arguments first)."""
+    if not 0 <= type_ <= REQUEST_LAST:
+        raise ValueError("request types are 0x00..0x%02x, got %r" % (REQUEST_LAST, type_))
+    return encode_frame(int(type_), seq, payload)
+
+
+def hello(seq):
+    return request(MsgType.HELLO, seq)
+
+
+def status(seq):
+    return request(MsgType.STATUS, seq)
+
+
+def param_desc(seq, pid):
+    return request(MsgType.PARAM_DESC, seq, bytes((_check_id(pid),)))
+
+
+def param_get(seq, ids: Sequence[int]):
+    ids = [_check_id(i) for i in ids]
+    if not 1 <= len(ids) <= MAX_IDS:
+        raise ValueError("PARAM_GET takes 1 to %d ids, got %d" % (MAX_IDS, len(ids)))
+    return request(MsgType.PARAM_GET, seq, bytes(ids))
+
+
+def param_set(seq, entries: Iterable[Tuple[int, int]]):
+    """entries: (id, raw value) pairs, applied together or not at all."""
+    payload = b"".join(struct.pack("<BH", _check_id(i), raw_to_wire(v)) for i, v in entries)
+    if not 1 <= len(payload) // 3 <= MAX_IDS:
+        raise ValueError("PARAM_SET takes 1 to %d entries, got %d" % (MAX_IDS, len(payload) // 3))
+    return request(MsgType.PARAM_SET, seq, payload)
+
+
+def param_save(seq):
+    return request(MsgType.PARAM_SAVE, seq)
+
+
+def param_load(seq):
+    return request(MsgType.PARAM_LOAD, seq)
+
+
+def param_defaults(seq):
+    return request(MsgType.PARAM_DEFAULTS, seq)
+
+
+def arm(seq):
+    return request(MsgType.ARM, seq)
+
+
+def disarm(seq):
+    return request(MsgType.DISARM, seq)
+
+
+def clear_fault(seq):
+    return request(MsgType.CLEAR_FAULT, seq)
+
+
+def telem_rate(seq, hz):
+    """Start (1..200 Hz) or stop (0) telemetry.  Any u16 is encoded so that a test
+    can see the firmware refuse a rate over 200."""
+    if not 0 <= hz <= 0xFFFF:
+        raise ValueError("telemetry rate %r does not fit 16 bits" % (hz,))
+    return request(MsgType.TELEM_RATE, seq, struct.pack("<H", hz))
+
+
+def _check_id(pid):
+    if not 0 <= pid <= 0xFF:
+        raise ValueError("parameter id %r is not a byte" % (pid,))
+    return pid
+
+
+# ---- replies ---------------------------------------------------------------------
+
+@dataclass
+class ErrorReply:
+    """A status-only reply: the request itself was not understood."""
+    request: int
+    status: int
+
+
+@dataclass
+class Identity:
+    status: int
+    proto_version: int
+    build_id: int
+    f_cpu: int
+    control_hz: int
+    param_count: int
+    table_hash: int
+    max_payload: int
+    telem_max_hz: int
+    fw_version: str
+    mcu: str
+
+
+@dataclass
+class StatusReport:
+    status: int
+    state: int
+    fault: int
+    reset_cause: int
+    boot_flags: int
+    uptime: int
+    crc_errors: int
+    frame_errors: int
+    uart_frame_errors: int
+    uart_overruns: int
+    encoder_errors: int
+    deadline_misses: int
+    telem_dropped: int
+    resets: Dict[str, int]
+    stack_free: int
+    ee_seq: int
+    ee_slot: Optional[int]
+
+    @property
+    def booted_with_defaults(self):
+        return bool(self.boot_flags & BOOT_DEFAULTS)
+
+
+@dataclass
+class ParamDesc:
+    status: int
+    id: int
+    count: int
+    type: int
+    q: int
+    min: int
+    max: int
+    default: int
+    name: str
+    unit: str
+
+    def to_physical(self, raw):
+        return raw / (1 << self.q)
+
+    def from_physical(self, value):
+        """The raw value nearest to a physical value; ValueError if out of range."""
+        raw = int(round(value * (1 << self.q)))
+        self.check(raw)
+        return raw
+
+    def check(self, raw):
+        if not self.min <= raw <= self.max:
+            raise ValueError("%s = %r (raw) is outside [%d, %d]" % (self.name, raw, self.min, self.max))
+        return raw
+
+
+@dataclass
+class ParamValues:
+    """PARAM_GET and PARAM_SET replies: the values in force for the requested ids."""
+    request: int
+    status: int
+    bad_index: Optional[int]
+    values: List[Tuple[int, int]]       # (id, 16-bit wire value)
+
+    def raw(self, descs: Sequence[ParamDesc]):
+        """{id: raw value} with signs from the descriptions (descs[id])."""
+        return {i: wire_to_raw(w, descs[i].type) for i, w in self.values if i < len(descs)}
+
+
+@dataclass
+class StorageResult:
+    request: int
+    status: int
+    slot: Optional[int]
+    seq: int
+
+
+@dataclass
+class Ack:
+    request: int
+    status: int
+
+
+@dataclass
+class ArmResult:
+    request: int
+    status: int
+    reason: int
+    state: int
+
+
+@dataclass
+class TelemRate:
+    status: int
+    period: int
+
+
+@dataclass
+class Telemetry:
+    seq: int
+    tick: int
+    phi: int
+    alpha: int
+    phi_rate_q8: int
+    alpha_rate_q8: int
+    command: int
+    wheel_rpm: int
+    state: int
+    faults: int
+    cycles: int
+
+    @property
+    def phi_rate(self):
+        """counts per tick"""
+        return self.phi_rate_q8 / 256.0
+
+    @property
+    def alpha_rate(self):
+        return self.alpha_rate_q8 / 256.0
+
+
+_IDENTITY = struct.Struct("<BBIIHBHBB")
+_STATUS = struct.Struct("<BBBBBI" + "H" * 7 + "H" * 5 + "HHB")
+_DESC = struct.Struct("<BBBBBHHH")
+_STORAGE = struct.Struct("<BBH")
+_ARM = struct.Struct("<BBB")
+_RATE = struct.Struct("<BH")
+_TELEMETRY = struct.Struct("<HIhhhhhhBHH")
+
+
+def _strings(data, n, what):
+    parts = bytes(data).split(b"\0")
+    if len(parts) < n + 1 or parts[n] != b"":
+        raise ProtocolError("%s: expected %d NUL-terminated strings in %r" % (what, n, bytes(data)))
+    return [p.decode("ascii", "replace") for p in parts[:n]]
+
+
+def _fixed(st, payload, what):
+    if len(payload) != st.size:
+        raise ProtocolError("%s: payload of %d bytes, expected %d" % (what, len(payload), st.size))
+    return st.unpack(payload)
+
+
+def parse_frame(frame: Frame):
+    """Any frame from the device: a reply dataclass or Telemetry."""
+    t, p = frame.type, frame.payload
+    if t == MsgType.TELEMETRY:
+        return Telemetry(*_fixed(_TELEMETRY, p, "TELEMETRY"))
+    return parse_reply(frame)
+
+
+def parse_reply(frame: Frame):
+    t, p = frame.type, frame.payload
+    req = t & ~REPLY
+    try:
+        name = MsgType(req).name
+    except ValueError:
+        name = "0x%02x" % req
+    if not REPLY <= t < UNSOLICITED:
+        raise ProtocolError("frame type 0x%02x is not a reply" % t)
+    if not p:
+        raise ProtocolError("reply to %s without a status byte" % name)
+    if p[0] in (Status.E_UNKNOWN_TYPE, Status.E_BAD_LENGTH):
+        if len(p) != 1:
+            raise ProtocolError("%s reply with %s carries %d extra bytes" % (name, status_name(p[0]), len(p) - 1))
+        return ErrorReply(req, p[0])
+    if req == MsgType.HELLO:
+        if len(p) < _IDENTITY.size:
+            raise ProtocolError("identity reply of %d bytes is too short" % len(p))
+        fields = _IDENTITY.unpack_from(p)
+        version, mcu = _strings(p[_IDENTITY.size:], 2, "identity")
+        return Identity(*fields, fw_version=version, mcu=mcu)
+    if req == MsgType.STATUS:
+        f = _fixed(_STATUS, p, "STATUS")
+        return StatusReport(*f[:13], resets=dict(zip(RESET_CAUSES, f[13:18])), stack_free=f[18],
+                            ee_seq=f[19], ee_slot=None if f[20] == NO_SLOT else f[20])
+    if req == MsgType.PARAM_DESC:
+        if len(p) < _DESC.size:
+            raise ProtocolError("PARAM_DESC reply of %d bytes is too short" % len(p))
+        st, pid, count, ptype, q, mn, mx, df = _DESC.unpack_from(p)
+        pname, unit = _strings(p[_DESC.size:], 2, "PARAM_DESC")
+        if st == Status.OK:
+            try:
+                ptype = ParamType(ptype)
+            except ValueError:
+                raise ProtocolError("parameter %d has unknown type %d" % (pid, ptype)) from None
+            mn, mx, df = (wire_to_raw(v, ptype) for v in (mn, mx, df))
+        return ParamDesc(st, pid, count, ptype, q, mn, mx, df, pname, unit)
+    if req in (MsgType.PARAM_GET, MsgType.PARAM_SET):
+        if len(p) < 2 or (len(p) - 2) % 3:
+            raise ProtocolError("%s reply of %d bytes is not 2 + 3n" % (name, len(p)))
+        vals = [struct.unpack_from("<BH", p, 2 + 3 * k) for k in range((len(p) - 2) // 3)]
+        return ParamValues(req, p[0], None if p[1] == NO_INDEX else p[1], vals)
+    if req in (MsgType.PARAM_SAVE, MsgType.PARAM_LOAD):
+        st, slot, seq = _fixed(_STORAGE, p, name)
+        return StorageResult(req, st, None if slot == NO_SLOT else slot, seq)
+    if req == MsgType.PARAM_DEFAULTS:
+        _fixed(struct.Struct("<B"), p, name)
+        return Ack(req, p[0])
+    if req in (MsgType.ARM, MsgType.DISARM, MsgType.CLEAR_FAULT):
+        return ArmResult(req, *_fixed(_ARM, p, name))
+    if req == MsgType.TELEM_RATE:
+        return TelemRate(*_fixed(_RATE, p, name))
+    raise ProtocolError("reply to unknown request %s" % name)
+
+
+# ---- the parameter table, as discovered ----------------------------------------------
+
+@dataclass
+class ParamTable:
+    """The firmware's parameters, from PARAM_DESC replies for ids 0..count-1."""
+    params: List[ParamDesc] = field(default_factory=list)
+
+    @classmethod
+    def from_descs(cls, descs: Iterable[ParamDesc]):
+        descs = sorted(descs, key=lambda d: d.id)
+        bad = [d for d in descs if d.status != Status.OK]
+        if bad:
+            raise ProtocolError("parameter %d described with %s" % (bad[0].id, status_name(bad[0].status)))
+        count = descs[0].count if descs else 0
+        if [d.id for d in descs] != list(range(count)) or any(d.count != count for d in descs):
+            raise ProtocolError("descriptions do not cover ids 0..%d exactly once" % (count - 1))
+        return cls(list(descs))
+
+    def __len__(self):
+        return len(self.params)
+
+    def __getitem__(self, key):
+        if isinstance(key, str):
+            for d in self.params:
+                if d.name == key:
+                    return d
+            raise KeyError("no parameter named %r" % key)
+        return self.params[key]
+
+    def set_entries(self, physical: Dict[str, float]):
+        """(id, raw) pairs for PARAM_SET from {name: physical value}; ValueError if any
+        is unknown or out of range (checked here too, so a bad set is never sent)."""
+        entries = []
+        for pname, value in physical.items():
+            d = self[pname]
+            entries.append((d.id, d.from_physical(value)))
+        return entries
+
+    def values(self, reply: ParamValues):
+        """{name: raw value} from a PARAM_GET/PARAM_SET reply."""
+        return {self.params[i].name: v for i, v in reply.raw(self.params).items()}
