@@ -57,8 +57,14 @@ static uint8_t desc_offset(uint8_t id)
     return flash_read_u8(&param_descs[id].offset);
 }
 
+/* The hash only depends on the table in flash: computed once, on first use. */
+static uint16_t table_hash;
+static uint8_t table_hash_known;
+
 uint16_t params_table_hash(void)
 {
+    if (table_hash_known)
+        return table_hash;
     uint8_t n = PARAM_COUNT;
     uint16_t h = frame_crc(0, &n, 1);
     for (uint8_t id = 0; id < PARAM_COUNT; id++) {
@@ -68,6 +74,8 @@ uint16_t params_table_hash(void)
         h = frame_crc(h, &d.type, 1);
         h = frame_crc(h, &d.q, 1);
     }
+    table_hash = h;
+    table_hash_known = 1;
     return h;
 }
 
@@ -124,17 +132,18 @@ int32_t params_from_wire(uint8_t id, uint16_t raw)
 
 uint8_t params_in_range(uint8_t id, int32_t v)
 {
-    struct param_desc d;
-    params_desc(id, &d);
-    return v >= d.min && v <= d.max;
+    int32_t lo, hi;
+    flash_memcpy(&lo, &param_descs[id].min, sizeof lo);
+    flash_memcpy(&hi, &param_descs[id].max, sizeof hi);
+    return v >= lo && v <= hi;
 }
 
 void params_defaults(struct params *p)
 {
     for (uint8_t id = 0; id < PARAM_COUNT; id++) {
-        struct param_desc d;
-        params_desc(id, &d);
-        params_put(p, id, d.def);
+        int32_t def;
+        flash_memcpy(&def, &param_descs[id].def, sizeof def);
+        params_put(p, id, def);
     }
 }
 

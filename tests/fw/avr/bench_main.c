@@ -1,0 +1,202 @@
+/*
+ * bench_main.c - cycle counts of the protocol code as built for the AVR, in
+ * simavr (run: .venv/bin/python tests/fw/avr/bench.py).  Timer1 counts CPU
+ * cycles (prescaler 1); each result is printed on USART0.  The app_*
+ * functions are minimal stand-ins: the figures are the protocol modules' own.
+ */
+#include <avr/interrupt.h>
+#include <avr/io.h>
+#include <avr/sleep.h>
+#include <string.h>
+
+#include "logic/frame.h"
+#include "logic/params.h"
+#include "logic/proto.h"
+#include "logic/storage.h"
+
+static uint8_t rxq[160];
+static uint8_t rx_head, rx_tail;
+static uint8_t ee[4096 / 16];           /* only the slots are used: 0x010..0x10F */
+
+uint8_t app_rx_byte(uint8_t *b)
+{
+    if (rx_tail == rx_head)
+        return 0;
+    *b = rxq[rx_tail++];
+    return 1;
+}
+uint8_t app_tx_space(void) { return 255; }
+void app_tx_write(const uint8_t *p, uint8_t n) { (void)p; (void)n; }
+uint8_t app_arm(void) { return 0; }
+uint8_t app_disarm(void) { return 0; }
+uint8_t app_clear_fault(void) { return 0; }
+uint8_t app_state(void) { return 1; }
+void app_telemetry(struct telemetry *t) { memset(t, 1, sizeof *t); }
+void app_status(struct proto_app_status *s) { memset(s, 2, sizeof *s); }
+void app_identity(struct proto_app_identity *id) { memset(id, 0, sizeof *id); strcpy(id->mcu, "atmega128"); }
+uint8_t app_ee_read(uint16_t a) { return a >= 0x10 && a < 0x110 ? ee[a - 0x10] : 0xFF; }
+void app_ee_write(uint16_t a, uint8_t v) { if (a >= 0x10 && a < 0x110) ee[a - 0x10] = v; }
+uint8_t app_ee_ready(void) { return 1; }
+
+static void put(char c)
+{
+    while (!(UCSR0A & (1 << UDRE0)))
+        ;
+    UDR0 = c;
+}
+
+static void report(const char *what, uint32_t cycles)
+{
+    while (*what)
+        put(*what++);
+    put(' ');
+    char d[11];
+    uint8_t n = 0;
+    do {
+        d[n++] = (char)('0' + cycles % 10);
+        cycles /= 10;
+    } while (cycles);
+    while (n)
+        put(d[--n]);
+    put('\n');
+}
+
+/* Cycles of the code between start() and stop(): Timer1 at clk/1, overflows counted by polling
+ * only around short sections, so each measured call must stay under 65536 * 8 cycles: clk/8
+ * for the long ones. */
+static uint8_t slow;
+static void start(uint8_t long_run)
+{
+    slow = long_run;
+    TCCR1B = 0;
+    TCNT1 = 0;
+    TIFR = (1 << TOV1);
+    TCCR1B = long_run ? (1 << CS11) : (1 << CS10);
+}
+static uint32_t stop(void)
+{
+    uint16_t t = TCNT1;
+    TCCR1B = 0;
+    uint32_t c = t;
+    if (TIFR & (1 << TOV1))
+        c = 0xFFFFFFFFu;    /* overflowed: measurement invalid */
+    return slow ? c * 8u : c;
+}
+
+static void queue(uint8_t type, uint8_t seq, const uint8_t *payload, uint8_t len)
+{
+    static uint8_t f[FRAME_MAX];
+    memcpy(f + FRAME_HEADER, payload, len);
+    uint8_t n = frame_finish(f, type, seq, len);
+    rx_head = rx_tail = 0;
+    memcpy(rxq, f, n);
+    rx_head = n;
+}
+
+int main(void)
+{
+    UBRR0L = 3;
+    UCSR0B = (1 << TXEN0);
+    memset(ee, 0xFF, sizeof ee);
+
+    start(0);
+    proto_boot();
+    report("proto_boot_blank_eeprom", stop());
+
+    start(0);
+    params_commit_pending();
+    report("commit_nothing_pending", stop());
+    params_stage_begin();
+    params_stage_submit();
+    start(0);
+    params_commit_pending();
+    report("commit_pending_set", stop());
+
+    start(0);
+    proto_poll(1);
+    report("poll_idle", stop());
+
+    queue(MSG_STATUS, 1, 0, 0);
+    start(0);
+    proto_poll(2);
+    report("poll_status_request", stop());
+
+    /* a PARAM_SET of as many parameters as fit (validated, staged) */
+    uint8_t p[3 * PROTO_MAX_IDS];
+    uint8_t n = 0;
+    for (uint8_t id = 0; id < PARAM_COUNT && id < PROTO_MAX_IDS; id++) {
+        int32_t v = params_get(&params_live, id);
+        p[n++] = id;
+        p[n++] = (uint8_t)v;
+        p[n++] = (uint8_t)((uint16_t)v >> 8);
+    }
+    queue(MSG_PARAM_SET, 2, p, n);
+    start(0);
+    proto_poll(3);
+    report("poll_set_all_params_validate_stage", stop());
+    params_commit_pending();
+    start(0);
+    proto_poll(4);
+    report("poll_set_ack_after_commit", stop());
+
+    uint8_t hz[2] = {200, 0};
+    queue(MSG_TELEM_RATE, 3, hz, 2);
+    proto_poll(5);
+    start(0);
+    proto_poll(5 + CONTROL_HZ / 200);
+    report("poll_telemetry_frame", stop());
+    hz[0] = 0;
+    queue(MSG_TELEM_RATE, 4, hz, 2);
+    proto_poll(100);
+
+    /* save: the longest step */
+    queue(MSG_PARAM_SAVE, 5, 0, 0);
+    proto_poll(101);
+    uint32_t worst = 0;
+    for (uint16_t t = 0; t < STORAGE_RECORD_LEN + 2; t++) {
+        start(1);
+        proto_poll(102 + t);
+        uint32_t c = stop();
+        worst = c > worst ? c : worst;
+    }
+    report("poll_save_step_worst", worst);
+
+    queue(MSG_PARAM_LOAD, 6, 0, 0);
+    start(1);
+    proto_poll(200);
+    report("poll_load_request", stop());
+    params_commit_pending();
+    proto_poll(201);
+
+    /* receiver worst case: nested false frames that all end on the same byte, so
+     * one byte makes the receiver reject and rescan each of them */
+    static struct frame_rx rx;
+    frame_rx_init(&rx);
+    static uint8_t adv[FRAME_MAX];
+    memset(adv, 0x00, sizeof adv);
+    for (uint8_t k = 0; 3u * k + 2u < FRAME_MAX - FRAME_OVERHEAD; k++) {
+        adv[3 * k] = FRAME_SYNC0;
+        adv[3 * k + 1] = FRAME_SYNC1;
+        adv[3 * k + 2] = (uint8_t)(FRAME_MAX_PAYLOAD - 3u * k);
+    }
+    for (uint8_t i = 0; i + 1u < FRAME_MAX; i++)
+        frame_rx_feed(&rx, adv[i]);
+    start(1);
+    frame_rx_feed(&rx, adv[FRAME_MAX - 1]);
+    report("rx_worst_single_byte", stop());
+    report("rx_worst_crc_errors", rx.crc_errors);
+
+    /* typical: one byte of a frame */
+    frame_rx_init(&rx);
+    start(0);
+    frame_rx_feed(&rx, FRAME_SYNC0);
+    report("rx_one_byte", stop());
+
+    report("end", 0);
+    while (!(UCSR0A & (1 << TXC0)))
+        ;
+    cli();
+    sleep_cpu();
+    for (;;)
+        ;
+}
