@@ -41,6 +41,7 @@ static uint8_t load_slot;
 static uint16_t load_seq;
 
 static uint8_t boot_flags;
+static uint8_t boot_announce;           /* the BOOT frame is still to be sent */
 static uint8_t ee_slot = STORAGE_NO_SLOT;
 static uint16_t ee_seq;
 
@@ -485,9 +486,27 @@ static void send_telemetry(void)
     telem_seq++;
 }
 
+/* Tell a listening host that the firmware (re)started, and how. */
+static void announce_boot(void)
+{
+    if (!boot_announce || tx_len)
+        return;
+    struct proto_app_status s;
+    memset(&s, 0, sizeof s);
+    app_status(&s);
+    R[0] = PROTO_VERSION;
+    R[1] = boot_flags;
+    R[2] = s.reset_cause;
+    R[3] = ee_slot;
+    put16(R + 4, ee_seq);
+    tx_len = frame_finish(tx, MSG_BOOT, 0, 6);
+    boot_announce = 0;
+}
+
 void proto_poll(uint32_t tick_now)
 {
     now = tick_now;
+    announce_boot();
     flush();
     if (waiting != W_NONE && !params_pending() && tx_len == 0)
         acknowledge_commit();
@@ -535,6 +554,7 @@ uint8_t proto_boot(void)
         flags |= BOOT_DEFAULTS;
     }
     boot_flags = flags;
+    boot_announce = 1;
     return flags;
 }
 

@@ -44,6 +44,7 @@
 #define MSG_REQUEST_LAST    0x3Fu   /* requests are 0x00..0x3F; others are never answered */
 #define MSG_REPLY           0x80u   /* reply type = request type | MSG_REPLY: 0x80..0xBF */
 #define MSG_TELEMETRY       0xC0u   /* unsolicited frames: 0xC0..0xFF */
+#define MSG_BOOT            0xC1u   /* unsolicited, once after start-up */
 
 /* Status codes: first byte of every reply. */
 #define ST_OK               0u

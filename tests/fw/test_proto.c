@@ -208,6 +208,8 @@ static void reset_device(int blank)
     if (blank)
         memset(ee, 0xFF, sizeof ee);
     proto_boot();
+    run(1);
+    collect();          /* the BOOT frame */
 }
 
 static struct param_desc desc(uint8_t id)
@@ -242,6 +244,21 @@ static void test_boot(void)
     struct params d;
     params_defaults(&d);
     CHECK(same(&d, &params_live), "defaults in force");
+}
+
+static void test_boot_frame(void)
+{
+    memset(ee, 0xFF, sizeof ee);
+    rx_head = rx_tail = 0;
+    txn = 0;
+    tx_room = 128;
+    proto_boot();
+    run(2);
+    CHECK(collect() == 1 && got[0].type == MSG_BOOT && got[0].seq == 0 && got[0].len == 6 && got[0].p[0] == PROTO_VERSION &&
+          got[0].p[1] == (BOOT_DEFAULTS | BOOT_EE_BLANK) && got[0].p[2] == 0x08 && got[0].p[3] == 0xFF && u16(got[0].p + 4) == 0,
+          "BOOT frame after start-up: blank EEPROM, defaults, reset cause");
+    run(50);
+    CHECK_EQ_INT(collect(), 0, "only once");
 }
 
 static void test_hello(void)
@@ -457,6 +474,9 @@ static void test_defaults_and_storage(void)
 
     /* reboot: the saved set is loaded at start-up, no flags */
     CHECK_EQ_INT(proto_boot(), 0, "reboot with a record: no boot flags");
+    run(1);
+    CHECK(collect() == 1 && got[0].type == MSG_BOOT && got[0].p[1] == 0 && got[0].p[3] == 0 && u16(got[0].p + 4) == 1,
+          "BOOT frame names the record loaded");
     CHECK(same(&saved, &params_live), "saved values in force after reboot");
 
     reset_device(1);
@@ -689,6 +709,7 @@ int main(int argc, char **argv)
     if (argc >= 2 && strcmp(argv[1], "--device") == 0)
         return device(argc >= 3 ? atoi(argv[2]) : 2000, argc >= 4 ? argv[3] : 0);
     test_boot();
+    test_boot_frame();
     test_hello();
     test_status();
     test_desc();

@@ -78,6 +78,9 @@ def run_device(requests, ticks, tmp_path):
     d = FrameDecoder()
     frames = d.feed(out)
     assert d.pending == 0 and d.crc_errors == 0 and d.frame_errors == 0
+    boot = parse_frame(frames[0])       # the first frame after start-up, from a blank EEPROM
+    assert isinstance(boot, m.Boot) and boot.booted_with_defaults and boot.boot_flags & m.BOOT_EE_BLANK
+    frames = frames[1:]
     return [parse_frame(f) for f in frames], frames, image.read_bytes()
 
 

@@ -138,6 +138,15 @@ def test_telemetry():
         m.parse_frame(Frame(0xC0, 7, p[:-1]))
 
 
+def test_boot():
+    b = m.parse_frame(Frame(0xC1, 0, bytes([1, 3, 0x08, 0xFF, 0, 0])))
+    assert b == m.Boot(1, 3, 8, None, 0) and b.booted_with_defaults
+    with pytest.raises(ProtocolError):
+        m.parse_frame(Frame(0xC1, 0, bytes(5)))
+    with pytest.raises(ProtocolError):
+        m.parse_frame(Frame(0xC7, 0, b""))
+
+
 def make_record(words, seq, thash, commit=0x5A, fmt=1):
     body = struct.pack("<BBHH", fmt, len(words), thash, seq) + struct.pack("<%dH" % len(words), *words)
     c = crc16(body)

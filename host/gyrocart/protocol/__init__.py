@@ -11,13 +11,13 @@ into messages, so the same code serves a real port, simavr and tests.
 
 from .frame import (FRAME_MAX, FRAME_MAX_PAYLOAD, FRAME_OVERHEAD, SYNC, Frame, FrameDecoder,
                     crc16, encode_frame)
-from .messages import (PROTO_VERSION, Ack, ArmResult, ErrorReply, Identity, MsgType, ParamDesc,
+from .messages import (PROTO_VERSION, Ack, ArmResult, Boot, ErrorReply, Identity, MsgType, ParamDesc,
                        ParamTable, ParamType, ParamValues, ProtocolError, Status, StatusReport,
                        StorageResult, TelemRate, Telemetry, parse_frame, parse_reply, request)
 
 __all__ = [
     "FRAME_MAX", "FRAME_MAX_PAYLOAD", "FRAME_OVERHEAD", "SYNC", "Frame", "FrameDecoder",
-    "crc16", "encode_frame", "PROTO_VERSION", "Ack", "ArmResult", "ErrorReply", "Identity",
+    "crc16", "encode_frame", "PROTO_VERSION", "Ack", "ArmResult", "Boot", "ErrorReply", "Identity",
     "MsgType", "ParamDesc", "ParamTable", "ParamType", "ParamValues", "ProtocolError", "Status", "StatusReport", "StorageResult",
     "TelemRate", "Telemetry", "parse_frame", "parse_reply", "request",
 ]

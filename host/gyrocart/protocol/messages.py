@@ -45,6 +45,7 @@ class MsgType(enum.IntEnum):
     CLEAR_FAULT = 0x22
     TELEM_RATE = 0x30
     TELEMETRY = 0xC0
+    BOOT = 0xC1
 
 
 class Status(enum.IntEnum):
@@ -315,6 +316,20 @@ class Telemetry:
         return self.alpha_rate_q8 / 256.0
 
 
+@dataclass
+class Boot:
+    """Sent once after each start-up of the firmware."""
+    proto_version: int
+    boot_flags: int
+    reset_cause: int
+    ee_slot: Optional[int]
+    ee_seq: int
+
+    @property
+    def booted_with_defaults(self):
+        return bool(self.boot_flags & BOOT_DEFAULTS)
+
+
 _IDENTITY = struct.Struct("<BBIIHBHBB")
 _STATUS = struct.Struct("<BBBBBI" + "H" * 7 + "H" * 5 + "HHB")
 _DESC = struct.Struct("<BBBBBHHH")
@@ -322,6 +337,7 @@ _STORAGE = struct.Struct("<BBH")
 _ARM = struct.Struct("<BBB")
 _RATE = struct.Struct("<BH")
 _TELEMETRY = struct.Struct("<HIhhhhhhBHH")
+_BOOT = struct.Struct("<BBBBH")
 
 
 def _strings(data, n, what):
@@ -338,10 +354,15 @@ def _fixed(st, payload, what):
 
 
 def parse_frame(frame: Frame):
-    """Any frame from the device: a reply dataclass or Telemetry."""
+    """Any frame from the device: a reply dataclass, Telemetry or Boot."""
     t, p = frame.type, frame.payload
     if t == MsgType.TELEMETRY:
         return Telemetry(*_fixed(_TELEMETRY, p, "TELEMETRY"))
+    if t == MsgType.BOOT:
+        ver, flags, cause, slot, seq = _fixed(_BOOT, p, "BOOT")
+        return Boot(ver, flags, cause, None if slot == NO_SLOT else slot, seq)
+    if t >= UNSOLICITED:
+        raise ProtocolError("unknown unsolicited frame type 0x%02x" % t)
     return parse_reply(frame)
 
 
