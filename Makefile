@@ -44,6 +44,7 @@ PORT         ?= usb
 AVRDUDE      ?= avrdude
 AVRDUDE_CMD  := $(AVRDUDE) -p m128 -c $(PROGRAMMER) -P $(PORT)
 include firmware/fuses.mk
+include hil/hil.mk
 
 .PHONY: all help deps firmware host-tests test sim bench flash fuses eeprom-dump fw-vars clean distclean
 .DEFAULT_GOAL := firmware

@@ -3,9 +3,23 @@
 #include <util/atomic.h>
 
 #include "config.h"
-#include "tick.h"
+#include "drv/adc.h"
+#include "drv/motors.h"
+#include "drv/status.h"
+#include "drv/tach.h"
+#include "drv/tick.h"
+
+#if BOARD_F_CPU_HZ / CONTROL_HZ != TICK_PERIOD_CYCLES
+#error "TICK_PERIOD_CYCLES must be F_CPU / CONTROL_HZ"
+#endif
 
 static volatile uint32_t ticks;
+static volatile uint8_t tick_busy;
+static volatile uint8_t tick_missed;
+static volatile struct tick_timing timing;
+static uint16_t tick_prev_entry;
+static uint8_t tick_started;
+static struct tick_sensors tick_in;
 
 void tick_init(void)
 {
@@ -25,7 +39,81 @@ uint32_t tick_count(void)
     return t;
 }
 
+void tick_get_timing(struct tick_timing *t)
+{
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        t->cycles_last = timing.cycles_last;
+        t->cycles_max = timing.cycles_max;
+        t->interval_last = timing.interval_last;
+        t->interval_max = timing.interval_max;
+        t->late = timing.late;
+        t->overruns = timing.overruns;
+    }
+}
+
+bool tick_deadline_missed(void)
+{
+    bool m;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        m = tick_missed != 0;
+        tick_missed = 0;
+    }
+    return m;
+}
+
 ISR(TIMER0_COMP_vect)
 {
-    ticks++;
+    uint16_t entry = TCNT3;     /* interrupts are off: the 16-bit read is safe */
+    if (tick_busy) {
+        /* Due while the previous tick still runs (only possible because the
+         * tick re-enables interrupts): drop this one and say so. */
+        timing.overruns++;
+        tick_missed = 1;
+        return;
+    }
+    tick_busy = 1;
+    sei();
+
+    motors_commit();
+
+    tick_in.tick = ticks + 1u;
+    enc_snapshot(&tick_in.enc);
+    tick_in.wheel_edges = tach_edges_since_last();
+    tick_in.thermal = thermal_flags();
+    tick_in.adc[0] = adc_raw(0);
+    tick_in.adc[1] = adc_raw(1);
+    adc_start();
+
+    app_tick(&tick_in);
+
+    cli();
+    uint16_t exit_t = TCNT3;
+    uint8_t next_due = (TIFR & (1 << OCF0)) != 0;
+    /* The book-keeping runs with interrupts on again (tick_busy still keeps
+     * a second tick out): only the two reads above are atomic. */
+    sei();
+    uint16_t used = (uint16_t)(exit_t - entry);
+    timing.cycles_last = used;
+    if (used > timing.cycles_max)
+        timing.cycles_max = used;
+    if (used >= TICK_PERIOD_CYCLES || next_due) {
+        /* Ran into the next period: the next tick starts late. */
+        timing.overruns++;
+        tick_missed = 1;
+    }
+    if (tick_started) {
+        uint16_t interval = (uint16_t)(entry - tick_prev_entry);
+        timing.interval_last = interval;
+        if (interval > timing.interval_max)
+            timing.interval_max = interval;
+        if (interval > TICK_PERIOD_CYCLES + TICK_LATE_CYCLES) {
+            timing.late++;
+            tick_missed = 1;
+        }
+    }
+    tick_started = 1;
+    tick_prev_entry = entry;
+    ticks = tick_in.tick;
+    cli();
+    tick_busy = 0;
 }

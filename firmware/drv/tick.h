@@ -1,12 +1,62 @@
-/* tick.h - the fixed-rate control interrupt (Timer0 compare match, CONTROL_HZ). */
+/*
+ * tick.h - the fixed-rate control interrupt (Timer0 compare match, CONTROL_HZ).
+ *
+ * Each tick, in this order:
+ *   1. reads Timer3 (cycle counter) with interrupts still off: entry time;
+ *   2. re-enables interrupts, so encoder edges, UART bytes and the ADC keep
+ *      being serviced while the tick computes (a second tick cannot nest: a
+ *      tick due while one runs is counted as an overrun and dropped);
+ *   3. motors_commit(): the motor commands of the previous tick go to the
+ *      PWM and DIR/BRAKE pins - always at the same offset from the compare
+ *      match, so the output timing does not depend on how long the control
+ *      computation took (one tick of latency, no jitter);
+ *   4. takes the sensor snapshot (encoders atomically, tach, thermal, the
+ *      ADC results of the conversions it started one tick earlier);
+ *   5. calls app_tick() - the application's control step - which sets the
+ *      next motor commands with gimbal_drive() etc.;
+ *   6. records its own duration in cycles and the deadline checks.
+ */
 #ifndef GYROCART_TICK_H
 #define GYROCART_TICK_H
 
+#include <stdbool.h>
 #include <stdint.h>
+
+#include "drv/encoders.h"
+
+#define TICK_PERIOD_CYCLES  16000u          /* F_CPU / CONTROL_HZ */
+#define TICK_LATE_CYCLES    1600u           /* an interval this much over the period is late */
+
+struct tick_sensors {
+    uint32_t tick;              /* number of this tick (1 = first) */
+    struct enc_snapshot enc;
+    uint8_t wheel_edges;        /* flywheel tach edges during the previous tick */
+    uint8_t thermal;            /* THERMAL_* bits, set = flag asserted */
+    uint16_t adc[2];            /* raw current sense from the previous tick: [0] gimbal, [1] flywheel */
+};
+
+struct tick_timing {
+    uint16_t cycles_last;       /* entry to exit of the last completed tick */
+    uint16_t cycles_max;
+    uint16_t interval_last;     /* entry to entry, cycles (16000 when on time) */
+    uint16_t interval_max;
+    uint16_t late;              /* ticks that started > TICK_LATE_CYCLES after due */
+    uint16_t overruns;          /* ticks that ran longer than a period, or were due while one ran */
+};
+
+/* Provided by the application: the control step, called once per tick with
+ * interrupts enabled.  It must return well within TICK_PERIOD_CYCLES. */
+void app_tick(const struct tick_sensors *s);
 
 void tick_init(void);
 
 /* Ticks since start-up; read atomically. */
 uint32_t tick_count(void);
+
+/* Copy of the timing figures (atomic). */
+void tick_get_timing(struct tick_timing *t);
+
+/* True if any tick was late or overran since the last call; clears it. */
+bool tick_deadline_missed(void);
 
 #endif

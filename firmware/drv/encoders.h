@@ -1,0 +1,36 @@
+/*
+ * encoders.h - tilt and gimbal quadrature encoders on INT4..INT7, tilt index on INT0.
+ *
+ * Every edge of A or B raises its external interrupt (any edge, valid on
+ * INT4-7 of the ATmega128); the handler reads both channels from the PIN
+ * register and feeds firmware/logic/quadrature.  The encoder interrupts have
+ * a higher priority than the control tick, and the tick runs with interrupts
+ * enabled (see tick.c), so edges are decoded while the tick computes.
+ *
+ * The index (INT0, rising edge) first brings the tilt decoder up to date with
+ * the pins, then latches the tilt count, so the latched value is the count
+ * of the state the index is gated with, whichever interrupt is serviced first.
+ */
+#ifndef GYROCART_ENCODERS_H
+#define GYROCART_ENCODERS_H
+
+#include <stdint.h>
+
+struct enc_snapshot {
+    int16_t tilt;             /* tilt count since start-up (wraps; use differences) */
+    int16_t tilt_at_index;    /* tilt count latched at the last index rising edge */
+    uint8_t index_seen;       /* number of index edges seen, saturating at 255 */
+    uint8_t tilt_errors;      /* illegal (double) transitions, saturating */
+    int16_t gimbal;
+    uint8_t gimbal_errors;
+};
+
+/* Configure the pins (inputs, no pull-ups: the encoders drive them) and the
+ * interrupts; counts start at 0 from the current levels. */
+void enc_init(void);
+
+/* Consistent copy of all counts, taken with interrupts off for a few dozen
+ * cycles.  Safe from the tick and from the main loop. */
+void enc_snapshot(struct enc_snapshot *s);
+
+#endif

@@ -1,0 +1,97 @@
+#include <avr/io.h>
+#include <avr/wdt.h>
+#include <stddef.h>
+#include <string.h>
+#include <util/atomic.h>
+#include <util/crc16.h>
+
+#include "reset.h"
+
+#define KEEP_MAGIC 0x4B47u   /* "GK" */
+
+struct keep {
+    uint16_t magic;
+    uint16_t resets;
+    uint8_t valid;
+    uint8_t data[RESET_KEEP_SIZE];
+    uint16_t crc;            /* CRC-CCITT over everything above */
+};
+
+/* Not cleared by the C start-up code; the linker puts .noinit after .bss. */
+static struct keep reset_keep __attribute__((section(".noinit")));
+
+static uint8_t reset_mcucsr;
+static bool keep_loaded_valid;
+
+static uint16_t keep_crc(const struct keep *k)
+{
+    const uint8_t *p = (const uint8_t *)k;
+    uint16_t crc = 0xFFFFu;
+    for (uint8_t i = 0; i < offsetof(struct keep, crc); i++)
+        crc = _crc_ccitt_update(crc, p[i]);
+    return crc;
+}
+
+static bool keep_intact(void)
+{
+    return reset_keep.magic == KEEP_MAGIC && keep_crc(&reset_keep) == reset_keep.crc;
+}
+
+void reset_init(void)
+{
+    reset_mcucsr = MCUCSR;
+    MCUCSR = 0;
+    wdt_enable(WDTO_60MS);
+
+    if ((reset_mcucsr & RESET_PORF) || !keep_intact()) {
+        memset(&reset_keep, 0, sizeof reset_keep);
+        reset_keep.magic = KEEP_MAGIC;
+        keep_loaded_valid = false;
+    } else {
+        keep_loaded_valid = reset_keep.valid != 0;
+        reset_keep.resets++;
+    }
+    reset_keep.crc = keep_crc(&reset_keep);
+}
+
+uint8_t reset_cause(void)
+{
+    return reset_mcucsr;
+}
+
+uint16_t reset_count(void)
+{
+    return reset_keep.resets;
+}
+
+bool reset_keep_load(uint8_t out[RESET_KEEP_SIZE])
+{
+    if (!keep_loaded_valid)
+        return false;
+    memcpy(out, (const void *)reset_keep.data, RESET_KEEP_SIZE);
+    return true;
+}
+
+void reset_keep_store(const uint8_t rec[RESET_KEEP_SIZE])
+{
+    /* A reset between the copy and the CRC leaves a bad CRC: the record is
+     * then dropped, never half-applied. */
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        memcpy(reset_keep.data, rec, RESET_KEEP_SIZE);
+        reset_keep.valid = 1;
+        reset_keep.crc = keep_crc(&reset_keep);
+    }
+}
+
+void reset_keep_clear(void)
+{
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        reset_keep.valid = 0;
+        reset_keep.crc = keep_crc(&reset_keep);
+    }
+}
+
+void reset_wdt_kick(void)
+{
+    wdt_reset();
+}

@@ -1,0 +1,97 @@
+#include <avr/interrupt.h>
+#include <avr/io.h>
+#include <util/atomic.h>
+
+#include "board.h"
+#include "logic/ring.h"
+#include "uart.h"
+
+#define UART_UBRR ((uint16_t)(BOARD_F_CPU_HZ / (16u * BOARD_HOST_BAUD) - 1u))
+#if BOARD_F_CPU_HZ % (16u * BOARD_HOST_BAUD) != 0
+#error "BOARD_HOST_BAUD is not exact at BOARD_F_CPU_HZ with U2X0 = 0"
+#endif
+
+static volatile uint8_t rx_buf[UART_RX_SIZE];
+static volatile uint8_t tx_buf[UART_TX_SIZE];
+static struct ring uart_rx;   /* producer: RX ISR, consumer: main loop */
+static struct ring uart_tx;   /* producer: main loop, consumer: UDRE ISR */
+static volatile struct uart_stats uart_st;
+
+void uart_init(void)
+{
+    ring_init(&uart_rx, rx_buf, UART_RX_SIZE);
+    ring_init(&uart_tx, tx_buf, UART_TX_SIZE);
+    UCSR0B = 0;
+    UBRR0H = (uint8_t)(UART_UBRR >> 8);
+    UBRR0L = (uint8_t)UART_UBRR;
+    UCSR0A = 0;                                      /* U2X0 = 0, MPCM0 = 0 */
+    UCSR0C = (uint8_t)((1 << UCSZ01) | (1 << UCSZ00)); /* async, 8 data, no parity, 1 stop */
+    UCSR0B = (uint8_t)((1 << RXCIE0) | (1 << RXEN0) | (1 << TXEN0));
+}
+
+int16_t uart_getc(void)
+{
+    return ring_get(&uart_rx);
+}
+
+uint8_t uart_rx_count(void)
+{
+    return ring_count(&uart_rx);
+}
+
+bool uart_putc(uint8_t b)
+{
+    if (!ring_put(&uart_tx, b))
+        return false;
+    UCSR0B |= (1 << UDRIE0);   /* single read-modify-write of an I/O bit: sbi */
+    return true;
+}
+
+uint8_t uart_write(const uint8_t *buf, uint8_t len)
+{
+    uint8_t n = 0;
+    while (n < len && ring_put(&uart_tx, buf[n]))
+        n++;
+    if (n)
+        UCSR0B |= (1 << UDRIE0);
+    return n;
+}
+
+uint8_t uart_tx_space(void)
+{
+    return ring_space(&uart_tx);
+}
+
+void uart_get_stats(struct uart_stats *s)
+{
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        s->framing = uart_st.framing;
+        s->overrun = uart_st.overrun;
+        s->rx_full = uart_st.rx_full;
+    }
+}
+
+ISR(USART0_RX_vect)
+{
+    /* Status belongs to the byte in UDR0: read it first. */
+    uint8_t st = UCSR0A;
+    uint8_t b = UDR0;
+    if (st & (1 << DOR0))
+        uart_st.overrun++;
+    if (st & (1 << FE0)) {
+        uart_st.framing++;
+        return;
+    }
+    if (!ring_put(&uart_rx, b))
+        uart_st.rx_full++;
+}
+
+ISR(USART0_UDRE_vect)
+{
+    int16_t b = ring_get(&uart_tx);
+    if (b < 0) {
+        UCSR0B &= (uint8_t)~(1 << UDRIE0);
+        return;
+    }
+    UDR0 = (uint8_t)b;
+}

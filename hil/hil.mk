@@ -1,0 +1,24 @@
+# hil.mk - the simavr HIL harness (included by the top Makefile).
+#   make hil          build hil/build/gyrocart-hil
+#   make hil-bench    free-run speed of the real firmware (simulated s per wall s)
+HIL_BUILD   := hil/build
+HIL_BIN     := $(HIL_BUILD)/gyrocart-hil
+HIL_SRCS    := hil/hil.c hil/edges.c hil/m128_regs.c
+HIL_CFLAGS  := -std=c11 -O2 -g -Wall -Wextra -Werror -Ifirmware -Ihil \
+               $(shell pkg-config --cflags simavr 2>/dev/null) -idirafter /usr/lib/avr/include
+HIL_LIBS    := $(shell pkg-config --libs --static simavr 2>/dev/null) -lelf -lm
+
+.PHONY: hil hil-bench
+
+hil: $(HIL_BIN)
+
+$(HIL_BIN): $(HIL_SRCS) hil/edges.h hil/hil_proto.h hil/m128_regs.h firmware/board.h | $(STAMPS)/apt
+	@mkdir -p $(HIL_BUILD)
+	$(HOST_CC) $(HIL_CFLAGS) $(HIL_SRCS) -o $@ $(HIL_LIBS)
+
+hil-bench: $(HIL_BIN) $(FW_ELF)
+	$(HIL_BIN) --free-run 20 $(FW_ELF)
+	$(HIL_BIN) --free-run 20 --duty-sample 0 $(FW_ELF)
+
+# The HIL tests (tests/hil) run the harness on the firmware ELF.
+test: $(HIL_BIN)

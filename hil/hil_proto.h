@@ -1,0 +1,88 @@
+/*
+ * hil_proto.h - the lockstep protocol between the HIL harness (gyrocart-hil)
+ * and its controlling process, as packed little-endian structs on the
+ * harness's stdin (requests) and stdout (replies).  docs/hil.md explains the
+ * meaning of every field; hil/hilclient.py is the Python side.
+ */
+#ifndef GYROCART_HIL_PROTO_H
+#define GYROCART_HIL_PROTO_H
+
+#include <stdint.h>
+
+#define HIL_PROTO_VERSION 1u
+
+/* Sent once by the harness after loading the firmware. */
+struct __attribute__((packed)) hil_hello {
+    char magic[4];            /* "GCH1" */
+    uint32_t version;         /* HIL_PROTO_VERSION */
+    uint32_t f_cpu;           /* simulated clock, Hz */
+    uint16_t watch_len;       /* bytes of watched memory in every reply */
+    uint16_t reserved;
+};
+
+/* Request header; its variable parts follow in this order:
+ *   n_tilt, n_gimbal, n_wheel x struct hil_sample
+ *   n_uart x struct hil_uart_byte
+ *   n_poke x struct hil_poke                                              */
+struct __attribute__((packed)) hil_step_hdr {
+    char magic[4];            /* "STEP", or "QUIT" (save EEPROM, exit; rest ignored) */
+    uint32_t cycles;          /* length of this step, 1 .. HIL_MAX_STEP */
+    uint16_t adc_mv[2];       /* ADC0 (gimbal current), ADC1 (flywheel current), mV */
+    uint8_t levels;           /* HIL_LVL_* pin levels, held for the step */
+    uint8_t n_tilt;
+    uint8_t n_gimbal;
+    uint8_t n_wheel;
+    uint16_t n_uart;
+    uint16_t n_poke;
+};
+
+#define HIL_LVL_GIMBAL_THERMAL 0x01u  /* 1 = pin high = no thermal warning */
+#define HIL_LVL_WHEEL_THERMAL  0x02u
+#define HIL_MAX_STEP           (1u << 30)
+
+/* Encoder position at a cycle offset from the step start.  Positions are in
+ * quadrature states (x4 counts) for the tilt and gimbal, in tach pulses for
+ * the wheel.  Between samples the position is linear; offset 0 sets it. */
+struct __attribute__((packed)) hil_sample {
+    uint32_t offset;
+    double pos;
+};
+
+struct __attribute__((packed)) hil_uart_byte {
+    uint32_t offset;          /* earliest cycle offset the byte's start bit may begin */
+    uint8_t byte;
+};
+
+struct __attribute__((packed)) hil_poke {
+    uint16_t addr;            /* data-space address (0x20.. I/O, 0x100.. SRAM) */
+    uint8_t value;
+};
+
+/* Reply; followed by n_uart x struct hil_uart_byte (offsets from the step
+ * start), then watch_len bytes of watched memory. */
+struct __attribute__((packed)) hil_step_out {
+    char magic[4];            /* "DONE", or "DEAD" once the MCU has stopped */
+    uint64_t cycle;           /* simulated cycle at the end of the step */
+    uint32_t resets;          /* MCU resets since the harness started */
+    uint8_t flags;            /* HIL_OUT_* */
+    uint8_t pins;             /* HIL_PIN_* output levels at the end of the step */
+    uint16_t pwm_top;         /* ICR1 while Timer1 runs fast PWM mode 14, else 0 */
+    uint16_t gimbal_high;     /* OC1A high time per PWM period, timer counts (0..top+1) */
+    uint16_t wheel_high;      /* OC1B */
+    uint32_t gimbal_high_sum; /* sum of gimbal_high over the step's duty samples */
+    uint32_t wheel_high_sum;
+    uint16_t n_duty_samples;
+    uint16_t n_uart;
+    uint16_t reserved;
+};
+
+#define HIL_OUT_RESET   0x01u     /* the MCU was reset during this step */
+#define HIL_OUT_STOPPED 0x02u     /* the MCU stopped (crash, or SLEEP with interrupts off) */
+
+#define HIL_PIN_GIMBAL_DIR   0x01u
+#define HIL_PIN_GIMBAL_BRAKE 0x02u
+#define HIL_PIN_WHEEL_DIR    0x04u
+#define HIL_PIN_WHEEL_BRAKE  0x08u
+#define HIL_PIN_STATUS_LED   0x10u
+
+#endif

@@ -1,0 +1,145 @@
+"""Python side of the HIL harness's lockstep protocol (hil/hil_proto.h, docs/hil.md).
+
+    with Hil(elf, eeprom="ee.bin", watch=[(addr, n)]) as h:
+        r = h.step(16000, tilt=[(16000, 3.0)], uart=[(0, 0x41)])
+        r.pins, r.gimbal_high, r.uart, r.watch ...
+
+Also: symbol addresses of the firmware ELF (`symbols(elf)`), for --watch/pokes.
+"""
+
+import collections
+import os
+import struct
+import subprocess
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+HIL_BIN = os.path.join(ROOT, "hil", "build", "gyrocart-hil")
+
+HELLO = struct.Struct("<4sIIHH")
+STEP_HDR = struct.Struct("<4sIHHBBBBHH")
+SAMPLE = struct.Struct("<Id")
+UBYTE = struct.Struct("<IB")
+POKE = struct.Struct("<HB")
+STEP_OUT = struct.Struct("<4sQIBBHHHIIHHH")
+
+LVL_GIMBAL_THERMAL = 0x01
+LVL_WHEEL_THERMAL = 0x02
+OUT_RESET = 0x01
+OUT_STOPPED = 0x02
+PIN_GIMBAL_DIR = 0x01
+PIN_GIMBAL_BRAKE = 0x02
+PIN_WHEEL_DIR = 0x04
+PIN_WHEEL_BRAKE = 0x08
+PIN_STATUS_LED = 0x10
+
+StepResult = collections.namedtuple(
+    "StepResult",
+    "alive cycle resets flags pins pwm_top gimbal_high wheel_high "
+    "gimbal_high_sum wheel_high_sum n_duty_samples uart watch")
+
+
+class HilError(RuntimeError):
+    pass
+
+
+def io_register(name):
+    """Data-space address of an ATmega128 I/O register, from avr-libc's iom128.h."""
+    import re
+    with open("/usr/lib/avr/include/avr/iom128.h") as f:
+        text = f.read()
+    m = re.search(r"^#define\s+%s\s+_SFR_(IO|MEM)8\((0x[0-9A-Fa-f]+)\)" % re.escape(name), text, re.M)
+    if not m:
+        raise KeyError(name)
+    addr = int(m.group(2), 16)
+    return addr + 0x20 if m.group(1) == "IO" else addr
+
+
+def symbols(elf):
+    """{name: (data_address, size)} of the ELF's RAM symbols (avr-nm), data addresses
+    as the harness uses them (0x100.. for SRAM)."""
+    out = subprocess.run(["avr-nm", "-S", str(elf)], check=True,
+                         capture_output=True, text=True).stdout
+    syms = {}
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 3:          # no size: a linker label such as _end
+            parts = [parts[0], "0"] + parts[1:]
+        if len(parts) != 4:
+            continue
+        addr, size, kind, name = int(parts[0], 16), int(parts[1], 16), parts[2], parts[3]
+        if kind.lower() in ("b", "d") and addr >= 0x800000:
+            syms[name] = (addr - 0x800000, size)
+    return syms
+
+
+class Hil:
+    def __init__(self, elf, eeprom=None, watch=(), extra_args=(), binary=HIL_BIN):
+        args = [binary]
+        if eeprom is not None:
+            args += ["--eeprom", str(eeprom)]
+        for addr, n in watch:
+            args += ["--watch", "%d:%d" % (addr, n)]
+        args += list(extra_args) + [str(elf)]
+        self.watch = list(watch)
+        self.proc = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE)
+        magic, version, self.f_cpu, self.watch_len, _ = HELLO.unpack(self._read(HELLO.size))
+        if magic != b"GCH1" or version != 1:
+            raise HilError("bad hello %r version %d" % (magic, version))
+
+    def _read(self, n):
+        data = self.proc.stdout.read(n)
+        if len(data) != n:
+            err = self.proc.stderr.read().decode(errors="replace")
+            raise HilError("harness ended early: %s" % err.strip())
+        return data
+
+    def step(self, cycles, tilt=(), gimbal=(), wheel=(), uart=(), pokes=(),
+             adc_mv=(0, 0), levels=LVL_GIMBAL_THERMAL | LVL_WHEEL_THERMAL):
+        """One lockstep step.  tilt/gimbal/wheel: [(offset, position)], uart: [(offset, byte)],
+        pokes: [(data_address, value)]."""
+        msg = [STEP_HDR.pack(b"STEP", cycles, adc_mv[0], adc_mv[1], levels,
+                             len(tilt), len(gimbal), len(wheel), len(uart), len(pokes))]
+        for seq in (tilt, gimbal, wheel):
+            msg += [SAMPLE.pack(int(o), float(p)) for o, p in seq]
+        msg += [UBYTE.pack(int(o), int(b)) for o, b in uart]
+        msg += [POKE.pack(int(a), int(v)) for a, v in pokes]
+        self.proc.stdin.write(b"".join(msg))
+        self.proc.stdin.flush()
+        f = STEP_OUT.unpack(self._read(STEP_OUT.size))
+        n_uart = f[11]
+        raw = self._read(UBYTE.size * n_uart)
+        out_uart = [UBYTE.unpack_from(raw, i * UBYTE.size) for i in range(n_uart)]
+        watch_raw = self._read(self.watch_len)
+        watch, pos = [], 0
+        for _, n in self.watch:
+            watch.append(watch_raw[pos:pos + n])
+            pos += n
+        return StepResult(f[0] == b"DONE", f[1], f[2], f[3], f[4], f[5], f[6], f[7], f[8],
+                          f[9], f[10], out_uart, watch)
+
+    def close(self):
+        """QUIT (the harness saves the EEPROM) and wait for it."""
+        if self.proc.poll() is None:
+            try:
+                self.proc.stdin.write(STEP_HDR.pack(b"QUIT", 0, 0, 0, 0, 0, 0, 0, 0, 0))
+                self.proc.stdin.close()
+            except BrokenPipeError:
+                pass
+        rc = self.proc.wait(timeout=30)
+        err = self.proc.stderr.read().decode(errors="replace")
+        self.proc.stdout.close()
+        self.proc.stderr.close()
+        if rc != 0:
+            raise HilError("harness exit %d: %s" % (rc, err.strip()))
+        return err
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if exc[0] is None:
+            self.close()
+        else:
+            self.proc.kill()
+            self.proc.wait()

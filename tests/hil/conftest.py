@@ -1,0 +1,23 @@
+"""Fixtures for the HIL driver tests: the harness binary, the firmware's symbols."""
+
+import os
+import sys
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "hil"))
+
+import hilclient  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def hil_bin():
+    if not os.path.exists(hilclient.HIL_BIN):
+        pytest.fail("%s is missing: run the tests through `make test`" % hilclient.HIL_BIN)
+    return hilclient.HIL_BIN
+
+
+@pytest.fixture(scope="session")
+def syms(fw_elf):
+    return hilclient.symbols(fw_elf)

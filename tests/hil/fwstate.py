@@ -1,0 +1,62 @@
+"""Decoders of the firmware's RAM structures the HIL tests watch.
+
+Layouts mirror firmware/drv/*.c and *.h (avr-gcc packs structs without padding).
+If a struct changes there, change it here: the size checks in watch() catch most drifts.
+"""
+
+import struct
+
+import hilclient
+
+TICK = 16000   # cycles per control tick
+BOOT = 48000   # cycles after which the firmware is initialised and ticking
+
+# name: (format, field names)
+LAYOUTS = {
+    "enc_tilt": ("<hBB", "count state errors"),           # struct quad
+    "enc_gimbal": ("<hBB", "count state errors"),
+    "enc_tilt_at_index": ("<h", "value"),
+    "enc_index_seen": ("<B", "value"),
+    "timing": ("<6H", "cycles_last cycles_max interval_last interval_max late overruns"),
+    "tick_in": ("<IhhBBhBBBHH", "tick tilt tilt_at_index index_seen tilt_errors gimbal "
+                "gimbal_errors wheel_edges thermal adc0 adc1"),
+    "ticks": ("<I", "value"),
+    "tach_last": ("<B", "value"),
+    "reset_mcucsr": ("<B", "value"),
+    "reset_keep": ("<HHB8sH", "magic resets valid data crc"),
+    "keep_loaded_valid": ("<B", "value"),
+    "uart_st": ("<3H", "framing overrun rx_full"),
+    "uart_rx": ("<HBBB", "buf head tail mask"),
+    "cmd_gimbal": ("<BBH", "mode dir mag"),
+    "cmd_wheel": ("<BBH", "mode dir mag"),
+}
+
+
+class Watched:
+    """Watch a set of firmware variables; decode them from a step result."""
+
+    def __init__(self, syms, names):
+        self.names = list(names)
+        self.spec = []
+        for n in self.names:
+            addr, size = syms[n]
+            fmt, fields = LAYOUTS[n]
+            if struct.calcsize(fmt) != size:
+                raise AssertionError("%s is %d bytes in the ELF, %d in fwstate.LAYOUTS"
+                                     % (n, size, struct.calcsize(fmt)))
+            self.spec.append((addr, size))
+
+    def decode(self, result):
+        out = {}
+        for n, raw in zip(self.names, result.watch):
+            fmt, fields = LAYOUTS[n]
+            vals = struct.unpack(fmt, raw)
+            names = fields.split()
+            out[n] = vals[0] if names == ["value"] else dict(zip(names, vals))
+        return out
+
+
+def start(elf, syms, names, **kw):
+    w = Watched(syms, names)
+    h = hilclient.Hil(elf, watch=w.spec, **kw)
+    return h, w

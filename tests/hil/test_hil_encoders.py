@@ -1,0 +1,106 @@
+"""Quadrature and index decoding by the real firmware, edges placed at exact cycles by the harness.
+
+Positions are in quadrature states (x4 counts); the firmware's count starts at 0 from the
+state the pins are in when enc_init() runs, so count = state - initial state.
+"""
+
+import fwstate
+from fwstate import BOOT, TICK
+
+NAMES = ["enc_tilt", "enc_gimbal", "enc_tilt_at_index", "enc_index_seen", "timing", "ticks"]
+
+
+def ramp(h, w, ch, start, stop, cycles_per_edge, step=TICK):
+    """Move channel ch linearly from start to stop (states) at one edge per cycles_per_edge
+    cycles, split into steps; then one idle tick so edges due at the last cycle are counted."""
+    total = int(round(abs(stop - start) * cycles_per_edge))
+    done, last = 0, None
+    while done < total:
+        n = min(step, total - done)
+        done += n
+        pos = start + (stop - start) * done / total
+        last = h.step(n, **{ch: [(n, pos)]})
+    return w.decode(h.step(TICK))
+
+
+def test_tilt_and_gimbal_count_both_directions(fw_elf, syms):
+    h, w = fwstate.start(fw_elf, syms, NAMES)
+    with h:
+        h.step(BOOT, tilt=[(0, 0.5)], gimbal=[(0, 0.5)])
+        s = ramp(h, w, "tilt", 0.5, 300.5, 1000)
+        assert (s["enc_tilt"]["count"], s["enc_tilt"]["errors"]) == (300, 0)
+        s = ramp(h, w, "tilt", 300.5, -120.5, 700)
+        assert (s["enc_tilt"]["count"], s["enc_tilt"]["errors"]) == (-121, 0)
+        s = ramp(h, w, "gimbal", 0.5, -250.5, 900)
+        assert (s["enc_gimbal"]["count"], s["enc_gimbal"]["errors"]) == (-251, 0)
+        s = ramp(h, w, "gimbal", -250.5, 40.5, 600)
+        assert (s["enc_gimbal"]["count"], s["enc_gimbal"]["errors"]) == (40, 0)
+        # the other encoder did not move
+        assert s["enc_tilt"]["count"] == -121
+
+
+def test_fast_edges_on_both_encoders_across_ticks(fw_elf, syms):
+    """Both encoders moving at once, 1 edge per 700 and 900 cycles each (~40k edges/s in
+    all, about 4x the cart's fastest), for 20 ticks: every edge lands somewhere in the
+    tick's period, including while the tick runs; none may be lost or misdecoded."""
+    h, w = fwstate.start(fw_elf, syms, NAMES)
+    with h:
+        base = w.decode(h.step(BOOT))
+        t, g = 0.0, 0.0
+        for _ in range(20):
+            t += TICK / 700
+            g -= TICK / 900
+            r = h.step(TICK, tilt=[(TICK, t)], gimbal=[(TICK, g)])
+        s = w.decode(h.step(TICK))
+        assert s["enc_tilt"] == {"count": int(t // 1), "state": [0, 1, 3, 2][int(t // 1) % 4], "errors": 0}
+        assert s["enc_gimbal"]["count"] == int(g // 1) and s["enc_gimbal"]["errors"] == 0
+        # The tick was interrupted by edges (it got longer than when idle) and still kept time.
+        assert s["timing"]["cycles_max"] > base["timing"]["cycles_max"]
+        assert s["timing"]["late"] == 0 and s["timing"]["overruns"] == 0
+        assert s["ticks"] - base["ticks"] == 21
+
+
+def test_burst_of_fast_edges(fw_elf, syms):
+    """A short burst at 250 cycles per edge (64k edges/s on one encoder)."""
+    h, w = fwstate.start(fw_elf, syms, NAMES)
+    with h:
+        h.step(BOOT)
+        s = ramp(h, w, "tilt", 0.0, 500.0, 250)
+        assert (s["enc_tilt"]["count"], s["enc_tilt"]["errors"]) == (500, 0)
+
+
+def test_double_transition_is_counted_as_error(fw_elf, syms):
+    """A jump of two states at once (offset-0 sample) cannot be decoded: error, no count."""
+    h, w = fwstate.start(fw_elf, syms, NAMES)
+    with h:
+        h.step(BOOT)
+        s = w.decode(h.step(TICK, tilt=[(0, 2.5)]))
+        assert s["enc_tilt"]["errors"] == 1 and s["enc_tilt"]["count"] == 0
+
+
+def test_index_latches_the_upright_count_from_both_sides(fw_elf, syms):
+    """The index is high in tilt state 0 (--index-state 0).  Starting in state -11, the
+    firmware's count is state + 11, so crossing into state 0 must latch 11, from below
+    and from above."""
+    h, w = fwstate.start(fw_elf, syms, NAMES)
+    with h:
+        s = w.decode(h.step(BOOT, tilt=[(0, -10.5)]))
+        assert s["enc_index_seen"] == 0
+        s = ramp(h, w, "tilt", -10.5, 30.5, 500)
+        assert s["enc_index_seen"] == 1 and s["enc_tilt_at_index"] == 11
+        assert s["enc_tilt"]["count"] == 41
+        s = ramp(h, w, "tilt", 30.5, -5.5, 500)
+        assert s["enc_index_seen"] == 2 and s["enc_tilt_at_index"] == 11
+        assert s["enc_tilt"]["count"] == 5 and s["enc_tilt"]["errors"] == 0
+
+
+def test_overload_is_reported_as_missed_deadlines(fw_elf, syms):
+    """Edges faster than the decoder can take (one per 90 cycles) starve the tick: the
+    firmware must notice and count late ticks (and the decoder errors are visible)."""
+    h, w = fwstate.start(fw_elf, syms, NAMES)
+    with h:
+        h.step(BOOT)
+        s = ramp(h, w, "tilt", 0.0, 600.0, 90)
+        s = w.decode(h.step(TICK))
+        assert s["timing"]["late"] + s["timing"]["overruns"] > 0
+        assert s["timing"]["interval_max"] > TICK + 1600
