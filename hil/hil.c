@@ -23,6 +23,7 @@
 #include <avr_uart.h>
 #include <avr_adc.h>
 #include <avr_eeprom.h>
+#include <avr_timer.h>
 
 #include "board.h"
 #include "edges.h"
@@ -136,6 +137,9 @@ static void hil_logger(avr_t *a, const int level, const char *fmt, va_list ap)
     vfprintf(log_file ? log_file : stderr, fmt, ap);
 }
 
+static void eeprom_save(void);
+static int eeprom_loaded;      /* the image came in fine: saving it cannot destroy anything */
+
 static void die(const char *fmt, ...) __attribute__((noreturn, format(printf, 1, 2)));
 static void die(const char *fmt, ...)
 {
@@ -145,6 +149,11 @@ static void die(const char *fmt, ...)
     vfprintf(stderr, fmt, ap);
     fprintf(stderr, "\n");
     va_end(ap);
+    /* Like the chip, the EEPROM keeps what the firmware wrote up to here. */
+    if (eeprom_loaded) {
+        eeprom_loaded = 0;     /* no second attempt if saving is what failed */
+        eeprom_save();
+    }
     exit(2);
 }
 
@@ -159,6 +168,58 @@ static uint16_t find_pin_addr(char letter)
         }
     }
     die("the atmega128 core has no PORT%c (board.h)", letter);
+}
+
+static avr_io_t *find_io(const char *kind)
+{
+    for (avr_io_t *io = avr->io_port; io; io = io->next)
+        if (io->kind && strcmp(io->kind, kind) == 0)
+            return io;
+    return NULL;
+}
+
+/* board.h says which INTn and timer input each signal uses; check that the
+ * simulated chip routes those to the same pins, so a wiring change that
+ * breaks the pairing fails loudly here instead of silently in the tests. */
+static void check_board_against_core(void)
+{
+    avr_extint_t *ext = (avr_extint_t *)find_io("extint");
+    if (!ext)
+        die("the atmega128 core has no external interrupts");
+    const struct { const char *name; unsigned n; char port; uint8_t bit; } ints[] = {
+#define EXT_(nm, n, l, b) { nm, n, BOARD_PORT_CHAR_(l, b), BOARD_BIT_(l, b) }
+#define EXT(nm, n, p) EXT_(nm, n, p)
+        EXT("TILT_A", EXTINT_TILT_A, PIN_TILT_A),
+        EXT("TILT_B", EXTINT_TILT_B, PIN_TILT_B),
+        EXT("TILT_INDEX", EXTINT_TILT_INDEX, PIN_TILT_INDEX),
+        EXT("GIMBAL_A", EXTINT_GIMBAL_A, PIN_GIMBAL_A),
+        EXT("GIMBAL_B", EXTINT_GIMBAL_B, PIN_GIMBAL_B),
+#undef EXT
+#undef EXT_
+    };
+    for (unsigned i = 0; i < sizeof ints / sizeof ints[0]; i++) {
+        unsigned n = ints[i].n;
+        if (n >= EXTINT_COUNT || !ext->eint[n].port_ioctl ||
+            (char)(ext->eint[n].port_ioctl & 0xFF) != ints[i].port || ext->eint[n].port_pin != ints[i].bit)
+            die("board.h: %s is on P%c%u but INT%u is not on that pin", ints[i].name,
+                ints[i].port, ints[i].bit, n);
+    }
+    /* the tach input must be Timer2's external clock pin */
+    for (avr_io_t *io = avr->io_port; io; io = io->next) {
+        if (!io->kind || strcmp(io->kind, "timer") != 0)
+            continue;
+        avr_timer_t *t = (avr_timer_t *)io;
+        if (t->name != '2')
+            continue;
+        uint16_t port_addr = 0;
+        for (avr_io_t *q = avr->io_port; q; q = q->next)
+            if (q->kind && strcmp(q->kind, "port") == 0 && ((avr_ioport_t *)q)->name == in_tach.port)
+                port_addr = ((avr_ioport_t *)q)->r_port;
+        if (t->ext_clock_pin.reg != port_addr || t->ext_clock_pin.bit != in_tach.bit)
+            die("board.h: WHEEL_TACH is on P%c%u, not on Timer2's T2 pin", in_tach.port, in_tach.bit);
+        return;
+    }
+    die("the atmega128 core has no Timer2");
 }
 
 static void update_external(char port)
@@ -440,11 +501,12 @@ static void eeprom_load(void)
     }
     avr_eeprom_desc_t d = { .ee = eeprom, .offset = 0, .size = sizeof eeprom };
     avr_ioctl(avr, AVR_IOCTL_EEPROM_SET, &d);   /* returns -1 even on success */
+    eeprom_loaded = 1;
 }
 
 static void eeprom_save(void)
 {
-    if (!opt_eeprom)
+    if (!opt_eeprom || !avr)
         return;
     avr_eeprom_desc_t d = { .ee = NULL, .offset = 0, .size = sizeof eeprom };
     avr_ioctl(avr, AVR_IOCTL_EEPROM_GET, &d);
@@ -806,6 +868,7 @@ int main(int argc, char **argv)
         avr_raise_irq(inpins[i]->irq, inpins[i]->level);
     restore_pins();
 
+    check_board_against_core();
     core_reset = avr->reset;
     avr->reset = hil_reset;
     eeprom_load();

@@ -19,6 +19,8 @@ $(HIL_BIN): $(HIL_SRCS) hil/edges.h hil/hil_proto.h hil/m128_regs.h firmware/boa
 hil-bench: $(HIL_BIN) $(FW_ELF)
 	$(HIL_BIN) --free-run 20 $(FW_ELF)
 	$(HIL_BIN) --free-run 20 --duty-sample 0 $(FW_ELF)
+	$(PYTHON) hil/bench_lockstep.py $(FW_ELF) 10 1
+	$(PYTHON) hil/bench_lockstep.py $(FW_ELF) 10 4
 
 # The HIL tests (tests/hil) run the harness on the firmware ELF.
 test: $(HIL_BIN)

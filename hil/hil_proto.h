@@ -85,4 +85,12 @@ struct __attribute__((packed)) hil_step_out {
 #define HIL_PIN_WHEEL_BRAKE  0x08u
 #define HIL_PIN_STATUS_LED   0x10u
 
+/* The wire sizes docs/hil.md and hil/hilclient.py rely on. */
+_Static_assert(sizeof(struct hil_hello) == 16, "hello size");
+_Static_assert(sizeof(struct hil_step_hdr) == 20, "request header size");
+_Static_assert(sizeof(struct hil_sample) == 12, "sample size");
+_Static_assert(sizeof(struct hil_uart_byte) == 5, "uart byte size");
+_Static_assert(sizeof(struct hil_poke) == 3, "poke size");
+_Static_assert(sizeof(struct hil_step_out) == 38, "reply header size");
+
 #endif

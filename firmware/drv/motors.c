@@ -107,16 +107,18 @@ void motors_init(void)
     BOARD_DDR(PIN_WHEEL_DIR) |= BOARD_MASK(PIN_WHEEL_DIR);
     BOARD_DDR(PIN_WHEEL_BRAKE) |= BOARD_MASK(PIN_WHEEL_BRAKE);
 
-    /* Timer1 fast PWM mode 14 (WGM13:10 = 1110), TOP = ICR1, clk/1.
-     * ICR1 is written before the clock starts (simavr also ignores ICR1
-     * writes until TCCR1B is written). */
+    /* Timer1 fast PWM mode 14 (WGM13:10 = 1110), TOP = ICR1, clk/1.  ICR1 is
+     * set before the clock starts and the compare values right after (they
+     * are double-buffered: they take effect at the first BOTTOM).  The order
+     * also suits simavr, which ignores ICR1 writes until TCCR1B or TCNT1 is
+     * written and complains about OCR writes before the PWM mode is active. */
     TCCR1B = 0;
     TCCR1A = (1 << WGM11);
     ICR1 = MOTOR_PWM_TOP;
-    OCR1A = 0;
-    OCR1B = 0;
     TCNT1 = 0;
     TCCR1B = (1 << WGM13) | (1 << WGM12) | (1 << CS10);
+    OCR1A = 0;
+    OCR1B = 0;
 
     gimbal_drive(0);
     flywheel_drive(0);

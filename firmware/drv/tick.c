@@ -26,8 +26,11 @@ void tick_init(void)
     /* CTC mode (WGM01), clk/64 (CS02:0 = 100 on the mega128's Timer0). */
     TCCR0 = 0;
     TCNT0 = 0;
-    OCR0 = TICK_OCR0;
     TCCR0 = (1 << WGM01) | (1 << CS02);
+    /* OCR0 right after the start, long before TCNT0 (one count per 64
+     * cycles) can reach it; simavr warns about OCR writes made while the
+     * timer is stopped. */
+    OCR0 = TICK_OCR0;
     TIFR = (1 << OCF0);
     TIMSK |= (1 << OCIE0);
 }

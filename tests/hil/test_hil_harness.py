@@ -76,3 +76,23 @@ def test_free_run_reports_its_speed(fw_elf, hil_bin):
     assert p.returncode == 0 and p.stdout == b""
     line = [l for l in p.stderr.decode().splitlines() if l.startswith("free-run:")]
     assert line and "0.200 simulated s" in line[0] and "Timer1 TOP 799" in line[0]
+
+
+def test_harness_refuses_a_board_h_that_does_not_match_the_chip(fw_elf, tmp_path):
+    """Build the harness against a board.h whose TILT_B is on a pin that is not INT5's:
+    it must stop at start-up with a message naming the signal."""
+    import os
+    board = open(os.path.join(fwstate.hilclient.ROOT, "firmware", "board.h")).read()
+    bad = board.replace("#define PIN_TILT_B          E, 5", "#define PIN_TILT_B          E, 3")
+    assert bad != board, "board.h changed: update this test's replacement"
+    (tmp_path / "board.h").write_text(bad)
+    root = fwstate.hilclient.ROOT
+    cflags = subprocess.run(["pkg-config", "--cflags", "simavr"], capture_output=True, text=True,
+                            check=True).stdout.split()
+    exe = tmp_path / "hil-badboard"
+    subprocess.run(["gcc", "-std=c11", "-O0", "-I" + str(tmp_path), "-I" + os.path.join(root, "hil")]
+                   + cflags + ["-idirafter", "/usr/lib/avr/include"]
+                   + [os.path.join(root, "hil", f) for f in ("hil.c", "edges.c", "m128_regs.c")]
+                   + ["-o", str(exe), "-lsimavr", "-lelf", "-lm"], check=True, timeout=120)
+    p = subprocess.run([str(exe), str(fw_elf)], input=b"", capture_output=True, timeout=30)
+    assert p.returncode == 2 and b"TILT_B is on PE3 but INT5 is not on that pin" in p.stderr
