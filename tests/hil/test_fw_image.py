@@ -1,0 +1,38 @@
+"""Properties of the firmware image the drivers promise: no floating point, the
+interrupt handlers the drivers rely on are in the vector table, the stack paint is in
+.init3."""
+
+import re
+import subprocess
+
+
+def nm(elf):
+    return subprocess.run(["avr-nm", str(elf)], check=True, capture_output=True, text=True).stdout
+
+
+def test_no_soft_float(fw_elf):
+    syms = nm(fw_elf)
+    # libgcc's soft-float routines (__addsf3, __mulsf3, __fixsfsi, __floatsisf, ...) and
+    # avr-libc's float formatting/maths
+    bad = re.findall(r"\b(__\w*[sd]f\d?\w*|__fp_\w+|dtostr\w*|vfprintf\w*|sqrt|sin|cos|atan2?)\b", syms)
+    assert not bad, bad
+
+
+def test_interrupt_handlers_present(fw_elf):
+    syms = nm(fw_elf)
+    # ATmega128 vector numbers (avr-libc iom128.h): INT0 1, INT4..7 5..8, TIMER0_COMP 15,
+    # USART0_RX 18, USART0_UDRE 19, ADC 21
+    for n in (1, 5, 6, 7, 8, 15, 18, 19, 21):
+        assert re.search(r"\b__vector_%d\b" % n, syms), "no handler for vector %d" % n
+
+
+def test_stack_paint_runs_in_init3(fw_elf):
+    out = subprocess.run(["avr-objdump", "-h", "-j", ".text", "-t", str(fw_elf)], check=True,
+                         capture_output=True, text=True).stdout
+    assert re.search(r"\bstack_paint\b", out)
+    dis = subprocess.run(["avr-objdump", "-d", str(fw_elf)], check=True, capture_output=True,
+                         text=True).stdout
+    # .init3 comes after .init2 (SP set) and before __do_copy_data / __do_clear_bss (.init4)
+    order = [m.group(1) for m in re.finditer(r"^[0-9a-f]+ <(__init|stack_paint|__do_copy_data|__do_clear_bss|main)>:", dis, re.M)]
+    assert order.index("stack_paint") < order.index("main")
+    assert "__do_copy_data" not in order or order.index("stack_paint") < order.index("__do_copy_data")
