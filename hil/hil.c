@@ -697,8 +697,11 @@ static int lockstep(void)
         avr_raise_irq(adc_irq[0], hd.adc_mv[0]);
         avr_raise_irq(adc_irq[1], hd.adc_mv[1]);
         if (hd.n_uart) {
-            if (uin_head == uin_n)
-                uin_head = uin_n = 0;
+            /* keep the pending bytes at the front so the queue cannot creep */
+            if (uin_head)
+                memmove(uin, uin + uin_head, (uin_n - uin_head) * sizeof *uin);
+            uin_n -= uin_head;
+            uin_head = 0;
             uin = grow(uin, &uin_cap, uin_n + hd.n_uart, sizeof *uin);
             for (unsigned i = 0; i < hd.n_uart; i++)
                 uin[uin_n++] = (struct ubyte){ start + ubytes[i].offset, ubytes[i].byte };

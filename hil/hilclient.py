@@ -11,6 +11,7 @@ import collections
 import os
 import struct
 import subprocess
+import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HIL_BIN = os.path.join(ROOT, "hil", "build", "gyrocart-hil")
@@ -81,8 +82,11 @@ class Hil:
             args += ["--watch", "%d:%d" % (addr, n)]
         args += list(extra_args) + [str(elf)]
         self.watch = list(watch)
+        # stderr to a file, not a pipe: a chatty simavr must not fill a pipe nobody reads
+        # while the lockstep waits on stdout.
+        self._err = tempfile.TemporaryFile()
         self.proc = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE)
+                                     stderr=self._err)
         magic, version, self.f_cpu, self.watch_len, _ = HELLO.unpack(self._read(HELLO.size))
         if magic != b"GCH1" or version != 1:
             raise HilError("bad hello %r version %d" % (magic, version))
@@ -90,9 +94,14 @@ class Hil:
     def _read(self, n):
         data = self.proc.stdout.read(n)
         if len(data) != n:
-            err = self.proc.stderr.read().decode(errors="replace")
-            raise HilError("harness ended early: %s" % err.strip())
+            self.proc.wait(timeout=30)
+            raise HilError("harness ended early (exit %s): %s" % (self.proc.returncode, self.stderr().strip()))
         return data
+
+    def stderr(self):
+        """Everything the harness wrote to stderr so far."""
+        self._err.seek(0)
+        return self._err.read().decode(errors="replace")
 
     def step(self, cycles, tilt=(), gimbal=(), wheel=(), uart=(), pokes=(),
              adc_mv=(0, 0), levels=LVL_GIMBAL_THERMAL | LVL_WHEEL_THERMAL):
@@ -127,9 +136,9 @@ class Hil:
             except BrokenPipeError:
                 pass
         rc = self.proc.wait(timeout=30)
-        err = self.proc.stderr.read().decode(errors="replace")
+        err = self.stderr()
         self.proc.stdout.close()
-        self.proc.stderr.close()
+        self._err.close()
         if rc != 0:
             raise HilError("harness exit %d: %s" % (rc, err.strip()))
         return err
@@ -143,3 +152,4 @@ class Hil:
         else:
             self.proc.kill()
             self.proc.wait()
+            self._err.close()
