@@ -112,3 +112,25 @@ def test_stack_is_painted_and_high_water_is_plausible(fw_elf, syms):
     used = len(ram) - next(i for i, b in enumerate(ram) if b != 0xC5)
     assert ram[0] == 0xC5 and ram[len(ram) // 2] == 0xC5     # painted, far from the stack
     assert 30 < used < 400                                   # main + tick + a nested ISR
+
+
+def test_inputs_keep_working_across_a_watchdog_reset(fw_elf, syms):
+    """After a reset the harness must restore the driven pin levels (simavr zeroes PINx)
+    and re-arm its edge timers: the restarted firmware counts from the real encoder state
+    without errors, and Timer2 counts tach pulses again."""
+    h, w = fwstate.start(fw_elf, syms, ["enc_tilt", "enc_gimbal", "tach_last", "reset_mcucsr"])
+    with h:
+        h.step(BOOT)
+        h.step(4 * TICK, tilt=[(4 * TICK, 37.5)], gimbal=[(4 * TICK, -18.5)], wheel=[(4 * TICK, 20.0)])
+        s = w.decode(h.step(TICK))
+        assert s["enc_tilt"]["count"] == 37 and s["enc_gimbal"]["count"] == -19
+        watchdog_reset(h)
+        s = w.decode(h.step(BOOT))
+        assert s["reset_mcucsr"] == WDRF
+        assert s["enc_tilt"] == {"count": 0, "state": [0, 1, 3, 2][37 % 4], "errors": 0}
+        t0 = s["tach_last"]
+        h.step(4 * TICK, tilt=[(4 * TICK, 47.5)], gimbal=[(4 * TICK, -8.5)], wheel=[(4 * TICK, 50.0)])
+        s = w.decode(h.step(2 * TICK))
+        assert (s["enc_tilt"]["count"], s["enc_tilt"]["errors"]) == (10, 0)
+        assert (s["enc_gimbal"]["count"], s["enc_gimbal"]["errors"]) == (10, 0)
+        assert (s["tach_last"] - t0) % 256 == 30
