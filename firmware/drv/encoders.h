@@ -7,6 +7,14 @@
  * a higher priority than the control tick, and the tick runs with interrupts
  * enabled (see tick.c), so edges are decoded while the tick computes.
  *
+ * Cost and limits (measured in the HIL harness): each edge costs about 145
+ * CPU cycles (interrupt entry, the call of quad_update, exit).  An edge is
+ * lost only if the same encoder changes twice before its interrupt runs,
+ * i.e. within about 150-300 cycles; the HIL tests pass 64k edges/s on one
+ * encoder and 40k edges/s on both at once with no error (the cart needs
+ * about 10k).  Overload (an edge every ~90 cycles) starves the tick, which
+ * then reports late ticks (tick.h).
+ *
  * The index (INT0, rising edge) first brings the tilt decoder up to date with
  * the pins, then latches the tilt count, so the latched value is the count
  * of the state the index is gated with, whichever interrupt is serviced first.

@@ -15,6 +15,9 @@
  *   5. calls app_tick() - the application's control step - which sets the
  *      next motor commands with gimbal_drive() etc.;
  *   6. records its own duration in cycles and the deadline checks.
+ * With the placeholder app_tick() of main.c a tick takes about 320 cycles.
+ * Interrupts are off only for the ISR prologue and the two timer reads (a
+ * few dozen cycles) and for the atomic snapshots.
  */
 #ifndef GYROCART_TICK_H
 #define GYROCART_TICK_H
