@@ -1,0 +1,192 @@
+#include "flywheel.h"
+
+#include "config.h"
+#include "mul16.h"
+
+#if FW_NRING != 4 || (FW_PERIOD & (FW_PERIOD - 1)) || FW_PERIOD < 4
+#error "flywheel_tick assumes 4 blocks of a power-of-two period >= 4 ticks"
+#endif
+
+void flywheel_configure(struct fw_config *c, uint16_t wheel_cpr, int16_t wheel_sign,
+                        uint16_t wheel_rpm, uint16_t wheel_ramp, uint16_t wheel_kp,
+                        uint16_t wheel_ki, uint16_t wheel_duty, int16_t wmotor_sign,
+                        uint16_t wheel_stall, uint16_t wheel_stall_ms)
+{
+    uint32_t cpr = wheel_cpr ? wheel_cpr : 1u;
+    /* rpm = counts * 60 * CONTROL_HZ / (cpr * FW_WINDOW); 60000 * 2^16 < 2^32 */
+    c->k_rpm = (60UL * CONTROL_HZ * 65536UL + cpr * FW_WINDOW / 2u) / (cpr * FW_WINDOW);
+    if (c->k_rpm == 0)
+        c->k_rpm = 1;
+    c->cmax = (int32_t)(0x7FFFFFFFUL / c->k_rpm);
+    c->target_rpm = (int16_t)(wheel_rpm > 32767u ? 32767u : wheel_rpm);
+    uint32_t r = ((uint32_t)wheel_ramp * 256u * FW_PERIOD + CONTROL_HZ / 2u) / CONTROL_HZ;
+    c->ramp_q8 = (uint16_t)(r > 65535u ? 65535u : (r ? r : 1u));
+    c->kp = (int16_t)(wheel_kp > 32767u ? 32767u : wheel_kp);
+    /* ki_p must fit int16 for the 16x16 multiply: wheel_ki <= 7999 */
+    uint32_t ki = wheel_ki > FW_KI_MAX ? FW_KI_MAX : wheel_ki;
+    c->ki_p = (int16_t)((ki * 256u * FW_PERIOD + CONTROL_HZ / 2u) / CONTROL_HZ);
+    c->duty_max = (int16_t)(wheel_duty > 799u ? 799u : wheel_duty);
+    c->enc_sign = (int8_t)(wheel_sign < 0 ? -1 : 1);
+    c->motor_sign = (int8_t)(wmotor_sign < 0 ? -1 : 1);
+    c->stall_rpm = (int16_t)(wheel_stall > 32767u ? 32767u : wheel_stall);
+    uint32_t sp = ((uint32_t)wheel_stall_ms * CONTROL_HZ / 1000u) / FW_PERIOD;
+    c->stall_periods = (uint16_t)(sp > 65535u ? 65535u : (sp ? sp : 1u));
+}
+
+static void stop(struct flywheel *w)
+{
+    w->mode = FW_OFF;
+    w->stalled = 0;
+    w->stall_cnt = 0;
+    w->integ = 0;
+    w->u = 0;
+}
+
+void flywheel_init(struct flywheel *w, int16_t count_now)
+{
+    w->last = count_now;
+    w->acc = 0;
+    for (int i = 0; i < FW_NRING; i++)
+        w->ring[i] = 0;
+    w->ri = 0;
+    w->filled = 0;
+    w->phase = 1;   /* the first block closes after FW_PERIOD ticks */
+    w->valid = 0;
+    w->window = 0;
+    w->rpm = 0;
+    w->sp_q8 = 0;
+    stop(w);
+}
+
+void flywheel_resume(struct flywheel *w, const struct fw_config *c, uint16_t wheel_cpr,
+                     int16_t count_now, int16_t rpm, int16_t duty)
+{
+    flywheel_init(w, count_now);
+    /* counts per block at this speed, in the encoder's own sign */
+    int32_t per = ((int32_t)rpm * (int32_t)(wheel_cpr ? wheel_cpr : 1u) * FW_PERIOD) /
+                  (60 * (int32_t)CONTROL_HZ);
+    if (per > 32767) per = 32767;
+    if (per < -32767) per = -32767;
+    for (int i = 0; i < FW_NRING; i++)
+        w->ring[i] = (int16_t)per;
+    w->filled = FW_NRING;
+    w->valid = 1;
+    w->window = per * FW_NRING;
+    w->rpm = rpm;
+    w->mode = FW_RAMP;
+    w->sp_q8 = (int32_t)(rpm > 0 ? rpm : 0) * 256;
+    if (duty < 0) duty = 0;
+    if (duty > c->duty_max) duty = c->duty_max;
+    w->u = duty;
+    w->integ = (int32_t)duty * 65536;
+}
+
+/* The steps below stay out of line: inlined, their register needs would
+ * make every tick save and restore a dozen registers. */
+#define SLOW_STEP static __attribute__((noinline)) void
+
+/* Phase 1: the window sum to rpm (one 32-bit multiply). */
+SLOW_STEP measure(struct flywheel *w, const struct fw_config *c)
+{
+    int32_t n = w->window;
+    if (n > c->cmax)
+        w->rpm = 32767;
+    else if (n < -c->cmax)
+        w->rpm = -32767;
+    else
+        w->rpm = (int16_t)((n * (int32_t)c->k_rpm) >> 16);
+}
+
+/* Phase 2: the set point ramps toward the target, either way; stall check. */
+SLOW_STEP ramp_and_stall(struct flywheel *w, const struct fw_config *c)
+{
+    if (w->mode == FW_OFF) {
+        w->mode = FW_RAMP;
+        w->sp_q8 = w->valid && w->rpm > 0 ? (int32_t)w->rpm * 256 : 0;
+    }
+    int32_t target = (int32_t)c->target_rpm * 256;
+    if (w->sp_q8 < target) {
+        w->sp_q8 += c->ramp_q8;
+        if (w->sp_q8 > target)
+            w->sp_q8 = target;
+    } else if (w->sp_q8 > target) {
+        w->sp_q8 -= c->ramp_q8;
+        if (w->sp_q8 < target)
+            w->sp_q8 = target;
+    }
+    w->mode = w->sp_q8 == target ? FW_LOOP : FW_RAMP;
+
+    /* too slow for too long while driven */
+    if (!w->valid || w->rpm < c->stall_rpm) {
+        if (w->stall_cnt < 0xFFFFu)
+            w->stall_cnt++;
+        if (w->stall_cnt >= c->stall_periods)
+            w->stalled = 1;
+    } else {
+        w->stall_cnt = 0;
+    }
+}
+
+/* Phase 3: PI with 16x16 products: |err| <= 10000, kp and ki_p <= 32767. */
+SLOW_STEP pi(struct flywheel *w, const struct fw_config *c)
+{
+    int32_t e = (w->sp_q8 >> 8) - w->rpm;
+    int16_t err = (int16_t)(e > 10000 ? 10000 : e < -10000 ? -10000 : e);
+    int32_t imax = (int32_t)c->duty_max * 65536;
+    w->integ += mul_ss16(c->ki_p, err);           /* |step| < 2^29 */
+    if (w->integ > imax) w->integ = imax;
+    if (w->integ < 0) w->integ = 0;
+    int32_t u = (mul_ss16(c->kp, err) >> 8) + (w->integ >> 16);
+    if (u > c->duty_max) u = c->duty_max;
+    if (u < 0 || w->stalled) u = 0;
+    w->u = (int16_t)u;
+}
+
+/*
+ * The work of a block is spread over its first ticks so that no tick
+ * carries more than one of the heavier steps:
+ *   phase 0  close the block (FW_PERIOD ticks after the last), window sum
+ *   phase 1  rpm from the window (one 32x32 multiply); valid once the
+ *            ring is full
+ *   phase 2  ramp and stall check (run only)
+ *   phase 3  PI (run only)
+ */
+int16_t flywheel_tick(struct flywheel *w, const struct fw_config *c, int16_t count_now,
+                      uint8_t run)
+{
+    int16_t d = (int16_t)(uint16_t)((uint16_t)count_now - (uint16_t)w->last);
+    w->last = count_now;
+    /* |d| per tick is far below 2048 at any real speed, so a block of 16 fits */
+    w->acc = (int16_t)(c->enc_sign < 0 ? w->acc - d : w->acc + d);
+
+    switch (w->phase) {
+    case 0:
+        w->ring[w->ri] = w->acc;
+        w->acc = 0;
+        w->ri = (uint8_t)((w->ri + 1u) & (FW_NRING - 1u));
+        if (w->filled < FW_NRING)
+            w->filled++;
+        w->window = (int32_t)w->ring[0] + w->ring[1] + w->ring[2] + w->ring[3];
+        break;
+    case 1:
+        if (w->filled == FW_NRING) {
+            measure(w, c);
+            w->valid = 1;
+        }
+        break;
+    case 2:
+        if (run)
+            ramp_and_stall(w, c);
+        break;
+    case 3:
+        if (run)
+            pi(w, c);
+        break;
+    default:
+        break;
+    }
+    w->phase = (uint8_t)((w->phase + 1u) & (FW_PERIOD - 1u));
+    if (!run && w->mode != FW_OFF)
+        stop(w);
+    return c->motor_sign < 0 ? (int16_t)-w->u : w->u;
+}
