@@ -1,12 +1,8 @@
 """Shared pytest fixtures: paths of the repository and its build outputs."""
 
-import pathlib
-
 import pytest
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
-FW_ELF = ROOT / "firmware" / "build" / "gyrocart.elf"
-HOST_BUILD = ROOT / "build" / "host"
+from repo_paths import FW_ELF, ROOT
 
 
 @pytest.fixture(scope="session")

@@ -4,7 +4,7 @@ import re
 import struct
 import subprocess
 
-from conftest import ROOT
+from repo_paths import ROOT
 
 # avr-libc / libgcc soft-float entry points: none may be linked.
 SOFT_FLOAT = re.compile(r"^__(add|sub|mul|div|neg|cmp|eq|ne|lt|le|gt|ge|un)[sd]f[23]$|"
@@ -32,13 +32,14 @@ def test_soft_float_pattern_catches_float_code(tmp_path):
     assert any(SOFT_FLOAT.search(name) for name in symbols(elf))
 
 
-def test_identity_record(fw_elf):
+def test_identity_record(fw_elf, tmp_path):
     """The image carries its version from git and a build id, in flash."""
     syms = symbols(fw_elf)
     assert "fw_identity" in syms, "identity record dropped by the linker"
     addr = syms["fw_identity"][0]
-    flash = subprocess.run(["avr-objcopy", "-O", "binary", "-j", ".text", "-j", ".data", str(fw_elf), "/dev/stdout"],
-                           capture_output=True, check=True).stdout
+    image = tmp_path / "flash.bin"
+    subprocess.run(["avr-objcopy", "-O", "binary", "-j", ".text", "-j", ".data", str(fw_elf), str(image)], check=True)
+    flash = image.read_bytes()
     magic, build_id = struct.unpack_from("<II", flash, addr)
     assert magic == 0x47594331
     version = flash[addr + 8: addr + 32].split(b"\0")[0].decode()

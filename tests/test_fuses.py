@@ -6,7 +6,7 @@ claim is checked here, and so is every bit value they quote.
 
 import re
 
-from conftest import ROOT
+from repo_paths import ROOT
 
 TEXT = (ROOT / "firmware" / "fuses.mk").read_text()
 FUSES = {k: int(v, 16) for k, v in re.findall(r"^(LFUSE|HFUSE|EFUSE)\s*:=\s*(0x[0-9A-Fa-f]+)", TEXT, re.M)}

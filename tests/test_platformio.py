@@ -10,7 +10,7 @@ import fnmatch
 import re
 import subprocess
 
-from conftest import ROOT
+from repo_paths import ROOT
 
 
 def make_vars():

@@ -12,7 +12,7 @@ import subprocess
 
 import pytest
 
-from conftest import HOST_BUILD, ROOT
+from repo_paths import HOST_BUILD, ROOT
 
 SOURCES = sorted((ROOT / "tests" / "fw").glob("test_*.c"))
 

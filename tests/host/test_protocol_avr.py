@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 
-from conftest import ROOT
+from repo_paths import ROOT
 
 VECTORS = ROOT / "tests" / "vectors"
 

@@ -15,7 +15,7 @@ import subprocess
 
 import pytest
 
-from conftest import HOST_BUILD, ROOT
+from repo_paths import HOST_BUILD, ROOT
 from gyrocart.protocol import FrameDecoder, MsgType, ParamTable, ParamType, Status, encode_frame, parse_frame
 from gyrocart.protocol import eeprom
 from gyrocart.protocol import messages as m

@@ -6,7 +6,7 @@ import random
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from conftest import ROOT
+from repo_paths import ROOT
 from gyrocart.protocol import FRAME_MAX, FRAME_MAX_PAYLOAD, Frame, FrameDecoder, crc16, encode_frame
 
 VECTORS = ROOT / "tests" / "vectors"
