@@ -11,6 +11,8 @@ import pytest
 from gyrocart.hil.runner import Runner
 from gyrocart.hil.scenario import load_scenario
 
+from hilsim_fixtures import *  # noqa: F401,F403  (fixtures)
+
 DURATION = 1.0      # s after release (plus the 0.2 s hold): about 0.2 s of CPU per run
 
 
@@ -40,8 +42,12 @@ def same(a, b):
 def test_phase_locked_to_the_control_tick(baseline):
     assert baseline.phase_locked
     ticks = baseline.rows["fw_tick"]
-    # exactly one control tick per exchange, every exchange
-    assert np.all(np.diff(ticks) == 1)
+    # one control tick per exchange: the whole run, and nearly every single exchange (a tick
+    # whose interrupt entry another interrupt delayed past the boundary moves into the next)
+    d = np.diff(ticks)
+    assert ticks[-1] - ticks[0] == len(ticks) - 1
+    assert set(d) <= {0, 1, 2} and np.mean(d == 1) > 0.99
+    assert baseline.late_ticks == np.count_nonzero(d == 0)
 
 
 def test_same_scenario_same_trajectory_bit_for_bit(scn, baseline, hil_elf, hil_binary):

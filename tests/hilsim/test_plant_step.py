@@ -13,6 +13,8 @@ import pytest
 
 from gyrocart.hil.coupling import Encoders
 
+from hilsim_fixtures import *  # noqa: F401,F403  (fixtures)
+
 
 def trajectory(cart, substeps, duty):
     from gyrocart.model.plant import Plant

@@ -13,6 +13,8 @@ import serial
 
 from gyrocart.hil import frames
 
+from hilsim_fixtures import *  # noqa: F401,F403  (fixtures)
+
 
 def children(pid):
     out = set()

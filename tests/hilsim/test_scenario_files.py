@@ -6,6 +6,8 @@ from gyrocart.errors import InputFileError
 from gyrocart.hil import scenario as S
 from gyrocart.hil.fwparams import load_table, table_path
 
+from hilsim_fixtures import *  # noqa: F401,F403  (fixtures)
+
 GOOD = """
 name = "t"
 duration = 1.0

@@ -13,6 +13,8 @@ from gyrocart.hil.fwparams import load_table, table_path
 from gyrocart.hil.runner import Runner
 from gyrocart.hil.scenario import list_scenarios, load_scenario
 
+from hilsim_fixtures import *  # noqa: F401,F403  (fixtures)
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 

@@ -11,6 +11,8 @@ from gyrocart.hil.fwparams import load_table, table_path
 from gyrocart.hil.runner import Runner
 from gyrocart.hil.scenario import load_scenario
 
+from hilsim_fixtures import *  # noqa: F401,F403  (fixtures)
+
 T_SET = 2.0          # s: while balancing
 
 

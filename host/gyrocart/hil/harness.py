@@ -114,6 +114,7 @@ class Harness:
             self.close()
             raise HarnessError("harness watches %d bytes, asked for %d" % (wlen, self.watch_len))
         self.cycle = 0
+        self.ideal = 0      # the ideal timeline: sum of requested lengths (docs/hil.md)
 
     # ---- plumbing ----
     def _read(self, n, what):
@@ -173,6 +174,7 @@ class Harness:
             rx = [UART_BYTE.unpack_from(raw, i * UART_BYTE.size) for i in range(nu)]
         watch = self._read(self.watch_len, "watched memory") if self.watch_len else b""
         self.cycle = cycle
+        self.ideal += cycles
         return StepOut(magic == b"DEAD", cycle, resets, flags, pins, top, gh, wh, ghs, whs, nds, rx, watch)
 
     # ---- ending ----

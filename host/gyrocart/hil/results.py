@@ -66,6 +66,7 @@ def summarize(run, phi_limit_rad=None):
         "wall_s": run.wall_s,
         "speed_factor": run.sim_s / run.wall_s if run.wall_s > 0 else None,
         "phase_locked": run.phase_locked,
+        "late_ticks": run.late_ticks,
     }
     if phi_limit_rad is not None:
         s["fall_time_s"] = fall_time(t, phi, phi_limit_rad)

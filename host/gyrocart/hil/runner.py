@@ -76,6 +76,7 @@ class Run:
         self.dead = False
         self.stopped = False
         self.phase_locked = False
+        self.late_ticks = 0       # exchanges in which no tick's snapshot fell (delayed entry)
         self.watched = ()
         self.harness_cpu = None
 
@@ -213,24 +214,24 @@ class Runner:
                          wheel=[(0, 0.0)])
             boundary = None
             if "ticks" in where and "timing" in where:
-                while h.cycle < 40 * TICK:
+                while h.ideal < 40 * TICK:
                     out = h.step(BOOT_STEP)
                     if out.dead:
                         break
                     if wval(out, "ticks"):
-                        entry = out.cycle - wval(out, "timing")
+                        entry = h.ideal - wval(out, "timing")
                         boundary = entry + COMMIT_MARGIN
-                        while boundary <= out.cycle:
+                        while boundary <= h.ideal:
                             boundary += TICK
                         res.phase_locked = True
                         break
             if boundary is None:
-                boundary = ((h.cycle // TICK) + 1) * TICK
-            if boundary > h.cycle:
-                out = h.step(boundary - h.cycle)
-            release = h.cycle + hold_cycles
-            move_end = h.cycle + int(MOVE_S * F_CPU)
-            move_start = h.cycle
+                boundary = ((h.ideal // TICK) + 1) * TICK
+            if boundary > h.ideal:
+                out = h.step(boundary - h.ideal)
+            release = h.ideal + hold_cycles
+            move_end = h.ideal + int(MOVE_S * F_CPU)
+            move_start = h.ideal
             # boot-time requests (in order): parameters, telemetry rate
             if self.pty is None and fw["telemetry_hz"]:
                 self._request(frames.TELEM_RATE, frames.telem_rate_payload(fw["telemetry_hz"]))
@@ -242,7 +243,7 @@ class Runner:
             last_progress = wall0
             pty_in = b""
             while True:
-                c0 = h.cycle
+                c0 = h.ideal
                 t0 = (c0 - release) / F_CPU
                 if end_t is not None and t0 >= end_t - 1e-12:
                     break
@@ -340,7 +341,7 @@ class Runner:
                 out = h.step(TICK, tilt=tilt_pts, gimbal=gim_pts, wheel=wheel_pts, uart=uart,
                              levels=levels, adc_mv=adc)
                 step_i += 1
-                t1 = (out.cycle - release) / F_CPU
+                t1 = (h.ideal - release) / F_CPU
                 if out.flags & H.OUT_RESET:
                     res.events.append((t1, "MCU reset"))
                 res.resets = out.resets
@@ -388,7 +389,10 @@ class Runner:
                 cols["fw_tilt"].append(ft if ft is not None else 0)
                 cols["fw_gimbal"].append(fg if fg is not None else 0)
                 tk = wval(out, "ticks")
-                cols["fw_tick"].append(tk + (wval(out, "tick_busy") or 0) if tk is not None else -1)
+                tk = tk + (wval(out, "tick_busy") or 0) if tk is not None else -1
+                if tk >= 0 and cols["fw_tick"] and tk == cols["fw_tick"][-1]:
+                    res.late_ticks += 1
+                cols["fw_tick"].append(tk)
                 cols["led"].append(bool(out.pins & H.PIN_STATUS_LED))
                 if out.dead:
                     res.dead = True
@@ -396,7 +400,7 @@ class Runner:
                     break
                 # ---- pacing and the pseudo-terminal ----
                 if self.pty is not None:
-                    target = wall0 + (out.cycle / F_CPU) / self.speed
+                    target = wall0 + (h.ideal / F_CPU) / self.speed
                     while True:
                         wait = target - time.perf_counter()
                         r, _, _ = select.select([self.pty[0]], [], [], max(0.0, wait))
@@ -412,7 +416,7 @@ class Runner:
                     if now - last_progress > 0.25:
                         last_progress = now
                         self.progress(max(0.0, min(1.0, t1 / end_t)))
-            res.sim_s = h.cycle / F_CPU
+            res.sim_s = h.ideal / F_CPU
         finally:
             res.wall_s = time.perf_counter() - wall0
             h.close()

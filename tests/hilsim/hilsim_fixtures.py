@@ -1,4 +1,6 @@
-"""Fixtures of the HIL tests: the harness binary, the firmware ELF, what the ELF can do.
+"""Fixtures of the HIL tests (imported by each test module: a conftest.py here would clash
+with the other test directories' `from conftest import ...`): the harness binary, the
+firmware ELF, what the ELF can do.
 
 A test that needs something this checkout does not have is skipped with the reason
 (for example the harness before hil/ is built, or scenario criteria on a firmware
