@@ -113,6 +113,7 @@ class Harness:
         if wlen != self.watch_len:
             self.close()
             raise HarnessError("harness watches %d bytes, asked for %d" % (wlen, self.watch_len))
+        self._shapes = {}
         self.cycle = 0
         self.ideal = 0      # the ideal timeline: sum of requested lengths (docs/hil.md)
 
@@ -153,15 +154,21 @@ class Harness:
         """
         if len(tilt) > MAX_SAMPLES or len(gimbal) > MAX_SAMPLES or len(wheel) > MAX_SAMPLES:
             raise ValueError("at most %d samples per channel per step" % MAX_SAMPLES)
-        parts = [STEP_HDR.pack(b"STEP", cycles, adc_mv[0], adc_mv[1], levels, len(tilt), len(gimbal),
-                               len(wheel), len(uart), len(pokes))]
-        pack = SAMPLE.pack
-        for chan in (tilt, gimbal, wheel):
-            parts.extend([pack(o, p) for o, p in chan])
-        parts.extend([UART_BYTE.pack(o, b) for o, b in uart])
-        parts.extend([POKE.pack(a, v) for a, v in pokes])
+        nt, ng, nw, nu, npk = len(tilt), len(gimbal), len(wheel), len(uart), len(pokes)
+        # One struct per request shape (they repeat every step): a single pack call.
+        key = (nt, ng, nw, nu, npk)
+        st = self._shapes.get(key)
+        if st is None:
+            st = struct.Struct("<4sIHHBBBBHH" + "Id" * (nt + ng + nw) + "IB" * nu + "HB" * npk)
+            self._shapes[key] = st
+        flat = [b"STEP", cycles, adc_mv[0], adc_mv[1], levels, nt, ng, nw, nu, npk]
+        for chan in (tilt, gimbal, wheel, uart, pokes):
+            for a, b in chan:
+                flat.append(a)
+                flat.append(b)
+        data = st.pack(*flat)
         try:
-            self._in.write(b"".join(parts))
+            self._in.write(data)
         except BrokenPipeError:
             raise HarnessError("harness ended: %s" % self._stderr()) from None
         head = self._read(STEP_OUT.size, "reply")

@@ -29,6 +29,7 @@ import math
 import os
 import select
 import signal
+import struct
 import time
 
 import numpy as np
@@ -158,6 +159,10 @@ class Runner:
         watch, where = _phase_watch(syms)
         res.watched = tuple(where)
 
+        # all five watched (the drivers' firmware): one unpack per step
+        full_watch = len(where) == 5
+        watch_fmt = struct.Struct("<IHBhh")
+
         def wval(out, name, signed=False):
             if name not in where:
                 return None
@@ -266,7 +271,7 @@ class Runner:
                 # faults active in this step
                 levels = H.LVL_GIMBAL_THERMAL | H.LVL_WHEEL_THERMAL
                 stuck = False
-                for f in faults:
+                for f in (faults if faults and faults[0]["t"] <= tm else ()):
                     if f["t"] <= tm and (f["duration"] == 0 or tm < f["t"] + f["duration"]):
                         k = f["kind"]
                         if k == "thermal_gimbal":
@@ -283,7 +288,7 @@ class Runner:
                             f["_done"] = True
                             res.events.append((f["t"], "fault %s %+g counts" % (k, f["counts"])))
                 F_d = 0.0
-                for a, b, F in dist:
+                for a, b, F in (dist if dist and dist[0][0] <= tm else ()):
                     if a <= tm < b:
                         F_d += F
                 # ---- the plant over this step ----
@@ -384,12 +389,16 @@ class Runner:
                 cols["tilt_count"].append(math.floor(tilt_pts[-1][1]) if tilt_pts else
                                           (cols["tilt_count"][-1] if cols["tilt_count"] else 0))
                 cols["gimbal_count"].append(math.floor(gim_pts[-1][1]))
-                ft = wval(out, "enc_tilt", True)
-                fg = wval(out, "enc_gimbal", True)
-                cols["fw_tilt"].append(ft if ft is not None else 0)
-                cols["fw_gimbal"].append(fg if fg is not None else 0)
-                tk = wval(out, "ticks")
-                tk = tk + (wval(out, "tick_busy") or 0) if tk is not None else -1
+                if full_watch:
+                    tk, _, busy, ft, fg = watch_fmt.unpack(out.watch)
+                    tk += busy
+                else:
+                    ft = wval(out, "enc_tilt", True) or 0
+                    fg = wval(out, "enc_gimbal", True) or 0
+                    tk = wval(out, "ticks")
+                    tk = tk + (wval(out, "tick_busy") or 0) if tk is not None else -1
+                cols["fw_tilt"].append(ft)
+                cols["fw_gimbal"].append(fg)
                 if tk >= 0 and cols["fw_tick"] and tk == cols["fw_tick"][-1]:
                     res.late_ticks += 1
                 cols["fw_tick"].append(tk)
