@@ -40,14 +40,12 @@ def same(a, b):
 
 
 def test_phase_locked_to_the_control_tick(baseline):
+    """Exactly one control tick's sensor snapshot in every exchange (fw_tick is the
+    firmware's own tick_in.tick), and the firmware saw no late tick (its interval_max)."""
     assert baseline.phase_locked
     ticks = baseline.rows["fw_tick"]
-    # one control tick per exchange: the whole run, and nearly every single exchange (a tick
-    # whose interrupt entry another interrupt delayed past the boundary moves into the next)
-    d = np.diff(ticks)
-    assert ticks[-1] - ticks[0] == len(ticks) - 1
-    assert set(d) <= {0, 1, 2} and np.mean(d == 1) > 0.99
-    assert baseline.late_ticks == np.count_nonzero(d == 0)
+    assert np.all(np.diff(ticks) == 1)
+    assert baseline.late_ticks == 0
 
 
 def test_same_scenario_same_trajectory_bit_for_bit(scn, baseline, hil_elf, hil_binary):

@@ -53,8 +53,8 @@ N_SUB = 2                     # encoder points per step (docs/sim.md: error < 0.
 COLUMNS = ("t", "phi", "alpha", "phidot", "alphadot", "omega_rpm", "gimbal_cmd", "gimbal_brake",
            "wheel_cmd", "wheel_brake", "F_d", "state", "tilt_count", "gimbal_count", "fw_tilt",
            "fw_gimbal", "fw_tick", "led")
-# fw_tick: the control tick whose sensor snapshot fell in this step (the firmware's
-# `ticks` at the step's end, + 1 if that tick's interrupt was still running then)
+# fw_tick: the control tick whose sensor snapshot fell in this step: the firmware's
+# tick_in.tick at the step's end, which the tick interrupt sets just before its snapshot
 
 
 class Stop(Exception):
@@ -85,7 +85,7 @@ class Run:
 def _phase_watch(syms):
     watch, where = [], {}
     off = 0
-    for name, length in (("ticks", 4), ("timing", 2), ("tick_busy", 1), ("enc_tilt", 2), ("enc_gimbal", 2)):
+    for name, length in (("ticks", 4), ("timing", 2), ("tick_in", 4), ("enc_tilt", 2), ("enc_gimbal", 2)):
         if name in syms and syms[name][1] >= length:
             watch.append((syms[name][0], length))
             where[name] = (off, length)
@@ -161,7 +161,7 @@ class Runner:
 
         # all five watched (the drivers' firmware): one unpack per step
         full_watch = len(where) == 5
-        watch_fmt = struct.Struct("<IHBhh")
+        watch_fmt = struct.Struct("<IHIhh")
 
         def wval(out, name, signed=False):
             if name not in where:
@@ -390,13 +390,12 @@ class Runner:
                                           (cols["tilt_count"][-1] if cols["tilt_count"] else 0))
                 cols["gimbal_count"].append(math.floor(gim_pts[-1][1]))
                 if full_watch:
-                    tk, _, busy, ft, fg = watch_fmt.unpack(out.watch)
-                    tk += busy
+                    _, _, tk, ft, fg = watch_fmt.unpack_from(out.watch)
                 else:
                     ft = wval(out, "enc_tilt", True) or 0
                     fg = wval(out, "enc_gimbal", True) or 0
-                    tk = wval(out, "ticks")
-                    tk = tk + (wval(out, "tick_busy") or 0) if tk is not None else -1
+                    tk = wval(out, "tick_in")
+                    tk = -1 if tk is None else tk
                 cols["fw_tilt"].append(ft)
                 cols["fw_gimbal"].append(fg)
                 if tk >= 0 and cols["fw_tick"] and tk == cols["fw_tick"][-1]:
