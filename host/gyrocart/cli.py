@@ -15,6 +15,7 @@ from .errors import GyrocartError
 
 # Modules that contribute commands, in the order they appear in --help.
 COMMAND_MODULES = [
+    "gyrocart.model.cli",
 ]
 
 
