@@ -1,0 +1,137 @@
+#include "cart.h"
+
+void cart_configure(struct cart_config *cfg, const struct params *p)
+{
+    control_configure(&cfg->ctl, p->K_ALPHA, p->C_ALPHA, p->K_PHI, p->K_PHIDOT, p->M2,
+                      p->RATE_CUTOFF, p->DUTY_MAX, p->GMOTOR_SIGN);
+    supervisor_configure(&cfg->sup, p->PHI_LIMIT, p->ALPHA_LIMIT, p->ENC_ERR_MAX, p->WHEEL_ARM);
+    angles_configure(&cfg->ang, p->TILT_SIGN, p->TILT_TRIM, p->GIMBAL_SIGN);
+    flywheel_configure(&cfg->fw, p->WHEEL_CPR, p->WHEEL_SIGN, p->WHEEL_RPM, p->WHEEL_RAMP,
+                       p->WHEEL_KP, p->WHEEL_KI, p->WHEEL_DUTY, p->WMOTOR_SIGN,
+                       p->WHEEL_STALL, p->WHEEL_STALL_T);
+    cfg->wheel_cpr = p->WHEEL_CPR;
+    cfg->auto_rearm = p->AUTO_REARM;
+}
+
+static struct ctl_input angles_now(const struct cart *c, const struct cart_config *cfg,
+                                   const struct cart_in *in)
+{
+    struct ctl_input a;
+    a.phi = tilt_phi(&c->tilt, &cfg->ang, in->tilt_raw);
+    a.alpha = gimbal_alpha(&cfg->ang, in->gimbal_raw, c->gimbal_zero);
+    return a;
+}
+
+void cart_init(struct cart *c, const struct cart_config *cfg, const struct cart_in *in)
+{
+    tilt_init(&c->tilt, in->tilt_raw);
+    c->gimbal_zero = in->gimbal_raw;
+    c->index_count = 0;
+    c->wheel_count = 0;
+    supervisor_init(&c->sup);
+    flywheel_init(&c->fw, 0);
+    struct ctl_input a = angles_now(c, cfg, in);
+    control_reset(&c->ctl, &a);
+    c->last = (struct cart_out){0};
+    c->last.gimbal_mode = supervisor_gimbal_mode(SUP_INIT);
+    c->last.wheel_mode = supervisor_wheel_mode(SUP_INIT);
+}
+
+uint8_t cart_recover(struct cart *c, const struct cart_config *cfg, const struct cart_in *in,
+                     uint8_t mcucsr, const struct recovery_record *rec)
+{
+    struct recovery_in ri = {0};
+    struct recovery_out ro;
+    ri.mcucsr = mcucsr;
+    ri.valid = rec != 0;
+    if (rec) {
+        ri.last_state = rec->state;
+        ri.last_fault = rec->fault;
+        ri.rearms = rec->rearms;
+        ri.ref_abs = rec->ref_abs;
+        ri.phi = rec->phi;
+        ri.wheel_rpm = rec->wheel_rpm;
+    }
+    ri.auto_rearm = cfg->auto_rearm;
+    ri.phi_limit = cfg->sup.phi_limit;
+    ri.wheel_arm = cfg->sup.wheel_arm;
+    recovery_decide(&ri, &ro);
+    if (ro.restore && rec) {
+        tilt_restore(&c->tilt, &cfg->ang, in->tilt_raw, rec->phi);
+        c->gimbal_zero = gimbal_zero_for(&cfg->ang, in->gimbal_raw, rec->alpha);
+        flywheel_resume(&c->fw, &cfg->fw, cfg->wheel_cpr, c->wheel_count, rec->wheel_rpm,
+                        rec->wheel_duty);
+        struct ctl_input a = angles_now(c, cfg, in);
+        control_reset(&c->ctl, &a);
+    }
+    supervisor_boot(&c->sup, ro.state, ro.fault, ro.rearms);
+    c->last.state = ro.state;
+    c->last.fault = ro.fault;
+    c->last.gimbal_mode = supervisor_gimbal_mode(ro.state);
+    c->last.wheel_mode = supervisor_wheel_mode(ro.state);
+    return ro.rule;
+}
+
+void cart_record(const struct cart *c, struct recovery_record *rec)
+{
+    rec->magic = 0;
+    rec->crc = 0;
+    rec->state = c->sup.state;
+    rec->rearms = c->sup.rearms;
+    rec->fault = c->sup.fault;
+    rec->ref_abs = c->tilt.ref_state == TILT_REF_INDEX;
+    rec->phi = c->last.phi;
+    rec->alpha = c->last.alpha;
+    rec->wheel_rpm = c->fw.rpm;
+    rec->wheel_duty = c->fw.u;
+}
+
+void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_in *in,
+               struct cart_out *out)
+{
+    /* A new index edge re-references the tilt (the latch is the count at the edge). */
+    if (in->index_count != c->index_count) {
+        c->index_count = in->index_count;
+        tilt_index(&c->tilt, &cfg->ang, in->tilt_at_index);
+    }
+    c->wheel_count = (int16_t)(uint16_t)((uint16_t)c->wheel_count + in->wheel_edges);
+
+    struct ctl_input a = angles_now(c, cfg, in);
+    struct ctl_output co;
+    control_tick(&cfg->ctl, &c->ctl, &a, &co);
+
+    /* The flywheel runs in the states the supervisor decided last tick. */
+    int16_t wduty = flywheel_tick(&c->fw, &cfg->fw, c->wheel_count,
+                                  c->last.wheel_mode == WHEEL_RUN);
+
+    struct sup_input si;
+    si.phi = a.phi;
+    si.alpha = a.alpha;
+    si.index_seen = c->tilt.ref_state == TILT_REF_INDEX;
+    si.thermal = in->thermal;
+    si.tilt_errors = in->tilt_errors;
+    si.gimbal_errors = in->gimbal_errors;
+    si.deadline_missed = in->deadline_missed;
+    si.wheel_rpm = c->fw.rpm;
+    si.wheel_valid = c->fw.valid;
+    si.wheel_stalled = c->fw.stalled;
+    si.cmd = in->cmd;
+    struct sup_output so;
+    supervisor_step(&c->sup, &cfg->sup, &si, &so);
+
+    out->gimbal_mode = so.gimbal;
+    out->gimbal_duty = so.gimbal == GIMBAL_DRIVE ? co.duty : 0;
+    out->wheel_mode = so.wheel;
+    out->wheel_duty = so.wheel == WHEEL_RUN ? wduty : 0;
+    out->state = so.state;
+    out->fault = so.fault;
+    out->result = so.result;
+    out->tilt_ref = c->tilt.ref_state;
+    out->phi = a.phi;
+    out->alpha = a.alpha;
+    out->phi_rate = co.phi_rate;
+    out->alpha_rate = co.alpha_rate;
+    out->u = so.gimbal == GIMBAL_DRIVE ? co.u : 0;
+    out->wheel_rpm = c->fw.rpm;
+    c->last = *out;
+}
