@@ -4,6 +4,7 @@ built here by hand from the document, and the EEPROM record parser."""
 import struct
 
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from gyrocart.protocol import FrameDecoder, ProtocolError, crc16
 from gyrocart.protocol import eeprom
@@ -170,3 +171,13 @@ def test_eeprom_record():
     assert eeprom.read_slot(image, 0, 3, 0x9999).state == eeprom.SlotState.OTHER
     image[0x10] = 0xFF                                            # no commit byte
     assert eeprom.read_slot(image, 0, 3, 0x1234).state == eeprom.SlotState.CORRUPT
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.integers(0x80, 0xFF), st.binary(max_size=96))
+def test_parsers_never_crash(type_, payload):
+    """Any frame a device could send parses or raises ProtocolError, nothing else."""
+    try:
+        m.parse_frame(Frame(type_, 0, payload))
+    except ProtocolError:
+        pass

@@ -33,7 +33,7 @@ def main():
             if name == "end":
                 break
             value = int(value)
-            if name.endswith("errors"):
+            if name.endswith("errors") or name.endswith("bytes"):
                 print("%-40s %8d" % (name, value))
             else:
                 print("%-40s %8d cycles %9.1f us" % (name, value, value / 16.0))

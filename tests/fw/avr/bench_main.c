@@ -83,6 +83,24 @@ static uint32_t stop(void)
     return slow ? c * 8u : c;
 }
 
+/* Stack depth: paint the free RAM below the stack, run, find the lowest byte touched. */
+extern uint8_t __heap_start;
+static uint8_t *paint_top;
+static void paint(void)
+{
+    uint8_t *sp = (uint8_t *)SP;
+    paint_top = sp - 8;                 /* leave this function's own frame alone */
+    for (uint8_t *p = &__heap_start; p < paint_top; p++)
+        *p = 0xAA;
+}
+static uint16_t depth(void)
+{
+    uint8_t *p = &__heap_start;
+    while (p < paint_top && *p == 0xAA)
+        p++;
+    return (uint16_t)(paint_top - p) + 8u;
+}
+
 static void queue(uint8_t type, uint8_t seq, const uint8_t *payload, uint8_t len)
 {
     static uint8_t f[FRAME_MAX];
@@ -99,27 +117,36 @@ int main(void)
     UCSR0B = (1 << TXEN0);
     memset(ee, 0xFF, sizeof ee);
 
+    paint();
     start(0);
     proto_boot();
     report("proto_boot_blank_eeprom", stop());
+    report("stack_boot_bytes", depth());
 
     start(0);
     params_commit_pending();
     report("commit_nothing_pending", stop());
     params_stage_begin();
     params_stage_submit();
+    paint();
     start(0);
     params_commit_pending();
     report("commit_pending_set", stop());
+    report("stack_commit_bytes", depth());
 
+    start(0);
+    proto_poll(1);
+    report("poll_first_sends_boot_frame", stop());
     start(0);
     proto_poll(1);
     report("poll_idle", stop());
 
     queue(MSG_STATUS, 1, 0, 0);
+    paint();
     start(0);
     proto_poll(2);
     report("poll_status_request", stop());
+    report("stack_status_request_bytes", depth());
 
     /* a PARAM_SET of as many parameters as fit (validated, staged) */
     uint8_t p[3 * PROTO_MAX_IDS];
@@ -131,9 +158,11 @@ int main(void)
         p[n++] = (uint8_t)((uint16_t)v >> 8);
     }
     queue(MSG_PARAM_SET, 2, p, n);
+    paint();
     start(0);
     proto_poll(3);
     report("poll_set_all_params_validate_stage", stop());
+    report("stack_set_bytes", depth());
     params_commit_pending();
     start(0);
     proto_poll(4);
@@ -153,18 +182,25 @@ int main(void)
     queue(MSG_PARAM_SAVE, 5, 0, 0);
     proto_poll(101);
     uint32_t worst = 0;
+    uint16_t deepest = 0;
     for (uint16_t t = 0; t < STORAGE_RECORD_LEN + 2; t++) {
+        paint();
         start(1);
         proto_poll(102 + t);
         uint32_t c = stop();
+        uint16_t d = depth();
         worst = c > worst ? c : worst;
+        deepest = d > deepest ? d : deepest;
     }
     report("poll_save_step_worst", worst);
+    report("stack_save_step_bytes", deepest);
 
     queue(MSG_PARAM_LOAD, 6, 0, 0);
+    paint();
     start(1);
     proto_poll(200);
     report("poll_load_request", stop());
+    report("stack_load_bytes", depth());
     params_commit_pending();
     proto_poll(201);
 
