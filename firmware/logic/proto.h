@@ -12,8 +12,10 @@
  * and implement the app_* functions below (plus app_ee_* of storage.h).
  * proto_poll() only moves bytes when the rings have them or room for them,
  * so it returns quickly; an EEPROM save advances one byte per call when
- * app_ee_ready().  Suggested ring sizes: receive 64 bytes, transmit 128
- * (a whole reply, FRAME_MAX = 103, is queued only when it fits at once).
+ * app_ee_ready().  A reply is queued only when all of it fits, so the
+ * transmit ring must be able to report at least FRAME_MAX (103) bytes free
+ * when empty (128 bytes is a good size); receive ring: 64 bytes or more.
+ * Measured costs on the AVR: tests/fw/avr/bench.py.
  */
 #ifndef GYROCART_PROTO_H
 #define GYROCART_PROTO_H
