@@ -17,7 +17,7 @@ import pytest
 
 from conftest import HOST_BUILD, ROOT
 from gyrocart.protocol import FrameDecoder, MsgType, ParamTable, ParamType, Status, encode_frame, parse_frame
-from gyrocart.protocol import eeprom
+from gyrocart.protocol import device, eeprom
 from gyrocart.protocol import messages as m
 
 
@@ -78,6 +78,8 @@ def run_device(requests, ticks, tmp_path):
     d = FrameDecoder()
     frames = d.feed(out)
     assert d.pending == 0 and d.crc_errors == 0 and d.frame_errors == 0
+    for f in frames:                    # the Python device-side encoders rebuild every frame exactly
+        assert device.encode_reply(parse_frame(f), f.seq) == encode_frame(*f)
     boot = parse_frame(frames[0])       # the first frame after start-up, from a blank EEPROM
     assert isinstance(boot, m.Boot) and boot.booted_with_defaults and boot.boot_flags & m.BOOT_EE_BLANK
     frames = frames[1:]

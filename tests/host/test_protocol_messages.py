@@ -181,3 +181,35 @@ def test_parsers_never_crash(type_, payload):
         m.parse_frame(Frame(type_, 0, payload))
     except ProtocolError:
         pass
+
+
+def test_device_side_requests():
+    from gyrocart.protocol import device
+    dec = lambda b: device.parse_request(payload_of(b))
+    r = dec(m.param_set(4, [(1, -1), (2, 7)]))
+    assert (r.type, r.seq, r.status, r.entries) == (0x12, 4, 0, [(1, 0xFFFF), (2, 7)])
+    assert dec(m.param_get(1, [3, 4])).ids == [3, 4]
+    assert dec(m.telem_rate(1, 50)).rate_hz == 50
+    assert dec(m.request(0x01, 0, b"x")).status == m.Status.E_BAD_LENGTH
+    assert dec(m.request(0x12, 0, b"\0\0")).status == m.Status.E_BAD_LENGTH
+    assert dec(m.request(0x3E, 0)).status == m.Status.E_UNKNOWN_TYPE
+    assert device.parse_request(Frame(0x81, 0, b"")) is None
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0x80, 0xFF), st.one_of(
+    st.binary(max_size=96),
+    # payloads shaped like the replies with strings, so that those get tried too
+    st.tuples(st.binary(min_size=17, max_size=17), st.text("abc-", max_size=5), st.text("xyz", max_size=5))
+      .map(lambda t: t[0] + t[1].encode() + b"\0" + t[2].encode() + b"\0"),
+    st.tuples(st.binary(min_size=11, max_size=11), st.text("abc", max_size=5))
+      .map(lambda t: t[0] + t[1].encode() + b"\0\0")))
+def test_device_encoders_round_trip(type_, payload):
+    """Whatever parses re-encodes to the same frame."""
+    from gyrocart.protocol import device
+    try:
+        msg = m.parse_frame(Frame(type_, 9, payload))
+    except ProtocolError:
+        return
+    frame_seq = msg.seq & 0xFF if type_ == m.MsgType.TELEMETRY else 9   # telemetry: its own counter
+    assert device.encode_reply(msg, 9) == encode_frame(type_, frame_seq, payload)

@@ -4,6 +4,7 @@
     messages   message types, status codes, request builders, reply and telemetry parsers,
                parameter descriptions
     eeprom     the A/B parameter record in an EEPROM image (e.g. from `make eeprom-dump`)
+    device     the device's side in Python (parse requests, encode replies), for fake devices
 
 No serial-port code lives here: these functions turn messages into bytes and bytes
 into messages, so the same code serves a real port, simavr and tests.

@@ -341,10 +341,14 @@ _BOOT = struct.Struct("<BBBBH")
 
 
 def _strings(data, n, what):
+    """Exactly n NUL-terminated ASCII strings filling data."""
     parts = bytes(data).split(b"\0")
-    if len(parts) < n + 1 or parts[n] != b"":
+    if len(parts) != n + 1 or parts[n] != b"":
         raise ProtocolError("%s: expected %d NUL-terminated strings in %r" % (what, n, bytes(data)))
-    return [p.decode("ascii", "replace") for p in parts[:n]]
+    try:
+        return [p.decode("ascii") for p in parts[:n]]
+    except UnicodeDecodeError:
+        raise ProtocolError("%s: strings are not ASCII: %r" % (what, bytes(data))) from None
 
 
 def _fixed(st, payload, what):
