@@ -7,7 +7,10 @@
  *   proto_boot();                  before sei(): parameters from the EEPROM
  *                                  (or the defaults), dispatcher state reset
  *   for (;;) proto_poll(tick);     main loop, at least once per control tick
- *   params_commit_pending();       first thing in every control tick (ISR)
+ *   params_commit_pending();       first thing in every control tick (ISR),
+ *                                  armed or not: a PARAM_SET / LOAD / DEFAULTS
+ *                                  is acknowledged only after that commit, and
+ *                                  the dispatcher handles nothing else meanwhile
  *
  * and implement the app_* functions below (plus app_ee_* of storage.h).
  * proto_poll() only moves bytes when the rings have them or room for them,
@@ -79,7 +82,7 @@ uint8_t app_clear_fault(void);
 uint8_t app_state(void);
 
 /* The most recent complete control tick, copied consistently (e.g. with
- * interrupts off for the copy). */
+ * interrupts off for the copy; main-loop context). */
 void app_telemetry(struct telemetry *t);
 
 /* Counters and state kept outside the dispatcher. */

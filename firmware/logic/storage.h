@@ -24,8 +24,11 @@
 #define STORAGE_RECORD_LEN  (7u + 2u * PARAM_COUNT + 2u)
 
 /* Implemented by the integration (a driver over <avr/eeprom.h>) or a test fake.
- * app_ee_write() starts one byte write; it is called only after
- * app_ee_ready() returned 1 (eeprom_is_ready()), so it never waits. */
+ * app_ee_write() starts one byte write (eeprom_update_byte() skips a byte
+ * that does not change); the dispatcher calls it only after app_ee_ready()
+ * returned 1 (eeprom_is_ready()), so it never waits.  app_ee_read() is called
+ * at start-up (proto_boot), for PARAM_LOAD, and for the read-back after a
+ * save (again only once app_ee_ready()). */
 uint8_t app_ee_read(uint16_t addr);
 void app_ee_write(uint16_t addr, uint8_t value);
 uint8_t app_ee_ready(void);
