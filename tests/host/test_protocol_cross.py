@@ -106,9 +106,11 @@ def test_session_against_c_dispatcher(tmp_path):
     new_last = last.max if last.default != last.max else last.min
     bad = next((d for d in table.params if d.max < {ParamType.U8: 255, ParamType.U16: 65535,
                                                      ParamType.I16: 32767}[d.type]), None)
+    # the rejected set: a value just over a maximum, or an unknown id if no range allows that
+    bad_entry, bad_status = ((bad.id, bad.max + 1), Status.E_RANGE) if bad else ((n, 0), Status.E_UNKNOWN_ID)
     reqs = [m.hello(0),
             m.param_set(1, [(first.id, new_first), (last.id, new_last)]),
-            m.param_set(2, [(first.id, first.default), (bad.id, bad.max + 1)]),
+            m.param_set(2, [(first.id, first.default), bad_entry]),
             m.param_get(3, [first.id, last.id]),
             m.param_save(4),
             m.telem_rate(5, 200),
@@ -119,7 +121,7 @@ def test_session_against_c_dispatcher(tmp_path):
     ok = replies[1]
     assert ok.status == Status.OK and ok.raw(table.params) == {first.id: new_first, last.id: new_last}
     rejected = replies[2]
-    assert rejected.status == Status.E_RANGE and rejected.bad_index == 1
+    assert rejected.status == bad_status and rejected.bad_index == 1
     assert rejected.raw(table.params)[first.id] == new_first        # the values still in force
     assert replies[3].raw(table.params) == {first.id: new_first, last.id: new_last}
     assert replies[4] == m.StorageResult(MsgType.PARAM_SAVE, Status.OK, 0, 1)
