@@ -25,7 +25,7 @@ FW_CFLAGS    := -mmcu=$(MCU) $(FW_CSTD) $(FW_OPT) $(FW_WARN) $(FW_SECTIONS) $(FW
 FW_LDFLAGS   := -mmcu=$(MCU) -Wl,--gc-sections -Wl,-u,fw_identity
 # Pure modules (firmware/logic: no <avr/...>) are also built for the host.
 FW_LOGIC     := $(sort $(wildcard firmware/logic/*.c))
-FW_SRCS      := firmware/main.c firmware/identity.c $(sort $(wildcard firmware/drv/*.c)) $(FW_LOGIC)
+FW_SRCS      := firmware/main.c firmware/app.c firmware/identity.c $(sort $(wildcard firmware/drv/*.c)) $(FW_LOGIC)
 FW_OBJS      := $(patsubst firmware/%.c,$(FW_BUILD)/obj/%.o,$(FW_SRCS))
 FLASH_LIMIT  := 65536
 RAM_LIMIT    := 3072

@@ -75,12 +75,12 @@ bool reset_keep_load(uint8_t out[RESET_KEEP_SIZE])
 void reset_keep_store(const uint8_t rec[RESET_KEEP_SIZE])
 {
     /* A reset between the copy and the CRC leaves a bad CRC: the record is
-     * then dropped, never half-applied. */
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        memcpy(reset_keep.data, rec, RESET_KEEP_SIZE);
-        reset_keep.valid = 1;
-        reset_keep.crc = keep_crc(&reset_keep);
-    }
+     * then dropped, never half-applied.  No interrupt lock: the record is
+     * written from one context only (the control tick) and read only at
+     * start-up, and the CRC (~400 cycles) must not hold up encoder edges. */
+    memcpy(reset_keep.data, rec, RESET_KEEP_SIZE);
+    reset_keep.valid = 1;
+    reset_keep.crc = keep_crc(&reset_keep);
 }
 
 void reset_keep_clear(void)

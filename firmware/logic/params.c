@@ -172,6 +172,11 @@ void params_stage_submit(void)
     staged_pending = 1;
 }
 
+const struct params *params_staged_values(void)
+{
+    return &params_staged;
+}
+
 void params_commit_pending(void)
 {
     if (!staged_pending)

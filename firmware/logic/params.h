@@ -91,6 +91,9 @@ uint8_t params_pending(void);
 struct params *params_stage_begin(void);
 /* Hand the staged set to the control interrupt. */
 void params_stage_submit(void);
+/* The staged set, read-only, while params_pending(): lets the main loop
+ * derive what depends on it before the interrupt commits it. */
+const struct params *params_staged_values(void);
 /* Control interrupt, at the start of a tick: apply a pending set (never waits). */
 void params_commit_pending(void);
 

@@ -156,7 +156,14 @@ static void do_status(uint8_t seq)
     app_status(&s);
     R[0] = ST_OK;
     R[1] = s.state;
-    R[2] = s.fault;
+    /* fault: the lowest latched flag as a code (bit number + 1, 0 = none);
+     * every flag is in faults at offset 38 */
+    R[2] = 0;
+    for (uint8_t b = 0; b < 16u; b++)
+        if ((s.faults >> b) & 1u) {
+            R[2] = (uint8_t)(b + 1u);
+            break;
+        }
     R[3] = s.reset_cause;
     R[4] = boot_flags;
     put32(R + 5, s.uptime);
@@ -172,7 +179,9 @@ static void do_status(uint8_t seq)
     put16(R + 33, s.stack_free);
     put16(R + 35, ee_seq);
     R[37] = ee_slot;
-    reply(MSG_STATUS, seq, 38);
+    put16(R + 38, s.faults);
+    R[40] = s.tilt_ref;
+    reply(MSG_STATUS, seq, 41);
 }
 
 static void do_desc(uint8_t seq, uint8_t id)

@@ -88,7 +88,8 @@ void app_telemetry(struct telemetry *t);
 /* Counters and state kept outside the dispatcher. */
 struct proto_app_status {
     uint8_t state;
-    uint8_t fault;              /* latched fault reason */
+    uint16_t faults;            /* latched fault flags (SUP_F_*) */
+    uint8_t tilt_ref;           /* tilt reference: 0 none, 1 index, 2 restored after a reset */
     uint8_t reset_cause;        /* MCUCSR at start-up */
     uint32_t uptime;            /* control ticks */
     uint16_t uart_frame_errors; /* USART FE */

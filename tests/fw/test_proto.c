@@ -82,7 +82,8 @@ void app_telemetry(struct telemetry *t)
 void app_status(struct proto_app_status *s)
 {
     s->state = state;
-    s->fault = 7;
+    s->faults = 0x0140;   /* bits 6 and 8: the code reported is 7 */
+    s->tilt_ref = 1;
     s->reset_cause = 0x08;
     s->uptime = tick;
     s->uart_frame_errors = 11;
@@ -288,7 +289,8 @@ static void test_status(void)
     uint8_t over[3] = {FRAME_SYNC0, FRAME_SYNC1, 200}; /* one framing error */
     send_raw(over, 3);
     struct reply *r = transact(MSG_STATUS, 2, 0, 0);
-    CHECK(r->len == 38 && r->p[0] == ST_OK && r->p[1] == 3 && r->p[2] == 7 && r->p[3] == 0x08, "status: state, fault, reset cause");
+    CHECK(r->len == 41 && r->p[0] == ST_OK && r->p[1] == 3 && r->p[2] == 7 && r->p[3] == 0x08, "status: state, fault code, reset cause");
+    CHECK(r->p[38] == 0x40 && r->p[39] == 0x01 && r->p[40] == 1, "status: every fault flag, tilt reference");
     CHECK_EQ_INT(r->p[4], BOOT_DEFAULTS | BOOT_EE_BLANK, "status: boot flags");
     CHECK(u32(r->p + 5) <= tick && u32(r->p + 5) + 3 > tick && u16(r->p + 9) == 1 && u16(r->p + 11) == 1, "status: uptime, crc and framing errors counted");
     CHECK(u16(r->p + 13) == 11 && u16(r->p + 15) == 12 && u16(r->p + 17) == 13 && u16(r->p + 19) == 14,

@@ -9,7 +9,7 @@ import struct
 import hilclient
 
 TICK = 16000   # cycles per control tick
-BOOT = 48000   # cycles after which the firmware is initialised and ticking
+BOOT = 160000  # cycles after which the firmware is initialised and ticking (start-up takes ~70k: EEPROM record, configuration)
 
 # name: (format, field names)
 LAYOUTS = {

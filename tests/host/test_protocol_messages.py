@@ -63,14 +63,15 @@ def test_identity():
 
 def test_status():
     p = bytes([0, 3, 7, 0x08, 0x03]) + struct.pack("<I", 123456) + struct.pack("<7H", 1, 2, 3, 4, 5, 6, 7) + \
-        struct.pack("<5H", 10, 11, 12, 13, 14) + struct.pack("<HHB", 1500, 9, 1)
-    assert len(p) == 38
+        struct.pack("<5H", 10, 11, 12, 13, 14) + struct.pack("<HHB", 1500, 9, 1) + struct.pack("<HB", 0x0140, 1)
+    assert len(p) == 41
     r = m.parse_frame(reply(0x02, p))
     assert (r.state, r.fault, r.reset_cause, r.boot_flags, r.uptime) == (3, 7, 8, 3, 123456)
     assert (r.crc_errors, r.frame_errors, r.uart_frame_errors, r.uart_overruns, r.encoder_errors,
             r.deadline_misses, r.telem_dropped) == (1, 2, 3, 4, 5, 6, 7)
     assert r.resets == {"por": 10, "ext": 11, "bor": 12, "wdt": 13, "jtag": 14}
     assert (r.stack_free, r.ee_seq, r.ee_slot) == (1500, 9, 1) and r.booted_with_defaults
+    assert (r.faults, r.tilt_ref) == (0x0140, 1)
     with pytest.raises(ProtocolError):
         m.parse_frame(reply(0x02, p + b"\0"))
 

@@ -89,7 +89,7 @@ def encode_reply(msg, seq):
                                  msg.crc_errors, msg.frame_errors, msg.uart_frame_errors, msg.uart_overruns,
                                  msg.encoder_errors, msg.deadline_misses, msg.telem_dropped,
                                  *(msg.resets[c] for c in m.RESET_CAUSES), msg.stack_free, msg.ee_seq,
-                                 _slot(msg.ee_slot))
+                                 _slot(msg.ee_slot), msg.faults, msg.tilt_ref)
     elif isinstance(msg, m.ParamDesc):
         req = m.MsgType.PARAM_DESC
         payload = m._DESC.pack(msg.status, msg.id, msg.count, msg.type, msg.q, m.raw_to_wire(msg.min),

@@ -217,6 +217,8 @@ class StatusReport:
     stack_free: int
     ee_seq: int
     ee_slot: Optional[int]
+    faults: int = 0         # every latched fault flag (fault is the lowest one as a code)
+    tilt_ref: int = 0       # tilt reference: 0 none (index not seen), 1 index, 2 restored after a reset
 
     @property
     def booted_with_defaults(self):
@@ -331,7 +333,7 @@ class Boot:
 
 
 _IDENTITY = struct.Struct("<BBIIHBHBB")
-_STATUS = struct.Struct("<BBBBBI" + "H" * 7 + "H" * 5 + "HHB")
+_STATUS = struct.Struct("<BBBBBI" + "H" * 7 + "H" * 5 + "HHBHB")
 _DESC = struct.Struct("<BBBBBHHH")
 _STORAGE = struct.Struct("<BBH")
 _ARM = struct.Struct("<BBB")
@@ -394,7 +396,8 @@ def parse_reply(frame: Frame):
     if req == MsgType.STATUS:
         f = _fixed(_STATUS, p, "STATUS")
         return StatusReport(*f[:13], resets=dict(zip(RESET_CAUSES, f[13:18])), stack_free=f[18],
-                            ee_seq=f[19], ee_slot=None if f[20] == NO_SLOT else f[20])
+                            ee_seq=f[19], ee_slot=None if f[20] == NO_SLOT else f[20],
+                            faults=f[21], tilt_ref=f[22])
     if req == MsgType.PARAM_DESC:
         if len(p) < _DESC.size:
             raise ProtocolError("PARAM_DESC reply of %d bytes is too short" % len(p))

@@ -1,0 +1,291 @@
+#include <avr/interrupt.h>
+#include <avr/pgmspace.h>
+#include <avr/sleep.h>
+#include <string.h>
+#include <util/atomic.h>
+
+#include "app.h"
+#include "drv/eeprom_io.h"
+#include "drv/motors.h"
+#include "drv/reset.h"
+#include "drv/stack.h"
+#include "drv/status.h"
+#include "drv/tick.h"
+#include "drv/uart.h"
+#include "identity.h"
+#include "logic/cart.h"
+#include "logic/params.h"
+#include "logic/proto.h"
+#include "logic/storage.h"
+
+_Static_assert(sizeof(struct recovery_record) <= RESET_KEEP_SIZE, "reset record does not fit");
+_Static_assert(SUP_TH_GIMBAL == THERMAL_GIMBAL && SUP_TH_WHEEL == THERMAL_WHEEL,
+               "thermal flag bits differ between the driver and the supervisor");
+
+/* Two configurations: the tick uses cfg[cfg_active]; app_poll() prepares the other. */
+static struct cart_config cfg[2];
+static volatile uint8_t cfg_active;
+static volatile uint8_t cfg_next_ready;
+
+static struct cart cart;
+
+/* Command handshake between the protocol (main loop) and the tick. */
+static volatile uint8_t cmd_pending;
+static volatile uint8_t cmd_done;
+static volatile uint8_t cmd_result;
+
+/* The last tick, for telemetry and status (written by the tick only). */
+static struct cart_out last_out;
+static uint16_t last_cycles;
+static uint32_t last_tick;
+static uint16_t deadline_misses;
+static uint8_t keep_phase;
+
+/* Reset counters by cause, kept in the last 10 EEPROM bytes (u16 each,
+ * 0xFFFF = erased = 0): POR, EXT, BOR, WDT, JTAG.  Updated once per boot,
+ * byte by byte from the main loop. */
+#define EE_RESETS (EE_SIZE - 10u)
+static uint16_t resets[5];
+static uint8_t resets_dirty;   /* bit k: counter k to write back */
+static uint8_t resets_byte;    /* next byte of the counter being written */
+
+static void sensors_to_cart(const struct tick_sensors *s, struct cart_in *in)
+{
+    in->tilt_raw = s->enc.tilt;
+    in->tilt_at_index = s->enc.tilt_at_index;
+    in->index_count = s->enc.index_seen;
+    in->tilt_errors = s->enc.tilt_errors;
+    in->gimbal_raw = s->enc.gimbal;
+    in->gimbal_errors = s->enc.gimbal_errors;
+    in->wheel_edges = s->wheel_edges;
+    in->thermal = s->thermal;
+}
+
+static void apply_motors(const struct cart_out *o)
+{
+    if (o->gimbal_mode == GIMBAL_DRIVE)
+        gimbal_drive(o->gimbal_duty);
+    else if (o->gimbal_mode == GIMBAL_COAST)
+        gimbal_coast();
+    else
+        gimbal_brake();
+    if (o->wheel_mode == WHEEL_RUN)
+        flywheel_drive(o->wheel_duty);
+    else
+        flywheel_coast();
+}
+
+void app_tick(const struct tick_sensors *s)
+{
+    /* Parameters and the configuration derived from them change together. */
+    if (params_pending() && cfg_next_ready) {
+        params_commit_pending();
+        cfg_active ^= 1u;
+        cfg_next_ready = 0;
+    }
+
+    struct cart_in in;
+    sensors_to_cart(s, &in);
+    in.deadline_missed = tick_deadline_missed();
+    if (in.deadline_missed && deadline_misses != 0xFFFFu)
+        deadline_misses++;
+    in.cmd = cmd_pending;
+
+    struct cart_out out;
+    cart_tick(&cart, &cfg[cfg_active], &in, &out);
+    apply_motors(&out);
+
+    if (in.cmd != SUP_CMD_NONE) {
+        cmd_result = out.result;
+        cmd_pending = SUP_CMD_NONE;
+        cmd_done = 1;
+    }
+
+    /* The record a watchdog or brown-out reset finds (recovery.h); every
+     * 8th tick is fresh enough and keeps its CRC out of most ticks. */
+    if ((++keep_phase & 7u) == 0u) {
+        struct recovery_record rec;
+        cart_record(&cart, &rec);
+        reset_keep_store((const uint8_t *)&rec);
+    }
+
+    struct tick_timing t;
+    tick_get_timing(&t);
+    last_cycles = t.cycles_last;
+    last_tick = s->tick;
+    last_out = out;
+    led_set(out.state == SUP_BALANCING || (out.state != SUP_FAULT && (s->tick & 512u)));
+}
+
+/* ---- protocol callbacks (logic/proto.h, logic/storage.h) --------------- */
+
+uint8_t app_rx_byte(uint8_t *byte)
+{
+    int16_t c = uart_getc();
+    if (c < 0)
+        return 0;
+    *byte = (uint8_t)c;
+    return 1;
+}
+
+uint8_t app_tx_space(void) { return uart_tx_space(); }
+
+void app_tx_write(const uint8_t *bytes, uint8_t n) { uart_write(bytes, n); }
+
+uint8_t app_state(void)
+{
+    uint8_t st;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { st = last_out.state; }
+    return st;
+}
+
+/* Hand a command to the next tick and wait for its verdict (one tick, at
+ * most ~1 ms: the receive ring holds several ms of input meanwhile). */
+static uint8_t request(uint8_t cmd)
+{
+    cmd_done = 0;
+    cmd_pending = cmd;
+    while (!cmd_done)
+        sleep_mode();
+    return cmd_result == SUP_R_OK ? 0u : cmd_result;
+}
+
+/* ARM starts the flywheel from INIT (SPINUP), and balances from READY.
+ * DISARM stops balancing (READY, flywheel kept running) and, from any
+ * other state, stops the flywheel (INIT). */
+uint8_t app_arm(void)
+{
+    return request(app_state() == SUP_INIT ? SUP_CMD_SPIN : SUP_CMD_ARM);
+}
+
+uint8_t app_disarm(void)
+{
+    return request(app_state() == SUP_BALANCING ? SUP_CMD_DISARM : SUP_CMD_STOP);
+}
+
+uint8_t app_clear_fault(void) { return request(SUP_CMD_CLEAR); }
+
+void app_telemetry(struct telemetry *t)
+{
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        t->tick = last_tick;
+        t->phi = last_out.phi;
+        t->alpha = last_out.alpha;
+        t->phi_rate = last_out.phi_rate;
+        t->alpha_rate = last_out.alpha_rate;
+        t->command = last_out.gimbal_duty;
+        t->wheel_rpm = last_out.wheel_rpm;
+        t->state = last_out.state;
+        t->faults = last_out.fault;
+        t->cycles = last_cycles;
+    }
+}
+
+void app_status(struct proto_app_status *s)
+{
+    struct uart_stats u;
+    uart_get_stats(&u);
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        s->state = last_out.state;
+        s->faults = last_out.fault;
+        s->uptime = last_tick;
+        s->deadline_misses = deadline_misses;
+        s->encoder_errors = (uint16_t)cart.sup.tilt_err_total + cart.sup.gimbal_err_total;
+        s->tilt_ref = last_out.tilt_ref;
+    }
+    s->reset_cause = reset_cause();
+    s->uart_frame_errors = u.framing;
+    s->uart_overruns = (uint16_t)(u.overrun + u.rx_full);
+    memcpy(s->resets, resets, sizeof resets);
+    uint16_t used = stack_high_water();
+    uint16_t room = stack_room();
+    s->stack_free = room > used ? (uint16_t)(room - used) : 0u;
+}
+
+void app_identity(struct proto_app_identity *id)
+{
+    id->build_id = pgm_read_dword(&fw_identity.build_id);
+    memcpy_P(id->version, fw_identity.version, sizeof id->version);
+    id->version[sizeof id->version - 1] = '\0';
+    strcpy_P(id->mcu, PSTR("atmega128"));
+}
+
+uint8_t app_ee_read(uint16_t addr)
+{
+    uint8_t v;
+    while (!ee_read_byte(addr, &v))
+        ;   /* a write in progress: at most one byte time (8.5 ms) */
+    return v;
+}
+
+void app_ee_write(uint16_t addr, uint8_t value) { (void)ee_write_byte(addr, value); }
+
+uint8_t app_ee_ready(void) { return ee_ready(); }
+
+/* ---- start-up and main loop ------------------------------------------- */
+
+static void resets_boot(void)
+{
+    uint8_t cause = reset_cause();
+    for (uint8_t k = 0; k < 5u; k++) {
+        uint16_t a = (uint16_t)(EE_RESETS + 2u * k);
+        uint16_t n = (uint16_t)(app_ee_read(a) | ((uint16_t)app_ee_read((uint16_t)(a + 1u)) << 8));
+        if (n == 0xFFFFu)
+            n = 0;
+        if ((cause >> k) & 1u) {
+            if (n < 0xFFFEu)
+                n++;
+            resets_dirty |= (uint8_t)(1u << k);
+        }
+        resets[k] = n;
+    }
+}
+
+static void resets_poll(void)
+{
+    if (!resets_dirty || storage_saving() || !ee_ready())
+        return;
+    uint8_t k = 0;
+    while (!((resets_dirty >> k) & 1u))
+        k++;
+    uint16_t a = (uint16_t)(EE_RESETS + 2u * k + resets_byte);
+    if (ee_write_byte(a, (uint8_t)(resets[k] >> (8u * resets_byte)))) {
+        if (++resets_byte == 2u) {
+            resets_byte = 0;
+            resets_dirty &= (uint8_t)~(1u << k);
+        }
+    }
+}
+
+void app_init(void)
+{
+    proto_boot();
+    cart_configure(&cfg[0], &params_live);
+    cfg_active = 0;
+
+    struct tick_sensors s;
+    memset(&s, 0, sizeof s);
+    enc_snapshot(&s.enc);
+    struct cart_in in;
+    sensors_to_cart(&s, &in);
+    cart_init(&cart, &cfg[0], &in);
+
+    uint8_t kept[RESET_KEEP_SIZE];
+    struct recovery_record rec;
+    bool have = reset_keep_load(kept);
+    memcpy(&rec, kept, sizeof rec);
+    cart_recover(&cart, &cfg[0], &in, reset_cause(), have ? &rec : 0);
+    last_out = cart.last;
+    apply_motors(&last_out);
+    resets_boot();
+}
+
+void app_poll(void)
+{
+    proto_poll(tick_count());
+    if (params_pending() && !cfg_next_ready) {
+        cart_configure(&cfg[cfg_active ^ 1u], params_staged_values());
+        cfg_next_ready = 1;
+    }
+    resets_poll();
+}
