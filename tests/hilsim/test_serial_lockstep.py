@@ -83,7 +83,9 @@ def test_gains_set_while_balancing_take_effect_at_a_tick_and_are_acknowledged(
 
 
 def test_unstable_gains_over_serial_fall_and_the_gimbal_is_cut(balance, protocol_elf, hil_binary, table):
-    serial = [{"t": T_SET, "send": "params", "params": {"k_alpha": 256}}]
+    # K_alpha > 0 (the paper's unstable case); the gimbal limit out of the way (as in
+    # hil/scenarios/unstable.toml) so that it is the fall the supervisor must catch
+    serial = [{"t": T_SET, "send": "params", "params": {"k_alpha": 244, "alpha_limit": 30000}}]
     crit = dict(balance.criteria, final_state="fallen", settle_within_s=-1.0, max_phi_deg=1e9,
                 gimbal_safe_after_s=0.01)
     scn = balance.with_(serial=serial, criteria=crit, duration=5.0)

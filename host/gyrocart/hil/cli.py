@@ -86,7 +86,11 @@ def run_sim(args):
     if args.pty:
         master, path, keep = open_pty()
         pty = (master, path)
-        print("USART0 on %s (250000 baud); Ctrl-C ends the run" % path, flush=True)
+        # the path alone on the first line of stdout (scripts read it), the rest on stderr
+        print(path, flush=True)
+        print("gyrocart sim: USART0 of the simulated firmware on %s (250000 baud, paced at %gx); "
+              "the cart is held until the firmware drives the gimbal (ARM it); Ctrl-C ends the run"
+              % (path, args.speed), file=sys.stderr, flush=True)
     duration = args.duration if args.duration is not None else (None if args.pty else scn.duration)
     progress = None
     if not args.pty and sys.stderr.isatty() and (duration or 0) >= 2.0:

@@ -8,9 +8,10 @@ path (Plant.interpolate), so edges follow the curved trajectory inside the step.
 
     tilt state   = (tilt_sensor + tilt_offset) * tilt_cpr / 2 pi  (+ noise, + injected jump)
     gimbal state = (alpha + gimbal_offset) * gimbal_cpr / 2 pi
-    tach pulses  = theta * tach_cpr / 2 pi
+    tach pulses  = theta * (tach_cpr / 4) / 2 pi
 
-(the cart file's counts per revolution are x4 counts, as gyrocart.model.sensors.count).
+(Cart.tilt_cpr etc. are x4 counts per revolution; the tach pin carries channel A only,
+tach_cpr / 4 pulses per revolution, one rising edge each for Timer2).
 
 The bridges: the harness reports, at the end of each step, each PWM channel's high
 time per period (from the Timer1 registers), and the DIR/BRAKE pins.  The firmware
@@ -54,7 +55,7 @@ class Encoders:
     def __init__(self, cart):
         self.k_tilt = cart.tilt_cpr / TWO_PI
         self.k_gimbal = cart.gimbal_cpr / TWO_PI
-        self.k_tach = cart.tach_cpr / TWO_PI
+        self.k_tach = cart.tach_cpr / 4 / TWO_PI     # channel A pulses: one rising edge each
         self.tilt_offset = cart.tilt_offset
         self.gimbal_offset = cart.gimbal_offset
         self.jump_tilt = 0.0

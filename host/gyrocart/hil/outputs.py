@@ -11,7 +11,6 @@ import math
 
 import numpy as np
 
-from . import frames
 from .runner import COLUMNS
 
 UNITS = {"t": "s", "phi": "rad", "alpha": "rad", "phidot": "rad/s", "alphadot": "rad/s",
@@ -43,8 +42,9 @@ def write_plot(run, path, title=None):
     ax[0].set_ylabel("phi (deg)")
     ax[1].plot(t, np.degrees(R["alpha"]), lw=1, color="tab:orange")
     ax[1].set_ylabel("alpha (deg)")
-    ax[2].plot(t, 100 * R["gimbal_cmd"], lw=1, color="tab:green")
-    ax[2].set_ylabel("gimbal command (% duty)")
+    # what drives the gimbal: the signed duty, 0 while the bridge brakes (BRAKE pin high)
+    ax[2].plot(t, 100 * np.where(R["gimbal_brake"], 0.0, R["gimbal_cmd"]), lw=1, color="tab:green")
+    ax[2].set_ylabel("gimbal drive (% duty)")
     ax[3].plot(t, R["omega_rpm"], lw=1, color="tab:red")
     ax[3].set_ylabel("flywheel (rpm)")
     ax[3].set_xlabel("t (s), 0 = release")

@@ -47,6 +47,8 @@ BOOT_STEP = 250               # cycles per step while looking for the first tick
 COMMIT_MARGIN = 400           # cycles after the tick ISR's entry: motors_commit() is done by then
 INDEX_LEAD = 5.0              # the tilt starts this many states on the far side of the index
 MOVE_S = 0.05                 # setting up the initial pose takes this long
+SPIN_DELAY_S = 0.1            # the spin request goes out this long into the hold (after the
+                              # firmware's first flywheel speed measurement, a 64-tick window)
 PTY_KEEP_S = 600.0            # rows kept of a --pty session (the last 10 minutes)
 N_SUB = 2                     # encoder points per step (docs/sim.md: error < 0.05 count)
 
@@ -186,6 +188,13 @@ class Runner:
         faults = list(scn.faults)
         serial = list(scn.serial)
         fw = scn.firmware
+        # ARM twice (firmware/app.c): in INIT it starts the flywheel, in READY it balances.
+        # On a pseudo-terminal the person at the other end does all that (nothing is sent
+        # for them), and the cart is held until the firmware drives the gimbal.
+        if self.pty is not None:
+            serial = []
+        elif fw["spin"]:
+            serial.append({"t": -ini["hold_s"] + SPIN_DELAY_S, "send": "arm", "params": {}})
         if fw["arm"]:
             serial.append({"t": fw["arm_at"], "send": "arm", "params": {}})
         serial.sort(key=lambda e: e["t"])
@@ -234,13 +243,16 @@ class Runner:
                 boundary = ((h.ideal // TICK) + 1) * TICK
             if boundary > h.ideal:
                 out = h.step(boundary - h.ideal)
-            release = h.ideal + hold_cycles
+            # t = 0 at the release; on a pseudo-terminal t counts from the end of boot and
+            # the cart is released when the firmware first drives the gimbal
+            origin = h.ideal + (hold_cycles if self.pty is None else 0)
+            release = origin if self.pty is None else None
             move_end = h.ideal + int(MOVE_S * F_CPU)
             move_start = h.ideal
             # boot-time requests (in order): parameters, telemetry rate
             if self.pty is None and fw["telemetry_hz"]:
                 self._request(frames.TELEM_RATE, frames.telem_rate_payload(fw["telemetry_hz"]))
-            if fw["params"]:
+            if fw["params"] and self.pty is None:
                 self._send_params(fw["params"])
             bridge = bridge_from(out)
             si = 0
@@ -249,19 +261,21 @@ class Runner:
             pty_in = b""
             while True:
                 c0 = h.ideal
-                t0 = (c0 - release) / F_CPU
+                t0 = (c0 - origin) / F_CPU
                 if end_t is not None and t0 >= end_t - 1e-12:
                     break
                 if stopping:
                     res.stopped = True
                     break
-                if held and c0 >= release:
+                if held and self.pty is not None and c0 >= move_end and bridge.gimbal_driving():
+                    release = c0
+                if held and release is not None and c0 >= release:
                     # release: the plant is free from here, at the initial state
                     theta_base += plant.theta
                     plant = Plant(cart, phi=phi0, alpha=alpha0, phidot=ini["phidot"],
                                   alphadot=ini["alphadot"], Omega=plant.Omega, substeps=self.substeps)
                     held = False
-                    res.events.append((0.0, "released"))
+                    res.events.append((t0, "released"))
                 tm = t0 + 0.5 * DT
                 # serial requests due in this step
                 while si < len(serial) and serial[si]["t"] <= tm:
@@ -346,7 +360,7 @@ class Runner:
                 out = h.step(TICK, tilt=tilt_pts, gimbal=gim_pts, wheel=wheel_pts, uart=uart,
                              levels=levels, adc_mv=adc)
                 step_i += 1
-                t1 = (h.ideal - release) / F_CPU
+                t1 = (h.ideal - origin) / F_CPU
                 if out.flags & H.OUT_RESET:
                     res.events.append((t1, "MCU reset"))
                 res.resets = out.resets

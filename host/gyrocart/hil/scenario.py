@@ -45,7 +45,8 @@ SECTIONS = {
     },
     "firmware": {
         "params": (_TABLE, {}),          # wire name -> raw value (firmware/logic/param_table.h)
-        "arm": (_BOOL, True),            # send ARM at release
+        "spin": (_BOOL, True),           # send ARM at the start of the hold: INIT -> SPINUP (app.c)
+        "arm": (_BOOL, True),            # send ARM at arm_at: READY -> BALANCING
         "arm_at": (_NUM, 0.0),           # s of scenario time (negative: during the hold)
         "telemetry_hz": (_INT, 100),     # TELEM_RATE sent at boot; 0 = none
     },
