@@ -96,3 +96,27 @@ def test_unstable_gains_over_serial_fall_and_the_gimbal_is_cut(balance, protocol
     failed = ["%s: %s" % (n, d) for n, ok, d in out if not ok]
     assert not failed, "; ".join(failed)
     assert summary["fall_time_s"] > T_SET
+
+
+def test_eeprom_persists_between_runs(balance, protocol_elf, hil_binary, table, tmp_path):
+    """A value saved to the EEPROM in one run is there in the next, through the image file."""
+    ee = tmp_path / "sim.eeprom"
+    short = balance.with_(duration=0.3, criteria=dict(balance.criteria, final_state="any"))
+    first = short.with_(serial=[{"t": 0.05, "send": "params", "params": {"duty_max": 550}},
+                                {"t": 0.06, "send": "save", "params": {}}])
+    run1 = Runner(first, protocol_elf, binary=hil_binary, eeprom=str(ee)).run()
+    saves = [fr for _, fr in run1.replies if fr.type == frames.PARAM_SAVE | 0x80]
+    assert saves and saves[0].payload[0] == 0, saves
+    assert ee.stat().st_size == 4096
+    # the next run sets nothing; it asks what is in force after boot
+    second = short.with_(firmware=dict(short.firmware, params={}),
+                         serial=[{"t": 0.05, "send": "get", "params": {"duty_max": 0}}])
+    run2 = Runner(second, protocol_elf, binary=hil_binary, eeprom=str(ee)).run()
+    gets = [fr for _, fr in run2.replies if fr.type == frames.PARAM_GET | 0x80]
+    assert gets and gets[0].payload[0] == 0
+    assert gets[0].payload[2] == table["duty_max"].id
+    assert int.from_bytes(gets[0].payload[3:5], "little") == 550
+    # and without the image file the firmware starts from its defaults
+    run3 = Runner(second, protocol_elf, binary=hil_binary).run()
+    gets = [fr for _, fr in run3.replies if fr.type == frames.PARAM_GET | 0x80]
+    assert int.from_bytes(gets[0].payload[3:5], "little") == table["duty_max"].default

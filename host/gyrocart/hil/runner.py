@@ -140,6 +140,11 @@ class Runner:
     def _do_serial(self, ev):
         if ev["send"] == "params":
             self._send_params(ev["params"])
+        elif ev["send"] == "get":
+            from .fwparams import load_table, table_path
+            from .harness import repo_root
+            table = load_table(table_path(repo_root()))
+            self._request(frames.PARAM_GET, bytes(table[n].id for n in ev["params"]))
         else:
             self._request(frames.SEND_TYPES[ev["send"]])
 

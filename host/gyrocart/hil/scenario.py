@@ -92,13 +92,13 @@ ARRAYS = {
     },
     "serial": {                   # protocol requests sent at scenario times
         "t": (_NUM, REQUIRED),
-        "send": (_STR, REQUIRED),       # "arm", "disarm", "clear_fault", "params", "status"
-        "params": (_TABLE, {}),         # for send = "params"
+        "send": (_STR, REQUIRED),       # SENDS
+        "params": (_TABLE, {}),         # send = "params": name -> raw value; "get": the names
     },
 }
 FAULT_KINDS = ("thermal_gimbal", "thermal_wheel", "tilt_encoder_jump", "gimbal_encoder_jump",
                "tilt_encoder_stuck")
-SENDS = ("arm", "disarm", "clear_fault", "params", "status", "hello")
+SENDS = ("arm", "disarm", "clear_fault", "params", "get", "save", "load", "defaults", "status", "hello")
 FINAL_STATES = ("balancing", "fallen", "any")
 
 
@@ -240,12 +240,17 @@ def parse_scenario(doc, path, param_table):
         _choice(path, "fault[%d].kind" % i, f["kind"], FAULT_KINDS)
     for i, s in enumerate(arrays["serial"]):
         _choice(path, "serial[%d].send" % i, s["send"], SENDS)
-        if s["send"] == "params":
+        if s["send"] in ("params", "get"):
             if not s["params"]:
-                _fail(path, "serial[%d].params" % i, "send = \"params\" needs a params table")
-            _check_params(path, "serial[%d].params" % i, s["params"], param_table)
+                _fail(path, "serial[%d].params" % i, "send = \"%s\" needs a params table" % s["send"])
+            if s["send"] == "params":
+                _check_params(path, "serial[%d].params" % i, s["params"], param_table)
+            else:
+                for name in s["params"]:
+                    if name not in param_table:
+                        _fail(path, "serial[%d].params.%s" % (i, name), "no such firmware parameter")
         elif s["params"]:
-            _fail(path, "serial[%d].params" % i, "only for send = \"params\"")
+            _fail(path, "serial[%d].params" % i, "only for send = \"params\" or \"get\"")
     tr = sec["track"]
     if tr["turn_radius_m"] and tr["incline_deg"]:
         _fail(path, "track.incline_deg", "an incline is modelled on straight track only (paper)")
