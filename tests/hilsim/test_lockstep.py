@@ -93,3 +93,21 @@ def test_noise_seed_reproduces_and_differs(scn, hil_elf, hil_binary):
     c = run(noisy.with_(seed=noisy.seed + 1), hil_elf, hil_binary)
     same(a, b)
     assert a.rows["fw_tilt"].tobytes() != c.rows["fw_tilt"].tobytes()
+
+
+def test_encoder_jump_fault_is_what_the_firmware_counts(scn, hil_elf, hil_binary):
+    """A tilt encoder that loses 40 counts at once at 0.5 s: the encoder's output is 40
+    counts off the true tilt from then on, and the firmware counts exactly that output."""
+    from gyrocart.hil.coupling import Encoders
+    f = [{"t": 0.5, "duration": 0.0, "kind": "tilt_encoder_jump", "counts": -40.0}]
+    faulty = scn.with_(faults=f, duration=0.8)
+    a = run(faulty, hil_elf, hil_binary)
+    same(a, run(faulty, hil_elf, hil_binary))
+    assert "fault tilt_encoder_jump -40 counts" in [e for _, e in a.events]
+    R = a.rows
+    k = Encoders(scn.make_cart()).k_tilt
+    # the encoder's output against the true (sensor-filtered) tilt, both at each step's end
+    off = R["tilt_count"] - np.floor(R["tilt"] * k)
+    assert np.all(off[R["t"] < 0.499] == 0) and np.all(off[R["t"] > 0.501] == -40)
+    fw = (R["fw_tilt"] - R["tilt_count"]) - (R["fw_tilt"][0] - R["tilt_count"][0])
+    assert np.all(np.abs(fw[R["t"] > 0.52]) <= 1)         # the firmware follows the output

@@ -120,3 +120,17 @@ def test_eeprom_persists_between_runs(balance, protocol_elf, hil_binary, table, 
     run3 = Runner(second, protocol_elf, binary=hil_binary).run()
     gets = [fr for _, fr in run3.replies if fr.type == frames.PARAM_GET | 0x80]
     assert int.from_bytes(gets[0].payload[3:5], "little") == table["duty_max"].default
+
+
+def test_injected_thermal_flag_faults_and_cuts_the_gimbal(balance, protocol_elf, hil_binary):
+    """The gimbal bridge's THERMAL FLAG pulled low at 1 s while balancing: the supervisor
+    latches its thermal fault (SUP_F_THERMAL_GIMBAL) and the gimbal bridge stops driving."""
+    scn = balance.with_(duration=1.5, faults=[{"t": 1.0, "duration": 0.0, "kind": "thermal_gimbal",
+                                              "counts": 0.0}])
+    run = Runner(scn, protocol_elf, binary=hil_binary).run()
+    tel = [tm for t, tm in run.telemetry if t >= 0.5]
+    assert tel[0].state == frames.STATES.index("BALANCING")
+    assert tel[-1].state == frames.STATES.index("FAULT") and tel[-1].faults & 0x0004
+    R = run.rows
+    after = R["t"] >= 1.01
+    assert not np.any((R["gimbal_cmd"][after] != 0) & ~R["gimbal_brake"][after])

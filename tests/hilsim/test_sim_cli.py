@@ -24,7 +24,7 @@ def test_outputs_and_summary(hil_elf, hil_binary, tmp_path):
     for key in ("settled", "settle_time_s", "max_abs_phi_deg", "final_state", "criteria", "passed"):
         assert key in summary
     rows = list(csv.reader(open(out / "run.csv")))
-    assert rows[0][:3] == ["t[s]", "phi[rad]", "alpha[rad]"]
+    assert rows[0][:4] == ["t[s]", "phi[rad]", "tilt[rad]", "alpha[rad]"]
     assert len(rows) > 600                            # 0.2 s hold + 0.5 s, one row per tick
     assert (out / "run.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     vcd = (tmp_path / "run.vcd").read_text()

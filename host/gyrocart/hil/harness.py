@@ -60,10 +60,29 @@ def repo_root():
     return os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 
 
-def pick_cpu():
-    """The CPU both processes share: spread concurrent runs over the allowed CPUs by pid."""
+def _idle_ticks():
+    """{cpu: idle + iowait jiffies} from /proc/stat."""
+    out = {}
+    with open("/proc/stat") as f:
+        for line in f:
+            if line.startswith("cpu") and line[3].isdigit():
+                parts = line.split()
+                out[int(parts[0][3:])] = int(parts[4]) + int(parts[5])
+    return out
+
+
+def pick_cpu(sample_s=0.05):
+    """The CPU both processes share: the idlest allowed one over a short sample (other
+    work on the machine would otherwise halve the speed of a run pinned beside it)."""
+    import time
     cpus = sorted(os.sched_getaffinity(0))
-    return cpus[os.getpid() % len(cpus)]
+    try:
+        a = _idle_ticks()
+        time.sleep(sample_s)
+        b = _idle_ticks()
+        return max(cpus, key=lambda c: (b.get(c, 0) - a.get(c, 0), -c))
+    except (OSError, ValueError, IndexError):
+        return cpus[os.getpid() % len(cpus)]
 
 
 class Harness:

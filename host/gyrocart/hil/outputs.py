@@ -13,7 +13,7 @@ import numpy as np
 
 from .runner import COLUMNS
 
-UNITS = {"t": "s", "phi": "rad", "alpha": "rad", "phidot": "rad/s", "alphadot": "rad/s",
+UNITS = {"t": "s", "phi": "rad", "tilt": "rad", "alpha": "rad", "phidot": "rad/s", "alphadot": "rad/s",
          "omega_rpm": "rpm", "gimbal_cmd": "duty", "wheel_cmd": "duty", "F_d": "N"}
 
 

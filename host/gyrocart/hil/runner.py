@@ -52,7 +52,7 @@ SPIN_DELAY_S = 0.1            # the spin request goes out this long into the hol
 PTY_KEEP_S = 600.0            # rows kept of a --pty session (the last 10 minutes)
 N_SUB = 2                     # encoder points per step (docs/sim.md: error < 0.05 count)
 
-COLUMNS = ("t", "phi", "alpha", "phidot", "alphadot", "omega_rpm", "gimbal_cmd", "gimbal_brake",
+COLUMNS = ("t", "phi", "tilt", "alpha", "phidot", "alphadot", "omega_rpm", "gimbal_cmd", "gimbal_brake",
            "wheel_cmd", "wheel_brake", "F_d", "state", "tilt_count", "gimbal_count", "fw_tilt",
            "fw_gimbal", "fw_tick", "led")
 # fw_tick: the control tick whose sensor snapshot fell in this step: the firmware's
@@ -190,7 +190,7 @@ class Runner:
 
         # events in scenario time
         dist = [(d["t"], d["t"] + d["duration"], d["force_n"]) for d in scn.disturbances]
-        faults = list(scn.faults)
+        faults = [dict(f) for f in scn.faults]     # copies: the runner marks one-shot faults done
         serial = list(scn.serial)
         fw = scn.firmware
         # ARM twice (firmware/app.c): in INIT it starts the flywheel, in READY it balances.
@@ -224,7 +224,10 @@ class Runner:
         else:
             old[signal.SIGTERM] = signal.signal(signal.SIGTERM, on_signal)
 
-        h = H.Harness(self.elf, eeprom=self.eeprom, watch=watch, pin=self.pin, binary=self.binary)
+        # No duty sampling (about 20 % of the harness's time): the phase lock makes the
+        # PWM registers at the end of a step the whole next step's duty.
+        h = H.Harness(self.elf, eeprom=self.eeprom, watch=watch, pin=self.pin, binary=self.binary,
+                      extra=["--duty-sample", "0"])
         res.harness_cpu = h.cpu
         wall0 = time.perf_counter()
         try:
@@ -395,6 +398,7 @@ class Runner:
                 # ---- record ----
                 cols["t"].append(t1)
                 cols["phi"].append(plant.phi)
+                cols["tilt"].append(plant.tilt)
                 cols["alpha"].append(plant.alpha)
                 cols["phidot"].append(plant.phidot)
                 cols["alphadot"].append(plant.alphadot)
