@@ -134,3 +134,21 @@ def test_injected_thermal_flag_faults_and_cuts_the_gimbal(balance, protocol_elf,
     R = run.rows
     after = R["t"] >= 1.01
     assert not np.any((R["gimbal_cmd"][after] != 0) & ~R["gimbal_brake"][after])
+
+
+def test_watchdog_reset_relocks_the_phase_and_the_cart_recovers(balance, protocol_elf, hil_binary):
+    """The tick's timer stopped at 1 s (a poke of TCCR0 = 0): the watchdog resets the MCU,
+    the runner finds the new tick phase, and every exchange after holds one tick again;
+    the firmware re-arms itself (auto_rearm, recovery.h) and keeps the cart up."""
+    scn = balance.with_(duration=2.5, faults=[{"t": 1.0, "duration": 0.0, "kind": "stop_tick",
+                                              "counts": 0.0}])
+    run = Runner(scn, protocol_elf, binary=hil_binary).run()
+    ev = [e for _, e in run.events]
+    assert run.resets == 1 and "MCU reset" in ev and "phase locked again" in ev
+    t_lock = [t for t, e in run.events if e == "phase locked again"][0]
+    R = run.rows
+    after = R["t"] > t_lock + 0.002
+    assert np.all(np.diff(R["fw_tick"][after]) == 1)
+    tel = [tm for t, tm in run.telemetry if t > t_lock]
+    assert tel and tel[-1].state == frames.STATES.index("BALANCING")
+    assert np.max(np.abs(R["phi"][after])) < np.radians(6)

@@ -44,6 +44,7 @@ F_CPU = 16_000_000
 TICK = 16_000                 # cycles per control tick (firmware/config.h CONTROL_HZ = 1000)
 DT = TICK / F_CPU
 BOOT_STEP = 250               # cycles per step while looking for the first tick
+TCCR0_ADDR = 0x53             # ATmega128 TCCR0 in the data space (I/O 0x33): the tick's timer
 COMMIT_MARGIN = 400           # cycles after the tick ISR's entry: motors_commit() is done by then
 INDEX_LEAD = 5.0              # the tilt starts this many states on the far side of the index
 MOVE_S = 0.05                 # setting up the initial pose takes this long
@@ -267,8 +268,17 @@ class Runner:
             step_i = 0
             last_progress = wall0
             pty_in = b""
+            relock = 0              # after an MCU reset: 1 wait for `ticks` cleared, 2 for its first tick
+            boundary = None         # a shortened step ends here (the new phase)
             while True:
                 c0 = h.ideal
+                if relock:
+                    n_cyc = BOOT_STEP
+                elif boundary is not None:
+                    n_cyc, boundary = boundary - c0, None
+                else:
+                    n_cyc = TICK
+                dt = n_cyc / F_CPU
                 t0 = (c0 - origin) / F_CPU
                 if end_t is not None and t0 >= end_t - 1e-12:
                     break
@@ -284,7 +294,7 @@ class Runner:
                                   alphadot=ini["alphadot"], Omega=plant.Omega, substeps=self.substeps)
                     held = False
                     res.events.append((t0, "released"))
-                tm = t0 + 0.5 * DT
+                tm = t0 + 0.5 * dt
                 # serial requests due in this step
                 while si < len(serial) and serial[si]["t"] <= tm:
                     self._do_serial(serial[si])
@@ -293,6 +303,7 @@ class Runner:
                 # faults active in this step
                 levels = H.LVL_GIMBAL_THERMAL | H.LVL_WHEEL_THERMAL
                 stuck = False
+                pokes = ()
                 for f in (faults if faults and faults[0]["t"] <= tm else ()):
                     if f["t"] <= tm and (f["duration"] == 0 or tm < f["t"] + f["duration"]):
                         k = f["kind"]
@@ -303,45 +314,50 @@ class Runner:
                         elif k == "tilt_encoder_stuck":
                             stuck = True
                         elif not f.get("_done"):
+                            f["_done"] = True
+                            if k == "stop_tick":
+                                # a debugger's write stopping Timer0: the watchdog must bite
+                                pokes = ((TCCR0_ADDR, 0),)
+                                res.events.append((f["t"], "fault stop_tick (TCCR0 = 0)"))
+                                continue
                             if k == "tilt_encoder_jump":
                                 enc.jump_tilt += f["counts"]
                             else:
                                 enc.jump_gimbal += f["counts"]
-                            f["_done"] = True
                             res.events.append((f["t"], "fault %s %+g counts" % (k, f["counts"])))
                 F_d = 0.0
                 for a, b, F in (dist if dist and dist[0][0] <= tm else ()):
                     if a <= tm < b:
                         F_d += F
                 # ---- the plant over this step ----
-                plant.step(DT, bridge.gimbal_duty, bridge.gimbal_brake, bridge.wheel_duty,
+                plant.step(dt, bridge.gimbal_duty, bridge.gimbal_brake, bridge.wheel_duty,
                            bridge.wheel_brake, F_d)
                 if held:
-                    s_end = min(1.0, max(0.0, (c0 + TICK - move_start) / (move_end - move_start)))
+                    s_end = min(1.0, max(0.0, (c0 + n_cyc - move_start) / (move_end - move_start)))
                     phi_h = tilt_start + (phi0 - tilt_start) * s_end
                     alpha_h = alpha0 * s_end
                     plant.phi = plant.tilt = phi_h
                     plant.alpha = alpha_h
                     plant.phidot = plant.alphadot = 0.0
-                    tilt_pts = [(TICK, enc.tilt(phi_h))]
-                    gim_pts = [(TICK, enc.gimbal(alpha_h))]
-                    wheel_pts = [(TICK, enc.tach(theta_base + plant.theta))]
+                    tilt_pts = [(n_cyc, enc.tilt(phi_h))]
+                    gim_pts = [(n_cyc, enc.gimbal(alpha_h))]
+                    wheel_pts = [(n_cyc, enc.tach(theta_base + plant.theta))]
                 else:
                     if not grounded and abs(plant.phi) >= ground:
                         grounded = True
-                        res.events.append((t0 + DT, "on the ground"))
+                        res.events.append((t0 + dt, "on the ground"))
                     if grounded:
                         plant.phi = plant.tilt = math.copysign(ground, plant.phi)
                         plant.phidot = 0.0
-                        tilt_pts = [(TICK, enc.tilt(plant.tilt))]
-                        gim_pts = [(TICK, enc.gimbal(plant.alpha))]
-                        wheel_pts = [(TICK, enc.tach(theta_base + plant.theta))]
+                        tilt_pts = [(n_cyc, enc.tilt(plant.tilt))]
+                        gim_pts = [(n_cyc, enc.gimbal(plant.alpha))]
+                        wheel_pts = [(n_cyc, enc.tach(theta_base + plant.theta))]
                     else:
                         tilt_pts, gim_pts, wheel_pts = [], [], []
-                        n = self.n_sub
+                        n = self.n_sub if n_cyc == TICK else 1
                         for j in range(1, n + 1):
                             _, al, th, ti = plant.interpolate(j / n)
-                            off = TICK * j // n
+                            off = n_cyc * j // n
                             tilt_pts.append((off, enc.tilt(ti)))
                             gim_pts.append((off, enc.gimbal(al)))
                             wheel_pts.append((off, enc.tach(theta_base + th)))
@@ -365,12 +381,23 @@ class Runner:
                 adc = (sense_mv(plant.i_gimbal), sense_mv(plant.i_wheel))
                 if self.pause_hook:
                     self.pause_hook(step_i, h)
-                out = h.step(TICK, tilt=tilt_pts, gimbal=gim_pts, wheel=wheel_pts, uart=uart,
-                             levels=levels, adc_mv=adc)
+                out = h.step(n_cyc, tilt=tilt_pts, gimbal=gim_pts, wheel=wheel_pts, uart=uart,
+                             pokes=pokes, levels=levels, adc_mv=adc)
                 step_i += 1
                 t1 = (h.ideal - origin) / F_CPU
                 if out.flags & H.OUT_RESET:
                     res.events.append((t1, "MCU reset"))
+                    # the tick restarts at a new phase: short steps until its first tick
+                    # has run, then one step to the new boundary (as at boot)
+                    relock = 1 if res.phase_locked else 0
+                elif relock == 1 and wval(out, "ticks") == 0:
+                    relock = 2      # the C start-up has cleared .bss: `ticks` is this run's
+                elif relock == 2 and wval(out, "ticks"):
+                    relock = 0
+                    boundary = h.ideal - wval(out, "timing") + COMMIT_MARGIN
+                    while boundary <= h.ideal:
+                        boundary += TICK
+                    res.events.append((t1, "phase locked again"))
                 res.resets = out.resets
                 bridge = bridge_from(out)
                 # ---- what the MCU sent ----
@@ -393,6 +420,11 @@ class Runner:
                                     state = tm_.state
                         else:
                             res.replies.append((t1, fr))
+                            if fr.type == frames.BOOT and len(res.replies) > 1 and self.pty is None \
+                                    and fw["telemetry_hz"]:
+                                # a restart (after the first boot): ask for telemetry again,
+                                # as a host that sees the BOOT frame does
+                                self._request(frames.TELEM_RATE, frames.telem_rate_payload(fw["telemetry_hz"]))
                             st = fr.payload[0] if fr.payload else -1
                             res.events.append((t1, "reply 0x%02X status %d" % (fr.type, st)))
                 # ---- record ----
@@ -421,7 +453,7 @@ class Runner:
                     tk = -1 if tk is None else tk
                 cols["fw_tilt"].append(ft)
                 cols["fw_gimbal"].append(fg)
-                if tk >= 0 and cols["fw_tick"] and tk == cols["fw_tick"][-1]:
+                if tk >= 0 and n_cyc == TICK and cols["fw_tick"] and tk == cols["fw_tick"][-1]:
                     res.late_ticks += 1
                 cols["fw_tick"].append(tk)
                 cols["led"].append(bool(out.pins & H.PIN_STATUS_LED))

@@ -97,7 +97,7 @@ ARRAYS = {
     },
 }
 FAULT_KINDS = ("thermal_gimbal", "thermal_wheel", "tilt_encoder_jump", "gimbal_encoder_jump",
-               "tilt_encoder_stuck")
+               "tilt_encoder_stuck", "stop_tick")
 SENDS = ("arm", "disarm", "clear_fault", "params", "get", "save", "load", "defaults", "status", "hello")
 FINAL_STATES = ("balancing", "fallen", "any")
 
