@@ -209,9 +209,12 @@ class Runner:
         # A paced (--pty) session may last hours: keep its last PTY_KEEP_S of rows only.
         if self.pty is not None:
             from collections import deque
-            cols = {c: deque(maxlen=int(PTY_KEEP_S / DT)) for c in COLUMNS}
+            rows = deque(maxlen=int(PTY_KEEP_S / DT))
         else:
-            cols = {c: [] for c in COLUMNS}
+            rows = []
+        last_tc, last_tk = 0, None
+        RPM = 30.0 / math.pi
+        PIN_LED = H.PIN_STATUS_LED
         state = -1
         stopping = []
 
@@ -427,23 +430,9 @@ class Runner:
                                 self._request(frames.TELEM_RATE, frames.telem_rate_payload(fw["telemetry_hz"]))
                             st = fr.payload[0] if fr.payload else -1
                             res.events.append((t1, "reply 0x%02X status %d" % (fr.type, st)))
-                # ---- record ----
-                cols["t"].append(t1)
-                cols["phi"].append(plant.phi)
-                cols["tilt"].append(plant.tilt)
-                cols["alpha"].append(plant.alpha)
-                cols["phidot"].append(plant.phidot)
-                cols["alphadot"].append(plant.alphadot)
-                cols["omega_rpm"].append(plant.Omega * 30 / math.pi)
-                cols["gimbal_cmd"].append(bridge.gimbal_duty)
-                cols["gimbal_brake"].append(bridge.gimbal_brake)
-                cols["wheel_cmd"].append(bridge.wheel_duty)
-                cols["wheel_brake"].append(bridge.wheel_brake)
-                cols["F_d"].append(F_d)
-                cols["state"].append(state)
-                cols["tilt_count"].append(math.floor(tilt_pts[-1][1]) if tilt_pts else
-                                          (cols["tilt_count"][-1] if cols["tilt_count"] else 0))
-                cols["gimbal_count"].append(math.floor(gim_pts[-1][1]))
+                # ---- record: one tuple per step, in COLUMNS order ----
+                if tilt_pts:
+                    last_tc = math.floor(tilt_pts[-1][1])
                 if full_watch:
                     _, _, tk, ft, fg = watch_fmt.unpack_from(out.watch)
                 else:
@@ -451,12 +440,13 @@ class Runner:
                     fg = wval(out, "enc_gimbal", True) or 0
                     tk = wval(out, "tick_in")
                     tk = -1 if tk is None else tk
-                cols["fw_tilt"].append(ft)
-                cols["fw_gimbal"].append(fg)
-                if tk >= 0 and n_cyc == TICK and cols["fw_tick"] and tk == cols["fw_tick"][-1]:
+                if tk >= 0 and n_cyc == TICK and tk == last_tk:
                     res.late_ticks += 1
-                cols["fw_tick"].append(tk)
-                cols["led"].append(bool(out.pins & H.PIN_STATUS_LED))
+                last_tk = tk
+                rows.append((t1, plant.phi, plant.tilt, plant.alpha, plant.phidot, plant.alphadot,
+                             plant.Omega * RPM, bridge.gimbal_duty, bridge.gimbal_brake,
+                             bridge.wheel_duty, bridge.wheel_brake, F_d, state, last_tc,
+                             math.floor(gim_pts[-1][1]), ft, fg, tk, bool(out.pins & PIN_LED)))
                 if out.dead:
                     res.dead = True
                     res.events.append((t1, "MCU stopped"))
@@ -487,7 +477,8 @@ class Runner:
                 signal.signal(s, hnd)
         if self.progress and end_t:
             self.progress(1.0)
-        res.rows = {c: np.asarray(v) for c, v in cols.items()}
+        cols = list(zip(*rows)) if rows else [()] * len(COLUMNS)
+        res.rows = {c: np.asarray(v) for c, v in zip(COLUMNS, cols)}
         res.stopped = res.stopped or bool(stopping)
         return res
 
