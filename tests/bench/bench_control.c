@@ -3,7 +3,9 @@
  * control modules under simavr (run by tests/test_control_cycles.py through
  * simavr_cycles.c).  Before and after each call it writes a marker to PORTG;
  * the harness records the CPU cycle of every PORTG write.  Inputs come from
- * volatile variables so nothing is folded at compile time.
+ * volatile variables so nothing is folded at compile time.  Afterwards it
+ * runs the workload of vectors.h and writes its results to PORTF, to be
+ * compared byte for byte with the host build (vectors_host.c).
  */
 #include <avr/interrupt.h>
 #include <avr/io.h>
@@ -15,6 +17,8 @@
 #include "logic/supervisor.h"
 
 #define MARK(k) (PORTG = (uint8_t)(k))
+#define EMIT16(v) do { uint16_t e_ = (uint16_t)(v); PORTF = (uint8_t)e_; PORTF = (uint8_t)(e_ >> 8); } while (0)
+#include "vectors.h"
 
 volatile int16_t v_phi[4] = {-300, 17, 299, -32768};
 volatile int16_t v_alpha[4] = {30000, -412, 5, 32767};
@@ -84,6 +88,8 @@ int main(void)
         sink = flywheel_tick(&fw, &fcfg, c, 1);
         MARK(51);
     }
+    MARK(254);
+    run_vectors(VEC_LAW, VEC_TICKS);
     MARK(255);
     cli();
     sleep_mode();

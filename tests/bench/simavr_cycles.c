@@ -1,7 +1,8 @@
 /*
  * simavr_cycles.c - host harness for bench_control.c: runs the ELF in simavr
- * (ATmega128, 16 MHz) and prints "marker cycle" for every write to PORTG,
- * until marker 255 or the program ends.
+ * (ATmega128, 16 MHz) and prints "M marker cycle" for every write to PORTG
+ * and "D byte" for every write to PORTF, until marker 255 or the program
+ * ends.  Exit status 0 only if marker 255 was reached.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,9 +17,17 @@ static void on_portg(struct avr_t *avr, avr_io_addr_t addr, uint8_t v, void *par
 {
     (void)addr;
     (void)param;
-    printf("%u %llu\n", v, (unsigned long long)avr->cycle);
+    printf("M %u %llu\n", v, (unsigned long long)avr->cycle);
     if (v == 255)
         done = 1;
+}
+
+static void on_portf(struct avr_t *avr, avr_io_addr_t addr, uint8_t v, void *param)
+{
+    (void)avr;
+    (void)addr;
+    (void)param;
+    printf("D %u\n", v);
 }
 
 int main(int argc, char **argv)
@@ -37,7 +46,8 @@ int main(int argc, char **argv)
     avr->frequency = 16000000;
     avr_load_firmware(avr, &fw);
     avr_register_io_write(avr, 0x65 /* PORTG, data-space address */, on_portg, NULL);
-    for (long i = 0; i < 50000000 && !done; i++) {
+    avr_register_io_write(avr, 0x62 /* PORTF */, on_portf, NULL);
+    for (long i = 0; i < 200000000L && !done; i++) {
         int st = avr_run(avr);
         if (st == cpu_Done || st == cpu_Crashed)
             break;

@@ -1,0 +1,143 @@
+"""The control modules as the AVR runs them (tests/bench/, simavr).
+
+Builds tests/bench/bench_control.c with the firmware's own compiler flags
+(`make fw-vars`) for the ATmega128 and runs it in simavr through
+tests/bench/simavr_cycles.c.  Three things are checked:
+
+- bit-exactness: the AVR build (inline-asm multiplies, firmware/logic/mul16.h)
+  emits exactly the same results as the host build (plain C, which the
+  sanitizer tests in tests/fw/ verify against real-valued references) on the
+  same workload (tests/bench/vectors.h);
+- the tick path has no division and no floating point: the call graph from
+  every tick-path function, read from the disassembly, reaches no such
+  library routine (control_tick reaches no library routine at all);
+- cycles: the control law within its budget of 300 cycles.  The cycle counts
+  of all tick-path functions are written to build/bench/cycles.txt (and are
+  quoted in docs/control.md).
+"""
+
+import re
+import subprocess
+
+import pytest
+
+from conftest import ROOT
+
+BENCH = ROOT / "tests" / "bench"
+OUT = ROOT / "build" / "bench"
+LOGIC = ["angles", "control", "filter", "flywheel", "supervisor"]
+VEC = ["-DVEC_LAW=3000", "-DVEC_TICKS=2000"]
+
+# PORTG markers around each measured call in bench_control.c
+REGIONS = {
+    10: "control_law (call, from volatile inputs)",
+    20: "control_tick (2 rate filters + law + motor sign)",
+    60: "rate_update (one filter, out of line)",
+    30: "tilt_phi + gimbal_alpha",
+    40: "supervisor_step (balancing, healthy)",
+    50: "flywheel_tick (worst phase of 64 ticks)",
+}
+LAW_BUDGET = 300
+
+TICK_ROOTS = ["control_tick", "control_law", "rate_update", "supervisor_step",
+              "flywheel_tick", "tilt_phi", "gimbal_alpha", "tilt_index"]
+FORBIDDEN = re.compile(r"^__(u?div|u?mod|divmod|udivmod)|[sd]f[0-9]?$|^__fix|^__float|"
+                       r"^__(add|sub|mul|div|cmp|neg)[sd]f|^__fp|di3$")
+
+
+def fw_cflags():
+    out = subprocess.run(["make", "-s", "fw-vars"], cwd=ROOT, capture_output=True, text=True,
+                         check=True).stdout
+    return re.search(r"^FW_CFLAGS=(.*)$", out, re.M).group(1).split()
+
+
+@pytest.fixture(scope="module")
+def bench():
+    OUT.mkdir(parents=True, exist_ok=True)
+    elf = OUT / "bench_control.elf"
+    harness = OUT / "simavr_cycles"
+    host = OUT / "vectors_host"
+    srcs = [str(ROOT / "firmware" / "logic" / (m + ".c")) for m in LOGIC]
+    subprocess.run(["avr-gcc", "-mmcu=atmega128"] + fw_cflags() + VEC +
+                   ["-I" + str(ROOT / "firmware"), "-I" + str(BENCH), "-Wl,--gc-sections",
+                    str(BENCH / "bench_control.c")] + srcs + ["-o", str(elf)], check=True)
+    subprocess.run(["gcc", "-O1", "-Wall", "-Werror", str(BENCH / "simavr_cycles.c"),
+                    "-lsimavr", "-lelf", "-o", str(harness)], check=True)
+    subprocess.run(["gcc", "-std=c99", "-O1", "-Wall", "-Wextra", "-Werror",
+                    "-fsanitize=address,undefined", "-fno-sanitize-recover=all"] + VEC +
+                   ["-I" + str(ROOT / "firmware"), "-I" + str(BENCH),
+                    str(BENCH / "vectors_host.c")] + srcs + ["-o", str(host)], check=True)
+    run = subprocess.run([str(harness), str(elf)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, "the bench did not reach its end marker:\n" + run.stderr[-2000:]
+    hostrun = subprocess.run([str(host)], capture_output=True, text=True, timeout=120, check=True)
+    return {"elf": elf, "avr": run.stdout, "host": hostrun.stdout}
+
+
+def test_avr_results_are_bit_identical_to_host(bench):
+    avr = [l for l in bench["avr"].splitlines() if l.startswith("D ")]
+    host = bench["host"].splitlines()
+    assert len(host) == 2 * (2 * 3000 + 4 * 2000 + 2000 + 2 * (4 * 2000 // 16))
+    assert len(avr) == len(host), "AVR emitted %d bytes, host %d" % (len(avr), len(host))
+    first = next((i for i, (a, h) in enumerate(zip(avr, host)) if a != h), None)
+    assert first is None, "first difference at byte %d: avr %s, host %s" % (first, avr[first], host[first])
+
+
+def cycles(bench):
+    marks = [tuple(map(int, l.split()[1:])) for l in bench["avr"].splitlines() if l.startswith("M ")]
+    overhead = marks[1][1] - marks[0][1]          # MARK(0); MARK(1)
+    check = marks[3][1] - marks[2][1] - overhead   # 100 cycles of delay
+    res = {}
+    for (m0, c0), (m1, c1) in zip(marks, marks[1:]):
+        if m1 == m0 + 1 and m0 in REGIONS:
+            res.setdefault(m0, []).append(c1 - c0 - overhead)
+    return check, res
+
+
+def test_cycles(bench):
+    check, res = cycles(bench)
+    assert check in (100, 101), "the harness does not count cycles right (%d for 100)" % check
+    lines = ["%-52s max %4d  min %4d  (%d calls)" % (REGIONS[k], max(v), min(v), len(v))
+             for k, v in sorted(res.items())]
+    (OUT / "cycles.txt").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    assert set(res) == set(REGIONS)
+    assert max(res[10]) <= LAW_BUDGET, "control law: %d cycles > %d" % (max(res[10]), LAW_BUDGET)
+
+
+def call_graph(elf):
+    dis = subprocess.run(["avr-objdump", "-d", str(elf)], capture_output=True, text=True,
+                         check=True).stdout
+    graph, func = {}, None
+    for line in dis.splitlines():
+        m = re.match(r"^[0-9a-f]+ <([^>]+)>:$", line)
+        if m:
+            func = m.group(1)
+            graph[func] = set()
+            continue
+        m = re.search(r"\b(r?call|r?jmp)\s+\S+\s+;\s+0x[0-9a-f]+ <([^>+]+)>", line)
+        if func and m and m.group(2) != func:
+            graph[func].add(m.group(2))
+    return graph
+
+
+def reachable(graph, root):
+    seen, todo = set(), [root]
+    while todo:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        todo.extend(graph.get(f, ()))
+    return seen - {root}
+
+
+def test_tick_path_has_no_division_or_float(bench):
+    graph = call_graph(bench["elf"])
+    for root in TICK_ROOTS:
+        assert root in graph, "%s not in the bench ELF" % root
+        bad = sorted(f for f in reachable(graph, root) if FORBIDDEN.search(f))
+        assert not bad, "%s reaches %s" % (root, bad)
+    assert reachable(graph, "control_tick") == set(), \
+        "control_tick calls %s" % sorted(reachable(graph, "control_tick"))
+    # the checker itself: the configuration code does divide
+    assert any(FORBIDDEN.search(f) for f in reachable(graph, "flywheel_configure"))
