@@ -151,14 +151,8 @@ SLOW_STEP pi(struct flywheel *w, const struct fw_config *c)
  *   phase 2  ramp and stall check (run only)
  *   phase 3  PI (run only)
  */
-int16_t flywheel_tick(struct flywheel *w, const struct fw_config *c, int16_t count_now,
-                      uint8_t run)
+SLOW_STEP block_step(struct flywheel *w, const struct fw_config *c, uint8_t run)
 {
-    int16_t d = (int16_t)(uint16_t)((uint16_t)count_now - (uint16_t)w->last);
-    w->last = count_now;
-    /* |d| per tick is far below 2048 at any real speed, so a block of 16 fits */
-    w->acc = (int16_t)(c->enc_sign < 0 ? w->acc - d : w->acc + d);
-
     switch (w->phase) {
     case 0:
         w->ring[w->ri] = w->acc;
@@ -178,14 +172,24 @@ int16_t flywheel_tick(struct flywheel *w, const struct fw_config *c, int16_t cou
         if (run)
             ramp_and_stall(w, c);
         break;
-    case 3:
+    default:
         if (run)
             pi(w, c);
         break;
-    default:
-        break;
     }
-    w->phase = (uint8_t)((w->phase + 1u) & (FW_PERIOD - 1u));
+}
+
+int16_t flywheel_tick(struct flywheel *w, const struct fw_config *c, int16_t count_now,
+                      uint8_t run)
+{
+    int16_t d = (int16_t)(uint16_t)((uint16_t)count_now - (uint16_t)w->last);
+    w->last = count_now;
+    /* |d| per tick is far below 2048 at any real speed, so a block of 16 fits */
+    w->acc = (int16_t)(c->enc_sign < 0 ? w->acc - d : w->acc + d);
+    uint8_t ph = w->phase;
+    if (ph < 4u)
+        block_step(w, c, run);   /* phase 0 closes the block: acc was added first */
+    w->phase = (uint8_t)((ph + 1u) & (FW_PERIOD - 1u));
     if (!run && w->mode != FW_OFF)
         stop(w);
     return c->motor_sign < 0 ? (int16_t)-w->u : w->u;
