@@ -42,7 +42,7 @@
     /* supervisor */ \
     X(PHI_LIMIT,    "phi_limit",    PT_I16, "count",           20,   600,    300,  0) \
     X(ALPHA_LIMIT,  "alpha_limit",  PT_I16, "count",           10, 30000,   1000,  0) \
-    X(ENC_ERR_MAX,  "enc_err_max",  PT_U16, "count",            1, 10000,     10,  0) \
+    X(ENC_ERR_MAX,  "enc_err_max",  PT_U16, "count",            1,   254,     10,  0) \
     X(AUTO_REARM,   "auto_rearm",   PT_U8,  "count",            0,     3,      1,  0) \
     /* sensors and wiring */ \
     X(TILT_SIGN,    "tilt_sign",    PT_I16, "sign",            -1,     1,      1,  0) \
