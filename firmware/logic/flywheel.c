@@ -3,8 +3,8 @@
 #include "config.h"
 #include "mul16.h"
 
-#if FW_NRING != 4 || (FW_PERIOD & (FW_PERIOD - 1)) || FW_PERIOD < 4
-#error "flywheel_tick assumes 4 blocks of a power-of-two period >= 4 ticks"
+#if FW_NRING != 4 || (FW_PERIOD & (FW_PERIOD - 1)) || FW_PERIOD < 8
+#error "flywheel_tick assumes 4 blocks of a power-of-two period >= 8 ticks"
 #endif
 
 void flywheel_configure(struct fw_config *c, uint16_t wheel_cpr, int16_t wheel_sign,
@@ -39,6 +39,7 @@ static void stop(struct flywheel *w)
     w->stalled = 0;
     w->stall_cnt = 0;
     w->integ = 0;
+    w->err = 0;
     w->u = 0;
 }
 
@@ -127,30 +128,26 @@ SLOW_STEP ramp_and_stall(struct flywheel *w, const struct fw_config *c)
     }
 }
 
-/* Phase 3: PI with 16x16 products: |err| <= 10000, kp and ki_p <= 32767. */
-SLOW_STEP pi(struct flywheel *w, const struct fw_config *c)
+/* Phases 3 and 4: PI with 16x16 products (|err| <= 10000, kp and ki_p <=
+ * 32767), split so that each tick carries one multiply. */
+SLOW_STEP pi_integrate(struct flywheel *w, const struct fw_config *c)
 {
     int32_t e = (w->sp_q8 >> 8) - w->rpm;
-    int16_t err = (int16_t)(e > 10000 ? 10000 : e < -10000 ? -10000 : e);
+    w->err = (int16_t)(e > 10000 ? 10000 : e < -10000 ? -10000 : e);
     int32_t imax = (int32_t)c->duty_max * 65536;
-    w->integ += mul_ss16(c->ki_p, err);           /* |step| < 2^29 */
+    w->integ += mul_ss16(c->ki_p, w->err);        /* |step| < 2^29 */
     if (w->integ > imax) w->integ = imax;
     if (w->integ < 0) w->integ = 0;
-    int32_t u = (mul_ss16(c->kp, err) >> 8) + (w->integ >> 16);
+}
+
+SLOW_STEP pi_output(struct flywheel *w, const struct fw_config *c)
+{
+    int32_t u = (mul_ss16(c->kp, w->err) >> 8) + (w->integ >> 16);
     if (u > c->duty_max) u = c->duty_max;
     if (u < 0 || w->stalled) u = 0;
     w->u = (int16_t)u;
 }
 
-/*
- * The work of a block is spread over its first ticks so that no tick
- * carries more than one of the heavier steps:
- *   phase 0  close the block (FW_PERIOD ticks after the last), window sum
- *   phase 1  rpm from the window (one 32x32 multiply); valid once the
- *            ring is full
- *   phase 2  ramp and stall check (run only)
- *   phase 3  PI (run only)
- */
 SLOW_STEP block_step(struct flywheel *w, const struct fw_config *c, uint8_t run)
 {
     switch (w->phase) {
@@ -172,9 +169,13 @@ SLOW_STEP block_step(struct flywheel *w, const struct fw_config *c, uint8_t run)
         if (run)
             ramp_and_stall(w, c);
         break;
+    case 3:
+        if (run)
+            pi_integrate(w, c);
+        break;
     default:
         if (run)
-            pi(w, c);
+            pi_output(w, c);
         break;
     }
 }
@@ -187,7 +188,7 @@ int16_t flywheel_tick(struct flywheel *w, const struct fw_config *c, int16_t cou
     /* |d| per tick is far below 2048 at any real speed, so a block of 16 fits */
     w->acc = (int16_t)(c->enc_sign < 0 ? w->acc - d : w->acc + d);
     uint8_t ph = w->phase;
-    if (ph < 4u)
+    if (ph < 5u)
         block_step(w, c, run);   /* phase 0 closes the block: acc was added first */
     w->phase = (uint8_t)((ph + 1u) & (FW_PERIOD - 1u));
     if (!run && w->mode != FW_OFF)

@@ -5,7 +5,7 @@
  *
  * Speed: encoder counts summed over a sliding window of FW_WINDOW ticks
  * (FW_NRING blocks of FW_PERIOD ticks), converted to rpm with a Q16 factor,
- * updated once per block; the block's work is spread over four ticks so no
+ * updated once per block; the block's work is spread over five ticks so no
  * tick carries more than one heavy step.
  * With wheel_cpr = 100 one count in the window is 9.4 rpm.
  * Drive: when told to run, a set point starts at the measured speed and
@@ -61,6 +61,7 @@ struct flywheel {
     uint16_t stall_cnt;   /* periods below stall_rpm */
     int32_t sp_q8;        /* set point, rpm Q8 */
     int32_t integ;        /* integral term, duty Q16 */
+    int16_t err;          /* last speed error, rpm (clamped to +-10000) */
     int16_t u;            /* duty 0..duty_max, before the motor sign */
 };
 

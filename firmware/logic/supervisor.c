@@ -28,22 +28,25 @@ void supervisor_boot(struct supervisor *s, uint8_t state, uint16_t fault, uint8_
     s->balanced_ticks = 0;
 }
 
-uint8_t supervisor_gimbal_mode(uint8_t state)
+TICK_INLINE uint8_t gimbal_mode(uint8_t state)
 {
     return state == SUP_BALANCING ? GIMBAL_DRIVE : GIMBAL_BRAKE;
 }
 
+/* SPINUP, READY, BALANCING, FALLEN run the flywheel: states 1..4 */
+TICK_INLINE uint8_t wheel_mode(uint8_t state)
+{
+    return (uint8_t)(state - 1u) < 4u ? WHEEL_RUN : WHEEL_COAST;
+}
+
+uint8_t supervisor_gimbal_mode(uint8_t state)
+{
+    return gimbal_mode(state);
+}
+
 uint8_t supervisor_wheel_mode(uint8_t state)
 {
-    switch (state) {
-    case SUP_SPINUP:
-    case SUP_READY:
-    case SUP_BALANCING:
-    case SUP_FALLEN:
-        return WHEEL_RUN;
-    default:
-        return WHEEL_COAST;
-    }
+    return wheel_mode(state);
 }
 
 TICK_INLINE uint16_t abs16(int16_t v)
@@ -71,18 +74,20 @@ TICK_INLINE uint16_t standing_faults(const struct supervisor *s, const struct su
                                 const struct sup_input *in, int clearing)
 {
     uint16_t f = 0;
-    if (in->thermal & SUP_TH_GIMBAL)
-        f |= SUP_F_THERMAL_GIMBAL;
-    if (in->thermal & SUP_TH_WHEEL)
-        f |= SUP_F_THERMAL_WHEEL;
+    if (in->thermal | in->deadline_missed | in->wheel_stalled) {
+        if (in->thermal & SUP_TH_GIMBAL)
+            f |= SUP_F_THERMAL_GIMBAL;
+        if (in->thermal & SUP_TH_WHEEL)
+            f |= SUP_F_THERMAL_WHEEL;
+        if (in->deadline_missed)
+            f |= SUP_F_DEADLINE;
+        if (in->wheel_stalled)
+            f |= SUP_F_WHEEL_STALL;
+    }
     if ((!clearing && s->tilt_err_total > c->enc_err_max) || in->tilt_errors == 255u)
         f |= SUP_F_ENC_TILT;
     if ((!clearing && s->gimbal_err_total > c->enc_err_max) || in->gimbal_errors == 255u)
         f |= SUP_F_ENC_GIMBAL;
-    if (in->deadline_missed)
-        f |= SUP_F_DEADLINE;
-    if (in->wheel_stalled)
-        f |= SUP_F_WHEEL_STALL;
     return f;
 }
 
@@ -221,7 +226,7 @@ void supervisor_step(struct supervisor *s, const struct sup_config *c,
 done:
     out->state = s->state;
     out->fault = s->fault;
-    out->gimbal = supervisor_gimbal_mode(s->state);
-    out->wheel = supervisor_wheel_mode(s->state);
+    out->gimbal = gimbal_mode(s->state);
+    out->wheel = wheel_mode(s->state);
     out->result = res;
 }
