@@ -72,7 +72,7 @@
  * X(name, pin, direction, function, description)
  */
 #define BOARD_SIGNALS(X) \
-    X(TILT_A,         PIN_TILT_A,         IN,  "INT4",  "Tilt encoder channel A (1800 counts/rev, x4)") \
+    X(TILT_A,         PIN_TILT_A,         IN,  "INT4",  "Tilt encoder channel A (1800 lines, x4: 7200 counts/rev)") \
     X(TILT_B,         PIN_TILT_B,         IN,  "INT5",  "Tilt encoder channel B") \
     X(TILT_INDEX,     PIN_TILT_INDEX,     IN,  "INT0",  "Tilt encoder index: cart upright") \
     X(GIMBAL_A,       PIN_GIMBAL_A,       IN,  "INT6",  "Gimbal (precession) encoder channel A") \

@@ -21,7 +21,7 @@ import subprocess
 
 import pytest
 
-from conftest import ROOT
+from repo_paths import ROOT
 
 BENCH = ROOT / "tests" / "bench"
 OUT = ROOT / "build" / "bench"

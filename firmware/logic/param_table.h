@@ -15,8 +15,9 @@
  *   MIN, MAX, DEFAULT  in raw units
  *   Q        fixed-point scale: value = raw / 2^Q
  *
- * Units in firmware terms: "count" is an encoder count (tilt: 20 per degree;
- * gimbal: see gimbal_cpr), "tick" is one control period (1/CONTROL_HZ),
+ * Units in firmware terms: "count" is an encoder count (tilt: tilt_cpr per
+ * revolution, 7200 = 20 per degree; gimbal: gimbal_cpr x gimbal_gear per
+ * gimbal revolution), "tick" is one control period (1/CONTROL_HZ),
  * "duty" is a PWM step out of BOARD TOP (799 = 100 %).  The host converts the
  * paper's SI gains to these through the motor, H-bridge and encoder models.
  *
@@ -29,11 +30,12 @@
 /* Q formats of the control law are derived in docs/control.md: the law sums
  * K*angle (Q12 gains x Q0 counts) and K*rate (Q6 gains x Q8 counts/tick) in a
  * Q11 duty accumulator; the defaults are for the scaled cart of the paper
- * (H ~ 0.276 N m s, 3e-3 N m per duty step, gimbal 8000 counts/rev). */
+ * (H ~ 0.276 N m s, 3e-3 N m per duty step, gimbal 2000 x 5.9 = 11800
+ * counts/rev, tilt 7200 counts/rev). */
 #define PARAM_TABLE(X) \
     /* control law: u = -K_alpha*alpha - C_alpha*alpha_rate + K_phi*phi + K_phidot*phi_rate + M_2 */ \
-    X(K_ALPHA,      "k_alpha",      PT_I16, "duty/count",  -32768, 32767,   -322, 12) \
-    X(C_ALPHA,      "c_alpha",      PT_I16, "duty*tk/cnt", -32768, 32767,    503,  6) \
+    X(K_ALPHA,      "k_alpha",      PT_I16, "duty/count",  -32768, 32767,   -218, 12) \
+    X(C_ALPHA,      "c_alpha",      PT_I16, "duty*tk/cnt", -32768, 32767,    341,  6) \
     X(K_PHI,        "k_phi",        PT_I16, "duty/count",  -32768, 32767,   2383, 12) \
     X(K_PHIDOT,     "k_phidot",     PT_I16, "duty*tk/cnt", -32768, 32767,      0,  6) \
     X(M2,           "m2",           PT_I16, "duty",          -799,   799,      0,  0) \
@@ -41,7 +43,7 @@
     X(DUTY_MAX,     "duty_max",     PT_U16, "duty",             0,   799,    600,  0) \
     /* supervisor */ \
     X(PHI_LIMIT,    "phi_limit",    PT_I16, "count",           20,   600,    300,  0) \
-    X(ALPHA_LIMIT,  "alpha_limit",  PT_I16, "count",           10, 30000,   1000,  0) \
+    X(ALPHA_LIMIT,  "alpha_limit",  PT_I16, "count",           10, 30000,   2000,  0) \
     X(ENC_ERR_MAX,  "enc_err_max",  PT_U16, "count",            1,   254,     10,  0) \
     X(AUTO_REARM,   "auto_rearm",   PT_U8,  "count",            0,     3,      1,  0) \
     /* sensors and wiring */ \
@@ -49,7 +51,7 @@
     X(TILT_TRIM,    "tilt_trim",    PT_I16, "count",         -200,   200,      0,  0) \
     X(GIMBAL_SIGN,  "gimbal_sign",  PT_I16, "sign",            -1,     1,      1,  0) \
     X(GIMBAL_CPR,   "gimbal_cpr",   PT_U16, "count/rev",        4, 65535,   2000,  0) \
-    X(GIMBAL_GEAR,  "gimbal_gear",  PT_U16, "ratio",          256, 65535,   1024,  8) \
+    X(GIMBAL_GEAR,  "gimbal_gear",  PT_U16, "ratio",          256, 65535,   1510,  8) \
     X(GMOTOR_SIGN,  "gmotor_sign",  PT_I16, "sign",            -1,     1,      1,  0) \
     /* flywheel */ \
     X(WHEEL_CPR,    "wheel_cpr",    PT_U16, "count/rev",        1, 10000,    100,  0) \
@@ -62,6 +64,8 @@
     X(WHEEL_DUTY,   "wheel_duty",   PT_U16, "duty",             0,   799,    700,  0) \
     X(WMOTOR_SIGN,  "wmotor_sign",  PT_I16, "sign",            -1,     1,      1,  0) \
     X(WHEEL_STALL,  "wheel_stall",  PT_U16, "rpm",              0,  9000,    300,  0) \
-    X(WHEEL_STALL_T,"wheel_stall_t",PT_U16, "ms",             100, 60000,   2000,  0)
+    X(WHEEL_STALL_T,"wheel_stall_t",PT_U16, "ms",             100, 60000,   2000,  0) \
+    /* the tilt encoder as wired: for the host's unit conversions only */ \
+    X(TILT_CPR,     "tilt_cpr",     PT_U16, "count/rev",      360, 65535,   7200,  0)
 
 #endif

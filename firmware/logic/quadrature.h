@@ -6,6 +6,8 @@
  * Counting up: 00 -> 01 -> 11 -> 10 -> 00 (B leads A).  A step where both
  * channels changed at once is illegal: the direction is unknown, so the count
  * is left alone, the error counter goes up, and the state follows the pins.
+ * The error counter wraps modulo 256: readers take differences, so it never
+ * stops counting (the supervisor sums the deltas).
  */
 #ifndef GYROCART_QUADRATURE_H
 #define GYROCART_QUADRATURE_H
@@ -17,7 +19,7 @@
 struct quad {
     int16_t count;       /* wraps modulo 2^16; readers take differences */
     uint8_t state;       /* last (A << 1) | B */
-    uint8_t errors;      /* illegal transitions seen, saturating at 255 */
+    uint8_t errors;      /* illegal transitions seen, modulo 256 */
 };
 
 /* Start from the current pin levels, count 0, no errors. */

@@ -68,8 +68,8 @@ TICK_INLINE void count_errors(uint8_t now, uint8_t *last, uint16_t *total)
 }
 
 /* Conditions that are faults in every state.  For CLEAR (clearing = 1) the
- * encoder counts do not stand in the way, since CLEAR restarts them; but a
- * saturated counter (255) can no longer count, so it stays a fault. */
+ * encoder counts do not stand in the way, since CLEAR restarts them (the
+ * quadrature counters wrap, so they always keep counting). */
 TICK_INLINE uint16_t standing_faults(const struct supervisor *s, const struct sup_config *c,
                                 const struct sup_input *in, int clearing)
 {
@@ -84,9 +84,9 @@ TICK_INLINE uint16_t standing_faults(const struct supervisor *s, const struct su
         if (in->wheel_stalled)
             f |= SUP_F_WHEEL_STALL;
     }
-    if ((!clearing && s->tilt_err_total > c->enc_err_max) || in->tilt_errors == 255u)
+    if (!clearing && s->tilt_err_total > c->enc_err_max)
         f |= SUP_F_ENC_TILT;
-    if ((!clearing && s->gimbal_err_total > c->enc_err_max) || in->gimbal_errors == 255u)
+    if (!clearing && s->gimbal_err_total > c->enc_err_max)
         f |= SUP_F_ENC_GIMBAL;
     return f;
 }

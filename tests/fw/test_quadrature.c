@@ -33,13 +33,13 @@ int main(void)
         }
     }
 
-    /* 1800 counts per revolution: 450 lines x 4, forward then back. */
+    /* The tilt encoder: 1800 lines x 4 = 7200 counts per revolution, forward then back. */
     struct quad q;
     quad_init(&q, gray_up[0]);
-    for (int i = 1; i <= 1800; i++)
+    for (int i = 1; i <= 7200; i++)
         quad_update(&q, gray_up[i % 4]);
-    CHECK_EQ_INT(q.count, 1800, "one revolution forward");
-    for (int i = 1799; i >= 0; i--)
+    CHECK_EQ_INT(q.count, 7200, "one revolution forward");
+    for (int i = 7199; i >= 0; i--)
         quad_update(&q, gray_up[i % 4]);
     CHECK_EQ_INT(q.count, 0, "and back");
     CHECK_EQ_INT(q.errors, 0, "without errors");
@@ -52,11 +52,11 @@ int main(void)
     quad_update(&q, gray_up[0]);
     CHECK_EQ_INT(q.count, 32767, "and back below -32768");
 
-    /* Errors saturate. */
+    /* Errors wrap modulo 256 (readers take differences). */
     quad_init(&q, 0);
     for (int i = 0; i < 600; i++)
         quad_update(&q, (i & 1) ? 0 : 3);
-    CHECK_EQ_INT(q.errors, 255, "error counter saturates");
+    CHECK_EQ_INT(q.errors, 600 % 256, "error counter wraps");
     CHECK_EQ_INT(q.count, 0, "illegal steps never count");
     return check_done();
 }

@@ -60,7 +60,6 @@ static void th_wheel(struct sup_input *in) { in->thermal = SUP_TH_WHEEL; }
 static void enc_tilt(struct sup_input *in) { in->tilt_errors = 11; }
 static void enc_tilt_at(struct sup_input *in) { in->tilt_errors = 10; }
 static void enc_gimbal(struct sup_input *in) { in->gimbal_errors = 11; }
-static void enc_sat(struct sup_input *in) { in->gimbal_errors = 255; }
 static void deadline(struct sup_input *in) { in->deadline_missed = 1; }
 static void stalled(struct sup_input *in) { in->wheel_stalled = 1; }
 static void fall_and_slow(struct sup_input *in) { in->phi = 400; in->wheel_rpm = 100; }
@@ -149,7 +148,6 @@ static const struct tcase cases[] = {
     {"FAULT CLEAR refused while thermal", SUP_FAULT, SUP_F_THERMAL_GIMBAL, th_gimbal, SUP_CMD_CLEAR, SUP_FAULT, SUP_F_THERMAL_GIMBAL, SUP_R_FAULT_ACTIVE},
     {"FAULT CLEAR refused while stalled", SUP_FAULT, SUP_F_WHEEL_STALL, stalled, SUP_CMD_CLEAR, SUP_FAULT, SUP_F_WHEEL_STALL, SUP_R_FAULT_ACTIVE},
     {"FAULT CLEAR refused on a new deadline miss, which is latched", SUP_FAULT, SUP_F_RESET, deadline, SUP_CMD_CLEAR, SUP_FAULT, SUP_F_RESET | SUP_F_DEADLINE, SUP_R_FAULT_ACTIVE},
-    {"FAULT CLEAR refused: saturated encoder counter", SUP_FAULT, SUP_F_ENC_GIMBAL, enc_sat, SUP_CMD_CLEAR, SUP_FAULT, SUP_F_ENC_GIMBAL, SUP_R_FAULT_ACTIVE},
     {"FAULT new reason is OR-ed in", SUP_FAULT, SUP_F_DEADLINE, th_wheel, SUP_CMD_NONE, SUP_FAULT, SUP_F_DEADLINE | SUP_F_THERMAL_WHEEL, SUP_R_NONE},
     {"FAULT ARM refused", SUP_FAULT, SUP_F_DEADLINE, none, SUP_CMD_ARM, SUP_FAULT, SUP_F_DEADLINE, SUP_R_BAD_STATE},
     {"FAULT SPIN refused", SUP_FAULT, SUP_F_DEADLINE, none, SUP_CMD_SPIN, SUP_FAULT, SUP_F_DEADLINE, SUP_R_BAD_STATE},
@@ -285,8 +283,6 @@ static void test_counters_and_rearm(void)
     uint8_t c = 0;
     for (int i = 0; i < 99; i++) {
         c = (uint8_t)(c + 10);
-        if (c == 255u)
-            c = 0;      /* never hand over the saturation value here */
         in.gimbal_errors = c;
         supervisor_step(&s, &big, &in, &out);
     }
