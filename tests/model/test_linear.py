@@ -142,3 +142,9 @@ def test_analyze_report_is_json_ready():
     assert an["stable"] and an["kphi_window"][0] < 2.67 < an["kphi_window"][1]
     assert len(an["poles"]) == 4 and len(an["paper_conditions"]) == 4
     assert "critical_turn_rate" in json.loads(s)
+
+
+def test_stopped_wheel_is_reported_not_crashing():
+    cart = load_cart().with_(Omega=0.0)
+    an = L.analyze(cart, G0)
+    assert not an["stable"] and an["kphi_window"] is None and an["notes"]

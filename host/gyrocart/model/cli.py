@@ -117,6 +117,7 @@ def _analysis_text(an):
     m = an["motor"]
     lines.append("gimbal motor: C_m = %.4g N m s/rad (C_alpha to command %.4g), N^2 J_m = %.3g kg m^2 in k5"
                  % (m["C_m"], m["C_alpha_commanded"], m["reflected_inertia"]))
+    lines += ["note: " + n for n in an.get("notes", [])]
     return "\n".join(lines)
 
 

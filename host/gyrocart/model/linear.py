@@ -163,10 +163,14 @@ def paper_conditions(cart, gains, psidot=0.0):
     J, k5, k7 = k["J"], k["k5"], k["k7"]
     g = cart.g * math.cos(cart.gamma)
     H = cart.H
+    Hd = H if H != 0 else math.copysign(1e-300, 1.0)   # wheel stopped: the K_phi bounds are infinite
     out = []
 
     def add(eq, text, value, bound, holds):
-        out.append(dict(eq=eq, condition=text, value=float(value), bound=float(bound), holds=bool(holds)))
+        bound = float(bound)
+        if not math.isfinite(bound):
+            bound = math.copysign(1e300, bound)
+        out.append(dict(eq=eq, condition=text, value=float(value), bound=bound, holds=bool(holds)))
 
     if not cart.double:
         add("(29)", "C_alpha > 0", G.C_alpha, 0.0, G.C_alpha > 0)
@@ -174,14 +178,14 @@ def paper_conditions(cart, gains, psidot=0.0):
         add("(30)", "K_alpha > (k5 k7 g - H^2 - (k9+k4+k5) H psidot)/(k9+k4)", G.K_alpha, b30, G.K_alpha > b30)
         b31 = min(-G.K_alpha, k7 * g)
         add("(31)", "psidot H < min(-K_alpha, k7 g)", psidot * H, b31, psidot * H < b31)
-        b32 = G.C_alpha * (k7 * g - psidot * H) / H
+        b32 = G.C_alpha * (k7 * g - psidot * H) / Hd
         add("(32)", "K_phi > C_alpha (k7 g - psidot H)/H", G.K_phi, b32, G.K_phi > b32)
     else:
         add("(37)", "C_alpha > 0", G.C_alpha, 0.0, G.C_alpha > 0)
         b38 = (k5 * k7 * g - H * H) / J
         add("(38)", "K_alpha > (k5 k7 g - H^2)/(k9+k4)", G.K_alpha, b38, G.K_alpha > b38)
         add("(39)", "K_alpha < 0", G.K_alpha, 0.0, G.K_alpha < 0)
-        b40 = G.C_alpha * k7 * g / H
+        b40 = G.C_alpha * k7 * g / Hd
         add("(40)", "K_phi > C_alpha k7 g / H", G.K_phi, b40, G.K_phi > b40)
     return out
 
@@ -309,7 +313,12 @@ def analyze(cart, gains, psidot=None, order=1):
     eq_p = equilibrium_paper(cart, G, pd)
     eq_n = equilibrium_nonlinear(cart, G, pd)
     C_m = motor_damping(cart.gimbal_motor, cart.bridge)
-    return dict(
+    notes = []
+    if cart.m_L > 0:
+        notes.append("linear model as in the paper: the load's inertia is in J, its gravity offset and turn terms are not")
+    if cart.H == 0:
+        notes.append("the wheel is stopped (H = 0): no gyroscopic coupling, the roll cannot be stabilized")
+    return dict(notes=notes,
         cart=cart.source, configuration=cart.configuration, gains=G.as_dict(), psidot=pd,
         model="ERRATA-corrected eq (27)" + (" with psidot^2 terms" if order == 2 else ""),
         constants=dict(J=cart.k["J"], k5=cart.k["k5"], k7=cart.k["k7"], H=cart.H,
