@@ -16,10 +16,13 @@ def _best(fn, n, repeat=3):
 
 
 def run(cart=None, n_rhs=20000, n_steps=5000, n_gains=100000):
+    """Measured figures: RHS evaluations per second and microseconds per evaluation (single,
+    double gyro), Plant steps (1 ms, one RK4 step) per second, gain sets per second through
+    the exact test (Routh-Hurwitz) and through the eigenvalues.  Best of a few repeats."""
     from .cart import load_cart
     from .dynamics import make_rhs
     from .gains import Gains
-    from .linear import is_stable
+    from .linear import is_stable, poles_many
     from .plant import Plant
     cart = cart or load_cart()
     G = Gains(-0.2, 0.1, 2.67)
@@ -51,6 +54,8 @@ def run(cart=None, n_rhs=20000, n_steps=5000, n_gains=100000):
     Kp = rng.uniform(0, 10, n_gains)
     dt = _best(lambda n: is_stable(cart, Ka, Ca, Kp), n_gains)
     out["gain_sets_per_s"] = n_gains / dt
+    dt = _best(lambda n: poles_many(cart, Ka, Ca, Kp), n_gains, repeat=1)
+    out["gain_sets_with_poles_per_s"] = n_gains / dt
     return out
 
 

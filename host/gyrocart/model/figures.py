@@ -69,7 +69,7 @@ def figure_runs(cart, gains=None, duration=5.0, turn_duration=8.0, dt=0.01, rtol
     sigma = single.sigma if single.sigma else 0.3
     rates = (0.4 * crit, 1.6 * crit)
     for num, c, name in ((6, single, "Single"), (7, double, "Double")):
-        figs[num] = dict(title="%s gyroscope, turn rates (critical turn rate of the single gyro %.3g rad/s)"
+        figs[num] = dict(title="%s gyroscope at two turn rates (single gyro critical: %.3g rad/s)"
                          % (name, crit), varied="psidot", fixed=G, cart=c, critical=crit, runs=[
             run(c, G, "psidot = %.3g rad/s" % pd, psidot=pd, sigma=sigma, T=turn_duration) for pd in rates])
     return figs
@@ -80,7 +80,7 @@ def plot_figure(num, fig, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     G = fig["fixed"]
-    f, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(7, 6))
+    f, (ax1, ax2) = plt.subplots(2, 1, sharex=True, figsize=(8, 6.5))
     for r in fig["runs"]:
         lab = r["label"] + (" (fell at %.2f s)" % r["fell"] if r["fell"] is not None else "")
         ax1.plot(r["t"], np.degrees(r["X"][:, 1]), label=lab)
@@ -96,7 +96,7 @@ def plot_figure(num, fig, path):
     held_text = ", ".join(v for k, v in held.items() if k != fig["varied"])
     if fig["varied"] == "psidot":
         held_text += ", sigma = %.3g m/s" % fig["runs"][0]["sigma"]
-    f.suptitle("Figure %d: %s\n%s; %s cart; alpha0 = %g deg, phi0 = %g deg"
+    f.suptitle("Figure %d: %s\n%s\n%s gyro, nonlinear model; alpha0 = %g deg, phi0 = %g deg"
                % (num, fig["title"], held_text, fig["cart"].configuration, ALPHA0_DEG, PHI0_DEG), fontsize=9)
     f.tight_layout()
     f.savefig(path, dpi=110)

@@ -25,6 +25,7 @@ which a sensor count changes.
 import math
 
 from .dynamics import make_accel
+from .motor import winding_current
 from .sensors import TWO_PI, count
 
 CHANNELS = ("tilt", "gimbal", "tach")
@@ -55,84 +56,74 @@ class Plant:
         self.p1 = (self.phi, self.alpha, self.theta, self.tilt)
         self.v1 = (self.phidot, self.alphadot, self.Omega, self._wc * (self.phi - self.tilt))
 
-    def _motor_lin(self, duty, brake, motor):
-        """(i0, i1) with current = i0 + i1*emf, or None when brake needs the exact (coast) law."""
-        Rt = motor.R + 2.0 * self.cart.bridge.R_ds_on
+    def _torque_law(self, duty, brake, motor, n_motors, ratio):
+        """(A, B, exact) with torque = A + B*speed - Coulomb(speed) at the output shaft, or
+        exact = a function current(emf) when BRAKE needs the coast law (slow path)."""
+        br = self.cart.bridge
+        Rt = motor.R + 2.0 * br.R_ds_on
+        Kt = motor.K_t * ratio * n_motors
+        visc = motor.b_m * ratio * ratio * n_motors
+        emf_per_speed = motor.K_e * ratio
+        d = max(-1.0, min(1.0, duty))
         if not brake:
-            return max(-1.0, min(1.0, duty)) * self.cart.bridge.V_s / Rt, -1.0 / Rt
-        if abs(duty) >= 1.0:
-            return 0.0, -1.0 / Rt
-        return None
+            return Kt * d * br.V_s / Rt, -Kt * emf_per_speed / Rt - visc, None
+        if abs(d) >= 1.0:
+            return 0.0, -Kt * emf_per_speed / Rt - visc, None
+        return 0.0, -visc, lambda emf: Kt * winding_current(d, True, emf, motor, br)
+
+    def _current(self, duty, brake, motor, emf):
+        return winding_current(max(-1.0, min(1.0, duty)), brake, emf, motor, self.cart.bridge)
 
     def step(self, dt, gimbal_duty, gimbal_brake, wheel_duty, wheel_brake, F_d=0.0):
         """Advance by dt seconds with the bridge inputs held."""
-        from .motor import winding_current
         c = self.cart
-        gm, wm, br = c.gimbal_motor, c.wheel_motor, c.bridge
+        gm, wm = c.gimbal_motor, c.wheel_motor
         accel = self._accel
         wc = self._wc
         tanh = math.tanh
         Ng = gm.N
-        gKe, gKt, gbm, gtc, gwc = gm.K_e * Ng, gm.K_t * Ng, gm.b_m * Ng * Ng, gm.tau_c * Ng, gm.omega_c / Ng
         nw = 2.0 if c.double else 1.0     # one wheel motor per wheel
-        wKe, wKt, wbm, wtc, wwc = wm.K_e, wm.K_t * nw, wm.b_m * nw, wm.tau_c * nw, wm.omega_c
-        lg = self._motor_lin(gimbal_duty, gimbal_brake, gm)
-        lw = self._motor_lin(wheel_duty, wheel_brake, wm)
-        if lg is None:
-            gd = max(-1.0, min(1.0, gimbal_duty))
-            def ig(emf):
-                return winding_current(gd, True, emf, gm, br)
-        else:
-            g0, g1 = lg
-            def ig(emf):
-                return g0 + g1 * emf
-        if lw is None:
-            wd = max(-1.0, min(1.0, wheel_duty))
-            def iw(emf):
-                return winding_current(wd, True, emf, wm, br)
-        else:
-            w0, w1 = lw
-            def iw(emf):
-                return w0 + w1 * emf
+        gtc, gwc = gm.tau_c * Ng, gm.omega_c / Ng
+        wtc, wwc = wm.tau_c * nw, wm.omega_c
+        gA, gB, gX = self._torque_law(gimbal_duty, gimbal_brake, gm, 1.0, Ng)
+        wA, wB, wX = self._torque_law(wheel_duty, wheel_brake, wm, nw, 1.0)
         Fd = float(F_d)
-
-        if lg is not None and lw is not None:
-            # linear current law: torque = A + B*speed - friction, folded per step for speed
-            gA, gB = gKt * g0, gKt * g1 * gKe - gbm
-            wA, wB = wKt * w0, wKt * w1 * wKe - wbm
-
+        if gX is None and wX is None:
             def f(phi, alpha, phid, alphad, Om, tilt):
                 phidd, alphadd, Omd = accel(phi, alpha, phid, alphad, Om,
                                             gA + gB * alphad - gtc * tanh(alphad / gwc), Fd,
                                             wA + wB * Om - wtc * tanh(Om / wwc))
                 return phidd, alphadd, Omd, wc * (phi - tilt)
         else:
+            gKe, wKe = gm.K_e * Ng, wm.K_e
+
             def f(phi, alpha, phid, alphad, Om, tilt):
-                Mu = gKt * ig(gKe * alphad) - gbm * alphad - gtc * tanh(alphad / gwc)
-                Mw = wKt * iw(wKe * Om) - wbm * Om - wtc * tanh(Om / wwc)
+                Mu = gA + gB * alphad - gtc * tanh(alphad / gwc) + (gX(gKe * alphad) if gX else 0.0)
+                Mw = wA + wB * Om - wtc * tanh(Om / wwc) + (wX(wKe * Om) if wX else 0.0)
                 phidd, alphadd, Omd = accel(phi, alpha, phid, alphad, Om, Mu, Fd, Mw)
                 return phidd, alphadd, Omd, wc * (phi - tilt)
 
         self.p0, self.v0 = self.p1, self.v1
-        # currents and torques at the start of the step (reported, not integrated)
-        i_g, i_w = ig(gKe * self.alphadot), iw(wKe * self.Omega)
-        self.i_gimbal, self.i_wheel = i_g, i_w
-        self.M_u = gKt * i_g - gbm * self.alphadot - gtc * tanh(self.alphadot / gwc)
-        self.M_w = wKt * i_w - wbm * self.Omega - wtc * tanh(self.Omega / wwc)
-        self.overcurrent = abs(i_g) > br.I_peak or abs(i_w) > br.I_peak
-
         x1, x2, v1, v2, Om, th, ti = (self.phi, self.alpha, self.phidot, self.alphadot,
                                       self.Omega, self.theta, self.tilt)
+        # currents and torques at the start of the step (reported, not integrated)
+        self.i_gimbal = i_g = self._current(gimbal_duty, gimbal_brake, gm, gm.K_e * Ng * v2)
+        self.i_wheel = i_w = self._current(wheel_duty, wheel_brake, wm, wm.K_e * Om)
+        self.M_u = gA + gB * v2 - gtc * tanh(v2 / gwc) + (gX(gm.K_e * Ng * v2) if gX else 0.0)
+        self.M_w = wA + wB * Om - wtc * tanh(Om / wwc) + (wX(wm.K_e * Om) if wX else 0.0)
+        ip = c.bridge.I_peak
+        self.overcurrent = i_g > ip or -i_g > ip or i_w > ip or -i_w > ip
+
         n = self.substeps
         h = dt / n
         hh = 0.5 * h
         h6 = h / 6.0
         for _ in range(n):
             a1, b1, o1, t1 = f(x1, x2, v1, v2, Om, ti)
-            a2, b2, o2, t2 = f(x1 + hh * v1, x2 + hh * v2, v1 + hh * a1, v2 + hh * b1, Om + hh * o1, ti + hh * t1)
             va, vb, oa = v1 + hh * a1, v2 + hh * b1, Om + hh * o1
-            a3, b3, o3, t3 = f(x1 + hh * va, x2 + hh * vb, v1 + hh * a2, v2 + hh * b2, Om + hh * o2, ti + hh * t2)
+            a2, b2, o2, t2 = f(x1 + hh * v1, x2 + hh * v2, va, vb, oa, ti + hh * t1)
             vc, vd, ob = v1 + hh * a2, v2 + hh * b2, Om + hh * o2
+            a3, b3, o3, t3 = f(x1 + hh * va, x2 + hh * vb, vc, vd, ob, ti + hh * t2)
             ve, vf, oc = v1 + h * a3, v2 + h * b3, Om + h * o3
             a4, b4, o4, t4 = f(x1 + h * vc, x2 + h * vd, ve, vf, oc, ti + h * t3)
             x1 += h6 * (v1 + 2.0 * (va + vc) + ve)
@@ -145,7 +136,15 @@ class Plant:
         self.phi, self.alpha, self.phidot, self.alphadot, self.Omega, self.theta, self.tilt = x1, x2, v1, v2, Om, th, ti
         self.t += dt
         self._dt = dt
-        self._ends()
+        self.p1 = (x1, x2, th, ti)
+        self.v1 = (v1, v2, Om, wc * (x1 - ti))
+
+    @property
+    def state(self):
+        """A dict of the state (SI units) and the last step's currents and torques."""
+        return dict(t=self.t, phi=self.phi, alpha=self.alpha, phidot=self.phidot, alphadot=self.alphadot,
+                    Omega=self.Omega, theta=self.theta, tilt=self.tilt, i_gimbal=self.i_gimbal,
+                    i_wheel=self.i_wheel, M_u=self.M_u, M_w=self.M_w, overcurrent=self.overcurrent)
 
     # ---- sensors ----
     def counts(self):
