@@ -66,3 +66,15 @@ def test_figures_cli(tmp_path, capsys):
 def test_bad_usage(capsys):
     assert main(["model", "simulate", "--duration", "-1"] + GAINS) == 2
     assert "gyrocart:" in capsys.readouterr().err
+
+
+def test_non_finite(capsys):
+    r = _json(capsys, ["model", "analyze", "--json", "--K-alpha", "0", "--C-alpha", "0.1", "--K-phi", "2.67"])
+    assert r["equilibrium_paper"]["alpha"] is None        # (26) divides by K_alpha
+    with pytest.raises(SystemExit) as ei:                  # argparse refuses it
+        main(["model", "analyze", "--K-alpha", "nan", "--C-alpha", "0.1", "--K-phi", "1"])
+    assert ei.value.code == 2 and "--K-alpha: must be finite" in capsys.readouterr().err
+    from gyrocart.errors import UsageError
+    from gyrocart.model.gains import Gains
+    with pytest.raises(UsageError, match="K_phi"):
+        Gains(-0.2, 0.1, float("inf"))

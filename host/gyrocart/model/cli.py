@@ -11,6 +11,17 @@ from .cart import SCALED_CART, load_cart
 from .gains import Gains
 
 
+def finite(text):
+    """argparse type: a finite float (nan and inf are refused)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError("not a number: %r" % text) from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError("must be finite: %r" % text)
+    return v
+
+
 def register(subparsers):
     p = subparsers.add_parser("model", help="plant model: stability analysis, gain design, simulation, figures",
                               description="The paper's plant model of the gyro cart.")
@@ -21,14 +32,14 @@ def register(subparsers):
         sp.add_argument("--cart", default=SCALED_CART, help="cart TOML file (default: the shipped scaled cart)")
         sp.add_argument("--json", action="store_true", help="machine-readable output")
         if gains:
-            sp.add_argument("--K-alpha", type=float, required=gains_required, help="N m/rad (stable needs < 0)")
-            sp.add_argument("--C-alpha", type=float, required=gains_required, help="N m s/rad")
-            sp.add_argument("--K-phi", type=float, required=gains_required, help="N m/rad")
-            sp.add_argument("--K-phidot", type=float, default=0.0, help="N m s/rad (not in the paper; default 0)")
+            sp.add_argument("--K-alpha", type=finite, required=gains_required, help="N m/rad (stable needs < 0)")
+            sp.add_argument("--C-alpha", type=finite, required=gains_required, help="N m s/rad")
+            sp.add_argument("--K-phi", type=finite, required=gains_required, help="N m/rad")
+            sp.add_argument("--K-phidot", type=finite, default=0.0, help="N m s/rad (not in the paper; default 0)")
 
     a = sub.add_parser("analyze", help="paper's conditions, exact test, poles, margins, K_phi window")
     common(a)
-    a.add_argument("--psidot", type=float, help="turn rate, rad/s (default: from the cart's track)")
+    a.add_argument("--psidot", type=finite, help="turn rate, rad/s (default: from the cart's track)")
     a.add_argument("--order", type=int, choices=(1, 2), default=1,
                    help="1: eq (27) corrected; 2: plus the psidot^2 terms")
     a.set_defaults(func=cmd_analyze)
@@ -38,23 +49,23 @@ def register(subparsers):
     d.add_argument("--method", choices=("lqr", "place"), default="lqr")
     d.add_argument("--poles", help="four poles for --method place, e.g. '-60,-8,-6+3j,-6-3j'")
     d.add_argument("--phidot-gain", action="store_true", help="also use a phidot gain (4 gains)")
-    d.add_argument("--psidot", type=float, default=0.0, help="design turn rate, rad/s")
+    d.add_argument("--psidot", type=finite, default=0.0, help="design turn rate, rad/s")
     for name, unit, dflt in (("phi", "deg", 2.0), ("alpha", "deg", 30.0), ("phidot", "deg/s", 30.0)):
-        d.add_argument("--max-%s" % name, type=float, default=dflt, help="LQR: largest %s, %s (default %g)" % (name, unit, dflt))
-    d.add_argument("--max-alphadot", type=float, default=3.0, help="LQR: largest alphadot, rad/s (default 3)")
-    d.add_argument("--max-torque", type=float, default=0.5, help="LQR: largest M_u, N m (default 0.5)")
+        d.add_argument("--max-%s" % name, type=finite, default=dflt, help="LQR: largest %s, %s (default %g)" % (name, unit, dflt))
+    d.add_argument("--max-alphadot", type=finite, default=3.0, help="LQR: largest alphadot, rad/s (default 3)")
+    d.add_argument("--max-torque", type=finite, default=0.5, help="LQR: largest M_u, N m (default 0.5)")
     d.set_defaults(func=cmd_design)
 
     s = sub.add_parser("simulate", help="nonlinear simulation to CSV/JSON and PNG")
     common(s)
-    s.add_argument("--phi0", type=float, default=2.0, help="initial roll, deg (default 2)")
-    s.add_argument("--alpha0", type=float, default=25.0, help="initial precession, deg (default 25)")
-    s.add_argument("--phidot0", type=float, default=0.0, help="deg/s")
-    s.add_argument("--alphadot0", type=float, default=0.0, help="deg/s")
-    s.add_argument("--psidot", type=float, help="turn rate, rad/s (default: from the cart's track)")
-    s.add_argument("--sigma", type=float, help="speed of the wheelbase midpoint, m/s (default: from the cart)")
-    s.add_argument("--duration", type=float, default=5.0, help="s (default 5)")
-    s.add_argument("--dt", type=float, default=0.001, help="output sample interval, s (default 0.001)")
+    s.add_argument("--phi0", type=finite, default=2.0, help="initial roll, deg (default 2)")
+    s.add_argument("--alpha0", type=finite, default=25.0, help="initial precession, deg (default 25)")
+    s.add_argument("--phidot0", type=finite, default=0.0, help="deg/s")
+    s.add_argument("--alphadot0", type=finite, default=0.0, help="deg/s")
+    s.add_argument("--psidot", type=finite, help="turn rate, rad/s (default: from the cart's track)")
+    s.add_argument("--sigma", type=finite, help="speed of the wheelbase midpoint, m/s (default: from the cart)")
+    s.add_argument("--duration", type=finite, default=5.0, help="s (default 5)")
+    s.add_argument("--dt", type=finite, default=0.001, help="output sample interval, s (default 0.001)")
     s.add_argument("--out", help="trajectory file, .csv or .json")
     s.add_argument("--png", help="plot file")
     s.set_defaults(func=cmd_simulate)
@@ -74,9 +85,22 @@ def _gains(args):
     return Gains(args.K_alpha, args.C_alpha, args.K_phi, args.K_phidot)
 
 
+def _finite(o):
+    """JSON has no nan/inf: write null for them (e.g. alpha_n when K_alpha = 0)."""
+    if isinstance(o, float):
+        return o if math.isfinite(o) else None
+    if isinstance(o, dict):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite(v) for v in o]
+    if hasattr(o, "as_dict"):
+        return _finite(o.as_dict())
+    return o
+
+
 def _emit(args, obj, text):
     if args.json:
-        print(json.dumps(obj, indent=2, allow_nan=False, default=_jsonable))
+        print(json.dumps(_finite(obj), indent=2, allow_nan=False, default=_jsonable))
     else:
         print(text)
 

@@ -15,6 +15,13 @@ class Gains:
     K_phi: float
     K_phidot: float = 0.0
 
+    def __post_init__(self):
+        import math
+        for n in NAMES:
+            v = getattr(self, n)
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise UsageError("gain %s must be a finite number, got %r" % (n, v))
+
     def as_dict(self):
         return asdict(self)
 

@@ -43,11 +43,7 @@ class Plant:
         self.Omega = float(cart.Omega if Omega is None else Omega)
         self.theta = 0.0          # wheel angle relative to the cage, rad (tachometer)
         self.tilt = self.phi      # tilt sensor's low-pass output, rad (before offset/quantization)
-        self.i_gimbal = 0.0       # winding currents at the start of the last step, A
-        self.i_wheel = 0.0
-        self.M_u = 0.0            # gimbal torque and wheel torque at the start of the last step, N m
-        self.M_w = 0.0
-        self.overcurrent = False  # a winding current exceeded the bridge's I_peak in the last step
+        self._last = (0.0, False, 0.0, False, self.alphadot, self.Omega)
         self._ends()
         self.p0, self.v0 = self.p1, self.v1
 
@@ -106,13 +102,8 @@ class Plant:
         self.p0, self.v0 = self.p1, self.v1
         x1, x2, v1, v2, Om, th, ti = (self.phi, self.alpha, self.phidot, self.alphadot,
                                       self.Omega, self.theta, self.tilt)
-        # currents and torques at the start of the step (reported, not integrated)
-        self.i_gimbal = i_g = self._current(gimbal_duty, gimbal_brake, gm, gm.K_e * Ng * v2)
-        self.i_wheel = i_w = self._current(wheel_duty, wheel_brake, wm, wm.K_e * Om)
-        self.M_u = gA + gB * v2 - gtc * tanh(v2 / gwc) + (gX(gm.K_e * Ng * v2) if gX else 0.0)
-        self.M_w = wA + wB * Om - wtc * tanh(Om / wwc) + (wX(wm.K_e * Om) if wX else 0.0)
-        ip = c.bridge.I_peak
-        self.overcurrent = i_g > ip or -i_g > ip or i_w > ip or -i_w > ip
+        # currents and torques at the start of the step are computed on demand (properties)
+        self._last = (gimbal_duty, gimbal_brake, wheel_duty, wheel_brake, v2, Om)
 
         n = self.substeps
         h = dt / n
@@ -138,6 +129,41 @@ class Plant:
         self._dt = dt
         self.p1 = (x1, x2, th, ti)
         self.v1 = (v1, v2, Om, wc * (x1 - ti))
+
+    # ---- currents and torques at the start of the last step (computed when asked) ----
+    @property
+    def i_gimbal(self):
+        """Gimbal winding current, A."""
+        gd, gb, _, _, ad, _ = self._last
+        gm = self.cart.gimbal_motor
+        return self._current(gd, gb, gm, gm.K_e * gm.N * ad)
+
+    @property
+    def i_wheel(self):
+        """Wheel winding current (each motor), A."""
+        _, _, wd, wb, _, Om = self._last
+        return self._current(wd, wb, self.cart.wheel_motor, self.cart.wheel_motor.K_e * Om)
+
+    @property
+    def M_u(self):
+        """Gimbal torque at the cage, N m."""
+        from .motor import output_torque
+        gd, gb, _, _, ad, _ = self._last
+        return output_torque(max(-1.0, min(1.0, gd)), gb, ad, self.cart.gimbal_motor, self.cart.bridge)[0]
+
+    @property
+    def M_w(self):
+        """Torque on the wheel(s) about c3, N m."""
+        from .motor import output_torque
+        _, _, wd, wb, _, Om = self._last
+        n = 2.0 if self.cart.double else 1.0
+        return n * output_torque(max(-1.0, min(1.0, wd)), wb, Om, self.cart.wheel_motor, self.cart.bridge)[0]
+
+    @property
+    def overcurrent(self):
+        """True if a winding current exceeded the bridge's I_peak at the start of the last step."""
+        ip = self.cart.bridge.I_peak
+        return abs(self.i_gimbal) > ip or abs(self.i_wheel) > ip
 
     @property
     def state(self):
