@@ -47,6 +47,10 @@ def run(cart=None, n_rhs=20000, n_steps=5000, n_gains=100000):
     out["plant_steps_per_s"] = n_steps / dt
     out["plant_step_us"] = dt / n_steps * 1e6
     out["plant_realtime_factor_1ms"] = (n_steps * 1e-3) / dt
+    n_e = len(p.edges("tach"))          # about 33 tachometer counts per 1 ms at 5000 rpm
+    dt = _best(lambda n: [p.edges("tach") for _ in range(n)], 500)
+    out["tach_edges_per_step"] = n_e
+    out["edge_time_us"] = dt / 500 / max(n_e, 1) * 1e6
 
     rng = np.random.default_rng(1)
     Ka = -rng.uniform(0, 2, n_gains)

@@ -204,17 +204,34 @@ class Plant:
         p0, v0, p1, v1 = self.p0[idx], self.v0[idx] * dt, self.p1[idx], self.v1[idx] * dt
         up = n1 > n0
         out = []
+        dp = p1 - p0
+        # the Hermite cubic in power form: p(s) = c0 + c1 s + c2 s^2 + c3 s^3
+        c0, c1 = p0, v0
+        c2 = 3.0 * dp - 2.0 * v0 - v1
+        c3 = -2.0 * dp + v0 + v1
         for n in (range(n0 + 1, n1 + 1) if up else range(n0, n1, -1)):
             level = n * TWO_PI / cpr - off            # boundary crossed into count n (up) or out of n (down)
-            # bisection on the Hermite cubic (monotonic by assumption)
-            lo, hi = 0.0, 1.0
-            for _ in range(30):
+            # Newton from the linear guess.  It converges quadratically, so stopping after a
+            # correction below 1e-6 leaves an error of order 1e-12 of a step (an AVR clock
+            # cycle is 6e-5 of a 1 ms step)
+            s = (level - p0) / dp
+            step = 1.0
+            for _ in range(6):
+                dr = c1 + s * (2.0 * c2 + 3.0 * c3 * s)
+                if dr == 0.0:
+                    break
+                step = (c0 + s * (c1 + s * (c2 + s * c3)) - level) / dr
+                s -= step
+                if -1e-6 < step < 1e-6:
+                    break
+            if not (0.0 <= s <= 1.0) or abs(step) >= 1e-6:
+                lo, hi = 0.0, 1.0            # not monotonic enough for Newton: bisect
+                for _ in range(40):
+                    s = 0.5 * (lo + hi)
+                    if (c0 + s * (c1 + s * (c2 + s * c3)) < level) == up:
+                        lo = s
+                    else:
+                        hi = s
                 s = 0.5 * (lo + hi)
-                s2, s3 = s * s, s * s * s
-                p = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * v0 + (-2 * s3 + 3 * s2) * p1 + (s3 - s2) * v1
-                if (p < level) == up:
-                    lo = s
-                else:
-                    hi = s
-            out.append((0.5 * (lo + hi), n if up else n - 1))
+            out.append((s, n if up else n - 1))
         return out
