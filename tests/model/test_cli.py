@@ -78,3 +78,13 @@ def test_non_finite(capsys):
     from gyrocart.model.gains import Gains
     with pytest.raises(UsageError, match="K_phi"):
         Gains(-0.2, 0.1, float("inf"))
+
+
+def test_simulate_plant(tmp_path, capsys):
+    out = tmp_path / "p.csv"
+    r = _json(capsys, ["model", "simulate", "--json", "--plant", "--sensors", "--duration", "0.5",
+                       "--out", str(out)] + GAINS)
+    assert r["fell_at"] is None
+    rows = list(csv.reader(open(out)))
+    assert rows[0][-3:] == ["Omega_rpm", "duty_gimbal", "i_gimbal"] and len(rows) == 502
+    assert main(["model", "simulate", "--sensors"] + GAINS) == 2

@@ -150,3 +150,15 @@ def test_tilt_sensor_bandwidth(cart):
         p.phidot = 0.2; p.alphadot = 0.0; p.alpha = 0.0   # hold the ramp
     lag = (p.phi - p.tilt) / 0.2
     assert lag == pytest.approx(1 / (2 * math.pi * 80), rel=0.02)
+
+
+def test_closedloop_module_with_sensors(cart):
+    from gyrocart.model.closedloop import run
+    r = run(cart, (-0.2, 0.1, 2.67), [math.radians(2), math.radians(25), 0.0, 0.0], 3.0, sensors=True)
+    X = r["X"]
+    assert r["fell"] is None and np.all(np.isfinite(X))
+    assert np.max(np.abs(X[1500:, 0])) < math.radians(2.5)          # the friction limit cycle, bounded
+    assert np.nanmax(np.abs(r["duty_gimbal"])) < 1.0
+    assert abs(X[-1, 4] - cart.Omega) < 0.01 * cart.Omega             # the wheel loop holds the speed
+    r = run(cart, (0.2, 0.1, 2.67), [math.radians(2), math.radians(25), 0.0, 0.0], 3.0)
+    assert r["fell"] is not None                                       # K_alpha > 0 falls here too

@@ -66,6 +66,9 @@ def register(subparsers):
     s.add_argument("--sigma", type=finite, help="speed of the wheelbase midpoint, m/s (default: from the cart)")
     s.add_argument("--duration", type=finite, default=5.0, help="s (default 5)")
     s.add_argument("--dt", type=finite, default=0.001, help="output sample interval, s (default 0.001)")
+    s.add_argument("--plant", action="store_true",
+                   help="run the HIL Plant instead: motors, LMD18201, 1 ms zero-order hold (--dt is the tick)")
+    s.add_argument("--sensors", action="store_true", help="with --plant: feed back quantized encoder readings")
     s.add_argument("--out", help="trajectory file, .csv or .json")
     s.add_argument("--png", help="plot file")
     s.set_defaults(func=cmd_simulate)
@@ -181,24 +184,38 @@ def cmd_simulate(args):
     G = _gains(args)
     pd = cart.psidot if args.psidot is None else args.psidot
     sg = cart.sigma if args.sigma is None else args.sigma
-    t, X, fell = simulate(cart, G, x0, args.duration, dt=args.dt, psidot=pd, sigma=sg)
+    extra = {}
+    if args.plant:
+        from .closedloop import run
+        r = run(cart, G, x0, args.duration, dt=args.dt, psidot=pd, sigma=sg, sensors=args.sensors)
+        t, X, fell = r["t"], r["X"][:, :4], r["fell"]
+        extra = dict(Omega_rpm=r["X"][:, 4] * 60 / (2 * math.pi), duty_gimbal=r["duty_gimbal"], i_gimbal=r["i_gimbal"])
+    elif args.sensors:
+        raise UsageError("--sensors needs --plant")
+    else:
+        t, X, fell = simulate(cart, G, x0, args.duration, dt=args.dt, psidot=pd, sigma=sg)
     cols = ["t"] + list(STATE)
     deg = np.degrees(X)
     if args.out:
         ext = os.path.splitext(args.out)[1].lower()
         if ext not in (".csv", ".json"):
             raise UsageError("--out must end in .csv or .json")
-        with open(args.out, "w", newline="") as fh:
+        try:
+            fh = open(args.out, "w", newline="")
+        except OSError as exc:
+            raise UsageError("--out %s: %s" % (args.out, exc.strerror)) from None
+        with fh:
+            ok = np.isfinite(X[:, 0])
             if ext == ".csv":
                 w = csv.writer(fh)
-                w.writerow(["t_s", "phi_deg", "alpha_deg", "phidot_deg_s", "alphadot_deg_s"])
-                for i in range(len(t)):
-                    if np.isfinite(X[i, 0]):
-                        w.writerow(["%.6g" % t[i]] + ["%.9g" % v for v in deg[i]])
+                w.writerow(["t_s", "phi_deg", "alpha_deg", "phidot_deg_s", "alphadot_deg_s"] + list(extra))
+                for i in np.nonzero(ok)[0]:
+                    w.writerow(["%.6g" % t[i]] + ["%.9g" % v for v in deg[i]] + ["%.9g" % extra[k][i] for k in extra])
             else:
-                ok = np.isfinite(X[:, 0])
-                json.dump(dict(units=dict(t="s", phi="deg", alpha="deg", phidot="deg/s", alphadot="deg/s"),
-                               t=t[ok].tolist(), **{n: deg[ok, j].tolist() for j, n in enumerate(STATE)}), fh)
+                json.dump(_finite(dict(units=dict(t="s", phi="deg", alpha="deg", phidot="deg/s", alphadot="deg/s",
+                                                  Omega_rpm="rpm", duty_gimbal="signed duty", i_gimbal="A"),
+                                       t=t[ok].tolist(), **{n: deg[ok, j].tolist() for j, n in enumerate(STATE)},
+                                       **{k: v[ok].tolist() for k, v in extra.items()})), fh)
     if args.png:
         import matplotlib
         matplotlib.use("Agg")

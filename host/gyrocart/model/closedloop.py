@@ -1,0 +1,60 @@
+"""The paper's law through the real actuators: Plant + motor + 1 ms zero-order hold.
+
+What the firmware will do, in SI units: every tick, read the state, command the gimbal
+voltage V = (R_t/(N K_t)) (-K_alpha alpha - (C_alpha - C_m) alphadot + K_phi phi
++ K_phidot phidot) (ERRATA), duty = V/V_s clipped to [-1, 1], and hold the wheel at its
+speed with a proportional speed loop around the feed-forward duty.  With
+`sensors=True` the angles come from the quantized encoders (tilt through its 80 Hz
+low-pass and zero-trim offset) and the rates from their first differences.
+"""
+
+import math
+
+import numpy as np
+
+from .gains import as_gains
+from .motor import duty_for_torque, motor_damping, total_resistance
+from .plant import Plant
+from .sensors import TWO_PI
+
+
+def run(cart, gains, x0, duration, dt=1e-3, psidot=None, sigma=None, sensors=False, wheel_gain=0.05,
+        phi_limit=math.radians(60)):
+    """Returns dict(t, X (phi, alpha, phidot, alphadot, Omega), duty_gimbal, i_gimbal, fell)."""
+    G = as_gains(gains)
+    gm, wm, br = cart.gimbal_motor, cart.wheel_motor, cart.bridge
+    p = Plant(cart, *x0, psidot=psidot, sigma=sigma)
+    Cm = motor_damping(gm, br)
+    kV = total_resistance(gm, br) / (gm.N * gm.K_t) / br.V_s
+    W = cart.Omega
+    hold = duty_for_torque(wm.b_m * W + wm.tau_c, W, wm, br)
+    n = int(round(duration / dt))
+    t = np.arange(n + 1) * dt
+    X = np.full((n + 1, 5), np.nan)
+    duty = np.full(n + 1, np.nan)
+    cur = np.full(n + 1, np.nan)
+    X[0] = [p.phi, p.alpha, p.phidot, p.alphadot, p.Omega]
+    prev = None
+    fell = None
+    for i in range(n):
+        if sensors:
+            nt, ng, _ = p.counts()
+            phi_m = nt * TWO_PI / cart.tilt_cpr
+            alpha_m = ng * TWO_PI / cart.gimbal_cpr
+            if prev is None:
+                prev = (phi_m, alpha_m)
+            phid_m, alphad_m = (phi_m - prev[0]) / dt, (alpha_m - prev[1]) / dt
+            prev = (phi_m, alpha_m)
+        else:
+            phi_m, alpha_m, phid_m, alphad_m = p.phi, p.alpha, p.phidot, p.alphadot
+        M = -G.K_alpha * alpha_m - (G.C_alpha - Cm) * alphad_m + G.K_phi * phi_m + G.K_phidot * phid_m
+        d = max(-1.0, min(1.0, kV * M))
+        wd = max(-1.0, min(1.0, hold + wheel_gain * (W - p.Omega)))
+        p.step(dt, d, False, wd, False)
+        duty[i] = d
+        cur[i] = p.i_gimbal
+        X[i + 1] = [p.phi, p.alpha, p.phidot, p.alphadot, p.Omega]
+        if abs(p.phi) >= phi_limit:
+            fell = float(t[i + 1])
+            break
+    return dict(t=t, X=X, duty_gimbal=duty, i_gimbal=cur, fell=fell)
