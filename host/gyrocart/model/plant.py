@@ -11,10 +11,11 @@ Inputs are held over the step (the firmware updates them once per control tick).
 Integration: one classical RK4 step per call (`substeps` to subdivide).  The fastest
 mechanical mode is the nutation, w_n = H/sqrt(J k5), 41 rad/s for the scaled cart, so
 w_n dt = 0.04 at dt = 1 ms and RK4's local error (w dt)^5/120 is about 1e-9.  The next
-fastest are the closed-loop damping pole (about C_alpha/k5, ~100/s), the sensor's 80 Hz
-low-pass (503/s) and the smoothed Coulomb friction (N tau_c/(omega_c k5), ~60/s): the
+fastest are the closed-loop damping pole (about C_alpha/k5, ~100/s), the smoothed Coulomb
+friction (N^2 tau_c/(omega_c k5), ~370/s) and the sensor's 80 Hz low-pass (503/s): the
 largest lambda dt is 0.5, inside RK4's stability limit 2.78 and accurate to ~3e-4 per
-step for the sensor filter.  Winding inductance is neglected (motor.py).
+step for the sensor filter.  Measured against scipy's DOP853: angles within 1 urad after
+300 steps, and two substeps cut the error 45-fold.  Winding inductance is neglected (motor.py).
 
 Encoder edges inside a step: the positions (phi, alpha, theta, tilt) and their rates are
 kept at both ends of the last step (`p0, v0, p1, v1`), so `interpolate(s)` gives the
@@ -71,7 +72,8 @@ class Plant:
         return winding_current(max(-1.0, min(1.0, duty)), brake, emf, motor, self.cart.bridge)
 
     def step(self, dt, gimbal_duty, gimbal_brake, wheel_duty, wheel_brake, F_d=0.0):
-        """Advance by dt seconds with the bridge inputs held."""
+        """Advance by dt seconds with the bridge inputs held.  Duties are clipped to [-1, 1];
+        F_d (N) is the disturbance force at b, positive toward positive phi."""
         c = self.cart
         gm, wm = c.gimbal_motor, c.wheel_motor
         accel = self._accel
