@@ -15,6 +15,7 @@ from .errors import GyrocartError
 
 # Modules that contribute commands, in the order they appear in --help.
 COMMAND_MODULES = [
+    "gyrocart.tool",          # the tuner over serial: info, params, set, stream, log, ...
 ]
 
 
@@ -24,6 +25,9 @@ def build_parser():
         description="Host toolchain for the gyroscopically stabilized cart.",
     )
     parser.add_argument("--version", action="version", version="gyrocart " + __version__)
+    # Connection options of the device commands (PORT also from $GYROCART_PORT).
+    from .tool.common import add_global_options
+    add_global_options(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(sub)

@@ -1,0 +1,397 @@
+"""The Python API of the cart: `Cart(port, baud)` and its methods.
+
+    with Cart("/dev/ttyUSB0") as cart:
+        print(cart.identity().fw_version)
+        table = cart.params()                     # descriptions, from the firmware
+        cart.set({"k_alpha": -0.08, "k_phi": 0.58})   # atomic, checked, verified
+        cart.save()
+        with cart.stream(100) as s:
+            for sample in s.samples(duration=2.0):
+                ...
+
+Every request is sent with a fresh SEQ and resent *unchanged* (same SEQ) up
+to `retries` times when no reply comes within its timeout; the firmware
+recognises a resent ARM/DISARM/CLEAR_FAULT/PARAM_SAVE and does not execute it
+twice (docs/protocol.md).  Requests that change the cart are followed by a
+STATUS: an uptime that went back means the cart restarted in between, and
+DeviceReset is raised rather than reporting success.
+
+Errors are the classes of gyrocart.device.errors; nothing here prints.
+"""
+
+import dataclasses
+import time
+
+from ..protocol import messages as msg
+from ..protocol.frame import FrameDecoder
+from ..protocol.messages import MsgType, ProtocolError, Status
+from .errors import (DeviceError, DeviceRefused, DeviceReset, DeviceTimeout, HandshakeFailed,
+                     ParameterError, VerifyFailed)
+from .params import ParamInfo, ParamTable
+from .serial_link import DEFAULT_BAUD, SerialLink
+from .stream import TelemetryStream
+
+MAX_IDS = msg.MAX_IDS        # entries in one PARAM_GET / PARAM_SET (PROTO_MAX_IDS)
+REPLY_TIMEOUT = 0.1          # s, the protocol's suggested reply timeout
+SAVE_TIMEOUT = 1.5           # s, for PARAM_SAVE (one EEPROM write per changed byte)
+RETRIES = 3                  # resends after the first attempt
+IDENTITY_REPLY = MsgType.HELLO | msg.REPLY
+
+
+def _name(mtype):
+    try:
+        return MsgType(mtype).name
+    except ValueError:
+        return "request 0x%02x" % mtype
+
+
+class Cart:
+    """A connected cart.  Opening it performs the handshake (HELLO, STATUS).
+
+    Cart(port, baud=250000, timeout=0.1, retries=3, link=None, progress=None)
+      port, baud   the serial port; `link` may be given instead (a SerialLink)
+      timeout      seconds to wait for each reply before resending
+      retries      resends after the first attempt (bounded: 1 + retries tries)
+      progress     callable(str) for waits worth telling a person about, or None
+
+    Replies are the dataclasses of gyrocart.protocol.messages (Identity,
+    StatusReport, Telemetry...); parameters are gyrocart.device.params.ParamInfo.
+    """
+
+    def __init__(self, port=None, baud=DEFAULT_BAUD, timeout=REPLY_TIMEOUT, retries=RETRIES,
+                 link=None, progress=None):
+        self.timeout = timeout
+        self.retries = retries
+        self.progress = progress or (lambda text: None)
+        self._seq = 0
+        self._rx = FrameDecoder()
+        self._bytes_in = 0
+        self._backlog = []          # telemetry frames that came while waiting for a reply
+        self._unread = []           # decoded frames not yet looked at (after a reply)
+        self.telemetry_tick_before_reply = None   # tick of the last sample before the last reply
+        self._identity = None
+        self._table = None
+        self._uptime = None         # last uptime seen in a STATUS reply (ticks)
+        self._resets = None         # sum of the reset counters in that reply
+        self._hello_seqs = set()    # SEQs of our HELLOs: late replies to them are stale
+        self.link = link if link is not None else SerialLink(port, baud)
+        try:
+            self._handshake()
+        except BaseException:
+            self.link.close()
+            raise
+
+    # ---- context manager -------------------------------------------------
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        """Close the port (the cart keeps running as it is)."""
+        self.link.close()
+
+    # ---- the exchange of one request -------------------------------------
+    def _next_seq(self):
+        self._seq = (self._seq + 1) & 0xFF
+        return self._seq
+
+    def _frames(self, wait):
+        """Frames not yet looked at, else those decoded from what arrives within
+        `wait` seconds (maybe none)."""
+        if self._unread:
+            frames, self._unread = self._unread, []
+            return frames
+        data = self.link.read(wait)
+        self._bytes_in += len(data)
+        return self._rx.feed(data) if data else []
+
+    def _announced(self, frame):
+        """An identity frame that answers none of our HELLOs: the cart restarted
+        and introduced itself.  (The protocol does not require a firmware to do
+        this; if one does, it is the clearest sign of a restart.)"""
+        return frame.type == IDENTITY_REPLY and frame.seq not in self._hello_seqs
+
+    def request(self, mtype, build, timeout=None, retries=None, what=None):
+        """Send the request `build(seq)` (a gyrocart.protocol builder) of type
+        `mtype` and return its parsed reply.
+
+        Resends the identical frame (same SEQ) after each `timeout` without a
+        matching reply, at most `retries` times; then DeviceTimeout.  Telemetry
+        arriving meanwhile is kept for the stream; a status-only error reply
+        (unknown type, bad length) is DeviceRefused.
+        """
+        timeout = self.timeout if timeout is None else timeout
+        retries = self.retries if retries is None else retries
+        what = what or _name(mtype)
+        seq = self._next_seq()
+        frame = build(seq)
+        want = mtype | msg.REPLY
+        if mtype == MsgType.HELLO:
+            self._hello_seqs.add(seq)
+        for attempt in range(1 + retries):
+            self.link.write(frame)
+            deadline = time.monotonic() + timeout
+            while True:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    break
+                frames = self._frames(left)
+                for k, f in enumerate(frames):
+                    if f.type == want and f.seq == seq:
+                        self._unread = frames[k + 1:] + self._unread
+                        reply = msg.parse_reply(f)
+                        if isinstance(reply, msg.ErrorReply):
+                            raise DeviceRefused("the cart does not understand %s: %s" % (
+                                what, msg.status_name(reply.status)))
+                        return reply
+                    if f.type == MsgType.TELEMETRY:
+                        self._backlog.append(f)
+                        self.telemetry_tick_before_reply = msg.parse_frame(f).tick
+                    elif self._announced(f):
+                        raise DeviceReset("the cart restarted during %s (it sent its identity "
+                                          "unasked); check its state with `gyrocart info`" % what)
+                    # anything else is a stale reply to an earlier attempt: ignore it
+            if attempt < retries:
+                self.progress("no reply to %s, retrying (%d/%d)" % (what, attempt + 1, retries))
+        raise DeviceTimeout("no reply to %s after %d attempts of %.0f ms" % (
+            what, 1 + retries, timeout * 1000))
+
+    @staticmethod
+    def _ok(reply, what):
+        """Raise DeviceRefused unless the reply's status is OK."""
+        if reply.status != Status.OK:
+            raise DeviceRefused("the cart refused %s: %s" % (what, msg.status_name(reply.status)))
+        return reply
+
+    # ---- handshake and identity -----------------------------------------
+    def _handshake(self):
+        self.link.discard_input()
+        port, baud = self.link.port, getattr(self.link, "baud", "?")
+        try:
+            ident = self.request(MsgType.HELLO, msg.hello)
+        except DeviceTimeout:
+            if self._bytes_in:
+                raise HandshakeFailed(
+                    "%s: %d bytes received but no valid gyrocart frame - wrong baud rate "
+                    "(tried %s) or not a gyrocart" % (port, self._bytes_in, baud)) from None
+            raise HandshakeFailed("%s: no answer to HELLO - not a gyrocart, not powered, or "
+                                  "wrong port" % port) from None
+        except (ProtocolError, DeviceRefused) as exc:
+            raise HandshakeFailed("%s: bad answer to HELLO (%s)" % (port, exc)) from None
+        if ident.proto_version != msg.PROTO_VERSION:
+            raise HandshakeFailed("%s speaks protocol version %d; this tool speaks %d" % (
+                port, ident.proto_version, msg.PROTO_VERSION))
+        self._identity = ident
+        self.status()
+
+    def identity(self):
+        """gyrocart.protocol.messages.Identity from the handshake: fw_version,
+        build_id, f_cpu, control_hz, param_count, table_hash, mcu..."""
+        return self._identity
+
+    def status(self):
+        """StatusReport: state, fault, reset cause, uptime, error counters, stack free."""
+        st = self._ok(self.request(MsgType.STATUS, msg.status), "STATUS")
+        self._uptime = st.uptime
+        self._resets = sum(st.resets.values())
+        return st
+
+    def restarted_since(self, before):
+        """Whether STATUS now shows a restart since `before` = (uptime, resets):
+        the uptime went back, or a reset counter went up."""
+        up0, resets0 = before
+        st = self.status()
+        return (up0 is not None and st.uptime < up0) or (
+            resets0 is not None and sum(st.resets.values()) > resets0)
+
+    def _after_change(self, what, before):
+        """Raise DeviceReset if the cart restarted since `before`."""
+        if self.restarted_since(before):
+            raise DeviceReset("the cart restarted during %s (uptime now %d ticks): values not "
+                              "saved to EEPROM were lost; check with `gyrocart params`"
+                              % (what, self._uptime))
+
+    def _changing(self, what, func):
+        """Run a request that changes the cart, then confirm it did not restart."""
+        before = (self._uptime, self._resets)
+        try:
+            result = func()
+        except DeviceTimeout:
+            # Silent: either gone, or restarted and did not hear us.  Ask once more.
+            try:
+                self._after_change(what, before)
+            except DeviceTimeout:
+                raise DeviceTimeout("no reply to %s after %d attempts: the cart may or may not "
+                                    "have applied it; check with `gyrocart params`"
+                                    % (what, 1 + self.retries)) from None
+            raise
+        try:
+            self._after_change(what, before)
+        except DeviceTimeout:
+            raise DeviceTimeout("the cart stopped answering after %s: its state is unknown"
+                                % what) from None
+        return result
+
+    # ---- parameters --------------------------------------------------------
+    def params(self):
+        """ParamTable of the firmware's own descriptions (PARAM_DESC for ids
+        0..param_count-1), fetched once per connection."""
+        if self._table is None:
+            infos = []
+            for pid in range(self._identity.param_count):
+                what = "PARAM_DESC %d" % pid
+                d = self._ok(self.request(MsgType.PARAM_DESC,
+                                          lambda seq, pid=pid: msg.param_desc(seq, pid),
+                                          what=what), what)
+                if d.id != pid:
+                    raise VerifyFailed("asked for the description of %d, got %d" % (pid, d.id))
+                infos.append(ParamInfo.from_desc(d))
+            self._table = ParamTable(infos)
+        return self._table
+
+    def get_raw(self, infos):
+        """Raw values in force for a list of ParamInfo, in that order."""
+        out = []
+        for i in range(0, len(infos), MAX_IDS):
+            chunk = infos[i:i + MAX_IDS]
+            ids = [p.id for p in chunk]
+            reply = self._ok(self.request(MsgType.PARAM_GET,
+                                          lambda seq: msg.param_get(seq, ids)), "PARAM_GET")
+            out.extend(self._values_for(chunk, reply, "PARAM_GET"))
+        return out
+
+    @staticmethod
+    def _values_for(chunk, reply, what):
+        """Raw values of a ParamValues reply, checked to answer exactly `chunk`."""
+        ids = [pid for pid, _ in reply.values]
+        if ids != [p.id for p in chunk]:
+            raise VerifyFailed("%s reply is for ids %s, asked %s" % (what, ids, [p.id for p in chunk]))
+        return [msg.wire_to_raw(w, p.type) for p, (_, w) in zip(chunk, reply.values)]
+
+    def get(self, names=None):
+        """{name: scaled value} for the given names (all when None)."""
+        table = self.params()
+        infos = list(table) if names is None else [table.lookup(n) for n in names]
+        return {p.name: p.scaled(raw) for p, raw in zip(infos, self.get_raw(infos))}
+
+    def set(self, values):
+        """Apply {name: scaled value or text} atomically; returns {name: value in force}.
+
+        Every name and value is checked against the firmware's description
+        first (ParameterError, nothing sent).  Up to 31 parameters go in one
+        PARAM_SET, which the firmware applies as a whole or not at all; more
+        are sent in several frames and, if a later one fails, the earlier ones
+        are put back.  The reply is compared with what was asked (VerifyFailed).
+        """
+        assigns = self.params().raw_assignments(values)
+        if not assigns:
+            return {}
+        return self._changing("set", lambda: self._set_raw(assigns))
+
+    def set_raw(self, assigns):
+        """Like set() for [(ParamInfo, raw)] already validated by the table."""
+        return self._changing("set", lambda: self._set_raw(assigns))
+
+    def _set_raw(self, assigns):
+        done = []                     # (info, old raw) of chunks already applied
+        old = self.get_raw([p for p, _ in assigns]) if len(assigns) > MAX_IDS else None
+        try:
+            for i in range(0, len(assigns), MAX_IDS):
+                chunk = assigns[i:i + MAX_IDS]
+                self._set_chunk(chunk)
+                if old is not None:
+                    done.extend(zip([p for p, _ in chunk], old[i:i + MAX_IDS]))
+        except DeviceError:
+            if done:
+                self._set_chunk(done)   # put back what was applied
+            raise
+        return {p.name: p.scaled(raw) for p, raw in assigns}
+
+    def _set_chunk(self, chunk):
+        entries = [(p.id, raw) for p, raw in chunk]
+        reply = self.request(MsgType.PARAM_SET, lambda seq: msg.param_set(seq, entries))
+        if reply.status != Status.OK:
+            where = ""
+            if reply.bad_index is not None and reply.bad_index < len(chunk):
+                p, raw = chunk[reply.bad_index]
+                where = " at %s = %s" % (p.name, p.scaled(raw))
+            raise DeviceRefused("the cart refused the change%s: %s; nothing was changed" % (
+                where, msg.status_name(reply.status)))
+        got = self._values_for([p for p, _ in chunk], reply, "PARAM_SET")
+        wrong = [(p, raw, g) for (p, raw), g in zip(chunk, got) if raw != g]
+        if wrong:
+            raise VerifyFailed("the cart acknowledged other values than asked: " + ", ".join(
+                "%s asked %s got %s" % (p.name, p.scaled(r), p.scaled(g)) for p, r, g in wrong))
+
+    def save(self):
+        """Write the parameters in force to the EEPROM; returns the StorageResult
+        (slot 0 = A, 1 = B; seq of the new record)."""
+        self.progress("saving parameters to EEPROM...")
+        return self._changing("save", lambda: self._ok(self.request(
+            MsgType.PARAM_SAVE, msg.param_save, timeout=max(SAVE_TIMEOUT, self.timeout)),
+            "PARAM_SAVE"))
+
+    def load(self):
+        """Apply the newest valid EEPROM record; returns the StorageResult."""
+        return self._changing("load", lambda: self._ok(self.request(
+            MsgType.PARAM_LOAD, msg.param_load), "PARAM_LOAD"))
+
+    def defaults(self):
+        """Apply every parameter's default (the EEPROM is not touched)."""
+        return self._changing("defaults", lambda: self._ok(self.request(
+            MsgType.PARAM_DEFAULTS, msg.param_defaults), "PARAM_DEFAULTS"))
+
+    # ---- state machine -----------------------------------------------------
+    def _arm_request(self, mtype, build, what):
+        def run():
+            r = self.request(mtype, build, what=what)
+            if r.status != Status.OK:
+                raise DeviceRefused("the cart refused %s: %s (reason %d, state %d)" % (
+                    what, msg.status_name(r.status), r.reason, r.state))
+            return r.state
+        return self._changing(what.lower(), run)
+
+    def arm(self):
+        """Ask the controller to arm; returns the state after it."""
+        return self._arm_request(MsgType.ARM, msg.arm, "ARM")
+
+    def disarm(self):
+        """Ask the controller to disarm; returns the state after it."""
+        return self._arm_request(MsgType.DISARM, msg.disarm, "DISARM")
+
+    def clear_fault(self):
+        """Clear a latched fault; returns the state after it."""
+        return self._arm_request(MsgType.CLEAR_FAULT, msg.clear_fault, "CLEAR_FAULT")
+
+    # ---- telemetry ------------------------------------------------------------
+    def telemetry_rate(self, hz):
+        """Start (1..telem_max_hz) or stop (0) the telemetry stream; returns the
+        period in ticks now in force."""
+        r = self.request(MsgType.TELEM_RATE, lambda seq: msg.telem_rate(seq, hz))
+        return self._ok(r, "TELEM_RATE %d" % hz).period
+
+    def stream(self, rate_hz=100):
+        """A TelemetryStream context: starts the stream, stops it on exit."""
+        top = self._identity.telem_max_hz
+        if not 1 <= rate_hz <= top:
+            raise ParameterError("telemetry rate must be 1..%d Hz" % top)
+        return TelemetryStream(self, rate_hz)
+
+    def _telemetry_frames(self, wait):
+        """Telemetry samples from the backlog and what arrives within `wait` s."""
+        frames, self._backlog = self._backlog, []
+        frames += self._frames(wait)
+        out = []
+        for f in frames:
+            if f.type == MsgType.TELEMETRY:
+                out.append(msg.parse_frame(f))
+            elif self._announced(f):
+                raise DeviceReset("the cart restarted during the stream (it sent its identity)")
+        return out
+
+
+def as_dict(record):
+    """A reply dataclass as a plain dict (for --json)."""
+    return dataclasses.asdict(record)

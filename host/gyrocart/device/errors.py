@@ -1,0 +1,78 @@
+"""Errors of the serial link and of the cart, each with its own exit status.
+
+All derive from gyrocart.errors.GyrocartError, so the command line prints them
+as one line (`gyrocart: <message>`) and exits with `exit_status`; scripts can
+tell the cases apart by that number (listed in docs/usage.md).
+"""
+
+from ..errors import GyrocartError
+
+
+class DeviceError(GyrocartError):
+    """Base of everything that goes wrong talking to the cart."""
+
+    exit_status = 9
+
+
+class NoSuchPort(DeviceError):
+    """The port does not exist, or is not a serial port."""
+
+    exit_status = 10
+
+
+class PortBusy(DeviceError):
+    """Another program holds the port (exclusive lock, or the driver says busy)."""
+
+    exit_status = 11
+
+
+class PortPermissionDenied(DeviceError):
+    """The operating system refuses to open the port for this user."""
+
+    exit_status = 12
+
+
+class HandshakeFailed(DeviceError):
+    """The port opened but no gyrocart answered HELLO: wrong device, wrong baud,
+    or a firmware speaking another protocol version."""
+
+    exit_status = 13
+
+
+class DeviceTimeout(DeviceError):
+    """The cart stopped answering: no reply after the bounded retries."""
+
+    exit_status = 14
+
+
+class DeviceReset(DeviceError):
+    """The cart restarted while a command was running (uptime went back,
+    or it announced itself again)."""
+
+    exit_status = 15
+
+
+class DeviceRefused(DeviceError):
+    """The firmware answered with an error status (busy, refused, range...)."""
+
+    exit_status = 16
+
+
+class VerifyFailed(DeviceError):
+    """The firmware's acknowledgement or read-back differs from what was asked."""
+
+    exit_status = 17
+
+
+class ParameterError(DeviceError):
+    """An unknown parameter name or a value outside its range, caught on the
+    host before anything was sent."""
+
+    exit_status = 18
+
+
+class FirmwareMismatch(DeviceError):
+    """A backup or log does not fit the firmware connected (names gone,
+    values outside the new ranges): refused, nothing applied."""
+
+    exit_status = 19

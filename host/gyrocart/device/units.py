@@ -1,0 +1,66 @@
+"""Firmware units <-> physical units.
+
+Tilt: the firmware counts 20 per degree (firmware/logic/param_table.h).
+Gimbal: gimbal_cpr counts per motor-side revolution times gimbal_gear
+(parameters of the firmware).  Time: one tick is 1/control_hz.
+
+Gains: the firmware's law is
+    u[duty] = -k_alpha*alpha - c_alpha*alpha_rate + k_phi*phi + k_phidot*phi_rate + m2
+with angles in counts and rates in counts/tick, while the paper's is the same
+law in N m, rad and rad/s.  With g = rad per gimbal count, t = rad per tilt
+count, tau = N m per duty step (motor, H-bridge at zero speed) and f = control_hz:
+    k_alpha  = K_alpha * g / tau          c_alpha  = C_fw * g * f / tau
+    k_phi    = K_phi * t / tau            k_phidot = K_phidot * t * f / tau
+where C_fw = C_alpha - C_m is the damping the firmware must add to what the
+motor's own back-EMF already gives (gyrocart.model.motor.motor_damping).
+"""
+
+import math
+from dataclasses import dataclass
+
+TILT_COUNTS_PER_DEG = 20
+PWM_TOP = 799                 # duty steps for 100 % (docs/protocol.md)
+
+
+def tilt_deg(counts):
+    return counts / TILT_COUNTS_PER_DEG
+
+
+def gimbal_counts_per_rev(params):
+    """Counts per gimbal revolution from the firmware's parameters {name: value}."""
+    return params.get("gimbal_cpr", 0) * params.get("gimbal_gear", 1)
+
+
+def gimbal_deg(counts, counts_per_rev):
+    return counts * 360.0 / counts_per_rev if counts_per_rev else float("nan")
+
+
+@dataclass(frozen=True)
+class GainScales:
+    """The three factors between the paper's SI gains and the firmware's."""
+
+    rad_per_gimbal_count: float
+    rad_per_tilt_count: float
+    torque_per_duty: float       # N m at the gimbal per PWM duty step, at zero speed
+    control_hz: float
+    motor_damping: float = 0.0   # C_m, N m s/rad
+
+    def to_firmware(self, K_alpha, C_alpha, K_phi, K_phidot=0.0):
+        """SI gains -> {k_alpha, c_alpha, k_phi, k_phidot} in firmware units."""
+        g, t, tau, f = (self.rad_per_gimbal_count, self.rad_per_tilt_count,
+                        self.torque_per_duty, self.control_hz)
+        return {"k_alpha": K_alpha * g / tau,
+                "c_alpha": (C_alpha - self.motor_damping) * g * f / tau,
+                "k_phi": K_phi * t / tau,
+                "k_phidot": K_phidot * t * f / tau}
+
+    def to_si(self, k_alpha, c_alpha, k_phi, k_phidot=0.0):
+        """Firmware gains -> (K_alpha, C_alpha, K_phi, K_phidot) in SI: the inverse."""
+        g, t, tau, f = (self.rad_per_gimbal_count, self.rad_per_tilt_count,
+                        self.torque_per_duty, self.control_hz)
+        return (k_alpha * tau / g, c_alpha * tau / (g * f) + self.motor_damping,
+                k_phi * tau / t, k_phidot * tau / (t * f))
+
+
+def tilt_rad_per_count():
+    return math.radians(1.0 / TILT_COUNTS_PER_DEG)

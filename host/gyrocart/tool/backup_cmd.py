@@ -1,0 +1,62 @@
+"""`gyrocart backup FILE` and `gyrocart restore FILE`."""
+
+import os
+
+from .. import __version__
+from ..device.backup import format_backup, plan_restore, read_backup
+from ..errors import InputFileError
+from .common import device_options, emit_json, open_cart, progress, wants_json, warn
+
+
+def register(sub):
+    p = sub.add_parser("backup", parents=[device_options()],
+                       help="write every parameter to a text file that records the firmware")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
+    p.set_defaults(func=run_backup)
+    p = sub.add_parser("restore", parents=[device_options()],
+                       help="apply a backup (maps by name onto another firmware version)")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--skip-missing", action="store_true",
+                   help="restore the rest when the firmware no longer has some parameters")
+    p.add_argument("--save", action="store_true", help="save to the EEPROM afterwards")
+    p.set_defaults(func=run_restore)
+
+
+def run_backup(args):
+    if os.path.exists(args.file) and not args.force:
+        raise InputFileError("%s exists (use --force to overwrite)" % args.file)
+    with open_cart(args) as cart:
+        ident, tbl = cart.identity(), cart.params()
+        raws = cart.get_raw(list(tbl))
+    text = format_backup(ident, tbl, raws, __version__)
+    tmp = args.file + ".tmp"
+    try:
+        with open(tmp, "w") as f:      # written whole, then renamed: never half a file
+            f.write(text)
+        os.replace(tmp, args.file)
+    except OSError as exc:
+        raise InputFileError("cannot write %s: %s" % (args.file, exc.strerror)) from None
+    if wants_json(args):
+        emit_json({"file": args.file, "fw_version": ident.fw_version, "params": len(tbl)})
+    else:
+        print("%d parameters of %s written to %s" % (len(tbl), ident.fw_version, args.file))
+    return 0
+
+
+def run_restore(args):
+    backup = read_backup(args.file)          # a bad file fails before the port is opened
+    with open_cart(args) as cart:
+        assign, warnings = plan_restore(backup, cart.identity(), cart.params(), args.skip_missing)
+        for w in warnings:
+            warn(w)
+        progress("restoring %d parameters" % len(assign))
+        applied = cart.set(assign)
+        saved = cart.save() if args.save else None
+    if wants_json(args):
+        emit_json({"applied": applied, "warnings": warnings,
+                   "saved": None if saved is None else {"slot": saved.slot, "seq": saved.seq}})
+    else:
+        print("%d parameters restored from %s%s" % (len(applied), args.file,
+                                                    ", saved" if saved else " (not saved)"))
+    return 0

@@ -1,0 +1,105 @@
+"""What every device command shares: the port options, opening the cart,
+progress messages and --json output."""
+
+import argparse
+import json
+import os
+import sys
+
+from ..device import Cart
+from ..device.serial_link import DEFAULT_BAUD
+from ..errors import UsageError
+
+PORT_ENV = "GYROCART_PORT"
+BAUD_ENV = "GYROCART_BAUD"
+
+
+def device_options():
+    """Parent parser for device commands: the global options may also be given
+    after the command (`gyrocart info --json`).  SUPPRESS keeps a global value
+    given before the command from being overwritten by a default."""
+    p = argparse.ArgumentParser(add_help=False)
+    g = p.add_argument_group("connection")
+    g.add_argument("--port", default=argparse.SUPPRESS,
+                   help="serial port (default: $%s)" % PORT_ENV)
+    g.add_argument("--baud", type=int, default=argparse.SUPPRESS,
+                   help="baud rate (default: $%s or %d)" % (BAUD_ENV, DEFAULT_BAUD))
+    g.add_argument("--timeout", type=float, default=argparse.SUPPRESS,
+                   help="seconds to wait for each reply before resending (default 0.1)")
+    g.add_argument("--retries", type=int, default=argparse.SUPPRESS,
+                   help="resends after the first attempt (default 3)")
+    g.add_argument("--json", action="store_true", default=argparse.SUPPRESS,
+                   help="print machine-readable JSON instead of text")
+    return p
+
+
+def add_global_options(parser):
+    """The global --port/--baud/--json of `gyrocart` (called from cli.py)."""
+    parser.add_argument("--port", help="serial port of the cart (default: $%s)" % PORT_ENV)
+    parser.add_argument("--baud", type=int, help="baud rate (default: $%s or %d)" % (
+        BAUD_ENV, DEFAULT_BAUD))
+    parser.add_argument("--json", action="store_true", help="machine-readable output")
+
+
+def port_and_baud(args):
+    port = getattr(args, "port", None) or os.environ.get(PORT_ENV)
+    if not port:
+        raise UsageError("no port: give --port PORT or set %s" % PORT_ENV)
+    baud = getattr(args, "baud", None)
+    if baud is None:
+        text = os.environ.get(BAUD_ENV)
+        try:
+            baud = int(text) if text else DEFAULT_BAUD
+        except ValueError:
+            raise UsageError("%s=%r is not a baud rate" % (BAUD_ENV, text)) from None
+    if baud <= 0:
+        raise UsageError("baud rate must be positive")
+    return port, baud
+
+
+def progress_enabled():
+    """Progress goes to stderr when a person watches it (a terminal), or when
+    GYROCART_PROGRESS=1 asks for it."""
+    return sys.stderr.isatty() or os.environ.get("GYROCART_PROGRESS") == "1"
+
+
+def progress(text):
+    if progress_enabled():
+        print("gyrocart: " + text, file=sys.stderr, flush=True)
+
+
+def open_cart(args):
+    """Connect to the cart named by the options (handshake included)."""
+    port, baud = port_and_baud(args)
+    kw = {}
+    if getattr(args, "timeout", None) is not None:
+        if args.timeout <= 0:
+            raise UsageError("--timeout must be positive")
+        kw["timeout"] = args.timeout
+    if getattr(args, "retries", None) is not None:
+        if not 0 <= args.retries <= 20:
+            raise UsageError("--retries must be 0..20")
+        kw["retries"] = args.retries
+    return Cart(port, baud, progress=progress, **kw)
+
+
+def wants_json(args):
+    return bool(getattr(args, "json", False))
+
+
+def emit_json(obj):
+    json.dump(obj, sys.stdout, indent=2, sort_keys=False)
+    sys.stdout.write("\n")
+
+
+def warn(text):
+    print("gyrocart: warning: " + text, file=sys.stderr)
+
+
+def table(rows, headers):
+    """Plain-text table with columns padded to their widest cell."""
+    cells = [list(map(str, headers))] + [[str(c) for c in r] for r in rows]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(headers))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in cells]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)

@@ -1,0 +1,41 @@
+"""`gyrocart info`: identity, versions, state, reset cause, uptime, error
+counters and the stack high-water mark."""
+
+import dataclasses
+
+from ..device.records import BOOT_FLAG_BITS, RESET_CAUSE_BITS, bit_names, status_dict
+from .common import device_options, emit_json, open_cart, wants_json
+
+COUNTERS = ("crc_errors", "frame_errors", "uart_frame_errors", "uart_overruns", "encoder_errors",
+            "deadline_misses", "telem_dropped")
+
+
+def register(sub):
+    p = sub.add_parser("info", parents=[device_options()],
+                       help="identity, versions, state, uptime and error counters of the cart")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    with open_cart(args) as cart:
+        ident, st = cart.identity(), cart.status()
+    if wants_json(args):
+        emit_json({"identity": dataclasses.asdict(ident), "status": status_dict(st)})
+        return 0
+    hz = ident.control_hz or 1000
+    print("firmware   %s (build 0x%08X), protocol %d" % (ident.fw_version, ident.build_id,
+                                                        ident.proto_version))
+    print("mcu        %s at %.1f MHz, control %d Hz" % (ident.mcu, ident.f_cpu / 1e6, ident.control_hz))
+    print("params     %d (table 0x%04X)" % (ident.param_count, ident.table_hash))
+    print("state      %d, fault %d" % (st.state, st.fault))
+    print("uptime     %.3f s" % (st.uptime / hz))
+    print("reset      %s (MCUCSR 0x%02X)" % (", ".join(bit_names(st.reset_cause, RESET_CAUSE_BITS))
+                                              or "none recorded", st.reset_cause))
+    print("resets     " + ", ".join("%s %d" % kv for kv in st.resets.items()))
+    print("boot       %s" % (", ".join(bit_names(st.boot_flags, BOOT_FLAG_BITS))
+                             or "parameters from EEPROM"))
+    slot = {0: "A", 1: "B"}.get(st.ee_slot, "none")   # None: no record
+    print("eeprom     slot %s, record %d" % (slot, st.ee_seq))
+    print("stack      %d bytes never used" % st.stack_free)
+    print("errors     " + ", ".join("%s %d" % (c, getattr(st, c)) for c in COUNTERS))
+    return 0

@@ -1,0 +1,97 @@
+"""`gyrocart params|get|set|save|load|defaults`: the firmware's parameters in
+the units it describes."""
+
+from ..device.params import format_value, parse_assignments
+from .common import device_options, emit_json, open_cart, progress, table, wants_json
+
+
+def register(sub):
+    p = sub.add_parser("params", parents=[device_options()],
+                       help="table of all parameters: value, unit, range, default, changed")
+    p.set_defaults(func=run_params)
+    p = sub.add_parser("get", parents=[device_options()], help="print parameter values")
+    p.add_argument("names", nargs="+", metavar="NAME")
+    p.set_defaults(func=run_get)
+    p = sub.add_parser("set", parents=[device_options()],
+                       help="set parameters atomically: NAME=VALUE... in the units `params` shows")
+    p.add_argument("assignments", nargs="+", metavar="NAME=VALUE")
+    p.set_defaults(func=run_set)
+    for name, helptext in (("save", "write the parameters in force to the EEPROM"),
+                           ("load", "apply the parameters saved in the EEPROM"),
+                           ("defaults", "apply the firmware's defaults (EEPROM untouched)")):
+        p = sub.add_parser(name, parents=[device_options()], help=helptext)
+        p.set_defaults(func=run_store, store=name)
+
+
+def run_params(args):
+    with open_cart(args) as cart:
+        tbl = cart.params()
+        raws = cart.get_raw(list(tbl))
+    rows = []
+    for p, raw in zip(tbl, raws):
+        d = p.describe()
+        d.update(value=p.scaled(raw), raw=raw, changed=raw != p.default)
+        rows.append(d)
+    if wants_json(args):
+        emit_json(rows)
+        return 0
+    print(table([(p.name, format_value(p, raw), p.unit,
+                  "%s..%s" % (format_value(p, p.min), format_value(p, p.max)),
+                  format_value(p, p.default), "*" if raw != p.default else "")
+                 for p, raw in zip(tbl, raws)],
+                ("name", "value", "unit", "range", "default", "changed")))
+    return 0
+
+
+def run_get(args):
+    with open_cart(args) as cart:
+        tbl = cart.params()
+        infos = [tbl.lookup(n) for n in args.names]
+        raws = cart.get_raw(infos)
+    if wants_json(args):
+        emit_json({p.name: p.scaled(raw) for p, raw in zip(infos, raws)})
+        return 0
+    for p, raw in zip(infos, raws):
+        print("%s = %s %s" % (p.name, format_value(p, raw), p.unit))
+    return 0
+
+
+def run_set(args):
+    values = parse_assignments(args.assignments)
+    with open_cart(args) as cart:
+        tbl = cart.params()
+        assigns = tbl.raw_assignments(values)    # checked before the cart is touched
+        progress("setting %d parameter(s)" % len(assigns))
+        cart.set(values)
+    if wants_json(args):
+        emit_json({p.name: p.scaled(raw) for p, raw in assigns})
+        return 0
+    for p, raw in assigns:
+        asked = values[p.name]
+        note = "" if _same_number(asked, p.scaled(raw)) else "  (%s rounded to the step 2^-%d)" % (
+            asked, p.q)
+        print("%s = %s %s%s" % (p.name, format_value(p, raw), p.unit, note))
+    return 0
+
+
+def _same_number(text, value):
+    try:
+        return float(text) == float(value)
+    except ValueError:
+        return False
+
+
+def run_store(args):
+    with open_cart(args) as cart:
+        result = getattr(cart, args.store)()
+    slot, seq = getattr(result, "slot", None), getattr(result, "seq", None)
+    if wants_json(args):
+        emit_json({"done": args.store, "slot": slot, "seq": seq})
+        return 0
+    if args.store == "defaults":
+        print("defaults applied (not saved: run `gyrocart save` to keep them)")
+    else:
+        print("%s: EEPROM slot %s, record %d" % ("saved" if args.store == "save" else "loaded",
+                                               {0: "A", 1: "B"}.get(slot, "?"), seq))
+    return 0
+

@@ -1,0 +1,158 @@
+"""`gyrocart step --m2 DUTY`: a small M_2 step while the cart balances, the
+response recorded and, with --cart, overlaid with the model's prediction for
+the same cart and gains; the difference is reported as a number.
+
+m2 is put back to its previous value afterwards in every case (also on
+Ctrl-C or an error), so the step never stays applied."""
+
+import sys
+
+import numpy as np
+
+from ..device import units
+from ..device.logfile import LogWriter
+from ..device.params import format_value
+from ..errors import InputFileError, UsageError
+from . import model_link
+from .common import device_options, emit_json, open_cart, progress, wants_json, warn
+from .design import FW_NAMES
+
+
+def register(sub):
+    p = sub.add_parser("step", parents=[device_options()],
+                       help="apply a small M_2 step while balancing, record, compare with the model")
+    p.add_argument("--m2", required=True, help="the step of m2, in its unit (duty)")
+    p.add_argument("--duration", type=float, default=2.0, help="seconds recorded after the step")
+    p.add_argument("--pre", type=float, default=0.5, help="seconds recorded before the step")
+    p.add_argument("--rate", type=int, default=200, help="telemetry frames per second")
+    p.add_argument("--cart", metavar="FILE", help="cart file: overlay the model's prediction")
+    p.add_argument("--log", metavar="FILE", help="also write the samples as a log (CSV)")
+    p.add_argument("--output", metavar="PNG", help="write the plot to a file (no window)")
+    p.add_argument("--no-plot", action="store_true", help="numbers only")
+    p.set_defaults(func=run)
+
+
+def record(cart, info, raw_step, raw_old, pre, duration, rate):
+    """(samples, step_tick): telemetry before and after setting m2, with m2
+    restored whatever happens.  step_tick is the first tick at which the new
+    value can have been in force (one telemetry period of uncertainty)."""
+    samples, step_tick = [], None
+    with cart.stream(rate) as s:
+        samples += list(s.samples(duration=pre))
+        try:
+            cart.set_raw([(info, raw_step)])
+            step_tick = (cart.telemetry_tick_before_reply or
+                         (samples[-1].tick if samples else 0)) + 1
+            progress("m2 = %s applied, recording %.1f s" % (format_value(info, raw_step), duration))
+            samples += list(s.samples(duration=duration))
+        finally:
+            try:
+                cart.set_raw([(info, raw_old)])
+            except Exception:
+                print("gyrocart: could not put m2 back to %s: check the cart now" %
+                      format_value(info, raw_old), file=sys.stderr)
+                raise
+        lost = s.lost
+    return samples, step_tick, lost
+
+
+def run(args):
+    if args.duration <= 0 or args.pre < 0:
+        raise UsageError("--duration must be positive and --pre not negative")
+    model = model_link.load() if args.cart else None
+    cartm = model.cart.load_cart(args.cart) if model else None
+    with open_cart(args) as cart:
+        tbl = cart.params()
+        info = tbl.lookup("m2")
+        raw_old = cart.get_raw([info])[0]
+        raw_step = info.to_raw(args.m2)
+        names = [n for n in FW_NAMES + ("gimbal_cpr", "gimbal_gear") if n in tbl.by_name]
+        fw = cart.get(names)
+        ident = cart.identity()
+        all_raws = cart.get_raw(list(tbl))
+        samples, step_tick, lost = record(cart, info, raw_step, raw_old, args.pre,
+                                          args.duration, args.rate)
+    if not samples:
+        raise UsageError("no telemetry received")
+    hz = ident.control_hz or 1000
+    tick = np.array([s.tick for s in samples], dtype=float)
+    t = (tick - step_tick) / hz
+    cpr = units.gimbal_counts_per_rev(fw)
+    phi = np.radians([units.tilt_deg(s.phi) for s in samples])
+    alpha = np.radians([units.gimbal_deg(s.alpha, cpr) for s in samples])
+    result = {"m2_step": info.scaled(raw_step), "m2_restored": info.scaled(raw_old),
+              "step_tick": step_tick, "samples": len(samples), "lost": lost,
+              "phi_peak_deg": float(np.degrees(np.max(np.abs(phi[t >= 0] - phi[t < 0].mean()))))
+              if (t < 0).any() and (t >= 0).any() else None}
+    pred = None
+    if model:
+        pred = predict(model, cartm, fw, hz, samples, t, phi, alpha, info.scaled(raw_step))
+        after = t >= 0
+        diff = np.degrees(phi[after] - pred[0])
+        result["rms_diff_phi_deg"] = float(np.sqrt(np.mean(diff ** 2)))
+        result["rms_diff_alpha_deg"] = float(np.sqrt(np.mean(np.degrees(alpha[after] - pred[1]) ** 2)))
+    else:
+        warn("no --cart: the model's prediction is not shown")
+    if args.log:
+        _write_log(args.log, ident, tbl, all_raws, args.rate, samples, lost,
+                   {"step_m2": format_value(info, raw_step), "step_tick": step_tick})
+    if wants_json(args):
+        emit_json(result)
+    else:
+        print("step m2 %s -> %s duty, %d samples, %d lost" % (
+            format_value(info, raw_old), format_value(info, raw_step), len(samples), lost))
+        if result["phi_peak_deg"] is not None:
+            print("peak |phi - phi before| = %.3f deg" % result["phi_peak_deg"])
+        if pred is not None:
+            print("model vs measured: rms difference phi %.3f deg, alpha %.3f deg" % (
+                result["rms_diff_phi_deg"], result["rms_diff_alpha_deg"]))
+    if not args.no_plot:
+        _plot(args, t, phi, alpha, pred)
+    return 0
+
+
+def predict(model, cartm, fw, hz, samples, t, phi, alpha, m2_duty):
+    """The model's phi(t), alpha(t) after the step, from the state measured at it."""
+    scales, warnings = model_link.gain_scales(model, cartm, fw, hz)
+    for w in warnings:
+        warn(w)
+    si = scales.to_si(*(fw.get(n, 0.0) for n in FW_NAMES))
+    k = int(np.searchsorted(t, 0.0))
+    if k >= len(samples):
+        raise UsageError("no samples after the step")
+    s0 = samples[k]
+    rate = hz / 256.0      # Q8 counts/tick -> counts/s
+    x0 = (phi[k], alpha[k], s0.phi_rate_q8 * rate * scales.rad_per_tilt_count,
+          s0.alpha_rate_q8 * rate * scales.rad_per_gimbal_count)
+    return model_link.predict_step(model, cartm, si, m2_duty * scales.torque_per_duty, x0, t[k:])
+
+
+def _write_log(path, ident, tbl, raws, rate, samples, lost, extra):
+    try:
+        with open(path, "w", newline="") as f:
+            log = LogWriter(f, ident, tbl, raws, rate, extra)
+            for s in samples:
+                log.write(s)
+            log.close(len(samples), lost)
+    except OSError as exc:
+        raise InputFileError("cannot write %s: %s" % (path, exc.strerror)) from None
+
+
+def _plot(args, t, phi, alpha, pred):
+    from .plot_cmd import pyplot, _finish
+    plt = pyplot(headless=bool(args.output))
+    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))
+    a1.plot(t, np.degrees(phi), label="measured", lw=0.9)
+    a2.plot(t, np.degrees(alpha), label="measured", lw=0.9)
+    if pred is not None:
+        after = t[t >= 0]
+        a1.plot(after, np.degrees(pred[0]), "--", label="model")
+        a2.plot(after, np.degrees(pred[1]), "--", label="model")
+    a1.set_ylabel("phi [deg]")
+    a2.set_ylabel("alpha [deg]")
+    a2.set_xlabel("time after the step [s]")
+    for a in (a1, a2):
+        a.axvline(0.0, color="k", lw=0.5)
+        a.grid(True, alpha=0.3)
+        a.legend()
+    _finish(plt, fig, args.output)

@@ -1,0 +1,98 @@
+"""`gyrocart stream` (a live table) and `gyrocart log FILE --duration S` (CSV)."""
+
+import dataclasses
+import json
+import os
+import sys
+import time
+
+from ..device.logfile import LogWriter
+from ..device.records import CHANNEL_NAMES
+from ..errors import InputFileError, UsageError
+from .common import device_options, emit_json, open_cart, progress, progress_enabled, wants_json
+
+
+def register(sub):
+    p = sub.add_parser("stream", parents=[device_options()],
+                       help="live table of the telemetry channels")
+    p.add_argument("--rate", type=int, default=20, help="frames per second (default 20)")
+    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
+    p.add_argument("--count", type=int, metavar="N", help="stop after N frames")
+    p.set_defaults(func=run_stream)
+    p = sub.add_parser("log", parents=[device_options()],
+                       help="record telemetry to a CSV file that records firmware and parameters")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--duration", type=float, required=True, metavar="S")
+    p.add_argument("--rate", type=int, default=200, help="frames per second (default 200)")
+    p.add_argument("--force", action="store_true", help="overwrite FILE if it exists")
+    p.set_defaults(func=run_log)
+
+
+def _check(args):
+    if args.duration is not None and args.duration <= 0:
+        raise UsageError("--duration must be positive")
+    if getattr(args, "count", None) is not None and args.count <= 0:
+        raise UsageError("--count must be positive")
+
+
+def run_stream(args):
+    _check(args)
+    as_json = wants_json(args)
+    widths = [max(8, len(c)) for c in CHANNEL_NAMES]
+    with open_cart(args) as cart:
+        with cart.stream(args.rate) as s:
+            if not as_json:
+                print("  ".join(c.rjust(w) for c, w in zip(CHANNEL_NAMES, widths)), flush=True)
+            for n, sample in enumerate(s.samples(duration=args.duration, count=args.count)):
+                if as_json:
+                    print(json.dumps(dataclasses.asdict(sample)), flush=True)
+                else:
+                    print("  ".join(str(getattr(sample, c)).rjust(w)
+                                    for c, w in zip(CHANNEL_NAMES, widths)), flush=True)
+                    if n and n % 40 == 0:
+                        print("  (%d received, %d lost)" % (s.received, s.lost), file=sys.stderr)
+            received, lost = s.received, s.lost
+    print("gyrocart: %d frames received, %d lost" % (received, lost), file=sys.stderr)
+    return 0
+
+
+def run_log(args):
+    _check(args)
+    if os.path.exists(args.file) and not args.force:
+        raise InputFileError("%s exists (use --force to overwrite)" % args.file)
+    with open_cart(args) as cart:
+        ident, tbl = cart.identity(), cart.params()
+        raws = cart.get_raw(list(tbl))       # the parameters in force, for the header
+        tmp = args.file + ".part"
+        try:
+            f = open(tmp, "w", newline="")
+        except OSError as exc:
+            raise InputFileError("cannot write %s: %s" % (args.file, exc.strerror)) from None
+        with f:
+            log = LogWriter(f, ident, tbl, raws, args.rate)
+            with cart.stream(args.rate) as s:
+                try:
+                    t0, shown = time.monotonic(), 0.0
+                    for sample in s.samples(duration=args.duration):
+                        log.write(sample)
+                        el = time.monotonic() - t0
+                        if progress_enabled() and el - shown >= 1.0:
+                            shown = el
+                            progress("log %.0f/%.0f s, %d frames, %d lost" % (
+                                el, args.duration, s.received, s.lost))
+                except BaseException:
+                    # Keep what was recorded, marked as cut short, under the
+                    # final name: a partial log is still worth looking at.
+                    log.close(s.received, s.lost, note="incomplete")
+                    f.close()
+                    os.replace(tmp, args.file)
+                    raise
+            log.close(s.received, s.lost)
+        os.replace(tmp, args.file)
+    result = {"file": args.file, "received": s.received, "lost": s.lost,
+              "duration_s": args.duration, "rate_hz": args.rate}
+    if wants_json(args):
+        emit_json(result)
+    else:
+        print("%s: %d frames, %d lost" % (args.file, s.received, s.lost))
+    return 0

@@ -1,0 +1,105 @@
+"""Fixtures of the host tool's tests: real pseudo-terminals, the stand-in
+device (the firmware's dispatcher compiled for the host, tests/tool/pty_device.c)
+and a way to run `gyrocart` commands in-process.
+
+Every test here talks through a real pty with pyserial; none uses a mock
+transport.  What the stand-in device is and is not: see pty_device.c.
+"""
+
+import os
+import select
+import subprocess
+
+import pytest
+
+from gyrocart import cli
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SOURCES = ["tests/tool/pty_device.c"] + ["firmware/logic/%s.c" % m
+                                         for m in ("frame", "proto", "params", "storage")]
+EXE = os.path.join(ROOT, "build", "host", "tool", "pty_device")
+# As the Makefile's HOST_CFLAGS: warnings are errors, sanitizers on.
+CFLAGS = ["-std=c99", "-O1", "-g", "-Wall", "-Wextra", "-Werror", "-fsanitize=address,undefined",
+          "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-Ifirmware", "-Itests/fw/shim",
+          "-Itests/fw"]
+
+
+@pytest.fixture(scope="session")
+def pty_device_exe():
+    """Build the stand-in device when a source (or a header) is newer than it."""
+    deps = [os.path.join(ROOT, s) for s in SOURCES]
+    deps += [os.path.join(ROOT, "firmware", "logic", h) for h in os.listdir(
+        os.path.join(ROOT, "firmware", "logic")) if h.endswith(".h")]
+    if not os.path.exists(EXE) or max(map(os.path.getmtime, deps)) > os.path.getmtime(EXE):
+        os.makedirs(os.path.dirname(EXE), exist_ok=True)
+        r = subprocess.run(["gcc"] + CFLAGS + SOURCES + ["-o", EXE], cwd=ROOT,
+                           capture_output=True, text=True)
+        if r.returncode:
+            pytest.fail("building pty_device failed:\n" + r.stderr)
+    return EXE
+
+
+class PtyDevice:
+    """A running stand-in device; `port` is its pty slave."""
+
+    def __init__(self, exe, opts):
+        self.proc = subprocess.Popen([exe] + list(opts), stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True)
+        ready, _, _ = select.select([self.proc.stdout], [], [], 10)
+        if not ready:
+            self.proc.kill()
+            pytest.fail("pty_device did not start")
+        self.port = self.proc.stdout.readline().strip()
+        self.events = None
+
+    def stop(self):
+        """Stop it; returns its event lines.  It must exit cleanly (sanitizers)."""
+        if self.events is None:
+            self.proc.terminate()
+            _, err = self.proc.communicate(timeout=10)
+            assert self.proc.returncode == 0, "pty_device failed:\n" + err
+            self.events = err.splitlines()
+        return self.events
+
+
+@pytest.fixture
+def device(pty_device_exe):
+    """device(*options) starts a stand-in device; all are stopped after the test."""
+    started = []
+
+    def start(*opts):
+        d = PtyDevice(pty_device_exe, opts)
+        started.append(d)
+        return d
+    yield start
+    for d in started:
+        d.stop()
+
+
+@pytest.fixture
+def gyrocart(capsys, monkeypatch):
+    """gyrocart(*argv) -> (exit status, stdout, stderr) of the real command line,
+    run in this process (faster than a new interpreter each time)."""
+    monkeypatch.delenv("GYROCART_PORT", raising=False)
+    monkeypatch.delenv("GYROCART_BAUD", raising=False)
+
+    def run(*argv):
+        capsys.readouterr()
+        status = cli.main([str(a) for a in argv])
+        out, err = capsys.readouterr()
+        return status, out, err
+    return run
+
+
+@pytest.fixture
+def pty_pair():
+    """A bare pty (master fd, slave path) with nothing behind it."""
+    master, slave = os.openpty()
+    path = os.ttyname(slave)
+    yield master, path
+    os.close(slave)
+    os.close(master)
+
+
+def is_root():
+    return hasattr(os, "geteuid") and os.geteuid() == 0

@@ -1,0 +1,291 @@
+"""Every device command against the firmware's OWN protocol code (frame.c,
+proto.c, params.c, storage.c compiled for the host: tests/tool/pty_device.c)
+behind a real pty, through pyserial.
+
+This is not the simulated firmware: the control side there is a fake (two
+states, synthetic telemetry), so these tests check the exchange - discovery,
+units, atomic sets, storage, backups, telemetry accounting, retries and
+restarts - not control behaviour.  The same flows against `gyrocart sim
+--pty` are in test_sim_end_to_end.py.
+"""
+
+import json
+import re
+import time
+
+import pytest
+
+from conftest import ROOT
+
+
+def table_names():
+    """Parameter names in id order, from the firmware's table itself."""
+    with open(ROOT + "/firmware/logic/param_table.h") as f:
+        return re.findall(r'X\(\s*\w+\s*,\s*"(\w+)"', f.read())
+
+
+def one_line(err):
+    lines = [l for l in err.splitlines() if l.strip() and "warning" not in l]
+    assert len(lines) == 1 and lines[0].startswith("gyrocart: "), err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def get(gyrocart, port, *names):
+    status, out, err = gyrocart("--port", port, "--json", "get", *names)
+    assert status == 0, err
+    return json.loads(out)
+
+
+def test_info(gyrocart, device):
+    d = device("--version", "hostdev-7")
+    status, out, err = gyrocart("--port", d.port, "info")
+    assert status == 0, err
+    assert "hostdev-7" in out and "stack      1234 bytes" in out
+    status, out, _ = gyrocart("--port", d.port, "info", "--json")
+    info = json.loads(out)
+    assert info["identity"]["fw_version"] == "hostdev-7"
+    assert info["identity"]["param_count"] == len(table_names())
+    assert info["status"]["uptime"] > 0
+    assert info["status"]["boot_flag_names"] == ["defaults", "eeprom-blank"]
+
+
+def test_params_table_from_the_firmware(gyrocart, device):
+    d = device()
+    status, out, err = gyrocart("--port", d.port, "params", "--json")
+    assert status == 0, err
+    rows = json.loads(out)
+    assert [r["name"] for r in rows] == table_names()
+    assert all(r["value"] == r["default"] and not r["changed"] for r in rows)
+    status, out, _ = gyrocart("--port", d.port, "params")
+    header = out.splitlines()[0].split()
+    assert header == ["name", "value", "unit", "range", "default", "changed"]
+
+
+def test_set_is_atomic_and_checked(gyrocart, device):
+    d = device()
+    status, out, err = gyrocart("--port", d.port, "set", "k_alpha=-0.08", "m2=5")
+    assert status == 0, err
+    assert "rounded" in out                     # -0.08 is not a multiple of 2^-Q
+    before = get(gyrocart, d.port, "k_alpha", "m2")
+    assert before["m2"] == 5 and abs(before["k_alpha"] + 0.08) < 2 ** -8
+    # one bad value: nothing is sent, nothing changes
+    status, _, err = gyrocart("--port", d.port, "set", "k_alpha=-0.1", "m2=9999")
+    assert status == 18 and "out of range" in one_line(err) and "nothing was sent" in err
+    status, _, err = gyrocart("--port", d.port, "set", "k_alpha=-0.1", "no_such=1")
+    assert status == 18 and "unknown parameter" in one_line(err)
+    status, _, err = gyrocart("--port", d.port, "set", "k_alpha")
+    assert status == 18
+    assert get(gyrocart, d.port, "k_alpha", "m2") == before
+    status, out, _ = gyrocart("--port", d.port, "params")
+    changed = [l.split()[0] for l in out.splitlines()[2:] if l.rstrip().endswith("*")]
+    assert changed == ["k_alpha", "m2"]
+
+
+def test_save_load_defaults(gyrocart, device):
+    d = device()
+    assert gyrocart("--port", d.port, "set", "wheel_rpm=4500")[0] == 0
+    status, out, err = gyrocart("--port", d.port, "save")
+    assert status == 0 and "slot A, record 1" in out, err
+    assert gyrocart("--port", d.port, "defaults")[0] == 0
+    assert get(gyrocart, d.port, "wheel_rpm") == {"wheel_rpm": 5000}
+    status, out, _ = gyrocart("--port", d.port, "--json", "load")
+    assert status == 0 and json.loads(out)["slot"] == 0
+    assert get(gyrocart, d.port, "wheel_rpm") == {"wheel_rpm": 4500}
+    status, out, _ = gyrocart("--port", d.port, "info", "--json")
+    assert json.loads(out)["status"]["ee_seq"] == 1
+
+
+def test_backup_and_restore(gyrocart, device, tmp_path):
+    d = device()
+    f = tmp_path / "cart.toml"
+    assert gyrocart("--port", d.port, "set", "k_phi=0.75", "tilt_trim=-12")[0] == 0
+    status, out, err = gyrocart("--port", d.port, "backup", f)
+    assert status == 0, err
+    text = f.read_text()
+    assert 'fw_version = "hostdev-1"' in text and "k_phi" in text
+    assert gyrocart("--port", d.port, "backup", f)[0] == 3       # never overwritten silently
+    assert gyrocart("--port", d.port, "defaults")[0] == 0
+    status, out, err = gyrocart("--port", d.port, "restore", f)
+    assert status == 0 and "warning" not in err, err
+    assert get(gyrocart, d.port, "k_phi", "tilt_trim") == {"k_phi": 0.75, "tilt_trim": -12}
+
+
+def test_restore_onto_another_version(gyrocart, device, tmp_path):
+    old = device("--version", "v1.0", "--build-id", "11111111")
+    f = tmp_path / "old.toml"
+    assert gyrocart("--port", old.port, "set", "duty_max=500")[0] == 0
+    assert gyrocart("--port", old.port, "backup", f)[0] == 0
+    new = device("--version", "v2.0", "--build-id", "22222222")
+    status, _, err = gyrocart("--port", new.port, "restore", f)
+    assert status == 0
+    assert "backup is from firmware v1.0" in err and "mapping parameters by name" in err
+    assert get(gyrocart, new.port, "duty_max") == {"duty_max": 500}
+
+    # a parameter the new firmware no longer has: refused, nothing applied
+    gone = tmp_path / "gone.toml"
+    gone.write_text(f.read_text().replace("[params]\n", "[params]\nold_gain = 3\n")
+                    .replace("duty_max    = 500", "duty_max    = 400"))
+    status, _, err = gyrocart("--port", new.port, "restore", gone)
+    assert status == 19 and "old_gain" in one_line(err)
+    assert get(gyrocart, new.port, "duty_max") == {"duty_max": 500}
+    status, _, err = gyrocart("--port", new.port, "restore", gone, "--skip-missing")
+    assert status == 0 and "not restored" in err and "old_gain" in err
+    assert get(gyrocart, new.port, "duty_max") == {"duty_max": 400}
+
+    # a value outside the new firmware's range: refused, nothing applied
+    bad = tmp_path / "bad.toml"
+    bad.write_text(f.read_text().replace("duty_max    = 500", "duty_max    = 900"))
+    status, _, err = gyrocart("--port", new.port, "restore", bad)
+    assert status == 19 and "duty_max" in one_line(err)
+    assert get(gyrocart, new.port, "duty_max") == {"duty_max": 400}
+
+    junk = tmp_path / "junk.toml"
+    junk.write_text("this is = not [a backup")
+    assert gyrocart("--port", new.port, "restore", junk)[0] == 3
+
+
+def test_arm_disarm_status(gyrocart, device):
+    d = device()
+    status, out, _ = gyrocart("--port", d.port, "--json", "arm")
+    assert status == 0 and json.loads(out)["state"] == 1
+    status, out, _ = gyrocart("--port", d.port, "status", "--once", "--json")
+    s = json.loads(out)
+    assert s["state"] == 1 and s["wheel_rpm"] == 5000 and s["lost"] == 0
+    status, out, _ = gyrocart("--port", d.port, "status", "--duration", "0.3")
+    assert status == 0 and out.startswith("state   1  phi")
+    assert gyrocart("--port", d.port, "disarm")[0] == 0
+    assert d.stop().count("arm") == 1
+
+
+def test_retry_resends_the_same_request(gyrocart, device):
+    """Two ARM replies lost: the tool resends the same frame, and the firmware
+    recognises the resends - the cart is armed exactly once."""
+    d = device("--drop-type", "20", "--drop-replies", "2")
+    status, out, err = gyrocart("--port", d.port, "arm")
+    assert status == 0, err
+    events = d.stop()
+    assert events.count("arm") == 1 and events.count("dropped a0") == 2
+
+
+def test_timeout_is_bounded(gyrocart, device):
+    d = device("--drop-type", "20", "--drop-replies", "100")
+    t0 = time.monotonic()
+    status, _, err = gyrocart("--port", d.port, "arm", "--retries", "2", "--timeout", "0.05")
+    assert time.monotonic() - t0 < 3
+    assert status == 14
+    assert "no reply to ARM after 3 attempts" in one_line(err)
+    assert d.stop().count("arm") == 1
+
+
+def test_device_dies_during_set(gyrocart, device):
+    d = device("--die-on", "12")
+    status, _, err = gyrocart("--port", d.port, "set", "m2=3", "--retries", "1")
+    assert status == 14
+    assert "may or may not have applied it" in one_line(err)
+
+
+def test_device_restarts_during_set(gyrocart, device):
+    """The cart restarts on receiving the set and comes back 150 ms later
+    (uptime then lower than before the command)."""
+    d = device("--reset-on", "12")
+    time.sleep(0.6)
+    status, _, err = gyrocart("--port", d.port, "set", "m2=3")
+    assert status == 15
+    assert "restarted during set" in one_line(err)
+
+
+def test_restart_seen_in_reset_counters(gyrocart, device):
+    """Right after start-up the uptime alone cannot tell; a reset counter can."""
+    d = device("--reset-on", "12", "--count-resets", "--silent-ms", "20")
+    status, _, err = gyrocart("--port", d.port, "set", "m2=3")
+    assert status == 15 and "restarted" in one_line(err)
+
+
+def test_stream_counts_lost_frames(gyrocart, device, tmp_path):
+    d = device("--drop-telem", "5")
+    status, out, err = gyrocart("--port", d.port, "stream", "--count", "30", "--rate", "100",
+                                "--json")
+    assert status == 0, err
+    rows = [json.loads(l) for l in out.splitlines()]
+    assert len(rows) == 30
+    gaps = sum((b["seq"] - a["seq"]) - 1 for a, b in zip(rows, rows[1:]))
+    assert gaps > 0 and "%d lost" % gaps in err
+    log = tmp_path / "run.csv"
+    status, out, err = gyrocart("--port", d.port, "log", log, "--duration", "1", "--rate", "100")
+    assert status == 0, err
+    events = d.stop()
+    footer = log.read_text().splitlines()[-1]
+    received, lost = map(int, re.match(r"# end received=(\d+) lost=(\d+)", footer).groups())
+    total = received + lost                     # frames the firmware numbered in 1 s
+    assert 95 <= total <= 102
+    # every 5th frame is swallowed on the wire: all of them counted, no more
+    # (the drops before the log's first frame belong to the earlier stream)
+    assert abs(lost - total / 5) <= 1
+    assert events.count("dropped c0") >= lost + gaps
+
+
+def test_log_header_records_firmware_and_parameters(gyrocart, device, tmp_path):
+    d = device("--version", "hostdev-log")
+    assert gyrocart("--port", d.port, "set", "k_phidot=0.5")[0] == 0
+    log = tmp_path / "run.csv"
+    status, out, err = gyrocart("--port", d.port, "--json", "log", log, "--duration", "0.5")
+    assert status == 0, err
+    assert json.loads(out)["lost"] == 0
+    from gyrocart.device.logfile import read_log
+    meta, params, data = read_log(log)
+    assert meta["fw_version"] == "hostdev-log"
+    assert list(params) == table_names() and params["k_phidot"] == 0.5
+    assert len(data["tick"]) >= 80 and (data["tick"][1:] > data["tick"][:-1]).all()
+    assert gyrocart("--port", d.port, "log", log, "--duration", "0.5")[0] == 3   # exists
+    png = tmp_path / "run.png"
+    status, out, err = gyrocart("plot", log, "--output", png, "--channels", "phi,alpha")
+    assert status == 0, err
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert gyrocart("plot", log, "--output", png, "--channels", "nope")[0] == 2
+
+
+def test_restart_during_log_keeps_what_was_recorded(gyrocart, device, tmp_path):
+    d = device("--reset-after-ms", "1200")
+    log = tmp_path / "cut.csv"
+    status, _, err = gyrocart("--port", d.port, "log", log, "--duration", "5", "--rate", "50")
+    assert status == 15 and "restarted during the stream" in one_line(err)
+    text = log.read_text()
+    assert text.splitlines()[-1].endswith("incomplete")
+    assert len([l for l in text.splitlines() if l and l[0].isdigit()]) > 20
+
+
+def test_live_plot_to_file(gyrocart, device, tmp_path):
+    d = device()
+    png = tmp_path / "live.png"
+    status, out, err = gyrocart("--port", d.port, "plot", "--duration", "0.4", "--output", png)
+    assert status == 0, err
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_step_device_side(gyrocart, device, tmp_path):
+    """The device half of `step`: m2 stepped during the recording and put back."""
+    d = device()
+    log = tmp_path / "step.csv"
+    status, out, err = gyrocart("--port", d.port, "--json", "step", "--m2", "20", "--pre", "0.2",
+                                "--duration", "0.4", "--no-plot", "--log", log)
+    assert status == 0, err
+    r = json.loads(out)
+    assert r["m2_step"] == 20 and r["m2_restored"] == 0 and r["samples"] > 80
+    assert get(gyrocart, d.port, "m2") == {"m2": 0}
+    assert "# step_m2=20" in log.read_text()
+    status, _, err = gyrocart("--port", d.port, "step", "--m2", "5000", "--no-plot")
+    assert status == 18 and "out of range" in one_line(err)
+
+
+def test_design_reports_missing_model(gyrocart, device):
+    try:
+        import gyrocart.model.cart  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        pytest.skip("the plant model is installed: design is covered end to end")
+    d = device()
+    status, _, err = gyrocart("--port", d.port, "design", "--cart", "x.toml",
+                              "--gains", "K_alpha=-0.3,C_alpha=0.05,K_phi=1.2")
+    assert status == 20 and "plant model" in one_line(err)
