@@ -289,3 +289,23 @@ def test_design_reports_missing_model(gyrocart, device):
     status, _, err = gyrocart("--port", d.port, "design", "--cart", "x.toml",
                               "--gains", "K_alpha=-0.3,C_alpha=0.05,K_phi=1.2")
     assert status == 20 and "plant model" in one_line(err)
+
+
+def test_port_lost_mid_command(device, tmp_path):
+    """The cart's end disappears during a log (a USB adapter pulled): a real
+    `gyrocart` process ends with one line and its own status."""
+    import os
+    import subprocess
+    import sys
+    d = device()
+    env = dict(os.environ, GYROCART_PORT=d.port)
+    proc = subprocess.Popen([sys.executable, "-m", "gyrocart", "log", str(tmp_path / "x.csv"),
+                             "--duration", "5"], stderr=subprocess.PIPE, text=True, env=env)
+    time.sleep(1.5)
+    d.proc.kill()                      # the pty's other end closes
+    d.proc.wait()
+    d.events = []
+    _, err = proc.communicate(timeout=10)
+    assert proc.returncode == 22, err
+    assert "while reading" in err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1

@@ -12,9 +12,9 @@ gyrocart.protocol), client (requests, retries, reset detection), params
 
 from .client import Cart
 from .errors import (DeviceError, DeviceRefused, DeviceReset, DeviceTimeout, FirmwareMismatch,
-                     HandshakeFailed, NoSuchPort, ParameterError, PortBusy, PortPermissionDenied,
-                     VerifyFailed)
+                     HandshakeFailed, NoSuchPort, ParameterError, PortBusy, PortLost,
+                     PortPermissionDenied, VerifyFailed)
 
 __all__ = ["Cart", "DeviceError", "DeviceRefused", "DeviceReset", "DeviceTimeout",
            "FirmwareMismatch", "HandshakeFailed", "NoSuchPort", "ParameterError", "PortBusy",
-           "PortPermissionDenied", "VerifyFailed"]
+           "PortLost", "PortPermissionDenied", "VerifyFailed"]

@@ -19,6 +19,7 @@ DeviceReset is raised rather than reporting success.
 Errors are the classes of gyrocart.device.errors; nothing here prints.
 """
 
+import collections
 import dataclasses
 import time
 
@@ -35,6 +36,7 @@ MAX_IDS = msg.MAX_IDS        # entries in one PARAM_GET / PARAM_SET (PROTO_MAX_I
 REPLY_TIMEOUT = 0.1          # s, the protocol's suggested reply timeout
 SAVE_TIMEOUT = 1.5           # s, for PARAM_SAVE (one EEPROM write per changed byte)
 RETRIES = 3                  # resends after the first attempt
+BACKLOG = 4000               # telemetry frames kept while not streaming to a reader (20 s at 200 Hz)
 IDENTITY_REPLY = MsgType.HELLO | msg.REPLY
 
 
@@ -66,7 +68,7 @@ class Cart:
         self._seq = 0
         self._rx = FrameDecoder()
         self._bytes_in = 0
-        self._backlog = []          # telemetry frames that came while waiting for a reply
+        self._backlog = collections.deque(maxlen=BACKLOG)   # telemetry while waiting for replies
         self._unread = []           # decoded frames not yet looked at (after a reply)
         self.telemetry_tick_before_reply = None   # tick of the last sample before the last reply
         self._identity = None
@@ -381,8 +383,8 @@ class Cart:
 
     def _telemetry_frames(self, wait):
         """Telemetry samples from the backlog and what arrives within `wait` s."""
-        frames, self._backlog = self._backlog, []
-        frames += self._frames(wait)
+        frames = list(self._backlog) + self._frames(wait)
+        self._backlog.clear()
         out = []
         for f in frames:
             if f.type == MsgType.TELEMETRY:

@@ -76,3 +76,9 @@ class FirmwareMismatch(DeviceError):
     values outside the new ranges): refused, nothing applied."""
 
     exit_status = 19
+
+
+class PortLost(DeviceError):
+    """The open port failed under us: USB adapter unplugged, pty closed."""
+
+    exit_status = 22

@@ -10,7 +10,7 @@ import termios
 
 import serial
 
-from .errors import NoSuchPort, PortBusy, PortPermissionDenied, DeviceError
+from .errors import DeviceError, NoSuchPort, PortBusy, PortLost, PortPermissionDenied
 
 # The firmware's link (docs/protocol.md): USART0, 250000 baud, 8N1.
 DEFAULT_BAUD = 250000
@@ -68,7 +68,7 @@ class SerialLink:
             self._ser.write(data)
             self._ser.flush()
         except (serial.SerialException, OSError) as exc:
-            raise DeviceError("writing to %s failed: %s" % (self.port, exc)) from None
+            raise PortLost("lost %s while writing (unplugged?): %s" % (self.port, exc)) from None
 
     def read(self, wait):
         """Bytes available now, waiting at most `wait` seconds for the first one."""
@@ -78,7 +78,7 @@ class SerialLink:
                 select.select([self._ser.fileno()], [], [], max(wait, 0.0))
             return self._ser.read(self._ser.in_waiting)
         except (serial.SerialException, OSError) as exc:
-            raise DeviceError("reading from %s failed: %s" % (self.port, exc)) from None
+            raise PortLost("lost %s while reading (unplugged?): %s" % (self.port, exc)) from None
 
     def discard_input(self):
         """Drop whatever is waiting in the receive buffer (stale replies, telemetry)."""

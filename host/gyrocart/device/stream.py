@@ -8,7 +8,7 @@ the stream with DeviceReset, or DeviceTimeout if the cart stays silent.
 
 import time
 
-from .errors import DeviceReset, DeviceTimeout
+from .errors import DeviceReset, DeviceTimeout, PortLost
 from .records import SeqTracker
 
 
@@ -40,10 +40,10 @@ class TelemetryStream:
 
     def __exit__(self, exc_type, exc, tb):
         # Stop the stream unless the link itself is what failed.
-        if exc_type is None or not issubclass(exc_type, (DeviceTimeout, DeviceReset)):
+        if exc_type is None or not issubclass(exc_type, (DeviceTimeout, DeviceReset, PortLost)):
             try:
                 self.cart.telemetry_rate(0)
-            except (DeviceTimeout, DeviceReset):
+            except (DeviceTimeout, DeviceReset, PortLost):
                 if exc_type is None:
                     raise
 

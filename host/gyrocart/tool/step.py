@@ -23,7 +23,8 @@ def register(sub):
                        help="apply a small M_2 step while balancing, record, compare with the model")
     p.add_argument("--m2", required=True, help="the step of m2, in its unit (duty)")
     p.add_argument("--duration", type=float, default=2.0, help="seconds recorded after the step")
-    p.add_argument("--pre", type=float, default=0.5, help="seconds recorded before the step")
+    p.add_argument("--pre", type=float, default=0.5,
+                   help="seconds recorded before the step (the baseline, default 0.5)")
     p.add_argument("--rate", type=int, default=200, help="telemetry frames per second")
     p.add_argument("--cart", metavar="FILE", help="cart file: overlay the model's prediction")
     p.add_argument("--log", metavar="FILE", help="also write the samples as a log (CSV)")
@@ -57,8 +58,9 @@ def record(cart, info, raw_step, raw_old, pre, duration, rate):
 
 
 def run(args):
-    if args.duration <= 0 or args.pre < 0:
-        raise UsageError("--duration must be positive and --pre not negative")
+    if args.duration <= 0 or args.pre <= 0:
+        raise UsageError("--duration and --pre must be positive (the response is measured "
+                         "from the mean before the step)")
     model = model_link.load() if args.cart else None
     cartm = model.cart.load_cart(args.cart) if model else None
     with open_cart(args) as cart:
@@ -80,13 +82,17 @@ def run(args):
     cpr = units.gimbal_counts_per_rev(fw)
     phi = np.radians([units.tilt_deg(s.phi) for s in samples])
     alpha = np.radians([units.gimbal_deg(s.alpha, cpr) for s in samples])
+    if not (t < 0).any() or not (t >= 0).any():
+        raise UsageError("no samples on one side of the step (is --pre too short?)")
+    # the response: change from the mean before the step
+    phi = phi - phi[t < 0].mean()
+    alpha = alpha - alpha[t < 0].mean()
     result = {"m2_step": info.scaled(raw_step), "m2_restored": info.scaled(raw_old),
               "step_tick": step_tick, "samples": len(samples), "lost": lost,
-              "phi_peak_deg": float(np.degrees(np.max(np.abs(phi[t >= 0] - phi[t < 0].mean()))))
-              if (t < 0).any() and (t >= 0).any() else None}
+              "phi_peak_deg": float(np.degrees(np.max(np.abs(phi[t >= 0]))))}
     pred = None
     if model:
-        pred = predict(model, cartm, fw, hz, samples, t, phi, alpha, info.scaled(raw_step))
+        pred = predict(model, cartm, fw, hz, t, info.scaled(raw_step) - info.scaled(raw_old))
         after = t >= 0
         diff = np.degrees(phi[after] - pred[0])
         result["rms_diff_phi_deg"] = float(np.sqrt(np.mean(diff ** 2)))
@@ -101,8 +107,7 @@ def run(args):
     else:
         print("step m2 %s -> %s duty, %d samples, %d lost" % (
             format_value(info, raw_old), format_value(info, raw_step), len(samples), lost))
-        if result["phi_peak_deg"] is not None:
-            print("peak |phi - phi before| = %.3f deg" % result["phi_peak_deg"])
+        print("peak |phi - phi before| = %.3f deg" % result["phi_peak_deg"])
         if pred is not None:
             print("model vs measured: rms difference phi %.3f deg, alpha %.3f deg" % (
                 result["rms_diff_phi_deg"], result["rms_diff_alpha_deg"]))
@@ -111,20 +116,20 @@ def run(args):
     return 0
 
 
-def predict(model, cartm, fw, hz, samples, t, phi, alpha, m2_duty):
-    """The model's phi(t), alpha(t) after the step, from the state measured at it."""
+def predict(model, cartm, fw, hz, t, m2_delta_duty):
+    """The model's response to the step alone: (dphi, dalpha) in rad after it,
+    from rest at the upright equilibrium with M_2 = the step in N m.  The
+    measured response is compared as a change from its mean before the step,
+    so an offset of the equilibrium (trim, load) does not count as error."""
     scales, warnings = model_link.gain_scales(model, cartm, fw, hz)
     for w in warnings:
         warn(w)
     si = scales.to_si(*(fw.get(n, 0.0) for n in FW_NAMES))
-    k = int(np.searchsorted(t, 0.0))
-    if k >= len(samples):
-        raise UsageError("no samples after the step")
-    s0 = samples[k]
-    rate = hz / 256.0      # Q8 counts/tick -> counts/s
-    x0 = (phi[k], alpha[k], s0.phi_rate_q8 * rate * scales.rad_per_tilt_count,
-          s0.alpha_rate_q8 * rate * scales.rad_per_gimbal_count)
-    return model_link.predict_step(model, cartm, si, m2_duty * scales.torque_per_duty, x0, t[k:])
+    after = t[t >= 0]
+    if len(after) < 2:
+        raise UsageError("too few samples after the step")
+    return model_link.predict_step(model, cartm, si, m2_delta_duty * scales.torque_per_duty,
+                                   (0.0, 0.0, 0.0, 0.0), after)
 
 
 def _write_log(path, ident, tbl, raws, rate, samples, lost, extra):
@@ -148,8 +153,8 @@ def _plot(args, t, phi, alpha, pred):
         after = t[t >= 0]
         a1.plot(after, np.degrees(pred[0]), "--", label="model")
         a2.plot(after, np.degrees(pred[1]), "--", label="model")
-    a1.set_ylabel("phi [deg]")
-    a2.set_ylabel("alpha [deg]")
+    a1.set_ylabel("phi - before [deg]")
+    a2.set_ylabel("alpha - before [deg]")
     a2.set_xlabel("time after the step [s]")
     for a in (a1, a2):
         a.axvline(0.0, color="k", lw=0.5)
