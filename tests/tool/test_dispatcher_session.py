@@ -202,6 +202,13 @@ def test_restart_seen_in_reset_counters(gyrocart, device):
     assert status == 15 and "restarted" in one_line(err)
 
 
+def test_restart_announced_by_identity_frame(gyrocart, device):
+    """A firmware that introduces itself after a restart: recognised at once."""
+    d = device("--reset-on", "12", "--announce", "--silent-ms", "20")
+    status, _, err = gyrocart("--port", d.port, "set", "m2=3")
+    assert status == 15 and "sent its identity unasked" in one_line(err)
+
+
 def test_stream_counts_lost_frames(gyrocart, device, tmp_path):
     d = device("--drop-telem", "5")
     status, out, err = gyrocart("--port", d.port, "stream", "--count", "30", "--rate", "100",
