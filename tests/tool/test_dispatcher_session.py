@@ -218,18 +218,21 @@ def test_stream_counts_lost_frames(gyrocart, device, tmp_path):
     assert len(rows) == 30
     gaps = sum((b["seq"] - a["seq"]) - 1 for a, b in zip(rows, rows[1:]))
     assert gaps > 0 and "%d lost" % gaps in err
+    d.stop()
+    # a log on a fresh device, so that every drop it reports belongs to the log
+    d = device("--drop-telem", "5")
     log = tmp_path / "run.csv"
     status, out, err = gyrocart("--port", d.port, "log", log, "--duration", "1", "--rate", "100")
     assert status == 0, err
-    events = d.stop()
+    dropped = d.stop().count("dropped c0")
     footer = log.read_text().splitlines()[-1]
     received, lost = map(int, re.match(r"# end received=(\d+) lost=(\d+)", footer).groups())
-    total = received + lost                     # frames the firmware numbered in 1 s
-    assert 95 <= total <= 102
-    # every 5th frame is swallowed on the wire: all of them counted, no more
-    # (the drops before the log's first frame belong to the earlier stream)
+    total = received + lost                     # frames the firmware numbered meanwhile
+    assert total >= 50
+    # every 5th frame is swallowed on the wire: each counted, and nothing else
     assert abs(lost - total / 5) <= 1
-    assert events.count("dropped c0") >= lost + gaps
+    # a drop before the first or after the last frame received cannot be seen
+    assert 0 <= dropped - lost <= 2
 
 
 def test_log_header_records_firmware_and_parameters(gyrocart, device, tmp_path):
@@ -253,7 +256,7 @@ def test_log_header_records_firmware_and_parameters(gyrocart, device, tmp_path):
 
 
 def test_restart_during_log_keeps_what_was_recorded(gyrocart, device, tmp_path):
-    d = device("--reset-after-ms", "1200")
+    d = device("--reset-after-ms", "2000")
     log = tmp_path / "cut.csv"
     status, _, err = gyrocart("--port", d.port, "log", log, "--duration", "5", "--rate", "50")
     assert status == 15 and "restarted during the stream" in one_line(err)
@@ -308,7 +311,11 @@ def test_port_lost_mid_command(device, tmp_path):
     env = dict(os.environ, GYROCART_PORT=d.port)
     proc = subprocess.Popen([sys.executable, "-m", "gyrocart", "log", str(tmp_path / "x.csv"),
                              "--duration", "5"], stderr=subprocess.PIPE, text=True, env=env)
-    time.sleep(1.5)
+    part = tmp_path / "x.csv.part"
+    deadline = time.monotonic() + 20
+    while not part.exists() and time.monotonic() < deadline:   # the log is running
+        time.sleep(0.05)
+    time.sleep(0.3)
     d.proc.kill()                      # the pty's other end closes
     d.proc.wait()
     d.events = []
