@@ -7,13 +7,18 @@
  *   proto_boot();                  before sei(): parameters from the EEPROM
  *                                  (or the defaults), dispatcher state reset
  *   for (;;) proto_poll(tick);     main loop, at least once per control tick
- *   params_commit_pending();       first thing in every control tick (ISR)
+ *   params_commit_pending();       first thing in every control tick (ISR),
+ *                                  armed or not: a PARAM_SET / LOAD / DEFAULTS
+ *                                  is acknowledged only after that commit, and
+ *                                  the dispatcher handles nothing else meanwhile
  *
  * and implement the app_* functions below (plus app_ee_* of storage.h).
  * proto_poll() only moves bytes when the rings have them or room for them,
  * so it returns quickly; an EEPROM save advances one byte per call when
- * app_ee_ready().  Suggested ring sizes: receive 64 bytes, transmit 128
- * (a whole reply, FRAME_MAX = 103, is queued only when it fits at once).
+ * app_ee_ready().  A reply is queued only when all of it fits, so the
+ * transmit ring must be able to report at least FRAME_MAX (103) bytes free
+ * when empty (128 bytes is a good size); receive ring: 64 bytes or more.
+ * Measured costs on the AVR: tests/fw/avr/bench.py.
  */
 #ifndef GYROCART_PROTO_H
 #define GYROCART_PROTO_H
@@ -44,6 +49,7 @@
 #define MSG_REQUEST_LAST    0x3Fu   /* requests are 0x00..0x3F; others are never answered */
 #define MSG_REPLY           0x80u   /* reply type = request type | MSG_REPLY: 0x80..0xBF */
 #define MSG_TELEMETRY       0xC0u   /* unsolicited frames: 0xC0..0xFF */
+#define MSG_BOOT            0xC1u   /* unsolicited, once after start-up */
 
 /* Status codes: first byte of every reply. */
 #define ST_OK               0u
@@ -76,7 +82,7 @@ uint8_t app_clear_fault(void);
 uint8_t app_state(void);
 
 /* The most recent complete control tick, copied consistently (e.g. with
- * interrupts off for the copy). */
+ * interrupts off for the copy; main-loop context). */
 void app_telemetry(struct telemetry *t);
 
 /* Counters and state kept outside the dispatcher. */

@@ -17,7 +17,7 @@ import pytest
 
 from conftest import HOST_BUILD, ROOT
 from gyrocart.protocol import FrameDecoder, MsgType, ParamTable, ParamType, Status, encode_frame, parse_frame
-from gyrocart.protocol import eeprom
+from gyrocart.protocol import device, eeprom
 from gyrocart.protocol import messages as m
 
 
@@ -78,6 +78,11 @@ def run_device(requests, ticks, tmp_path):
     d = FrameDecoder()
     frames = d.feed(out)
     assert d.pending == 0 and d.crc_errors == 0 and d.frame_errors == 0
+    for f in frames:                    # the Python device-side encoders rebuild every frame exactly
+        assert device.encode_reply(parse_frame(f), f.seq) == encode_frame(*f)
+    boot = parse_frame(frames[0])       # the first frame after start-up, from a blank EEPROM
+    assert isinstance(boot, m.Boot) and boot.booted_with_defaults and boot.boot_flags & m.BOOT_EE_BLANK
+    frames = frames[1:]
     return [parse_frame(f) for f in frames], frames, image.read_bytes()
 
 
@@ -101,9 +106,11 @@ def test_session_against_c_dispatcher(tmp_path):
     new_last = last.max if last.default != last.max else last.min
     bad = next((d for d in table.params if d.max < {ParamType.U8: 255, ParamType.U16: 65535,
                                                      ParamType.I16: 32767}[d.type]), None)
+    # the rejected set: a value just over a maximum, or an unknown id if no range allows that
+    bad_entry, bad_status = ((bad.id, bad.max + 1), Status.E_RANGE) if bad else ((n, 0), Status.E_UNKNOWN_ID)
     reqs = [m.hello(0),
             m.param_set(1, [(first.id, new_first), (last.id, new_last)]),
-            m.param_set(2, [(first.id, first.default), (bad.id, bad.max + 1)]),
+            m.param_set(2, [(first.id, first.default), bad_entry]),
             m.param_get(3, [first.id, last.id]),
             m.param_save(4),
             m.telem_rate(5, 200),
@@ -114,7 +121,7 @@ def test_session_against_c_dispatcher(tmp_path):
     ok = replies[1]
     assert ok.status == Status.OK and ok.raw(table.params) == {first.id: new_first, last.id: new_last}
     rejected = replies[2]
-    assert rejected.status == Status.E_RANGE and rejected.bad_index == 1
+    assert rejected.status == bad_status and rejected.bad_index == 1
     assert rejected.raw(table.params)[first.id] == new_first        # the values still in force
     assert replies[3].raw(table.params) == {first.id: new_first, last.id: new_last}
     assert replies[4] == m.StorageResult(MsgType.PARAM_SAVE, Status.OK, 0, 1)

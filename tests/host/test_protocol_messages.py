@@ -4,6 +4,7 @@ built here by hand from the document, and the EEPROM record parser."""
 import struct
 
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from gyrocart.protocol import FrameDecoder, ProtocolError, crc16
 from gyrocart.protocol import eeprom
@@ -138,6 +139,15 @@ def test_telemetry():
         m.parse_frame(Frame(0xC0, 7, p[:-1]))
 
 
+def test_boot():
+    b = m.parse_frame(Frame(0xC1, 0, bytes([1, 3, 0x08, 0xFF, 0, 0])))
+    assert b == m.Boot(1, 3, 8, None, 0) and b.booted_with_defaults
+    with pytest.raises(ProtocolError):
+        m.parse_frame(Frame(0xC1, 0, bytes(5)))
+    with pytest.raises(ProtocolError):
+        m.parse_frame(Frame(0xC7, 0, b""))
+
+
 def make_record(words, seq, thash, commit=0x5A, fmt=1):
     body = struct.pack("<BBHH", fmt, len(words), thash, seq) + struct.pack("<%dH" % len(words), *words)
     c = crc16(body)
@@ -161,3 +171,45 @@ def test_eeprom_record():
     assert eeprom.read_slot(image, 0, 3, 0x9999).state == eeprom.SlotState.OTHER
     image[0x10] = 0xFF                                            # no commit byte
     assert eeprom.read_slot(image, 0, 3, 0x1234).state == eeprom.SlotState.CORRUPT
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.integers(0x80, 0xFF), st.binary(max_size=96))
+def test_parsers_never_crash(type_, payload):
+    """Any frame a device could send parses or raises ProtocolError, nothing else."""
+    try:
+        m.parse_frame(Frame(type_, 0, payload))
+    except ProtocolError:
+        pass
+
+
+def test_device_side_requests():
+    from gyrocart.protocol import device
+    dec = lambda b: device.parse_request(payload_of(b))
+    r = dec(m.param_set(4, [(1, -1), (2, 7)]))
+    assert (r.type, r.seq, r.status, r.entries) == (0x12, 4, 0, [(1, 0xFFFF), (2, 7)])
+    assert dec(m.param_get(1, [3, 4])).ids == [3, 4]
+    assert dec(m.telem_rate(1, 50)).rate_hz == 50
+    assert dec(m.request(0x01, 0, b"x")).status == m.Status.E_BAD_LENGTH
+    assert dec(m.request(0x12, 0, b"\0\0")).status == m.Status.E_BAD_LENGTH
+    assert dec(m.request(0x3E, 0)).status == m.Status.E_UNKNOWN_TYPE
+    assert device.parse_request(Frame(0x81, 0, b"")) is None
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0x80, 0xFF), st.one_of(
+    st.binary(max_size=96),
+    # payloads shaped like the replies with strings, so that those get tried too
+    st.tuples(st.binary(min_size=17, max_size=17), st.text("abc-", max_size=5), st.text("xyz", max_size=5))
+      .map(lambda t: t[0] + t[1].encode() + b"\0" + t[2].encode() + b"\0"),
+    st.tuples(st.binary(min_size=11, max_size=11), st.text("abc", max_size=5))
+      .map(lambda t: t[0] + t[1].encode() + b"\0\0")))
+def test_device_encoders_round_trip(type_, payload):
+    """Whatever parses re-encodes to the same frame."""
+    from gyrocart.protocol import device
+    try:
+        msg = m.parse_frame(Frame(type_, 9, payload))
+    except ProtocolError:
+        return
+    frame_seq = msg.seq & 0xFF if type_ == m.MsgType.TELEMETRY else 9   # telemetry: its own counter
+    assert device.encode_reply(msg, 9) == encode_frame(type_, frame_seq, payload)

@@ -4,6 +4,7 @@
     messages   message types, status codes, request builders, reply and telemetry parsers,
                parameter descriptions
     eeprom     the A/B parameter record in an EEPROM image (e.g. from `make eeprom-dump`)
+    device     the device's side in Python (parse requests, encode replies), for fake devices
 
 No serial-port code lives here: these functions turn messages into bytes and bytes
 into messages, so the same code serves a real port, simavr and tests.
@@ -11,13 +12,13 @@ into messages, so the same code serves a real port, simavr and tests.
 
 from .frame import (FRAME_MAX, FRAME_MAX_PAYLOAD, FRAME_OVERHEAD, SYNC, Frame, FrameDecoder,
                     crc16, encode_frame)
-from .messages import (PROTO_VERSION, Ack, ArmResult, ErrorReply, Identity, MsgType, ParamDesc,
+from .messages import (PROTO_VERSION, Ack, ArmResult, Boot, ErrorReply, Identity, MsgType, ParamDesc,
                        ParamTable, ParamType, ParamValues, ProtocolError, Status, StatusReport,
                        StorageResult, TelemRate, Telemetry, parse_frame, parse_reply, request)
 
 __all__ = [
     "FRAME_MAX", "FRAME_MAX_PAYLOAD", "FRAME_OVERHEAD", "SYNC", "Frame", "FrameDecoder",
-    "crc16", "encode_frame", "PROTO_VERSION", "Ack", "ArmResult", "ErrorReply", "Identity",
+    "crc16", "encode_frame", "PROTO_VERSION", "Ack", "ArmResult", "Boot", "ErrorReply", "Identity",
     "MsgType", "ParamDesc", "ParamTable", "ParamType", "ParamValues", "ProtocolError", "Status", "StatusReport", "StorageResult",
     "TelemRate", "Telemetry", "parse_frame", "parse_reply", "request",
 ]
