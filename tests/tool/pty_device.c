@@ -20,8 +20,8 @@
  *   --reset-after-ms MS  restart once, MS after start-up (e.g. mid-stream)
  *   --count-resets     count the restarts in STATUS resets_ext (as a firmware
  *                      keeping reset counters would); default: uptime only
- *   --announce         after a restart, send an identity frame unasked (the
- *                      protocol does not require it; a firmware may do it)
+ *   --drop-boot        swallow the BOOT frame on the wire (the host must then
+ *                      see the restart from STATUS)
  *   --silent-ms MS     default 150 (longer than one reply timeout)
  *   --die-on TYPE      on the first request of TYPE, go silent for good
  *   --drop-replies N   swallow the first N reply frames (host must resend)
@@ -67,7 +67,7 @@ static volatile sig_atomic_t stop;
 static const char *opt_version = "hostdev-1";
 static uint32_t opt_build = 0x0D15EA5Eu;
 static int opt_reset_on = -1, opt_die_on = -1, opt_silent_ms = 150, opt_reset_after = -1;
-static int opt_drop_replies, opt_drop_telem, opt_count_resets, opt_drop_type = -1, opt_announce;
+static int opt_drop_replies, opt_drop_telem, opt_count_resets, opt_drop_type = -1, opt_drop_boot;
 static uint16_t restarts;               /* survives boot(): a counter kept across resets */
 
 /* ---- the app_* interface of proto.h / storage.h ------------------------------ */
@@ -222,6 +222,8 @@ static void transmit(void)
             int drop = 0;
             if (type == MSG_TELEMETRY)
                 drop = opt_drop_telem && ++telem_count % (unsigned)opt_drop_telem == 0;
+            else if (type == MSG_BOOT)
+                drop = opt_drop_boot;
             else if (opt_drop_replies > 0 && (opt_drop_type < 0 || type == (opt_drop_type | (int)MSG_REPLY)))
                 drop = opt_drop_replies-- > 0;
             if (drop)
@@ -255,7 +257,7 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--die-on")) { opt_die_on = (int)strtol(v, 0, 16); i++; }
         else if (!strcmp(a, "--silent-ms")) { opt_silent_ms = atoi(v); i++; }
         else if (!strcmp(a, "--count-resets")) opt_count_resets = 1;
-        else if (!strcmp(a, "--announce")) opt_announce = 1;
+        else if (!strcmp(a, "--drop-boot")) opt_drop_boot = 1;
         else if (!strcmp(a, "--reset-after-ms")) { opt_reset_after = atoi(v); i++; }
         else if (!strcmp(a, "--drop-replies")) { opt_drop_replies = atoi(v); i++; }
         else if (!strcmp(a, "--drop-type")) { opt_drop_type = (int)strtol(v, 0, 16); i++; }
@@ -298,14 +300,6 @@ int main(int argc, char **argv)
             restarts++;
             sleep_ms(opt_silent_ms);
             boot();
-            if (opt_announce) {
-                /* A HELLO from "nobody" (SEQ 0) in the receive ring: the
-                 * dispatcher's own identity frame goes out unasked. */
-                uint8_t f[FRAME_MAX];
-                uint8_t n = frame_finish(f, MSG_HELLO, 0, 0);
-                memcpy(rxr, f, n);
-                rx_n = n;
-            }
             next = now_ns();
             continue;
         }

@@ -186,27 +186,35 @@ def test_device_dies_during_set(gyrocart, device):
 
 
 def test_device_restarts_during_set(gyrocart, device):
-    """The cart restarts on receiving the set and comes back 150 ms later
-    (uptime then lower than before the command)."""
+    """The cart restarts on receiving the set and comes back 150 ms later; its
+    BOOT frame (sent by the firmware's dispatcher) reports the restart."""
     d = device("--reset-on", "12")
-    time.sleep(0.6)
     status, _, err = gyrocart("--port", d.port, "set", "m2=3")
     assert status == 15
-    assert "restarted during set" in one_line(err)
+    assert "restarted during PARAM_SET (boot frame" in one_line(err)
+
+
+def test_restart_seen_in_uptime_when_boot_frame_lost(gyrocart, device):
+    d = device("--reset-on", "12", "--drop-boot")
+    time.sleep(0.6)                      # uptime before > uptime after the restart
+    status, _, err = gyrocart("--port", d.port, "set", "m2=3")
+    assert status == 15
+    assert "restarted during set (uptime now" in one_line(err)
+    assert "dropped c1" in d.stop()
 
 
 def test_restart_seen_in_reset_counters(gyrocart, device):
     """Right after start-up the uptime alone cannot tell; a reset counter can."""
-    d = device("--reset-on", "12", "--count-resets", "--silent-ms", "20")
+    d = device("--reset-on", "12", "--drop-boot", "--count-resets", "--silent-ms", "20")
     status, _, err = gyrocart("--port", d.port, "set", "m2=3")
-    assert status == 15 and "restarted" in one_line(err)
+    assert status == 15 and "restarted during set (uptime now" in one_line(err)
 
 
-def test_restart_announced_by_identity_frame(gyrocart, device):
-    """A firmware that introduces itself after a restart: recognised at once."""
-    d = device("--reset-on", "12", "--announce", "--silent-ms", "20")
-    status, _, err = gyrocart("--port", d.port, "set", "m2=3")
-    assert status == 15 and "sent its identity unasked" in one_line(err)
+def test_boot_frame_before_the_handshake_is_not_an_error(gyrocart, device):
+    """A cart that has just started sends BOOT before the tool is connected."""
+    d = device()
+    status, out, err = gyrocart("--port", d.port, "get", "m2")
+    assert status == 0, err
 
 
 def test_stream_counts_lost_frames(gyrocart, device, tmp_path):
@@ -255,11 +263,19 @@ def test_log_header_records_firmware_and_parameters(gyrocart, device, tmp_path):
     assert gyrocart("plot", log, "--output", png, "--channels", "nope")[0] == 2
 
 
+def test_restart_during_log_seen_when_boot_frame_lost(gyrocart, device, tmp_path):
+    """Without the BOOT frame the stream falls silent; STATUS tells why."""
+    d = device("--reset-after-ms", "1500", "--drop-boot")
+    status, _, err = gyrocart("--port", d.port, "log", tmp_path / "cut.csv", "--duration", "5",
+                              "--rate", "50")
+    assert status == 15 and "restarted during the stream (uptime now" in one_line(err)
+
+
 def test_restart_during_log_keeps_what_was_recorded(gyrocart, device, tmp_path):
     d = device("--reset-after-ms", "2000")
     log = tmp_path / "cut.csv"
     status, _, err = gyrocart("--port", d.port, "log", log, "--duration", "5", "--rate", "50")
-    assert status == 15 and "restarted during the stream" in one_line(err)
+    assert status == 15 and "restarted during the stream (boot frame" in one_line(err)
     text = log.read_text()
     assert text.splitlines()[-1].endswith("incomplete")
     assert len([l for l in text.splitlines() if l and l[0].isdigit()]) > 20

@@ -13,8 +13,10 @@ Every request is sent with a fresh SEQ and resent *unchanged* (same SEQ) up
 to `retries` times when no reply comes within its timeout; the firmware
 recognises a resent ARM/DISARM/CLEAR_FAULT/PARAM_SAVE and does not execute it
 twice (docs/protocol.md).  Requests that change the cart are followed by a
-STATUS: an uptime that went back means the cart restarted in between, and
-DeviceReset is raised rather than reporting success.
+STATUS: an uptime that went back, or a reset counter that went up, means the
+cart restarted in between, and DeviceReset is raised rather than reporting
+success.  The BOOT frame a firmware sends after each start-up says the same
+at once, when it gets through.
 
 Errors are the classes of gyrocart.device.errors; nothing here prints.
 """
@@ -29,6 +31,7 @@ from ..protocol.messages import MsgType, ProtocolError, Status
 from .errors import (DeviceError, DeviceRefused, DeviceReset, DeviceTimeout, HandshakeFailed,
                      ParameterError, VerifyFailed)
 from .params import ParamInfo, ParamTable
+from .records import RESET_CAUSE_BITS, bit_names
 from .serial_link import DEFAULT_BAUD, SerialLink
 from .stream import TelemetryStream
 
@@ -37,7 +40,6 @@ REPLY_TIMEOUT = 0.1          # s, the protocol's suggested reply timeout
 SAVE_TIMEOUT = 1.5           # s, for PARAM_SAVE (one EEPROM write per changed byte)
 RETRIES = 3                  # resends after the first attempt
 BACKLOG = 4000               # telemetry frames kept while not streaming to a reader (20 s at 200 Hz)
-IDENTITY_REPLY = MsgType.HELLO | msg.REPLY
 
 
 def _name(mtype):
@@ -75,7 +77,7 @@ class Cart:
         self._table = None
         self._uptime = None         # last uptime seen in a STATUS reply (ticks)
         self._resets = None         # sum of the reset counters in that reply
-        self._hello_seqs = set()    # SEQs of our HELLOs: late replies to them are stale
+        self._connected = False     # handshake done: a BOOT frame now means a restart
         self.link = link if link is not None else SerialLink(port, baud)
         try:
             self._handshake()
@@ -109,11 +111,15 @@ class Cart:
         self._bytes_in += len(data)
         return self._rx.feed(data) if data else []
 
-    def _announced(self, frame):
-        """An identity frame that answers none of our HELLOs: the cart restarted
-        and introduced itself.  (The protocol does not require a firmware to do
-        this; if one does, it is the clearest sign of a restart.)"""
-        return frame.type == IDENTITY_REPLY and frame.seq not in self._hello_seqs
+    def _check_boot(self, frame, what):
+        """A BOOT frame after the handshake: the cart restarted (DeviceReset).
+        One before it is the cart having just started: not an error."""
+        if frame.type == MsgType.BOOT and self._connected:
+            boot = msg.parse_frame(frame)
+            causes = bit_names(boot.reset_cause, RESET_CAUSE_BITS)
+            raise DeviceReset("the cart restarted during %s (boot frame, reset cause: %s); values "
+                              "not saved to EEPROM were lost - check with `gyrocart params`"
+                              % (what, ", ".join(causes) or "none recorded"))
 
     def request(self, mtype, build, timeout=None, retries=None, what=None):
         """Send the request `build(seq)` (a gyrocart.protocol builder) of type
@@ -122,7 +128,7 @@ class Cart:
         Resends the identical frame (same SEQ) after each `timeout` without a
         matching reply, at most `retries` times; then DeviceTimeout.  Telemetry
         arriving meanwhile is kept for the stream; a status-only error reply
-        (unknown type, bad length) is DeviceRefused.
+        (unknown type, bad length) is DeviceRefused; a BOOT frame, DeviceReset.
         """
         timeout = self.timeout if timeout is None else timeout
         retries = self.retries if retries is None else retries
@@ -130,8 +136,6 @@ class Cart:
         seq = self._next_seq()
         frame = build(seq)
         want = mtype | msg.REPLY
-        if mtype == MsgType.HELLO:
-            self._hello_seqs.add(seq)
         for attempt in range(1 + retries):
             self.link.write(frame)
             deadline = time.monotonic() + timeout
@@ -151,9 +155,8 @@ class Cart:
                     if f.type == MsgType.TELEMETRY:
                         self._backlog.append(f)
                         self.telemetry_tick_before_reply = msg.parse_frame(f).tick
-                    elif self._announced(f):
-                        raise DeviceReset("the cart restarted during %s (it sent its identity "
-                                          "unasked); check its state with `gyrocart info`" % what)
+                    else:
+                        self._check_boot(f, what)
                     # anything else is a stale reply to an earlier attempt: ignore it
             if attempt < retries:
                 self.progress("no reply to %s, retrying (%d/%d)" % (what, attempt + 1, retries))
@@ -187,6 +190,7 @@ class Cart:
                 port, ident.proto_version, msg.PROTO_VERSION))
         self._identity = ident
         self.status()
+        self._connected = True
 
     def identity(self):
         """gyrocart.protocol.messages.Identity from the handshake: fw_version,
@@ -389,8 +393,8 @@ class Cart:
         for f in frames:
             if f.type == MsgType.TELEMETRY:
                 out.append(msg.parse_frame(f))
-            elif self._announced(f):
-                raise DeviceReset("the cart restarted during the stream (it sent its identity)")
+            else:
+                self._check_boot(f, "the stream")
         return out
 
 

@@ -47,7 +47,7 @@ class DeviceTimeout(DeviceError):
 
 class DeviceReset(DeviceError):
     """The cart restarted while a command was running (uptime went back,
-    or it announced itself again)."""
+    a reset counter went up, or it sent its BOOT frame)."""
 
     exit_status = 15
 
