@@ -27,7 +27,8 @@
  *   --drop-replies N   swallow the first N reply frames (host must resend)
  *   --drop-type TYPE   ... only replies to requests of TYPE (hex)
  *   --drop-telem K     swallow every K-th telemetry frame on the "wire"
- * Events (arm calls, resets) are written to stderr, one per line.
+ * Events (arm calls, resets, dropped frames, telemetry period changes) are
+ * written to stderr, one per line.
  */
 #define _DEFAULT_SOURCE     /* cfmakeraw, posix_openpt, nanosleep */
 #define _XOPEN_SOURCE 600
@@ -309,6 +310,11 @@ int main(int argc, char **argv)
             ee_busy--;
         proto_poll(tick);
         transmit();
+        static uint16_t period;
+        if (proto_telem_period() != period) {
+            period = proto_telem_period();
+            fprintf(stderr, "telem_period %u\n", period);
+        }
     }
     return 0;
 }

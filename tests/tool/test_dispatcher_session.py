@@ -243,7 +243,7 @@ def test_stream_counts_lost_frames(gyrocart, device, tmp_path):
     assert 0 <= dropped - lost <= 2
 
 
-def test_log_header_records_firmware_and_parameters(gyrocart, device, tmp_path):
+def test_log_header_records_firmware_and_parameters(gyrocart, device, tmp_path, monkeypatch):
     d = device("--version", "hostdev-log")
     assert gyrocart("--port", d.port, "set", "k_phidot=0.5")[0] == 0
     log = tmp_path / "run.csv"
@@ -261,6 +261,12 @@ def test_log_header_records_firmware_and_parameters(gyrocart, device, tmp_path):
     assert status == 0, err
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert gyrocart("plot", log, "--output", png, "--channels", "nope")[0] == 2
+    assert gyrocart("plot", tmp_path / "missing.csv", "--output", png)[0] == 3
+    for var in ("DISPLAY", "WAYLAND_DISPLAY"):
+        monkeypatch.delenv(var, raising=False)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    status, _, err = gyrocart("plot", log)          # a window, but no display
+    assert status == 2 and "use --output" in one_line(err)
 
 
 def test_restart_during_log_seen_when_boot_frame_lost(gyrocart, device, tmp_path):
@@ -339,3 +345,51 @@ def test_port_lost_mid_command(device, tmp_path):
     assert proc.returncode == 22, err
     assert "while reading" in err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def start_cli(port, *argv):
+    """A real `gyrocart` process (for signals); stderr piped."""
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, GYROCART_PORT=port, GYROCART_PROGRESS="1")
+    return subprocess.Popen([sys.executable, "-m", "gyrocart"] + [str(a) for a in argv],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def wait_for(proc, text, timeout=20):
+    """Read the process's stderr until a line contains `text`."""
+    deadline = time.monotonic() + timeout
+    seen = []
+    while time.monotonic() < deadline:
+        line = proc.stderr.readline()
+        seen.append(line)
+        if text in line:
+            return
+    raise AssertionError("never saw %r in %r" % (text, seen))
+
+
+def test_ctrl_c_during_step_puts_m2_back(gyrocart, device):
+    import signal
+    d = device()
+    proc = start_cli(d.port, "step", "--m2", "25", "--pre", "0.2", "--duration", "10",
+                     "--no-plot")
+    wait_for(proc, "m2 = 25 applied")                     # the step is on ...
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=10)
+    assert proc.returncode == 130 and "interrupted" in err and "Traceback" not in err
+    assert get(gyrocart, d.port, "m2") == {"m2": 0}       # ... and off again
+    assert [e for e in d.stop() if e.startswith("telem_period")][-1] == "telem_period 0"
+
+
+def test_ctrl_c_during_stream_stops_the_stream(device):
+    import signal
+    d = device()
+    proc = start_cli(d.port, "stream", "--rate", "50")
+    assert proc.stdout.readline().split()[0] == "tick"     # header, then rows
+    proc.stdout.readline()
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=10)
+    assert proc.returncode == 130
+    periods = [e for e in d.stop() if e.startswith("telem_period")]
+    assert periods == ["telem_period 20", "telem_period 0"]   # started at 50 Hz, stopped
