@@ -99,7 +99,3 @@ def pty_pair():
     yield master, path
     os.close(slave)
     os.close(master)
-
-
-def is_root():
-    return hasattr(os, "geteuid") and os.geteuid() == 0

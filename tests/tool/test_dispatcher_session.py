@@ -10,12 +10,13 @@ restarts - not control behaviour.  The same flows against `gyrocart sim
 """
 
 import json
+import os
 import re
 import time
 
 import pytest
 
-from conftest import ROOT
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def table_names():

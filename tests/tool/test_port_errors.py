@@ -11,7 +11,9 @@ import time
 
 import serial
 
-from conftest import is_root
+
+def is_root():
+    return hasattr(os, "geteuid") and os.geteuid() == 0
 
 
 def one_line(err):

@@ -21,7 +21,7 @@ import pytest
 
 from gyrocart import cli
 
-from conftest import ROOT
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def sim_available():

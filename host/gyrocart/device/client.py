@@ -22,7 +22,6 @@ Errors are the classes of gyrocart.device.errors; nothing here prints.
 """
 
 import collections
-import dataclasses
 import time
 
 from ..protocol import messages as msg
@@ -396,8 +395,3 @@ class Cart:
             else:
                 self._check_boot(f, "the stream")
         return out
-
-
-def as_dict(record):
-    """A reply dataclass as a plain dict (for --json)."""
-    return dataclasses.asdict(record)
