@@ -112,6 +112,13 @@ def test_backup_and_restore(gyrocart, device, tmp_path):
     assert get(gyrocart, d.port, "k_phi", "tilt_trim") == {"k_phi": 0.75, "tilt_trim": -12}
 
 
+def duty_max_line(backup):
+    """The backup's duty_max line as written (its alignment follows the longest name)."""
+    line = re.search(r"^duty_max\s*=\s*500\b.*$", backup.read_text(), re.M)
+    assert line, "no duty_max = 500 line in the backup"
+    return line.group(0)
+
+
 def test_restore_onto_another_version(gyrocart, device, tmp_path):
     old = device("--version", "v1.0", "--build-id", "11111111")
     f = tmp_path / "old.toml"
@@ -126,7 +133,7 @@ def test_restore_onto_another_version(gyrocart, device, tmp_path):
     # a parameter the new firmware no longer has: refused, nothing applied
     gone = tmp_path / "gone.toml"
     gone.write_text(f.read_text().replace("[params]\n", "[params]\nold_gain = 3\n")
-                    .replace("duty_max    = 500", "duty_max    = 400"))
+                    .replace(duty_max_line(f), "duty_max = 400"))
     status, _, err = gyrocart("--port", new.port, "restore", gone)
     assert status == 19 and "old_gain" in one_line(err)
     assert get(gyrocart, new.port, "duty_max") == {"duty_max": 500}
@@ -136,7 +143,7 @@ def test_restore_onto_another_version(gyrocart, device, tmp_path):
 
     # a value outside the new firmware's range: refused, nothing applied
     bad = tmp_path / "bad.toml"
-    bad.write_text(f.read_text().replace("duty_max    = 500", "duty_max    = 900"))
+    bad.write_text(f.read_text().replace(duty_max_line(f), "duty_max = 900"))
     status, _, err = gyrocart("--port", new.port, "restore", bad)
     assert status == 19 and "duty_max" in one_line(err)
     assert get(gyrocart, new.port, "duty_max") == {"duty_max": 400}
