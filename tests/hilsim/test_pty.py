@@ -75,3 +75,23 @@ def test_pty_run_is_paced_and_ends_at_duration(hil_elf, hil_binary, tmp_path):
     # 1 s after release plus the scenario's hold and the boot, at twice real time
     assert 1.0 <= sim <= 1.3
     assert 0.85 * sim / 2 <= wall <= 1.5 * sim / 2 + 0.3
+
+
+def test_pty_sends_nothing_on_the_users_behalf(protocol_elf, hil_binary, tmp_path):
+    """On a pseudo-terminal the person drives the firmware: after a second of simulated
+    time nobody has armed it (STATUS: state INIT) and no telemetry was started."""
+    p, path = start(["--speed", "4"], protocol_elf, hil_binary, tmp_path)
+    try:
+        time.sleep(0.5)
+        with serial.Serial(path, 250000, timeout=0.1) as port:
+            port.write(frames.encode(frames.STATUS, 9))
+            rx, found = frames.Receiver(), []
+            deadline = time.monotonic() + 5
+            while time.monotonic() < deadline and not any(f.type == frames.STATUS | 0x80 for f in found):
+                found += rx.feed(port.read(256))
+        st = [f for f in found if f.type == frames.STATUS | 0x80]
+        assert st and st[0].payload[1] == frames.STATES.index("INIT"), found
+        assert not any(f.type == frames.TELEMETRY for f in found)
+    finally:
+        p.send_signal(signal.SIGTERM)
+        p.communicate(timeout=15)

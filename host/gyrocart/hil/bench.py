@@ -35,13 +35,11 @@ def lockstep(elf, seconds, pin):
     from .scenario import load_scenario
     scn = load_scenario("balance", repo_root()).with_(duration=seconds)
     c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    s0 = resource.getrusage(resource.RUSAGE_SELF)
     run = Runner(scn, elf, pin=pin).run()
     c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    s1 = resource.getrusage(resource.RUSAGE_SELF)
     n = max(1, len(run.rows["t"]))
     child = (c1.ru_utime + c1.ru_stime - c0.ru_utime - c0.ru_stime) / n * 1e6
-    me = (s1.ru_utime + s1.ru_stime - s0.ru_utime - s0.ru_stime) / n * 1e6
+    me = run.cpu_s / n * 1e6
     return run.sim_s / run.wall_s, child, me
 
 
@@ -62,8 +60,8 @@ def main(argv=None):
     print("  harness alone (same firmware, no plant): %6.1fx" % harness)
     print("  HIL lockstep, pinned to one CPU:         %6.1fx   (target 20x)" % best[0])
     print("  HIL lockstep, not pinned:                %6.1fx" % max(free)[0])
-    print("  CPU per 1 ms exchange: harness %.0f us, Python (plant + coupling) %.0f us"
-          % (best[1], best[2]))
+    print("  CPU per 1 ms exchange: harness %.0f us, Python (plant + coupling) %.0f us;"
+          " 20x leaves 50 us for both" % (best[1], best[2]))
     print("  (%.0f s)" % (time.time() - t0))
     return 0
 

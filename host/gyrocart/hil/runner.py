@@ -75,6 +75,7 @@ class Run:
         self.replies = []         # (t, frames.Frame) replies to requests
         self.uart_out = bytearray()
         self.wall_s = 0.0
+        self.cpu_s = 0.0          # CPU time of this process during the run (plant and coupling)
         self.sim_s = 0.0
         self.resets = 0
         self.dead = False
@@ -199,10 +200,11 @@ class Runner:
         # for them), and the cart is held until the firmware drives the gimbal.
         if self.pty is not None:
             serial = []
-        elif fw["spin"]:
-            serial.append({"t": -ini["hold_s"] + SPIN_DELAY_S, "send": "arm", "params": {}})
-        if fw["arm"]:
-            serial.append({"t": fw["arm_at"], "send": "arm", "params": {}})
+        else:
+            if fw["spin"]:
+                serial.append({"t": -ini["hold_s"] + SPIN_DELAY_S, "send": "arm", "params": {}})
+            if fw["arm"]:
+                serial.append({"t": fw["arm_at"], "send": "arm", "params": {}})
         serial.sort(key=lambda e: e["t"])
         end_t = self.duration   # None: until stopped (pty)
 
@@ -234,6 +236,7 @@ class Runner:
                       extra=["--duty-sample", "0"])
         res.harness_cpu = h.cpu
         wall0 = time.perf_counter()
+        cpu0 = time.process_time()
         try:
             # ---------------- boot: find the tick phase ----------------
             out = h.step(1, tilt=[(0, enc.tilt(tilt_start))], gimbal=[(0, enc.gimbal(0.0))],
@@ -472,6 +475,7 @@ class Runner:
             res.sim_s = h.ideal / F_CPU
         finally:
             res.wall_s = time.perf_counter() - wall0
+            res.cpu_s = time.process_time() - cpu0
             h.close()
             for s, hnd in old.items():
                 signal.signal(s, hnd)
