@@ -43,6 +43,46 @@ def lockstep(elf, seconds, pin):
     return run.sim_s / run.wall_s, child, me
 
 
+class _StubHarness:
+    """Stands in for the harness process: answers every step at once with the bridge
+    driving the gimbal at 2 % and the flywheel at 90 %, the tick advancing.  Measures
+    what the Python side (plant and coupling) costs per exchange by itself."""
+
+    def __init__(self, elf, watch=(), **kw):
+        from . import harness as H
+        self.H = H
+        self.watch_len = sum(n for _, n in watch)
+        self.cycle = self.ideal = 0
+        self.cpu = None
+        self.ticks = 0
+
+    def step(self, cycles, **kw):
+        import struct
+        H = self.H
+        self.ideal += cycles
+        self.cycle = self.ideal
+        self.ticks += 1
+        watch = struct.pack("<IHIhh", self.ticks, 320, self.ticks, 0, 0)[:self.watch_len]
+        return H.StepOut(False, self.cycle, 0, 0, H.PIN_GIMBAL_DIR | H.PIN_WHEEL_DIR, 799, 16, 720,
+                         0, 0, 0, (), watch)
+
+    def close(self):
+        pass
+
+
+def python_alone(elf, seconds):
+    from . import runner
+    from .scenario import load_scenario
+    scn = load_scenario("balance", repo_root()).with_(duration=seconds)
+    real = runner.H.Harness
+    runner.H.Harness = _StubHarness
+    try:
+        run = runner.Runner(scn, elf).run()
+    finally:
+        runner.H.Harness = real
+    return run.cpu_s / max(1, len(run.rows["t"])) * 1e6
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="gyrocart.hil.bench", description=__doc__.split("\n\n")[0])
     ap.add_argument("--elf", default=os.path.join(repo_root(), "firmware", "build", "gyrocart.elf"))
@@ -62,6 +102,8 @@ def main(argv=None):
     print("  HIL lockstep, not pinned:                %6.1fx" % max(free)[0])
     print("  CPU per 1 ms exchange: harness %.0f us, Python (plant + coupling) %.0f us;"
           " 20x leaves 50 us for both" % (best[1], best[2]))
+    print("  Python side alone (harness replaced by a stub): %.0f us per exchange"
+          % min(python_alone(a.elf, a.seconds) for _ in range(a.repeat)))
     print("  (%.0f s)" % (time.time() - t0))
     return 0
 
