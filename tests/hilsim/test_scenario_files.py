@@ -65,6 +65,7 @@ def test_defaults_and_units(tmp_path, table, plant_model):
     (GOOD + "[[serial]]\nt = 1.0\nsend = \"params\"\n", "serial[0].params", "needs a params table"),
     ('name = "t"\nduration = 1.0\ninitial = 3\n', "initial", "must be a table"),
     ("name = \n", "", "not valid TOML"),
+    (GOOD + "hold_s = 0.1\n", "initial.hold_s", "at least 0.15 s"),
 ])
 def test_bad_file_is_one_line_naming_file_and_key(tmp_path, table, text, key, words):
     with pytest.raises(InputFileError) as e:

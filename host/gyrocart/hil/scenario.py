@@ -251,6 +251,9 @@ def parse_scenario(doc, path, param_table):
                         _fail(path, "serial[%d].params.%s" % (i, name), "no such firmware parameter")
         elif s["params"]:
             _fail(path, "serial[%d].params" % i, "only for send = \"params\" or \"get\"")
+    if sec["firmware"]["spin"] and sec["initial"]["hold_s"] < 0.15:
+        _fail(path, "initial.hold_s", "must be at least 0.15 s: the flywheel is started 0.1 s "
+              "into the hold (or set firmware.spin = false)")
     tr = sec["track"]
     if tr["turn_radius_m"] and tr["incline_deg"]:
         _fail(path, "track.incline_deg", "an incline is modelled on straight track only (paper)")
