@@ -9,7 +9,8 @@ import struct
 import hilclient
 
 TICK = 16000   # cycles per control tick
-BOOT = 160000  # cycles after which the firmware is initialised and ticking (start-up takes ~70k: EEPROM record, configuration)
+BOOT = 160000  # a fixed start-up allowance, only where nothing is watched (boot() is better)
+BOOT_MAX = 40 * TICK   # start-up takes ~70k cycles (EEPROM record, configuration)
 
 # name: (format, field names)
 LAYOUTS = {
@@ -23,7 +24,10 @@ LAYOUTS = {
     "ticks": ("<I", "value"),
     "tach_last": ("<B", "value"),
     "reset_mcucsr": ("<B", "value"),
-    "reset_keep": ("<HHB8sH", "magic resets valid data crc"),
+    "reset_keep": ("<HHB18sH", "magic resets valid data crc"),   # reset.c struct keep
+    # app.c's last tick decision (struct cart_out, logic/cart.h)
+    "last_out": ("<BhBhBHBBhhhhhh", "gimbal_mode gimbal_duty wheel_mode wheel_duty state fault "
+                 "result tilt_ref phi alpha phi_rate alpha_rate u wheel_rpm"),
     "keep_loaded_valid": ("<B", "value"),
     "uart_st": ("<3H", "framing overrun rx_full"),
     "uart_rx": ("<HBBB", "buf head tail mask"),
@@ -57,6 +61,27 @@ class Watched:
 
 
 def start(elf, syms, names, **kw):
+    """The harness on elf, watching names (and always `ticks`, for boot())."""
+    names = list(names)
+    if "ticks" not in names:
+        names.append("ticks")
     w = Watched(syms, names)
     h = hilclient.Hil(elf, watch=w.spec, **kw)
     return h, w
+
+
+def boot(h, w, chunk=TICK // 4, **first):
+    """Step until the firmware has (re)started and run its first control tick: `ticks`
+    seen at 0 (power-on RAM, or .bss cleared by the C start-up after a reset), then
+    above 0.  `first` goes with the first step (e.g. initial encoder positions at
+    offset 0).  Returns the last StepResult."""
+    done, cleared = 0, False
+    while done < BOOT_MAX:
+        r = h.step(chunk, **first)
+        first = {}
+        done += chunk
+        ticks = w.decode(r)["ticks"]
+        cleared = cleared or ticks == 0
+        if cleared and ticks > 0:
+            return r
+    raise AssertionError("no control tick within %d cycles of start" % BOOT_MAX)

@@ -5,7 +5,7 @@ state the pins are in when enc_init() runs, so count = state - initial state.
 """
 
 import fwstate
-from fwstate import BOOT, TICK
+from fwstate import TICK
 
 NAMES = ["enc_tilt", "enc_gimbal", "enc_tilt_at_index", "enc_index_seen", "timing", "ticks"]
 
@@ -26,7 +26,7 @@ def ramp(h, w, ch, start, stop, cycles_per_edge, step=TICK):
 def test_tilt_and_gimbal_count_both_directions(fw_elf, syms):
     h, w = fwstate.start(fw_elf, syms, NAMES)
     with h:
-        h.step(BOOT, tilt=[(0, 0.5)], gimbal=[(0, 0.5)])
+        fwstate.boot(h, w, tilt=[(0, 0.5)], gimbal=[(0, 0.5)])
         s = ramp(h, w, "tilt", 0.5, 300.5, 1000)
         assert (s["enc_tilt"]["count"], s["enc_tilt"]["errors"]) == (300, 0)
         s = ramp(h, w, "tilt", 300.5, -120.5, 700)
@@ -45,7 +45,7 @@ def test_fast_edges_on_both_encoders_across_ticks(fw_elf, syms):
     tick's period, including while the tick runs; none may be lost or misdecoded."""
     h, w = fwstate.start(fw_elf, syms, NAMES)
     with h:
-        base = w.decode(h.step(BOOT))
+        base = w.decode(fwstate.boot(h, w))
         t, g = 0.0, 0.0
         for _ in range(20):
             t += TICK / 700
@@ -64,7 +64,7 @@ def test_burst_of_fast_edges(fw_elf, syms):
     """A short burst at 250 cycles per edge (64k edges/s on one encoder)."""
     h, w = fwstate.start(fw_elf, syms, NAMES)
     with h:
-        h.step(BOOT)
+        fwstate.boot(h, w)
         s = ramp(h, w, "tilt", 0.0, 500.0, 250)
         assert (s["enc_tilt"]["count"], s["enc_tilt"]["errors"]) == (500, 0)
 
@@ -73,7 +73,7 @@ def test_double_transition_is_counted_as_error(fw_elf, syms):
     """A jump of two states at once (offset-0 sample) cannot be decoded: error, no count."""
     h, w = fwstate.start(fw_elf, syms, NAMES)
     with h:
-        h.step(BOOT)
+        fwstate.boot(h, w)
         s = w.decode(h.step(TICK, tilt=[(0, 2.5)]))
         assert s["enc_tilt"]["errors"] == 1 and s["enc_tilt"]["count"] == 0
 
@@ -84,7 +84,7 @@ def test_index_latches_the_upright_count_from_both_sides(fw_elf, syms):
     and from above."""
     h, w = fwstate.start(fw_elf, syms, NAMES)
     with h:
-        s = w.decode(h.step(BOOT, tilt=[(0, -10.5)]))
+        s = w.decode(fwstate.boot(h, w, tilt=[(0, -10.5)]))
         assert s["enc_index_seen"] == 0
         s = ramp(h, w, "tilt", -10.5, 30.5, 500)
         assert s["enc_index_seen"] == 1 and s["enc_tilt_at_index"] == 11
@@ -99,7 +99,7 @@ def test_overload_is_reported_as_missed_deadlines(fw_elf, syms):
     firmware must notice and count late ticks (and the decoder errors are visible)."""
     h, w = fwstate.start(fw_elf, syms, NAMES)
     with h:
-        h.step(BOOT)
+        fwstate.boot(h, w)
         s = ramp(h, w, "tilt", 0.0, 600.0, 90)
         s = w.decode(h.step(TICK))
         assert s["timing"]["late"] + s["timing"]["overruns"] > 0

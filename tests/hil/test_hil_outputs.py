@@ -1,66 +1,126 @@
 """PWM, DIR/BRAKE, LED, THERMAL FLAG inputs, ADC and the flywheel tachometer, through the pins.
 
-Until the control glue exists, the firmware commands nothing by itself but duty 0; the
-motor tests write a command into the driver's command record (cmd_gimbal/cmd_wheel, as a
-debugger would) and check what motors_commit() makes of it at the next tick: the Timer1
-registers read back by the harness, and the DIR/BRAKE pins.
+The motor outputs are checked in the states the real firmware reaches (supervisor.h):
+INIT brakes the gimbal and lets the flywheel coast, SPINUP drives the flywheel,
+BALANCING drives the gimbal.  To know the exact duty the driver is given, the law's
+gains are set to 0 over the protocol, so the gimbal duty is M_2 (control.h: rounded
+bias, no other term), and the flywheel loop is made to saturate at wheel_duty.  What
+the test then checks is the driver: Timer1 registers (read back by the harness) and
+the DIR/BRAKE pins for each command, per motors.h.
 """
-
-import struct
 
 import fwstate
 import hilclient as hc
-from fwstate import BOOT, TICK
+import link
+from fwstate import TICK
+from gyrocart.protocol import messages
 
 DRIVE, BRAKE, COAST = 0, 1, 2
 TOP = 799
+MOTOR_PINS = hc.PIN_GIMBAL_DIR | hc.PIN_GIMBAL_BRAKE | hc.PIN_WHEEL_DIR | hc.PIN_WHEEL_BRAKE
+INIT, SPINUP, READY, BALANCING = 0, 1, 2, 3
 
 
-def command(syms, name, mode, dir_, mag):
-    addr, size = syms[name]
-    return [(addr + i, b) for i, b in enumerate(struct.pack("<BBH", mode, dir_, mag))]
+def outputs(c, ticks=2):
+    """Run whole ticks; the step's (gimbal_high, wheel_high, motor pins), after checking
+    that the output was constant over the step (average == end value)."""
+    c.step(TICK)                      # the next tick commits the command of the last one
+    c.step(ticks * TICK)
+    r = c.last
+    # one sample per 800 cycles on the harness's timeline (one may fall on the boundary)
+    assert r.n_duty_samples >= ticks * TICK // 800 - 1
+    assert r.gimbal_high_sum == r.gimbal_high * r.n_duty_samples
+    assert r.wheel_high_sum == r.wheel_high * r.n_duty_samples
+    assert r.pwm_top == TOP                   # fast PWM mode 14, clock running: 20 kHz
+    return r.gimbal_high, r.wheel_high, r.pins & MOTOR_PINS
 
 
-def test_startup_is_duty_zero_brake_low(fw_elf, syms):
-    h, w = fwstate.start(fw_elf, syms, ["cmd_gimbal"])
-    with h:
-        r = h.step(BOOT)
-        assert r.pwm_top == TOP                      # fast PWM mode 14, clock running: 20 kHz
-        assert (r.gimbal_high, r.wheel_high) == (0, 0)
-        assert r.pins & (hc.PIN_GIMBAL_DIR | hc.PIN_GIMBAL_BRAKE | hc.PIN_WHEEL_DIR | hc.PIN_WHEEL_BRAKE) == 0
+def test_startup_is_braked_low_then_init_brakes_the_gimbal(fw_elf, syms):
+    """From reset to the first tick the bridges are braked-low (duty 0, BRAKE low:
+    motors_init); the first tick commits INIT: gimbal braked (PWM high, BRAKE high),
+    flywheel coasting (PWM low, BRAKE high)."""
+    with link.Cart(fw_elf, syms) as c:
+        while True:
+            s = c.step(2000)
+            r = c.last
+            if (r.gimbal_high, r.wheel_high, r.pins & MOTOR_PINS) != (0, 0, 0):
+                break
+            assert s["ticks"] == 0 and c.cycle < link.BOOT_MAX
+        # what changed them was the first tick (it commits at its start and counts
+        # itself at its end, a few thousand cycles later)
+        assert s["ticks"] <= 1 and c.step(4000)["ticks"] == 1
+        assert r.pwm_top == TOP
+        assert outputs(c) == (TOP + 1, 0, hc.PIN_GIMBAL_BRAKE | hc.PIN_WHEEL_BRAKE)
 
 
-def test_commanded_duty_dir_brake_coast(fw_elf, syms):
-    h, w = fwstate.start(fw_elf, syms, ["cmd_gimbal", "cmd_wheel"])
-    with h:
-        h.step(BOOT)
+def test_duty_dir_brake_through_the_states(fw_elf, syms):
+    with link.Cart(fw_elf, syms, ["last_out"]) as c:
+        c.boot()
+        tab = link.table(c)
+        # gimbal duty = m2; flywheel loop saturates at wheel_duty as soon as the set point
+        # ramps above the (still) wheel
+        link.set_params(c, tab, {"k_alpha": 0, "c_alpha": 0, "k_phi": 0, "k_phidot": 0,
+                                 "m2": 400, "duty_max": TOP, "wheel_kp": 32767,
+                                 "wheel_ki": 0, "wheel_duty": 250})
+        assert outputs(c) == (TOP + 1, 0, hc.PIN_GIMBAL_BRAKE | hc.PIN_WHEEL_BRAKE)   # INIT
+
+        r = c.ask(messages.arm)
+        assert (r.status, r.state) == (0, SPINUP)
+        c.until(lambda c: c.state["last_out"]["wheel_duty"] == 250, 60)
+        # flywheel driven forwards at 250 (high for 251 counts), gimbal still braked
+        assert outputs(c) == (TOP + 1, 251, hc.PIN_GIMBAL_BRAKE | hc.PIN_WHEEL_DIR)
+
+        link.set_params(c, tab, {"wmotor_sign": -1})
+        c.step(TICK)
+        assert c.state["last_out"]["wheel_duty"] == -250
+        assert outputs(c) == (TOP + 1, 251, hc.PIN_GIMBAL_BRAKE)          # DIR low
+        link.set_params(c, tab, {"wmotor_sign": 1})
+
+        # the index, and the wheel at speed: READY, then BALANCING
+        c.step(TICK, tilt=1.5)
+        c.step(TICK, tilt=0.5)
+        c.wheel_rpm(6000, tab["wheel_cpr"].default)
+        c.until(lambda c: c.state["last_out"]["state"] == READY, 40, cycles=4 * TICK)
+        # above its set point the flywheel loop gives duty 0: OC1B off, BRAKE low
+        c.until(lambda c: c.state["last_out"]["wheel_duty"] == 0, 40)
+        assert outputs(c) == (TOP + 1, 0, hc.PIN_GIMBAL_BRAKE)
+        r = c.ask(messages.arm)
+        assert (r.status, r.state) == (0, BALANCING)
+        assert outputs(c) == (401, 0, hc.PIN_GIMBAL_DIR)
+
         cases = [
-            # (gimbal cmd, wheel cmd) -> expected (gimbal_high, wheel_high, pins)
-            ((DRIVE, 1, 400), (DRIVE, 0, 1), 401, 2, hc.PIN_GIMBAL_DIR),
-            ((DRIVE, 0, 799), (BRAKE, 0, 0), 800, 800, hc.PIN_WHEEL_BRAKE),
-            ((COAST, 0, 0), (DRIVE, 1, 100), 0, 101, hc.PIN_GIMBAL_BRAKE | hc.PIN_WHEEL_DIR),
-            ((BRAKE, 0, 0), (COAST, 0, 0), 800, 0, hc.PIN_GIMBAL_BRAKE | hc.PIN_WHEEL_BRAKE),
-            ((DRIVE, 0, 0), (DRIVE, 0, 0), 0, 0, 0),
+            ({"m2": -TOP}, -TOP, (TOP + 1, 0, 0)),                  # 100 %, DIR low
+            ({"m2": TOP}, TOP, (TOP + 1, 0, hc.PIN_GIMBAL_DIR)),
+            ({"m2": 1}, 1, (2, 0, hc.PIN_GIMBAL_DIR)),               # shortest pulse
+            ({"m2": 0}, 0, (0, 0, 0)),                              # disconnected, low
+            ({"m2": 100, "gmotor_sign": -1}, -100, (101, 0, 0)),
+            ({"m2": 300, "duty_max": 200, "gmotor_sign": 1}, 200, (201, 0, hc.PIN_GIMBAL_DIR)),
         ]
-        mask = hc.PIN_GIMBAL_DIR | hc.PIN_GIMBAL_BRAKE | hc.PIN_WHEEL_DIR | hc.PIN_WHEEL_BRAKE
-        for g, wcmd, eg, ew, pins in cases:
-            pokes = command(syms, "cmd_gimbal", *g) + command(syms, "cmd_wheel", *wcmd)
-            h.step(TICK, pokes=pokes)                # the next tick commits it
-            r = h.step(TICK)                          # a whole step at the new output
-            assert (r.gimbal_high, r.wheel_high, r.pins & mask) == (eg, ew, pins), (g, wcmd)
-            # time average over the step: constant, so equal to the end value
-            assert r.n_duty_samples == TICK // 800
-            assert r.gimbal_high_sum == eg * r.n_duty_samples
-            assert r.wheel_high_sum == ew * r.n_duty_samples
+        for params, duty, expected in cases:
+            link.set_params(c, tab, params)
+            c.step(TICK)
+            assert c.state["last_out"]["gimbal_duty"] == duty, params
+            assert outputs(c) == expected, params
+
+        r = c.ask(messages.disarm)                  # BALANCING -> READY: gimbal braked
+        assert (r.status, r.state) == (0, READY)
+        assert outputs(c) == (TOP + 1, 0, hc.PIN_GIMBAL_BRAKE)
+        r = c.ask(messages.disarm)                  # READY -> INIT: flywheel coasts
+        assert (r.status, r.state) == (0, INIT)
+        assert outputs(c) == (TOP + 1, 0, hc.PIN_GIMBAL_BRAKE | hc.PIN_WHEEL_BRAKE)
 
 
 def test_duty_average_sees_a_change_mid_step(fw_elf, syms):
-    """The commit happens at the tick, inside a step spanning several ticks; the average
-    over the step lies strictly between the old and new duty."""
-    h, w = fwstate.start(fw_elf, syms, ["cmd_gimbal"])
-    with h:
-        h.step(BOOT)
-        r = h.step(4 * TICK, pokes=command(syms, "cmd_gimbal", DRIVE, 1, 600))
+    """The commit happens at a tick, inside a step spanning several ticks; the average
+    over the step lies strictly between the old and the new duty."""
+    with link.Cart(fw_elf, syms, ["last_out"]) as c:
+        c.boot()
+        tab = link.balancing(c, gains_zero=True, m2=0)
+        assert outputs(c)[0] == 0
+        c.send(messages.param_set(200, [(tab["m2"].id, 600)]))
+        c.step(8 * TICK)
+        r = c.last
+        assert c.state["last_out"]["state"] == BALANCING
         assert r.gimbal_high == 601
         avg = r.gimbal_high_sum / r.n_duty_samples
         assert 0 < avg < 601
@@ -80,7 +140,7 @@ def test_status_led_blinks_at_1hz(fw_elf, syms):
 def test_thermal_flags_and_adc_reach_the_tick(fw_elf, syms):
     h, w = fwstate.start(fw_elf, syms, ["tick_in"])
     with h:
-        h.step(BOOT)
+        fwstate.boot(h, w)
         s = w.decode(h.step(3 * TICK, adc_mv=(754, 2500)))["tick_in"]
         assert s["thermal"] == 0
         # ADC = Vin * 1024 / Vref (datasheet), Vref = AVCC = 5 V; allow the 1 LSB of rounding
@@ -99,7 +159,7 @@ def test_flywheel_tach_counts_in_timer2(fw_elf, syms):
     per-tick edge count is 7 or 8 and sums to the pulses given."""
     h, w = fwstate.start(fw_elf, syms, ["tick_in", "tach_last"])
     with h:
-        s = w.decode(h.step(BOOT))
+        s = w.decode(fwstate.boot(h, w))
         start = s["tach_last"]
         pos, per_tick = 0.0, []
         for _ in range(40):

@@ -8,7 +8,9 @@ import subprocess
 
 import fwstate
 import hilclient as hc
+import link
 from fwstate import BOOT, TICK
+from gyrocart.protocol import messages
 
 RAMEND = 0x10FF
 WDRF, PORF = 0x08, 0x01
@@ -35,61 +37,90 @@ def watchdog_reset(h, max_ms=200):
 
 
 def test_watchdog_reset_and_cause(fw_elf, syms):
-    h, w = fwstate.start(fw_elf, syms, ["reset_mcucsr", "reset_keep", "ticks"])
-    with h:
-        s = w.decode(h.step(BOOT))
+    with link.Cart(fw_elf, syms, ["reset_mcucsr", "reset_keep"]) as c:
+        s = c.boot()
         assert s["reset_mcucsr"] & PORF and s["reset_keep"]["resets"] == 0
-        r = h.step(10 * TICK)
-        assert r.resets == 0                      # a healthy firmware kicks the watchdog
-        ms, r = watchdog_reset(h)
+        c.step(10 * TICK)
+        assert c.last.resets == 0                 # a healthy firmware kicks the watchdog
+        ms = c.watchdog_reset()
         assert 40 <= ms <= 80                     # WDTO_60MS: 64k cycles of the ~1 MHz WDT oscillator
-        assert r.resets == 1
-        s = w.decode(h.step(BOOT))
+        assert c.last.resets == 1
+        s = c.boot()
         assert s["reset_mcucsr"] == WDRF
         assert s["reset_keep"]["resets"] == 1     # the .noinit counter survived
-        assert s["ticks"] > 0                     # and the firmware runs again
-        r = h.step(100 * TICK)
-        assert r.resets == 1 and not r.flags & hc.OUT_RESET
+        c.step(100 * TICK)
+        assert c.last.resets == 1 and not c.last.flags & hc.OUT_RESET
+        # the firmware reports it: a BOOT frame per start, the cause, the count by cause
+        boots = c.of_type(messages.Boot)
+        assert [b.reset_cause for b in boots] == [PORF, WDRF]
+        st = c.status()
+        assert st.reset_cause == WDRF and (st.resets["por"], st.resets["wdt"]) == (1, 1)
 
 
 def test_noinit_record_survives_a_watchdog_reset(fw_elf, syms):
-    """Store a record as reset_keep_store() would (data, valid, CRC), reset: it is loaded
-    as valid with the same bytes.  A record with a bad CRC is dropped."""
+    """The firmware keeps its recovery record (recovery.h) in the .noinit struct of
+    reset.c.  Stop the tick (no more stores), reset: the record is loaded as valid,
+    byte for byte, and the firmware acts on it - a cart that was balancing balances on
+    (rule R4, tilt reference restored).  The same record with one bit flipped fails its
+    CRC and is dropped: the firmware starts in INIT with no record."""
     keep_addr, _ = syms["reset_keep"]
-    data = bytes(range(0xA0, 0xA8))
     for corrupt in (False, True):
-        h, w = fwstate.start(fw_elf, syms, ["reset_keep", "keep_loaded_valid"])
-        with h:
-            s = w.decode(h.step(BOOT))["reset_keep"]
-            head = struct.pack("<HHB8s", s["magic"], s["resets"], 1, data)
-            crc = crc_ccitt(head) ^ (0x0100 if corrupt else 0)
-            rec = head + struct.pack("<H", crc)
-            h.step(TICK, pokes=[(keep_addr + i, b) for i, b in enumerate(rec)])
-            watchdog_reset(h)
-            s = w.decode(h.step(BOOT))
-        kept = s["reset_keep"]
-        if corrupt:
-            assert s["keep_loaded_valid"] == 0
-            assert kept["valid"] == 0 and kept["data"] == bytes(8) and kept["resets"] == 0
-        else:
-            assert s["keep_loaded_valid"] == 1
-            assert kept["valid"] == 1 and kept["data"] == data and kept["resets"] == 1
+        with link.Cart(fw_elf, syms, ["reset_keep", "keep_loaded_valid", "last_out"]) as c:
+            c.boot()
+            link.balancing(c)
+            c.step(20 * TICK)
+            # stop the tick; one tick later a running tick has finished: no store follows
+            c.step(TICK, pokes=[(hc.io_register("TCCR0"), 0)])
+            before = c.step(TICK)["reset_keep"]
+            # the firmware stored it (every 8th tick) with the CRC reset.c computes
+            assert before["valid"] == 1 and before["crc"] == crc_ccitt(
+                struct.pack("<HHB18s", before["magic"], before["resets"], 1, before["data"]))
+            # flip a bit of the record, or not, and wait for the watchdog
+            c.watchdog_reset(then=[(keep_addr + 5, before["data"][0] ^ 0x10)] if corrupt else [])
+            s = c.boot()
+            kept = s["reset_keep"]
+            if corrupt:
+                assert s["keep_loaded_valid"] == 0 and kept["resets"] == 0
+                assert s["last_out"]["state"] == 0                     # INIT
+                assert c.status().tilt_ref == 0
+            else:
+                assert s["keep_loaded_valid"] == 1 and kept["resets"] == 1
+                assert kept["data"] == before["data"]     # the first store comes at tick 8
+                assert s["ticks"] < 8
+                assert s["last_out"]["state"] == 3                     # BALANCING again
+                assert c.status().tilt_ref == 2                        # restored from the record
 
 
-def test_eeprom_persists_between_runs(fw_elf, syms, tmp_path):
-    """The firmware counts watchdog resets in EEPROM bytes 4094-4095 (main loop, byte by
-    byte); the harness keeps the EEPROM in a file between runs, like the chip."""
+def test_parameters_persist_through_save_reboot_read_three_times(fw_elf, syms, tmp_path):
+    """PARAM_SAVE writes the EEPROM through eeprom_io (one byte per main-loop pass,
+    never waiting); the harness keeps the EEPROM in a file between runs, as the chip
+    keeps it across power cycles.  Save, reboot, read - three times in a row, a new
+    value each time (the A/B slots alternate, so the third save reuses slot A).  The
+    power-on counter the firmware keeps in the last EEPROM bytes counts the runs."""
     ee = tmp_path / "eeprom.bin"
-    for run in (1, 2):
-        h, w = fwstate.start(fw_elf, syms, ["ticks"], eeprom=ee)
-        with h:
-            h.step(BOOT)
-            watchdog_reset(h)
-            h.step(50 * TICK)          # two 8.5 ms writes
+    values = [17, -5, 123]
+    for run, value in enumerate(values + [None], start=1):
+        with link.Cart(fw_elf, syms, eeprom=ee) as c:
+            c.boot()
+            tab = link.table(c)
+            pid = tab["tilt_trim"].id
+            st = c.status()
+            assert st.resets["por"] == run
+            got = c.ask(messages.param_get, [pid]).raw(tab.params)[pid]
+            if run == 1:
+                assert st.booted_with_defaults and got == tab["tilt_trim"].default
+            else:
+                assert not st.booted_with_defaults and got == values[run - 2]
+                assert (st.ee_seq, st.ee_slot) == (run - 1, (run - 2) % 2)
+            if value is None:
+                break
+            link.set_params(c, tab, {"tilt_trim": value})
+            r = c.ask(messages.param_save, max_ticks=40, cycles=50 * TICK)
+            assert (r.status, r.slot, r.seq) == (0, (run - 1) % 2, run)
+            c.step(20 * TICK)        # the reset counter's bytes go out after the save
         data = ee.read_bytes()
         assert len(data) == 4096
-        assert data[4094:4096] == struct.pack("<H", run)
-        assert data[:4094] == b"\xff" * 4094
+        assert struct.unpack_from("<H", data, 4096 - 10)[0] == run       # resets_por
 
 
 def test_bad_eeprom_image_is_refused(fw_elf, hil_bin, tmp_path):
@@ -120,12 +151,12 @@ def test_inputs_keep_working_across_a_watchdog_reset(fw_elf, syms):
     without errors, and Timer2 counts tach pulses again."""
     h, w = fwstate.start(fw_elf, syms, ["enc_tilt", "enc_gimbal", "tach_last", "reset_mcucsr"])
     with h:
-        h.step(BOOT)
+        fwstate.boot(h, w)
         h.step(4 * TICK, tilt=[(4 * TICK, 37.5)], gimbal=[(4 * TICK, -18.5)], wheel=[(4 * TICK, 20.0)])
         s = w.decode(h.step(TICK))
         assert s["enc_tilt"]["count"] == 37 and s["enc_gimbal"]["count"] == -19
         watchdog_reset(h)
-        s = w.decode(h.step(BOOT))
+        s = w.decode(fwstate.boot(h, w))
         assert s["reset_mcucsr"] == WDRF
         assert s["enc_tilt"] == {"count": 0, "state": [0, 1, 3, 2][37 % 4], "errors": 0}
         t0 = s["tach_last"]

@@ -1,54 +1,93 @@
-"""USART0 at 250000 baud: bytes injected by the harness are received by the RX interrupt
-into the ring, and (the placeholder main loop echoes them) sent back by the TX interrupt."""
+"""USART0 at 250000 baud with the real firmware: protocol requests (gyrocart.protocol)
+injected by the harness at the line rate are received by the RX interrupt into the
+ring, the main loop's dispatcher answers, and the TX interrupt sends the replies.
+Bytes in and out are checked: what arrived (the ring's producer index, the driver's
+error counters), when it could arrive, and that the replies leave paced by the line."""
 
-import fwstate
-from fwstate import BOOT, TICK
+import link
+from fwstate import TICK
+from gyrocart.protocol import messages
 
 BYTE_CYCLES = 11 * 64      # simavr's byte time at UBRR0 = 3 (16 MHz / 16 / 4 = 250 kBd)
+NAMES = ["uart_rx", "uart_st"]
 
 
-def run_until_echoed(h, w, n_expected, max_steps=60):
-    got, s = [], None
-    for _ in range(max_steps):
-        r = h.step(TICK)
-        got += r.uart
-        if len(got) >= n_expected:
-            break
-    s = w.decode(h.step(TICK))
-    return got, s
+def test_requests_are_received_and_answered(fw_elf, syms):
+    with link.Cart(fw_elf, syms, NAMES) as c:
+        c.boot()
+        c.step(4 * TICK)                       # the BOOT frame goes out first
+        assert [type(f) for f in c.frames] == [messages.Boot]
+        head0 = c.state["uart_rx"]["head"]
+
+        ident = c.ask(messages.hello)
+        assert isinstance(ident, messages.Identity)
+        assert (ident.status, ident.proto_version, ident.f_cpu, ident.control_hz, ident.mcu) == \
+            (0, messages.PROTO_VERSION, 16000000, 1000, "atmega128")
+        st = c.status()
+        assert st.status == 0 and st.reset_cause & 0x01          # power-on in the harness
+        ids = list(range(min(ident.param_count, messages.MAX_IDS)))
+        vals = c.ask(messages.param_get, ids)
+        assert vals.status == 0 and [i for i, _ in vals.values] == ids
+        # each parameter's value is its default after a boot from a blank EEPROM
+        tab = link.table(c)
+        assert st.booted_with_defaults
+        assert vals.raw(tab.params) == {i: tab[i].default for i in ids}
+
+        c.step(2 * TICK)
+        sent = 7 + 7 + (7 + len(ids)) + sum(7 + 1 for _ in range(len(tab)))
+        # every byte went through the RX ring and was consumed; the driver lost none
+        assert c.state["uart_rx"]["head"] == (head0 + sent) % 256
+        assert c.state["uart_rx"]["tail"] == c.state["uart_rx"]["head"]
+        assert c.state["uart_st"] == {"framing": 0, "overrun": 0, "rx_full": 0}
+        st = c.status()
+        assert (st.uart_frame_errors, st.uart_overruns, st.crc_errors, st.frame_errors) == (0, 0, 0, 0)
 
 
-def test_bytes_are_received_and_echoed(fw_elf, syms):
-    msg = b"hello, gyrocart \x00\xff\x7f"
-    h, w = fwstate.start(fw_elf, syms, ["uart_rx", "uart_st"])
-    with h:
-        h.step(BOOT)
-        r = h.step(TICK, uart=[(100 + i, b) for i, b in enumerate(msg)])
-        got = list(r.uart)
-        more, s = run_until_echoed(h, w, len(msg) - len(got))
-        got += more
-        assert bytes(b for _, b in got) == msg
-        # the RX ring's producer index counted every byte, all were consumed
-        assert s["uart_rx"]["head"] == len(msg) and s["uart_rx"]["tail"] == len(msg)
-        assert s["uart_st"] == {"framing": 0, "overrun": 0, "rx_full": 0}
-        # injected at the line rate: byte i cannot be complete (and echoed) before its
-        # start at 100 + i byte times plus its own byte time
-        assert r.uart, "nothing echoed within the first step"
-        for i, (offset, _) in enumerate(r.uart):
-            assert offset >= 100 + (i + 1) * BYTE_CYCLES
+def test_reply_cannot_precede_its_request_and_leaves_at_the_line_rate(fw_elf, syms):
+    with link.Cart(fw_elf, syms, NAMES) as c:
+        c.boot()
+        c.step(8 * TICK)                       # BOOT frame sent, line idle
+        start = c.cycle
+        n_out = len(c.out)
+        req = messages.status(7)
+        c.step(TICK, uart=[(100, b) for b in req])
+        for _ in range(10):
+            c.step(TICK)
+        out = c.out[n_out:]
+        frames = c.frames[1:]
+        assert len(frames) == 1 and isinstance(frames[0], messages.StatusReport)
+        assert len(out) == 7 + 41                                # one STATUS reply, nothing else
+        # the request's last byte is complete at 100 + 7 byte times at the earliest
+        assert out[0][0] - start >= 100 + len(req) * BYTE_CYCLES
+        # the TX interrupt feeds UDR0 as the line empties: after the first two bytes
+        # (UDR0 and the shift register) one byte per byte time, never faster
+        gaps = [b[0] - a[0] for a, b in zip(out[1:], out[2:])]
+        assert min(gaps) >= BYTE_CYCLES - 8 and max(gaps) <= BYTE_CYCLES + 200
 
 
 def test_long_burst_is_paced_not_lost(fw_elf, syms):
-    """300 bytes handed over at one cycle: more than simavr's 63-byte FIFO; the harness
-    paces them at the line rate, the firmware loses none."""
-    data = bytes((i * 37) & 0xFF for i in range(300))
-    h, w = fwstate.start(fw_elf, syms, ["uart_rx", "uart_st"])
-    with h:
-        h.step(BOOT)
-        r = h.step(TICK, uart=[(0, b) for b in data])
-        got = list(r.uart)
-        more, s = run_until_echoed(h, w, len(data) - len(got))
-        got += more
-        assert bytes(b for _, b in got) == data
-        assert s["uart_st"] == {"framing": 0, "overrun": 0, "rx_full": 0}
-        assert s["uart_rx"]["head"] == len(data) % 256
+    """A 400-byte burst handed over at one cycle - more than simavr's 63-byte FIFO and
+    the firmware's 64-byte ring: the harness paces it at the line rate and the firmware
+    must take every byte.  The burst is what a receiver has to digest without answering
+    (line noise without sync bytes, and frames with a bad CRC), then a HELLO; the bad
+    CRCs are counted exactly and the HELLO answered."""
+    noise = bytes((i * 37 + 11) & 0x7F for i in range(200))          # no 0xA5 in it
+    bad = []
+    for k in range(20):
+        f = bytearray(messages.param_get(k, [k % 5]))
+        f[-1] ^= 0x40                                                # CRC broken
+        bad += f
+    hello = messages.hello(99)
+    burst = noise + bytes(bad) + hello
+    assert len(burst) > 300
+    with link.Cart(fw_elf, syms, NAMES) as c:
+        c.boot()
+        c.step(4 * TICK)
+        head0 = c.state["uart_rx"]["head"]
+        c.send(burst)
+        c.until(lambda c: any(isinstance(f, messages.Identity) for f in c.frames),
+                2 * len(burst) * BYTE_CYCLES // TICK + 20)
+        assert c.state["uart_rx"]["head"] == (head0 + len(burst)) % 256
+        assert c.state["uart_st"] == {"framing": 0, "overrun": 0, "rx_full": 0}
+        st = c.status()
+        assert (st.crc_errors, st.frame_errors, st.uart_overruns) == (20, 0, 0)
