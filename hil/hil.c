@@ -29,6 +29,7 @@
 #include "edges.h"
 #include "hil_proto.h"
 #include "m128_regs.h"
+#include "profile.h"
 
 #define F_CPU       BOARD_F_CPU_HZ
 #define EE_BYTES    4096u
@@ -541,7 +542,7 @@ static void run_step(uint32_t cycles)
     arm_events();
     arm_uart();
     while (avr->cycle < step_target && !mcu_stopped())
-        avr_run(avr);
+        profile_run(avr);
     avr_cycle_timer_cancel(avr, stop_cb, NULL);
     /* Changes due exactly at the end belong to this step. */
     apply_due_events();
@@ -748,6 +749,7 @@ static void usage(void)
         "  --free-run SECONDS  no protocol: run with inputs held, report speed on stderr\n"
         "  --step N            free-run step in cycles (16000)\n"
         "  --log FILE          simavr's messages (default stderr)\n"
+        "  --profile FILE      cycles of the control tick by address, written at exit (profile.h)\n"
         "  -v                  verbose simavr log\n");
     exit(2);
 }
@@ -777,6 +779,7 @@ int main(int argc, char **argv)
         { "free-run", required_argument, 0, 'f' },
         { "step", required_argument, 0, 's' },
         { "log", required_argument, 0, 'l' },
+        { "profile", required_argument, 0, 'p' },
         { 0, 0, 0, 0 },
     };
     int c;
@@ -812,6 +815,7 @@ int main(int argc, char **argv)
                 die("%s: %s", optarg, strerror(errno));
             break;
         case 'v': opt_verbose = 1; break;
+        case 'p': profile_open(optarg); break;
         default: usage();
         }
     }

@@ -3,16 +3,16 @@
 #   make hil-bench    free-run speed of the real firmware (simulated s per wall s)
 HIL_BUILD   := hil/build
 HIL_BIN     := $(HIL_BUILD)/gyrocart-hil
-HIL_SRCS    := hil/hil.c hil/edges.c hil/m128_regs.c
+HIL_SRCS    := hil/hil.c hil/edges.c hil/m128_regs.c hil/profile.c
 HIL_CFLAGS  := -std=c11 -O2 -g -Wall -Wextra -Werror -Ifirmware -Ihil \
                $(shell pkg-config --cflags simavr 2>/dev/null) -idirafter /usr/lib/avr/include
 HIL_LIBS    := $(shell pkg-config --libs --static simavr 2>/dev/null) -lelf -lm
 
-.PHONY: hil hil-bench
+.PHONY: hil hil-bench hil-profile
 
 hil: $(HIL_BIN)
 
-$(HIL_BIN): $(HIL_SRCS) hil/edges.h hil/hil_proto.h hil/m128_regs.h firmware/board.h | $(STAMPS)/apt
+$(HIL_BIN): $(HIL_SRCS) hil/edges.h hil/hil_proto.h hil/m128_regs.h hil/profile.h firmware/board.h | $(STAMPS)/apt
 	@mkdir -p $(HIL_BUILD)
 	$(HOST_CC) $(HIL_CFLAGS) $(HIL_SRCS) -o $@ $(HIL_LIBS)
 
@@ -21,6 +21,10 @@ hil-bench: $(HIL_BIN) $(FW_ELF)
 	$(HIL_BIN) --free-run 20 --duty-sample 0 $(FW_ELF)
 	$(PYTHON) hil/bench_lockstep.py $(FW_ELF) 10 1
 	$(PYTHON) hil/bench_lockstep.py $(FW_ELF) 10 4
+
+# Cycles of the control tick by function, 1000 ticks in BALANCING (hil/profile.h).
+hil-profile: $(HIL_BIN) $(FW_ELF)
+	$(VPY) hil/profile_tick.py $(FW_ELF) 1000
 
 # The HIL tests (tests/hil) run the harness on the firmware ELF.
 test: $(HIL_BIN)

@@ -1,0 +1,74 @@
+"""Name the addresses of a `gyrocart-hil --profile` file from the ELF: cycles per control
+tick by function, self and inclusive (profile.h says what is counted).
+
+    python3 hil/profile_report.py firmware/build/gyrocart.elf profile.txt [N]
+"""
+
+import bisect
+import subprocess
+import sys
+
+
+def functions(elf):
+    """Sorted [(start, end, name)] of the ELF's text symbols."""
+    out = subprocess.run(["avr-nm", "-S", "-n", "--defined-only", str(elf)], check=True,
+                         capture_output=True, text=True).stdout
+    funcs = []
+    for line in out.splitlines():
+        p = line.split()
+        if len(p) == 4 and p[2] in "tTwW":
+            start, size = int(p[0], 16), int(p[1], 16)
+            funcs.append((start, start + size, p[3]))
+    funcs.sort()
+    return funcs
+
+
+def load(path):
+    """(ticks, {("self"|"incl", addr): cycles}) of a profile file."""
+    ticks, cyc = 0, {}
+    with open(path) as f:
+        for line in f:
+            kind, *rest = line.split()
+            if kind == "ticks":
+                ticks = int(rest[0])
+            else:
+                cyc[(kind, int(rest[0]))] = int(rest[1])
+    return ticks, cyc
+
+
+def report(elf, path, top=30, minus=None):
+    """Print the profile; with minus (an earlier profile of the same deterministic run),
+    only what happened after it."""
+    funcs = functions(elf)
+    starts = [f[0] for f in funcs]
+
+    def name(addr):
+        if addr < 35 * 4:
+            return "vector %d" % (addr // 4)
+        i = bisect.bisect_right(starts, addr) - 1
+        if i >= 0 and funcs[i][0] <= addr < funcs[i][1]:
+            return funcs[i][2]
+        return "0x%x" % addr
+
+    ticks, cyc = load(path)
+    if minus:
+        t0, c0 = load(minus)
+        ticks -= t0
+        cyc = {k: v - c0.get(k, 0) for k, v in cyc.items()}
+    self_c, incl_c = {}, {}
+    for (kind, addr), v in cyc.items():
+        d = self_c if kind == "self" else incl_c
+        n = name(addr)
+        d[n] = d.get(n, 0) + v
+    if not ticks:
+        raise SystemExit("no tick in the profile")
+    total = incl_c.get("vector 15", 0)
+    print("%d ticks, %.1f cycles per tick (the Timer0 compare interrupt, nested interrupts included)"
+          % (ticks, total / ticks))
+    print("\n%-34s %10s %10s" % ("function", "self/tick", "incl/tick"))
+    for n in sorted(set(self_c) | set(incl_c), key=lambda n: -max(self_c.get(n, 0), incl_c.get(n, 0)))[:top]:
+        print("%-34s %10.1f %10.1f" % (n, self_c.get(n, 0) / ticks, incl_c.get(n, 0) / ticks))
+
+
+if __name__ == "__main__":
+    report(sys.argv[1], sys.argv[2], int(sys.argv[3]) if len(sys.argv) > 3 else 30)
