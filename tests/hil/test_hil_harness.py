@@ -92,7 +92,7 @@ def test_harness_refuses_a_board_h_that_does_not_match_the_chip(fw_elf, tmp_path
     exe = tmp_path / "hil-badboard"
     subprocess.run(["gcc", "-std=c11", "-O0", "-I" + str(tmp_path), "-I" + os.path.join(root, "hil")]
                    + cflags + ["-idirafter", "/usr/lib/avr/include"]
-                   + [os.path.join(root, "hil", f) for f in ("hil.c", "edges.c", "m128_regs.c")]
+                   + [os.path.join(root, "hil", f) for f in ("hil.c", "edges.c", "m128_regs.c", "profile.c")]
                    + ["-o", str(exe), "-lsimavr", "-lelf", "-lm"], check=True, timeout=120)
     p = subprocess.run([str(exe), str(fw_elf)], input=b"", capture_output=True, timeout=30)
     assert p.returncode == 2 and b"TILT_B is on PE3 but INT5 is not on that pin" in p.stderr
