@@ -5,6 +5,7 @@ tick by function, self and inclusive (profile.h says what is counted).
 """
 
 import bisect
+import os
 import subprocess
 import sys
 
@@ -68,6 +69,26 @@ def report(elf, path, top=30, minus=None):
     print("\n%-34s %10s %10s" % ("function", "self/tick", "incl/tick"))
     for n in sorted(set(self_c) | set(incl_c), key=lambda n: -max(self_c.get(n, 0), incl_c.get(n, 0)))[:top]:
         print("%-34s %10.1f %10.1f" % (n, self_c.get(n, 0) / ticks, incl_c.get(n, 0) / ticks))
+
+
+def by_line(elf, path, top=40, minus=None):
+    """Self cycles per tick by source line (avr-addr2line: the innermost line, so code
+    inlined from another function is charged to its own source)."""
+    ticks, cyc = load(path)
+    if minus:
+        t0, c0 = load(minus)
+        ticks -= t0
+        cyc = {k: v - c0.get(k, 0) for k, v in cyc.items()}
+    addrs = sorted(a for (k, a), v in cyc.items() if k == "self" and v)
+    out = subprocess.run(["avr-addr2line", "-e", str(elf)] + ["0x%x" % a for a in addrs],
+                         check=True, capture_output=True, text=True).stdout.split("\n")
+    lines = {}
+    for a, where in zip(addrs, out):
+        where = where.split(" (")[0].replace(os.getcwd() + "/", "")
+        lines[where] = lines.get(where, 0) + cyc[("self", a)]
+    print("\n%-50s %10s" % ("source line", "self/tick"))
+    for where, v in sorted(lines.items(), key=lambda kv: -kv[1])[:top]:
+        print("%-50s %10.1f" % (where, v / ticks))
 
 
 if __name__ == "__main__":

@@ -42,6 +42,7 @@ def main(elf, n):
         print("firmware's own figures after the run: cycles_last %d, cycles_max %d"
               % (t["cycles_last"], t["cycles_max"]))
         profile_report.report(elf, b, minus=a)
+        profile_report.by_line(elf, b, minus=a)
 
 
 if __name__ == "__main__":

@@ -34,6 +34,14 @@ uint16_t adc_raw(uint8_t ch)
     return v;
 }
 
+void adc_get(uint16_t out[2])
+{
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        out[0] = adc_result[0];
+        out[1] = adc_result[1];
+    }
+}
+
 uint16_t adc_raw_to_ma(uint16_t raw)
 {
     /* mA = raw/1024 * Vref_mV / (377e-6 A/A * R) = raw * Vref_mV * 1000 / (1024 * 377 * R / 1000);

@@ -24,6 +24,9 @@ void adc_start(void);
 /* Latest 10-bit result of channel 0 (gimbal) or 1 (flywheel). */
 uint16_t adc_raw(uint8_t ch);
 
+/* Both latest results, in one atomic read: out[0] gimbal, out[1] flywheel. */
+void adc_get(uint16_t out[2]);
+
 /* Bridge current in mA for a raw result: LMD18201 sense 377 uA/A into
  * BOARD_SENSE_OHMS.  Integer arithmetic, no float. */
 uint16_t adc_raw_to_ma(uint16_t raw);

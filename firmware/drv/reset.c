@@ -22,6 +22,9 @@ static struct keep reset_keep __attribute__((section(".noinit")));
 
 static uint8_t reset_mcucsr;
 static bool keep_loaded_valid;
+/* CRC state after magic, resets and valid = 1: those do not change between
+ * reset_init() and the next reset, so a store only runs the CRC over data. */
+static uint16_t keep_head_crc;
 
 static uint16_t keep_crc(const struct keep *k)
 {
@@ -52,6 +55,12 @@ void reset_init(void)
         reset_keep.resets++;
     }
     reset_keep.crc = keep_crc(&reset_keep);
+
+    const uint8_t *p = (const uint8_t *)&reset_keep;
+    uint16_t crc = 0xFFFFu;
+    for (uint8_t i = 0; i < offsetof(struct keep, valid); i++)
+        crc = _crc_ccitt_update(crc, p[i]);
+    keep_head_crc = _crc_ccitt_update(crc, 1u);
 }
 
 uint8_t reset_cause(void)
@@ -72,15 +81,24 @@ bool reset_keep_load(uint8_t out[RESET_KEEP_SIZE])
     return true;
 }
 
+/* -O2 here: at -Os avr-gcc calls an outlined copy of _crc_ccitt_update per
+ * byte (about 39 cycles a byte instead of about 25). */
+__attribute__((optimize("O2")))
 void reset_keep_store(const uint8_t rec[RESET_KEEP_SIZE])
 {
     /* A reset between the copy and the CRC leaves a bad CRC: the record is
      * then dropped, never half-applied.  No interrupt lock: the record is
      * written from one context only (the control tick) and read only at
-     * start-up, and the CRC (~400 cycles) must not hold up encoder edges. */
-    memcpy(reset_keep.data, rec, RESET_KEEP_SIZE);
+     * start-up, and the CRC (~450 cycles) must not hold up encoder edges.
+     * The copy and the CRC run in one pass, from the header's CRC state. */
+    uint16_t crc = keep_head_crc;
     reset_keep.valid = 1;
-    reset_keep.crc = keep_crc(&reset_keep);
+    for (uint8_t i = 0; i < RESET_KEEP_SIZE; i++) {
+        uint8_t b = rec[i];
+        reset_keep.data[i] = b;
+        crc = _crc_ccitt_update(crc, b);
+    }
+    reset_keep.crc = crc;
 }
 
 void reset_keep_clear(void)

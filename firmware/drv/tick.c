@@ -8,6 +8,7 @@
 #include "drv/status.h"
 #include "drv/tach.h"
 #include "drv/tick.h"
+#include "drv/encoders.h"
 
 #if BOARD_F_CPU_HZ / CONTROL_HZ != TICK_PERIOD_CYCLES
 #error "TICK_PERIOD_CYCLES must be F_CPU / CONTROL_HZ"
@@ -15,8 +16,19 @@
 
 static volatile uint32_t ticks;
 static volatile uint8_t tick_busy;
+/* Bits: TICK_MISSED_CALL for tick_deadline_missed(), TICK_MISSED_SNAP for
+ * tick_sensors.deadline_missed; set together, cleared by their own reader. */
 static volatile uint8_t tick_missed;
-static volatile struct tick_timing timing;
+#define TICK_MISSED_CALL 0x01u
+#define TICK_MISSED_SNAP 0x02u
+#define TICK_MISSED_BOTH (TICK_MISSED_CALL | TICK_MISSED_SNAP)
+/* Ticks dropped because they were due while one ran (counted by the nested
+ * entry, added to timing.overruns by the running tick). */
+static volatile uint8_t tick_dropped;
+/* Written by the tick only (no other context preempts it and writes it);
+ * readers copy it under ATOMIC_BLOCK, whose memory barrier is all the
+ * ordering they need, so no volatile: the book-keeping stays in registers. */
+static struct tick_timing timing;
 static uint16_t tick_prev_entry;
 static uint8_t tick_started;
 static struct tick_sensors tick_in;
@@ -44,6 +56,8 @@ uint32_t tick_count(void)
 
 void tick_get_timing(struct tick_timing *t)
 {
+    /* field by field: avr-gcc -Os turns a struct assignment into a byte loop
+     * (about twice the cycles) */
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
         t->cycles_last = timing.cycles_last;
         t->cycles_max = timing.cycles_max;
@@ -58,8 +72,8 @@ bool tick_deadline_missed(void)
 {
     bool m;
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        m = tick_missed != 0;
-        tick_missed = 0;
+        m = (tick_missed & TICK_MISSED_CALL) != 0;
+        tick_missed &= (uint8_t)~TICK_MISSED_CALL;
     }
     return m;
 }
@@ -69,9 +83,11 @@ ISR(TIMER0_COMP_vect)
     uint16_t entry = TCNT3;     /* interrupts are off: the 16-bit read is safe */
     if (tick_busy) {
         /* Due while the previous tick still runs (only possible because the
-         * tick re-enables interrupts): drop this one and say so. */
-        timing.overruns++;
-        tick_missed = 1;
+         * tick re-enables interrupts): drop this one and say so.  The
+         * interrupted tick may hold `timing` in registers, so the count is
+         * handed over in tick_dropped. */
+        tick_missed |= TICK_MISSED_BOTH;
+        tick_dropped++;
         return;
     }
     tick_busy = 1;
@@ -79,30 +95,40 @@ ISR(TIMER0_COMP_vect)
 
     motors_commit();
 
-    tick_in.tick = ticks + 1u;
+    uint32_t n = ticks + 1u;
+    tick_in.tick = n;
     enc_snapshot(&tick_in.enc);
     tick_in.wheel_edges = tach_edges_since_last();
     tick_in.thermal = thermal_flags();
-    tick_in.adc[0] = adc_raw(0);
-    tick_in.adc[1] = adc_raw(1);
+    adc_get(tick_in.adc);
     adc_start();
+    tick_in.cycles_prev = timing.cycles_last;
+    cli();
+    uint8_t missed = tick_missed;
+    tick_missed = (uint8_t)(missed & ~TICK_MISSED_SNAP);
+    sei();
+    tick_in.deadline_missed = (missed & TICK_MISSED_SNAP) != 0;
 
     app_tick(&tick_in);
 
     cli();
     uint16_t exit_t = TCNT3;
     uint8_t next_due = (TIFR & (1 << OCF0)) != 0;
+    uint8_t dropped = tick_dropped;
+    tick_dropped = 0;
     /* The book-keeping runs with interrupts on again (tick_busy still keeps
-     * a second tick out): only the two reads above are atomic. */
+     * a second tick out): only the reads above are atomic. */
     sei();
+    uint8_t miss = 0;
     uint16_t used = (uint16_t)(exit_t - entry);
     timing.cycles_last = used;
     if (used > timing.cycles_max)
         timing.cycles_max = used;
+    timing.overruns += dropped;
     if (used >= TICK_PERIOD_CYCLES || next_due) {
         /* Ran into the next period: the next tick starts late. */
         timing.overruns++;
-        tick_missed = 1;
+        miss = 1;
     }
     if (tick_started) {
         uint16_t interval = (uint16_t)(entry - tick_prev_entry);
@@ -111,12 +137,14 @@ ISR(TIMER0_COMP_vect)
             timing.interval_max = interval;
         if (interval > TICK_PERIOD_CYCLES + TICK_LATE_CYCLES) {
             timing.late++;
-            tick_missed = 1;
+            miss = 1;
         }
     }
     tick_started = 1;
     tick_prev_entry = entry;
-    ticks = tick_in.tick;
     cli();
+    if (miss)
+        tick_missed |= TICK_MISSED_BOTH;
+    ticks = n;
     tick_busy = 0;
 }

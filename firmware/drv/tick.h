@@ -15,7 +15,9 @@
  *   5. calls app_tick() - the application's control step - which sets the
  *      next motor commands with gimbal_drive() etc.;
  *   6. records its own duration in cycles and the deadline checks.
- * With the placeholder app_tick() of main.c a tick takes about 320 cycles.
+ * The driver part of a tick (entry to app_tick and back, snapshot, motor
+ * commit, book-keeping, the nested ADC interrupt) is measured with
+ * `make hil-profile`; see docs/hil.md.
  * Interrupts are off only for the ISR prologue and the two timer reads (a
  * few dozen cycles) and for the atomic snapshots.
  */
@@ -36,6 +38,8 @@ struct tick_sensors {
     uint8_t wheel_edges;        /* flywheel tach edges during the previous tick */
     uint8_t thermal;            /* THERMAL_* bits, set = flag asserted */
     uint16_t adc[2];            /* raw current sense from the previous tick: [0] gimbal, [1] flywheel */
+    uint16_t cycles_prev;       /* tick_timing.cycles_last: the previous tick's own duration */
+    uint8_t deadline_missed;    /* a tick was late or overran since the previous snapshot */
 };
 
 struct tick_timing {
@@ -56,10 +60,13 @@ void tick_init(void);
 /* Ticks since start-up; read atomically. */
 uint32_t tick_count(void);
 
-/* Copy of the timing figures (atomic). */
+/* Copy of the timing figures (atomic; about 70 cycles - the tick itself
+ * finds cycles_last in tick_sensors.cycles_prev for free). */
 void tick_get_timing(struct tick_timing *t);
 
-/* True if any tick was late or overran since the last call; clears it. */
+/* True if any tick was late or overran since the last call; clears it.
+ * Independent of tick_sensors.deadline_missed, which is the same flag latched
+ * per snapshot (the cheaper way for app_tick). */
 bool tick_deadline_missed(void);
 
 #endif

@@ -19,8 +19,8 @@ LAYOUTS = {
     "enc_tilt_at_index": ("<h", "value"),
     "enc_index_seen": ("<B", "value"),
     "timing": ("<6H", "cycles_last cycles_max interval_last interval_max late overruns"),
-    "tick_in": ("<IhhBBhBBBHH", "tick tilt tilt_at_index index_seen tilt_errors gimbal "
-                "gimbal_errors wheel_edges thermal adc0 adc1"),
+    "tick_in": ("<IhhBBhBBBHHHB", "tick tilt tilt_at_index index_seen tilt_errors gimbal "
+                "gimbal_errors wheel_edges thermal adc0 adc1 cycles_prev deadline_missed"),
     "ticks": ("<I", "value"),
     "tach_last": ("<B", "value"),
     "reset_mcucsr": ("<B", "value"),

@@ -59,10 +59,13 @@ def test_reply_cannot_precede_its_request_and_leaves_at_the_line_rate(fw_elf, sy
         assert len(out) == 7 + 41                                # one STATUS reply, nothing else
         # the request's last byte is complete at 100 + 7 byte times at the earliest
         assert out[0][0] - start >= 100 + len(req) * BYTE_CYCLES
-        # the TX interrupt feeds UDR0 as the line empties: after the first two bytes
-        # (UDR0 and the shift register) one byte per byte time, never faster
-        gaps = [b[0] - a[0] for a, b in zip(out[1:], out[2:])]
-        assert min(gaps) >= BYTE_CYCLES - 8 and max(gaps) <= BYTE_CYCLES + 200
+        # the TX interrupt feeds UDR0 as the line empties (UDR0 double-buffers the
+        # shift register): byte k+1 can be written once byte k starts shifting, so
+        # never before t_1 + (k-1) byte times (a few cycles of simavr's rounding
+        # allowed); and the reply is not held up: the line stays busy to its end
+        t = [o for o, _ in out]
+        assert all(t[k] - t[0] >= (k - 1) * BYTE_CYCLES - 8 for k in range(2, len(t)))
+        assert t[-1] - t[0] <= (len(t) - 1) * BYTE_CYCLES + 400
 
 
 def test_long_burst_is_paced_not_lost(fw_elf, syms):
