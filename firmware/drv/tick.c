@@ -31,6 +31,7 @@ static volatile uint8_t tick_dropped;
 static struct tick_timing timing;
 static uint16_t tick_prev_entry;
 static uint8_t tick_started;
+static uint8_t tick_prev_late;  /* the previous tick started late: this interval may be short */
 static struct tick_sensors tick_in;
 
 void tick_init(void)
@@ -80,7 +81,16 @@ bool tick_deadline_missed(void)
 
 ISR(TIMER0_COMP_vect)
 {
-    uint16_t entry = TCNT3;     /* interrupts are off: the 16-bit read is safe */
+    /* Entry time and whether Timer3 wrapped since the last tick (TOV3,
+     * polled: no interrupt).  Interrupts are off: the 16-bit read is safe.
+     * A wrap between the two reads shows as a small count with the flag
+     * still clear at the first read. */
+    uint8_t wrapped = ETIFR & (1 << TOV3);
+    uint16_t entry = TCNT3;
+    if (!wrapped && entry < 64u)
+        wrapped = ETIFR & (1 << TOV3);
+    if (wrapped)
+        ETIFR = (1 << TOV3);    /* a flag is cleared by writing one */
     if (tick_busy) {
         /* Due while the previous tick still runs (only possible because the
          * tick re-enables interrupts): drop this one and say so.  The
@@ -131,11 +141,25 @@ ISR(TIMER0_COMP_vect)
         miss = 1;
     }
     if (tick_started) {
+        /* The interval is measured modulo 2^16 cycles (4.1 ms).  A tick can
+         * come late, never early, so an interval much shorter than the
+         * period means a stall of more than 4 ms (a higher-priority
+         * interrupt starving the tick: the compare matches in between are
+         * lost) - unless the previous tick was late itself, then the next
+         * one on time comes early relative to it.  And Timer3 cannot have wrapped unless the count did: a
+         * wrap flag with entry >= prev means 65536 cycles or more.  Blind
+         * only to stalls within +-TICK_LATE_CYCLES of 65536 k + 16000 that
+         * also happen to wrap the count (about 1 % of stall lengths); the
+         * watchdog (60 ms) covers the long ones. */
         uint16_t interval = (uint16_t)(entry - tick_prev_entry);
         timing.interval_last = interval;
         if (interval > timing.interval_max)
             timing.interval_max = interval;
-        if (interval > TICK_PERIOD_CYCLES + TICK_LATE_CYCLES) {
+        uint8_t late = interval > TICK_PERIOD_CYCLES + TICK_LATE_CYCLES ||
+                       (interval < TICK_PERIOD_CYCLES - TICK_LATE_CYCLES && !tick_prev_late) ||
+                       (wrapped && entry >= tick_prev_entry);
+        tick_prev_late = late;
+        if (late) {
             timing.late++;
             miss = 1;
         }

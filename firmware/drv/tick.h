@@ -45,9 +45,10 @@ struct tick_sensors {
 struct tick_timing {
     uint16_t cycles_last;       /* entry to exit of the last completed tick */
     uint16_t cycles_max;
-    uint16_t interval_last;     /* entry to entry, cycles (16000 when on time) */
+    uint16_t interval_last;     /* entry to entry, cycles mod 65536 (16000 when on time) */
     uint16_t interval_max;
-    uint16_t late;              /* ticks that started > TICK_LATE_CYCLES after due */
+    uint16_t late;              /* ticks that started > TICK_LATE_CYCLES after due (also
+                                 * after stalls longer than the 4.1 ms interval range, tick.c) */
     uint16_t overruns;          /* ticks that ran longer than a period, or were due while one ran */
 };
 

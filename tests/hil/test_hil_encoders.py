@@ -4,6 +4,8 @@ Positions are in quadrature states (x4 counts); the firmware's count starts at 0
 state the pins are in when enc_init() runs, so count = state - initial state.
 """
 
+import pytest
+
 import fwstate
 from fwstate import TICK
 
@@ -94,13 +96,26 @@ def test_index_latches_the_upright_count_from_both_sides(fw_elf, syms):
         assert s["enc_tilt"]["count"] == 5 and s["enc_tilt"]["errors"] == 0
 
 
-def test_overload_is_reported_as_missed_deadlines(fw_elf, syms):
-    """Edges faster than the decoder can take (one per 90 cycles) starve the tick: the
-    firmware must notice and count late ticks (and the decoder errors are visible)."""
-    h, w = fwstate.start(fw_elf, syms, NAMES)
+@pytest.mark.parametrize("stall", [54000, 65536 + TICK, 144000])
+def test_overload_is_reported_as_missed_deadlines(fw_elf, syms, stall):
+    """Edges faster than the decoder can take (one per 90 cycles) starve the tick (the
+    encoder interrupts have the higher priority): the firmware must notice and count a
+    late tick - also when the stall is longer than the 16-bit interval range of Timer3
+    (4.1 ms; 65536 + 16000 cycles reads as an on-time interval modulo 2^16) - and its
+    snapshot must tell app_tick (tick_sensors.deadline_missed), then clear again."""
+    h, w = fwstate.start(fw_elf, syms, NAMES + ["tick_in"])
     with h:
         fwstate.boot(h, w)
-        s = ramp(h, w, "tilt", 0.0, 600.0, 90)
+        s = w.decode(h.step(4 * TICK + 5000))
+        assert s["tick_in"]["deadline_missed"] == 0 and s["timing"]["late"] == 0
+        ticks0 = s["ticks"]
+        s = w.decode(h.step(stall, tilt=[(stall, stall / 90)]))
+        assert s["ticks"] - ticks0 <= 1               # the tick was starved
+        # the late tick finds out at its end; the next tick's snapshot carries it
+        flags = [w.decode(h.step(TICK // 8))["tick_in"]["deadline_missed"] for _ in range(24)]
         s = w.decode(h.step(TICK))
-        assert s["timing"]["late"] + s["timing"]["overruns"] > 0
-        assert s["timing"]["interval_max"] > TICK + 1600
+        assert s["timing"]["late"] == 1
+        assert flags.count(1) in (7, 8, 9)            # for one tick (steps of 1/8 tick)
+        assert s["enc_tilt"]["errors"] > 0            # and the decoder could not keep up
+        s = w.decode(h.step(4 * TICK))
+        assert s["tick_in"]["deadline_missed"] == 0 and s["timing"]["late"] == 1
