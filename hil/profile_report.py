@@ -86,6 +86,13 @@ def by_line(elf, path, top=40, minus=None):
     for a, where in zip(addrs, out):
         where = where.split(" (")[0].replace(os.getcwd() + "/", "")
         lines[where] = lines.get(where, 0) + cyc[("self", a)]
+    files = {}
+    for where, v in lines.items():
+        f = where.rsplit(":", 1)[0]
+        files[f] = files.get(f, 0) + v
+    print("\n%-50s %10s" % ("source file (inlined code counted where it is written)", "self/tick"))
+    for f, v in sorted(files.items(), key=lambda kv: -kv[1]):
+        print("%-50s %10.1f" % (f, v / ticks))
     print("\n%-50s %10s" % ("source line", "self/tick"))
     for where, v in sorted(lines.items(), key=lambda kv: -kv[1])[:top]:
         print("%-50s %10.1f" % (where, v / ticks))

@@ -20,15 +20,17 @@ from fwstate import TICK  # noqa: E402
 
 
 def run(elf, syms, path, n):
-    with link.Cart(elf, syms, ["last_out", "timing"], extra_args=["--profile", path]) as c:
+    names = [v for v in ("last_out", "timing") if v in syms]
+    with link.Cart(elf, syms, names, extra_args=["--profile", path]) as c:
         c.boot()
         link.balancing(c)
         c.step(10 * TICK)
+        # checked before the profiled ticks, identically in both runs (see main)
+        assert c.status_state() == 3, "not BALANCING"
         for _ in range(n):
             # a little tilt motion (edges during the tick, no index crossing)
             c.step(TICK, tilt=[(TICK // 2, 3.5), (TICK, 1.5)])
-        assert c.state["last_out"]["state"] == 3, c.state
-        return c.state["timing"]
+        return c.state.get("timing")
 
 
 def main(elf, n):
