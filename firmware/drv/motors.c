@@ -6,36 +6,54 @@
 
 enum { M_DRIVE, M_BRAKE, M_COAST };
 
+/* A command as the registers will take it, planned when it is given, so
+ * that motors_commit() - at its fixed instant in the tick - only copies. */
+#define P_LEVEL 0x01u   /* PWM pin level while OC1x is disconnected */
+#define P_DIR   0x02u   /* DIRECTION high */
+#define P_BRAKE 0x04u   /* BRAKE high */
+
 struct motor_cmd {
-    uint8_t mode;
-    uint8_t dir;      /* 1: DIRECTION high */
-    uint16_t mag;     /* 0..MOTOR_DUTY_MAX */
+    uint16_t ocr;     /* OCR1x: the magnitude, 0..MOTOR_DUTY_MAX */
+    uint8_t com;      /* this channel's TCCR1A COM bits: non-inverting PWM or 0 */
+    uint8_t pins;     /* P_* */
 };
 
 static struct motor_cmd cmd_gimbal, cmd_wheel;
 
-static void set_cmd(struct motor_cmd *c, uint8_t mode, int16_t duty)
+static void set_cmd(struct motor_cmd *c, uint8_t com_on, uint8_t mode, int16_t duty)
 {
     uint16_t mag;
-    uint8_t dir = duty > 0;
+    uint8_t pins = duty > 0 ? P_DIR : 0u;
     if (duty < 0)
         mag = (duty < -MOTOR_DUTY_MAX) ? MOTOR_DUTY_MAX : (uint16_t)(-duty);
     else
         mag = (duty > MOTOR_DUTY_MAX) ? MOTOR_DUTY_MAX : (uint16_t)duty;
-    /* The tick may interrupt a main-loop caller: keep the triple consistent. */
+    /* LMD18201: BRAKE with PWM high shorts the motor, with PWM low all
+     * switches are off; driving: PWM from the timer, or low for duty 0. */
+    uint8_t com = 0;
+    if (mode == M_BRAKE)
+        pins |= P_BRAKE | P_LEVEL;
+    else if (mode == M_COAST)
+        pins |= P_BRAKE;
+    else if (mag)
+        com = com_on;
+    /* The tick may interrupt a main-loop caller: keep the record consistent. */
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        c->mode = mode;
-        c->dir = dir;
-        c->mag = mag;
+        c->ocr = mag;
+        c->com = com;
+        c->pins = pins;
     }
 }
 
-void gimbal_drive(int16_t duty) { set_cmd(&cmd_gimbal, M_DRIVE, duty); }
-void gimbal_brake(void)         { set_cmd(&cmd_gimbal, M_BRAKE, 0); }
-void gimbal_coast(void)         { set_cmd(&cmd_gimbal, M_COAST, 0); }
-void flywheel_drive(int16_t duty) { set_cmd(&cmd_wheel, M_DRIVE, duty); }
-void flywheel_brake(void)         { set_cmd(&cmd_wheel, M_BRAKE, 0); }
-void flywheel_coast(void)         { set_cmd(&cmd_wheel, M_COAST, 0); }
+#define COM_A (1 << COM1A1)
+#define COM_B (1 << COM1B1)
+
+void gimbal_drive(int16_t duty)   { set_cmd(&cmd_gimbal, COM_A, M_DRIVE, duty); }
+void gimbal_brake(void)           { set_cmd(&cmd_gimbal, COM_A, M_BRAKE, 0); }
+void gimbal_coast(void)           { set_cmd(&cmd_gimbal, COM_A, M_COAST, 0); }
+void flywheel_drive(int16_t duty) { set_cmd(&cmd_wheel, COM_B, M_DRIVE, duty); }
+void flywheel_brake(void)         { set_cmd(&cmd_wheel, COM_B, M_BRAKE, 0); }
+void flywheel_coast(void)         { set_cmd(&cmd_wheel, COM_B, M_COAST, 0); }
 
 /* PIN_SET(PIN_X, level): p arrives expanded as "LETTER, BIT", so forward it
  * to a three-argument helper. */
@@ -45,50 +63,28 @@ void flywheel_coast(void)         { set_cmd(&cmd_wheel, M_COAST, 0); }
         else BOARD_PORT_(l, b) &= (uint8_t)~(1u << (b)); \
     } while (0)
 
-/* What one command means for the pins: returns the COM bits to use (0 or
- * non-inverting), sets *ocr, *pwm_level (pin level when disconnected),
- * *brake and *dir. */
-static uint8_t plan(const struct motor_cmd *c, uint16_t *ocr, uint8_t *pwm_level,
-                    uint8_t *brake, uint8_t *dir)
-{
-    *dir = c->dir;
-    *ocr = c->mag;
-    switch (c->mode) {
-    case M_BRAKE:
-        *brake = 1; *pwm_level = 1; return 0;
-    case M_COAST:
-        *brake = 1; *pwm_level = 0; return 0;
-    default:
-        *brake = 0; *pwm_level = 0;
-        return c->mag ? 1u : 0u;
-    }
-}
-
 void motors_commit(void)
 {
-    uint16_t ocr_g, ocr_w;
-    uint8_t lvl_g, lvl_w, brk_g, brk_w, dir_g, dir_w;
-    uint8_t on_g = plan(&cmd_gimbal, &ocr_g, &lvl_g, &brk_g, &dir_g);
-    uint8_t on_w = plan(&cmd_wheel, &ocr_w, &lvl_w, &brk_w, &dir_w);
+    /* Called from the tick only, after which app_tick() gives the next
+     * commands: nothing else writes the records meanwhile. */
+    uint8_t pg = cmd_gimbal.pins, pw = cmd_wheel.pins;
 
     /* 16-bit timer registers go through the shared TEMP byte: no other
      * code may touch a 16-bit register of Timer1/3 in between. */
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        OCR1A = ocr_g;
-        OCR1B = ocr_w;
+        OCR1A = cmd_gimbal.ocr;
+        OCR1B = cmd_wheel.ocr;
     }
     /* Pin levels for the disconnected state first, then the COM bits, so a
      * hand-over from timer to PORT never glitches to the wrong level. */
-    PIN_SET(PIN_GIMBAL_PWM, lvl_g);
-    PIN_SET(PIN_WHEEL_PWM, lvl_w);
-    uint8_t a = TCCR1A & (uint8_t)~((1 << COM1A1) | (1 << COM1A0) | (1 << COM1B1) | (1 << COM1B0));
-    if (on_g) a |= (1 << COM1A1);
-    if (on_w) a |= (1 << COM1B1);
-    TCCR1A = a;
-    PIN_SET(PIN_GIMBAL_DIR, dir_g);
-    PIN_SET(PIN_GIMBAL_BRAKE, brk_g);
-    PIN_SET(PIN_WHEEL_DIR, dir_w);
-    PIN_SET(PIN_WHEEL_BRAKE, brk_w);
+    PIN_SET(PIN_GIMBAL_PWM, pg & P_LEVEL);
+    PIN_SET(PIN_WHEEL_PWM, pw & P_LEVEL);
+    TCCR1A = (uint8_t)((TCCR1A & (uint8_t)~((1 << COM1A1) | (1 << COM1A0) | (1 << COM1B1) | (1 << COM1B0)))
+                       | cmd_gimbal.com | cmd_wheel.com);
+    PIN_SET(PIN_GIMBAL_DIR, pg & P_DIR);
+    PIN_SET(PIN_GIMBAL_BRAKE, pg & P_BRAKE);
+    PIN_SET(PIN_WHEEL_DIR, pw & P_DIR);
+    PIN_SET(PIN_WHEEL_BRAKE, pw & P_BRAKE);
 }
 
 void motors_init(void)
