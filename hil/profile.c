@@ -16,6 +16,36 @@ static uint64_t *self_cyc, *incl_cyc;
 static struct frame stack[MAX_DEPTH];
 static int depth, tick_frames;
 static uint64_t ticks;
+/* When the motor outputs change within the tick: offsets (cycles from the
+ * tick's vector entry) of the instructions that write TCCR1A (OUT 0x2F),
+ * the commit of motors.c, as a histogram of distinct values. */
+#define MAX_OFFSETS 64
+static avr_cycle_count_t tick_entry;
+static uint32_t off_val[MAX_OFFSETS];
+static uint64_t off_n[MAX_OFFSETS];
+static int n_off, off_overflow;
+
+static void note_offset(uint32_t off)
+{
+    for (int i = 0; i < n_off; i++)
+        if (off_val[i] == off) {
+            off_n[i]++;
+            return;
+        }
+    if (n_off == MAX_OFFSETS) {
+        off_overflow = 1;
+        return;
+    }
+    off_val[n_off] = off;
+    off_n[n_off++] = 1;
+}
+
+/* OUT A, r: 1011 1AAr rrrr AAAA */
+static int writes_tccr1a(const avr_t *avr, uint32_t pc)
+{
+    uint16_t op = (uint16_t)(avr->flash[pc] | (avr->flash[pc + 1] << 8));
+    return (op & 0xF800u) == 0xB800u && (((op >> 5) & 0x30u) | (op & 0x0Fu)) == 0x2Fu;
+}
 
 static uint16_t sp_of(const avr_t *avr)
 {
@@ -25,6 +55,10 @@ static uint16_t sp_of(const avr_t *avr)
 static void dump(void)
 {
     fprintf(out, "ticks %llu\n", (unsigned long long)ticks);
+    for (int i = 0; i < n_off; i++)
+        fprintf(out, "tccr1a %u %llu\n", off_val[i], (unsigned long long)off_n[i]);
+    if (off_overflow)
+        fprintf(out, "tccr1a-overflow 1\n");
     for (uint32_t i = 0; i < FLASH_WORDS; i++)
         if (self_cyc[i])
             fprintf(out, "self %u %llu\n", 2u * i, (unsigned long long)self_cyc[i]);
@@ -60,6 +94,8 @@ void profile_run(avr_t *avr)
     uint32_t pc0 = avr->pc;
     uint16_t sp0 = sp_of(avr);
     avr_cycle_count_t c0 = avr->cycle;
+    if (tick_frames && writes_tccr1a(avr, pc0))
+        note_offset((uint32_t)(c0 - tick_entry));
     avr_run(avr);
     uint64_t dc = avr->cycle - c0;
     uint32_t pc = avr->pc;
@@ -95,6 +131,7 @@ void profile_run(avr_t *avr)
         if (pc == TICK_VECTOR) {
             tick_frames++;
             ticks++;
+            tick_entry = avr->cycle;
         }
     }
 }

@@ -7,8 +7,11 @@
  * included, as they are in the tick's own cycles_last.  A shadow call stack
  * (a call: SP down by 2 and a jump, not `rcall .+0`) gives inclusive cycles
  * per called address too; tail calls (jmp) are charged to their caller.
- * At exit FILE gets "ticks N", then "self ADDR CYCLES" and "incl ADDR CYCLES"
- * lines (byte addresses); hil/profile_report.py names them from the ELF.
+ * At exit FILE gets "ticks N", "tccr1a OFFSET COUNT" lines (cycles from the
+ * tick's vector entry to each instruction writing TCCR1A - the motor commit -
+ * with how often each offset occurred), then "self ADDR CYCLES" and
+ * "incl ADDR CYCLES" lines (byte addresses); hil/profile_report.py names
+ * them from the ELF.
  * Exact simulated cycles, no sampling; simulation is ~3x slower meanwhile.
  */
 #ifndef HIL_PROFILE_H

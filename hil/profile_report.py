@@ -32,9 +32,16 @@ def load(path):
             kind, *rest = line.split()
             if kind == "ticks":
                 ticks = int(rest[0])
+            elif kind == "tccr1a-overflow":
+                raise ValueError("%s: more distinct commit offsets than the harness keeps" % path)
             else:
                 cyc[(kind, int(rest[0]))] = int(rest[1])
     return ticks, cyc
+
+
+def commit_offsets(cyc):
+    """{offset from the tick's entry: count} of the TCCR1A writes (the motor commit)."""
+    return {a: v for (k, a), v in cyc.items() if k == "tccr1a" and v}
 
 
 def report(elf, path, top=30, minus=None):
@@ -56,8 +63,14 @@ def report(elf, path, top=30, minus=None):
         t0, c0 = load(minus)
         ticks -= t0
         cyc = {k: v - c0.get(k, 0) for k, v in cyc.items()}
+    offs = commit_offsets(cyc)
+    if offs:
+        print("motor commit (TCCR1A write) at %s cycles after the tick's entry"
+              % ", ".join("%d (%d x)" % (o, n) for o, n in sorted(offs.items())))
     self_c, incl_c = {}, {}
     for (kind, addr), v in cyc.items():
+        if kind not in ("self", "incl"):
+            continue
         d = self_c if kind == "self" else incl_c
         n = name(addr)
         d[n] = d.get(n, 0) + v

@@ -17,9 +17,10 @@
  * (d+1)/800 of each period, and d = 799 = TOP is constantly high.  Duty 0
  * disconnects OC1x and holds the pin low (no 1-count spike).
  *
- * Timing: motor_*_drive/brake/coast only record the command; tick.c calls
- * motors_commit() at one fixed point of every tick, which writes OCR1A/B,
- * COM bits and the DIR/BRAKE pins together.  In mode 14 the OCR1x registers
+ * Timing: motor_*_drive/brake/coast only record the command (already as
+ * register bits); tick.c calls motors_commit() at one fixed point of every
+ * tick, before it re-enables interrupts, which writes OCR1A/B, COM bits and
+ * the DIR/BRAKE pins together.  In mode 14 the OCR1x registers
  * are double-buffered and copied at BOTTOM, so a new duty takes effect at
  * the start of the next 50 us PWM period, never mid-pulse; the COM/DIR/BRAKE
  * changes are immediate (only on zero crossings, brake and coast).
@@ -42,7 +43,9 @@ void flywheel_drive(int16_t duty);
 void flywheel_brake(void);
 void flywheel_coast(void);
 
-/* Write the recorded commands to the hardware (called by the tick). */
+/* Write the recorded commands to the hardware: called by the tick with
+ * interrupts still off, so it runs at a fixed offset from the tick's entry,
+ * the same number of cycles for any command (HIL: test_hil_outputs). */
 void motors_commit(void);
 
 #endif

@@ -101,9 +101,10 @@ ISR(TIMER0_COMP_vect)
         return;
     }
     tick_busy = 1;
-    sei();
-
+    /* Still with interrupts off: no other interrupt can move the instant at
+     * which the outputs change (about 50 cycles more of latency for them). */
     motors_commit();
+    sei();
 
     uint32_t n = ticks + 1u;
     tick_in.tick = n;
@@ -146,8 +147,9 @@ ISR(TIMER0_COMP_vect)
          * period means a stall of more than 4 ms (a higher-priority
          * interrupt starving the tick: the compare matches in between are
          * lost) - unless the previous tick was late itself, then the next
-         * one on time comes early relative to it.  And Timer3 cannot have wrapped unless the count did: a
-         * wrap flag with entry >= prev means 65536 cycles or more.  Blind
+         * one on time comes early relative to it.  And Timer3 cannot have
+         * wrapped unless the count did: a wrap flag with entry >= prev
+         * means 65536 cycles or more.  Blind
          * only to stalls within +-TICK_LATE_CYCLES of 65536 k + 16000 that
          * also happen to wrap the count (about 1 % of stall lengths); the
          * watchdog (60 ms) covers the long ones. */

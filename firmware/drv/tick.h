@@ -3,13 +3,14 @@
  *
  * Each tick, in this order:
  *   1. reads Timer3 (cycle counter) with interrupts still off: entry time;
- *   2. re-enables interrupts, so encoder edges, UART bytes and the ADC keep
+ *   2. motors_commit(), still with interrupts off: the motor commands of
+ *      the previous tick go to the PWM and DIR/BRAKE pins - always at the
+ *      same offset from the tick's entry (HIL-tested), so the output timing
+ *      depends neither on how long the control computation took nor on
+ *      other interrupts (one tick of latency, no jitter);
+ *   3. re-enables interrupts, so encoder edges, UART bytes and the ADC keep
  *      being serviced while the tick computes (a second tick cannot nest: a
  *      tick due while one runs is counted as an overrun and dropped);
- *   3. motors_commit(): the motor commands of the previous tick go to the
- *      PWM and DIR/BRAKE pins - always at the same offset from the compare
- *      match, so the output timing does not depend on how long the control
- *      computation took (one tick of latency, no jitter);
  *   4. takes the sensor snapshot (encoders atomically, tach, thermal, the
  *      ADC results of the conversions it started one tick earlier);
  *   5. calls app_tick() - the application's control step - which sets the
@@ -18,8 +19,9 @@
  * The driver part of a tick (entry to app_tick and back, snapshot, motor
  * commit, book-keeping, the nested ADC interrupt) is measured with
  * `make hil-profile`; see docs/hil.md.
- * Interrupts are off only for the ISR prologue and the two timer reads (a
- * few dozen cycles) and for the atomic snapshots.
+ * Interrupts are off for the ISR prologue, the timer reads and the motor
+ * commit (about 120 cycles from the compare match) and for the atomic
+ * snapshots.
  */
 #ifndef GYROCART_TICK_H
 #define GYROCART_TICK_H

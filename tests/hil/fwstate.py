@@ -31,8 +31,8 @@ LAYOUTS = {
     "keep_loaded_valid": ("<B", "value"),
     "uart_st": ("<3H", "framing overrun rx_full"),
     "uart_rx": ("<HBBB", "buf head tail mask"),
-    "cmd_gimbal": ("<HBB", "ocr com pins"),               # motors.c struct motor_cmd
-    "cmd_wheel": ("<HBB", "ocr com pins"),
+    "cmd_gimbal": ("<HBBBB", "ocr com pwm dir brake"),    # motors.c struct motor_cmd
+    "cmd_wheel": ("<HBBBB", "ocr com pwm dir brake"),
 }
 
 

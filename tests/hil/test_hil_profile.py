@@ -32,3 +32,36 @@ def test_profile_counts_every_tick_and_nests_the_calls(fw_elf, syms, tmp_path):
     assert names[("self", "cart_tick")] <= names[("incl", "cart_tick")]
     # every cycle charged to the tick is charged to exactly one address
     assert sum(v for (kind, _), v in cyc.items() if kind == "self") == tick_total
+
+
+def test_motor_commit_instant_does_not_move(fw_elf, syms, tmp_path):
+    """motors_commit() runs with interrupts still off at a fixed point of the tick and
+    takes the same cycles for any command: the TCCR1A write (the instant the outputs
+    change) is at one and the same offset from the tick's entry in every tick - through
+    INIT, SPINUP, READY, BALANCING with several duties and signs, DISARM - although
+    protocol bytes and gimbal encoder edges arrive at every phase of the tick."""
+    from gyrocart.protocol import messages
+
+    path = tmp_path / "p.txt"
+    with link.Cart(fw_elf, syms, ["last_out"], extra_args=["--profile", str(path)]) as c:
+        c.boot()
+        tab = link.balancing(c, gains_zero=True, m2=300)
+        g, k = 0.5, 0
+        for m2, sign in ((-500, 1), (0, 1), (799, 1), (200, -1)):
+            link.set_params(c, tab, {"m2": m2, "gmotor_sign": sign})
+            for _ in range(20):
+                # 7.3 edges per tick, back and forth: edges fall at every phase
+                k += 1
+                g = 0.5 + (k * 7.3) % 30.0
+                c.step(TICK, gimbal=g)
+            assert c.state["last_out"]["state"] == 3
+        c.ask(messages.disarm)
+        c.step(10 * TICK)
+        c.ask(messages.disarm)
+        c.step(10 * TICK)
+        assert c.state["last_out"]["state"] == 0
+        ticks = c.state["ticks"]
+    n, cyc = profile_report.load(path)
+    offsets = profile_report.commit_offsets(cyc)
+    assert sum(offsets.values()) == n >= ticks           # one commit per tick
+    assert len(offsets) == 1, offsets
