@@ -81,21 +81,17 @@ bool tick_deadline_missed(void)
 
 ISR(TIMER0_COMP_vect)
 {
-    /* Entry time and whether Timer3 wrapped since the last tick (TOV3,
-     * polled: no interrupt).  Interrupts are off: the 16-bit read is safe.
-     * A wrap between the two reads shows as a small count with the flag
-     * still clear at the first read. */
-    uint8_t wrapped = ETIFR & (1 << TOV3);
+    /* Entry time, and Timer3's wrap flag (TOV3, polled: no interrupt)
+     * before and after it; interrupts are off, so the 16-bit read is safe.
+     * Only straight-line code before the commit (constant cycles). */
+    uint8_t tov_before = ETIFR;
     uint16_t entry = TCNT3;
-    if (!wrapped && entry < 64u)
-        wrapped = ETIFR & (1 << TOV3);
-    if (wrapped)
-        ETIFR = (1 << TOV3);    /* a flag is cleared by writing one */
+    uint8_t tov_after = ETIFR;
     if (tick_busy) {
         /* Due while the previous tick still runs (only possible because the
          * tick re-enables interrupts): drop this one and say so.  The
          * interrupted tick may hold `timing` in registers, so the count is
-         * handed over in tick_dropped. */
+         * handed over in tick_dropped.  TOV3 is left for the next tick. */
         tick_missed |= TICK_MISSED_BOTH;
         tick_dropped++;
         return;
@@ -105,6 +101,14 @@ ISR(TIMER0_COMP_vect)
      * which the outputs change (about 50 cycles more of latency for them). */
     motors_commit();
     sei();
+
+    /* Did Timer3 wrap since the last tick?  A wrap between the first flag
+     * read and the count read shows as a small count with the flag only in
+     * the second read.  A wrap after the count read is left for the next
+     * tick: the flag is cleared only when it is counted here. */
+    uint8_t wrapped = (tov_before & (1 << TOV3)) || (entry < 64u && (tov_after & (1 << TOV3)));
+    if (wrapped)
+        ETIFR = (1 << TOV3);    /* a flag is cleared by writing one */
 
     uint32_t n = ticks + 1u;
     tick_in.tick = n;
