@@ -5,7 +5,8 @@
  * INT4-7 of the ATmega128); the handler reads both channels from the PIN
  * register and feeds firmware/logic/quadrature.  The encoder interrupts have
  * a higher priority than the control tick, and the tick runs with interrupts
- * enabled (see tick.c), so edges are decoded while the tick computes.
+ * enabled after its first ~120 cycles (entry and the motor commit, tick.h),
+ * so edges are decoded while the tick computes.
  *
  * Cost and limits (measured in the HIL harness): each edge costs about 145
  * CPU cycles (interrupt entry, the call of quad_update, exit).  An edge is
