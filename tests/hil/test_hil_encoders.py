@@ -111,11 +111,15 @@ def test_overload_is_reported_as_missed_deadlines(fw_elf, syms, stall):
         ticks0 = s["ticks"]
         s = w.decode(h.step(stall, tilt=[(stall, stall / 90)]))
         assert s["ticks"] - ticks0 <= 1               # the tick was starved
-        # the late tick finds out at its end; the next tick's snapshot carries it
-        flags = [w.decode(h.step(TICK // 8))["tick_in"]["deadline_missed"] for _ in range(24)]
+        # the late tick finds out at its end; the next tick's snapshot carries it (and
+        # the one after, if the late tick also ran into the next period: an overrun)
+        flags = [w.decode(h.step(TICK // 8))["tick_in"]["deadline_missed"] for _ in range(32)]
         s = w.decode(h.step(TICK))
         assert s["timing"]["late"] == 1
-        assert flags.count(1) in (7, 8, 9)            # for one tick (steps of 1/8 tick)
+        ones = [i for i, f in enumerate(flags) if f]
+        assert ones and ones == list(range(ones[0], ones[-1] + 1))     # one stretch
+        assert 7 <= len(ones) <= 9 + 8 * s["timing"]["overruns"]     # steps of 1/8 tick
+        assert flags[-1] == 0
         assert s["enc_tilt"]["errors"] > 0            # and the decoder could not keep up
         s = w.decode(h.step(4 * TICK))
         assert s["tick_in"]["deadline_missed"] == 0 and s["timing"]["late"] == 1
