@@ -3,21 +3,25 @@
  *
  * Each tick, in this order:
  *   1. reads Timer3 (cycle counter) with interrupts still off: entry time;
- *   2. re-enables interrupts, so encoder edges, UART bytes and the ADC keep
+ *   2. motors_commit(), still with interrupts off: the motor commands of
+ *      the previous tick go to the PWM and DIR/BRAKE pins - always at the
+ *      same offset from the tick's entry (HIL-tested), so the output timing
+ *      depends neither on how long the control computation took nor on
+ *      other interrupts (one tick of latency, no jitter);
+ *   3. re-enables interrupts, so encoder edges, UART bytes and the ADC keep
  *      being serviced while the tick computes (a second tick cannot nest: a
  *      tick due while one runs is counted as an overrun and dropped);
- *   3. motors_commit(): the motor commands of the previous tick go to the
- *      PWM and DIR/BRAKE pins - always at the same offset from the compare
- *      match, so the output timing does not depend on how long the control
- *      computation took (one tick of latency, no jitter);
  *   4. takes the sensor snapshot (encoders atomically, tach, thermal, the
  *      ADC results of the conversions it started one tick earlier);
  *   5. calls app_tick() - the application's control step - which sets the
  *      next motor commands with gimbal_drive() etc.;
  *   6. records its own duration in cycles and the deadline checks.
- * With the placeholder app_tick() of main.c a tick takes about 320 cycles.
- * Interrupts are off only for the ISR prologue and the two timer reads (a
- * few dozen cycles) and for the atomic snapshots.
+ * The driver part of a tick (entry to app_tick and back, snapshot, motor
+ * commit, book-keeping, the nested ADC interrupt) is measured with
+ * `make hil-profile`; see docs/hil.md.
+ * Interrupts are off for the ISR prologue, the timer reads and the motor
+ * commit (about 120 cycles from the compare match) and for the atomic
+ * snapshots.
  */
 #ifndef GYROCART_TICK_H
 #define GYROCART_TICK_H
@@ -36,14 +40,17 @@ struct tick_sensors {
     uint8_t wheel_edges;        /* flywheel tach edges during the previous tick */
     uint8_t thermal;            /* THERMAL_* bits, set = flag asserted */
     uint16_t adc[2];            /* raw current sense from the previous tick: [0] gimbal, [1] flywheel */
+    uint16_t cycles_prev;       /* tick_timing.cycles_last: the previous tick's own duration */
+    uint8_t deadline_missed;    /* a tick was late or overran since the previous snapshot */
 };
 
 struct tick_timing {
     uint16_t cycles_last;       /* entry to exit of the last completed tick */
     uint16_t cycles_max;
-    uint16_t interval_last;     /* entry to entry, cycles (16000 when on time) */
+    uint16_t interval_last;     /* entry to entry, cycles mod 65536 (16000 when on time) */
     uint16_t interval_max;
-    uint16_t late;              /* ticks that started > TICK_LATE_CYCLES after due */
+    uint16_t late;              /* ticks that started > TICK_LATE_CYCLES after due (also
+                                 * after stalls longer than the 4.1 ms interval range, tick.c) */
     uint16_t overruns;          /* ticks that ran longer than a period, or were due while one ran */
 };
 
@@ -56,10 +63,13 @@ void tick_init(void);
 /* Ticks since start-up; read atomically. */
 uint32_t tick_count(void);
 
-/* Copy of the timing figures (atomic). */
+/* Copy of the timing figures (atomic; about 70 cycles - the tick itself
+ * finds cycles_last in tick_sensors.cycles_prev for free). */
 void tick_get_timing(struct tick_timing *t);
 
-/* True if any tick was late or overran since the last call; clears it. */
+/* True if any tick was late or overran since the last call; clears it.
+ * Independent of tick_sensors.deadline_missed, which is the same flag latched
+ * per snapshot (the cheaper way for app_tick). */
 bool tick_deadline_missed(void);
 
 #endif

@@ -4,8 +4,10 @@ Positions are in quadrature states (x4 counts); the firmware's count starts at 0
 state the pins are in when enc_init() runs, so count = state - initial state.
 """
 
+import pytest
+
 import fwstate
-from fwstate import BOOT, TICK
+from fwstate import TICK
 
 NAMES = ["enc_tilt", "enc_gimbal", "enc_tilt_at_index", "enc_index_seen", "timing", "ticks"]
 
@@ -26,7 +28,7 @@ def ramp(h, w, ch, start, stop, cycles_per_edge, step=TICK):
 def test_tilt_and_gimbal_count_both_directions(fw_elf, syms):
     h, w = fwstate.start(fw_elf, syms, NAMES)
     with h:
-        h.step(BOOT, tilt=[(0, 0.5)], gimbal=[(0, 0.5)])
+        fwstate.boot(h, w, tilt=[(0, 0.5)], gimbal=[(0, 0.5)])
         s = ramp(h, w, "tilt", 0.5, 300.5, 1000)
         assert (s["enc_tilt"]["count"], s["enc_tilt"]["errors"]) == (300, 0)
         s = ramp(h, w, "tilt", 300.5, -120.5, 700)
@@ -45,7 +47,7 @@ def test_fast_edges_on_both_encoders_across_ticks(fw_elf, syms):
     tick's period, including while the tick runs; none may be lost or misdecoded."""
     h, w = fwstate.start(fw_elf, syms, NAMES)
     with h:
-        base = w.decode(h.step(BOOT))
+        base = w.decode(fwstate.boot(h, w))
         t, g = 0.0, 0.0
         for _ in range(20):
             t += TICK / 700
@@ -64,7 +66,7 @@ def test_burst_of_fast_edges(fw_elf, syms):
     """A short burst at 250 cycles per edge (64k edges/s on one encoder)."""
     h, w = fwstate.start(fw_elf, syms, NAMES)
     with h:
-        h.step(BOOT)
+        fwstate.boot(h, w)
         s = ramp(h, w, "tilt", 0.0, 500.0, 250)
         assert (s["enc_tilt"]["count"], s["enc_tilt"]["errors"]) == (500, 0)
 
@@ -73,7 +75,7 @@ def test_double_transition_is_counted_as_error(fw_elf, syms):
     """A jump of two states at once (offset-0 sample) cannot be decoded: error, no count."""
     h, w = fwstate.start(fw_elf, syms, NAMES)
     with h:
-        h.step(BOOT)
+        fwstate.boot(h, w)
         s = w.decode(h.step(TICK, tilt=[(0, 2.5)]))
         assert s["enc_tilt"]["errors"] == 1 and s["enc_tilt"]["count"] == 0
 
@@ -84,7 +86,7 @@ def test_index_latches_the_upright_count_from_both_sides(fw_elf, syms):
     and from above."""
     h, w = fwstate.start(fw_elf, syms, NAMES)
     with h:
-        s = w.decode(h.step(BOOT, tilt=[(0, -10.5)]))
+        s = w.decode(fwstate.boot(h, w, tilt=[(0, -10.5)]))
         assert s["enc_index_seen"] == 0
         s = ramp(h, w, "tilt", -10.5, 30.5, 500)
         assert s["enc_index_seen"] == 1 and s["enc_tilt_at_index"] == 11
@@ -94,13 +96,30 @@ def test_index_latches_the_upright_count_from_both_sides(fw_elf, syms):
         assert s["enc_tilt"]["count"] == 5 and s["enc_tilt"]["errors"] == 0
 
 
-def test_overload_is_reported_as_missed_deadlines(fw_elf, syms):
-    """Edges faster than the decoder can take (one per 90 cycles) starve the tick: the
-    firmware must notice and count late ticks (and the decoder errors are visible)."""
-    h, w = fwstate.start(fw_elf, syms, NAMES)
+@pytest.mark.parametrize("stall", [54000, 65536 + TICK, 144000])
+def test_overload_is_reported_as_missed_deadlines(fw_elf, syms, stall):
+    """Edges faster than the decoder can take (one per 90 cycles) starve the tick (the
+    encoder interrupts have the higher priority): the firmware must notice and count a
+    late tick - also when the stall is longer than the 16-bit interval range of Timer3
+    (4.1 ms; 65536 + 16000 cycles reads as an on-time interval modulo 2^16) - and its
+    snapshot must tell app_tick (tick_sensors.deadline_missed), then clear again."""
+    h, w = fwstate.start(fw_elf, syms, NAMES + ["tick_in"])
     with h:
-        h.step(BOOT)
-        s = ramp(h, w, "tilt", 0.0, 600.0, 90)
+        fwstate.boot(h, w)
+        s = w.decode(h.step(4 * TICK + 5000))
+        assert s["tick_in"]["deadline_missed"] == 0 and s["timing"]["late"] == 0
+        ticks0 = s["ticks"]
+        s = w.decode(h.step(stall, tilt=[(stall, stall / 90)]))
+        assert s["ticks"] - ticks0 <= 1               # the tick was starved
+        # the late tick finds out at its end; the next tick's snapshot carries it (and
+        # the one after, if the late tick also ran into the next period: an overrun)
+        flags = [w.decode(h.step(TICK // 8))["tick_in"]["deadline_missed"] for _ in range(32)]
         s = w.decode(h.step(TICK))
-        assert s["timing"]["late"] + s["timing"]["overruns"] > 0
-        assert s["timing"]["interval_max"] > TICK + 1600
+        assert s["timing"]["late"] == 1
+        ones = [i for i, f in enumerate(flags) if f]
+        assert ones and ones == list(range(ones[0], ones[-1] + 1))     # one stretch
+        assert 7 <= len(ones) <= 9 + 8 * s["timing"]["overruns"]     # steps of 1/8 tick
+        assert flags[-1] == 0
+        assert s["enc_tilt"]["errors"] > 0            # and the decoder could not keep up
+        s = w.decode(h.step(4 * TICK))
+        assert s["tick_in"]["deadline_missed"] == 0 and s["timing"]["late"] == 1

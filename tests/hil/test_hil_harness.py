@@ -13,7 +13,7 @@ def scenario(fw_elf, syms):
     h, w = fwstate.start(fw_elf, syms, ["enc_tilt", "enc_gimbal", "timing", "tick_in"])
     out = []
     with h:
-        out.append(h.step(BOOT, tilt=[(0, 3.5)]))
+        out.append(fwstate.boot(h, w, tilt=[(0, 3.5)]))
         for i in range(30):
             out.append(h.step(TICK, tilt=[(TICK // 3, 3.5 + i), (TICK, 3.5 + 2 * i)],
                               gimbal=[(TICK, -1.7 * i)], wheel=[(TICK, 5.3 * i)],
@@ -92,7 +92,7 @@ def test_harness_refuses_a_board_h_that_does_not_match_the_chip(fw_elf, tmp_path
     exe = tmp_path / "hil-badboard"
     subprocess.run(["gcc", "-std=c11", "-O0", "-I" + str(tmp_path), "-I" + os.path.join(root, "hil")]
                    + cflags + ["-idirafter", "/usr/lib/avr/include"]
-                   + [os.path.join(root, "hil", f) for f in ("hil.c", "edges.c", "m128_regs.c")]
+                   + [os.path.join(root, "hil", f) for f in ("hil.c", "edges.c", "m128_regs.c", "profile.c")]
                    + ["-o", str(exe), "-lsimavr", "-lelf", "-lm"], check=True, timeout=120)
     p = subprocess.run([str(exe), str(fw_elf)], input=b"", capture_output=True, timeout=30)
     assert p.returncode == 2 and b"TILT_B is on PE3 but INT5 is not on that pin" in p.stderr
