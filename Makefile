@@ -84,7 +84,9 @@ firmware: $(FW_HEX)
 $(FW_BUILD)/version.h: FORCE | $(DEPS)
 	@$(PYTHON) firmware/tools/fwversion.py $@ "$(FW_CFLAGS) $(FW_LDFLAGS)" $(FW_SRCS) $(wildcard firmware/*.h firmware/*/*.h)
 
-$(FW_BUILD)/obj/%.o: firmware/%.c $(FW_BUILD)/version.h | $(DEPS)
+# version.h: generated first (order-only); only identity.c includes it, and -MMD
+# records that, so a new version rebuilds identity.o, not everything.
+$(FW_BUILD)/obj/%.o: firmware/%.c | $(FW_BUILD)/version.h $(DEPS)
 	@mkdir -p $(dir $@)
 	avr-gcc $(FW_CFLAGS) $(FW_INC) -MMD -MP -c $< -o $@
 

@@ -34,8 +34,8 @@ static volatile uint8_t cmd_pending;
 static volatile uint8_t cmd_done;
 static volatile uint8_t cmd_result;
 
-/* The last tick, for telemetry and status (written by the tick only). */
-static struct cart_out last_out;
+/* The last tick, for telemetry and status (written by the tick only; the
+ * decision itself is cart.last). */
 static uint16_t last_cycles;
 static uint32_t last_tick;
 static uint16_t deadline_misses;
@@ -86,17 +86,17 @@ void app_tick(const struct tick_sensors *s)
 
     struct cart_in in;
     sensors_to_cart(s, &in);
-    in.deadline_missed = tick_deadline_missed();
+    in.deadline_missed = s->deadline_missed;
     if (in.deadline_missed && deadline_misses != 0xFFFFu)
         deadline_misses++;
     in.cmd = cmd_pending;
 
-    struct cart_out out;
-    cart_tick(&cart, &cfg[cfg_active], &in, &out);
-    apply_motors(&out);
+    cart_tick(&cart, &cfg[cfg_active], &in);
+    const struct cart_out *out = &cart.last;
+    apply_motors(out);
 
     if (in.cmd != SUP_CMD_NONE) {
-        cmd_result = out.result;
+        cmd_result = out->result;
         cmd_pending = SUP_CMD_NONE;
         cmd_done = 1;
     }
@@ -109,12 +109,9 @@ void app_tick(const struct tick_sensors *s)
         reset_keep_store((const uint8_t *)&rec);
     }
 
-    struct tick_timing t;
-    tick_get_timing(&t);
-    last_cycles = t.cycles_last;
+    last_cycles = s->cycles_prev;
     last_tick = s->tick;
-    last_out = out;
-    led_set(out.state == SUP_BALANCING || (out.state != SUP_FAULT && (s->tick & 512u)));
+    led_set(out->state == SUP_BALANCING || (out->state != SUP_FAULT && (s->tick & 512u)));
 }
 
 /* ---- protocol callbacks (logic/proto.h, logic/storage.h) --------------- */
@@ -135,7 +132,7 @@ void app_tx_write(const uint8_t *bytes, uint8_t n) { uart_write(bytes, n); }
 uint8_t app_state(void)
 {
     uint8_t st;
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { st = last_out.state; }
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { st = cart.last.state; }
     return st;
 }
 
@@ -169,14 +166,14 @@ void app_telemetry(struct telemetry *t)
 {
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
         t->tick = last_tick;
-        t->phi = last_out.phi;
-        t->alpha = last_out.alpha;
-        t->phi_rate = last_out.phi_rate;
-        t->alpha_rate = last_out.alpha_rate;
-        t->command = last_out.gimbal_duty;
-        t->wheel_rpm = last_out.wheel_rpm;
-        t->state = last_out.state;
-        t->faults = last_out.fault;
+        t->phi = cart.last.phi;
+        t->alpha = cart.last.alpha;
+        t->phi_rate = cart.last.phi_rate;
+        t->alpha_rate = cart.last.alpha_rate;
+        t->command = cart.last.gimbal_duty;
+        t->wheel_rpm = cart.last.wheel_rpm;
+        t->state = cart.last.state;
+        t->faults = cart.last.fault;
         t->cycles = last_cycles;
     }
 }
@@ -186,12 +183,12 @@ void app_status(struct proto_app_status *s)
     struct uart_stats u;
     uart_get_stats(&u);
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        s->state = last_out.state;
-        s->faults = last_out.fault;
+        s->state = cart.last.state;
+        s->faults = cart.last.fault;
         s->uptime = last_tick;
         s->deadline_misses = deadline_misses;
         s->encoder_errors = (uint16_t)cart.sup.tilt_err_total + cart.sup.gimbal_err_total;
-        s->tilt_ref = last_out.tilt_ref;
+        s->tilt_ref = cart.last.tilt_ref;
     }
     s->reset_cause = reset_cause();
     s->uart_frame_errors = u.framing;
@@ -275,8 +272,7 @@ void app_init(void)
     bool have = reset_keep_load(kept);
     memcpy(&rec, kept, sizeof rec);
     cart_recover(&cart, &cfg[0], &in, reset_cause(), have ? &rec : 0);
-    last_out = cart.last;
-    apply_motors(&last_out);
+    apply_motors(&cart.last);
     resets_boot();
 }
 

@@ -13,13 +13,11 @@ void cart_configure(struct cart_config *cfg, const struct params *p)
     cfg->auto_rearm = p->AUTO_REARM;
 }
 
-static struct ctl_input angles_now(const struct cart *c, const struct cart_config *cfg,
-                                   const struct cart_in *in)
+static inline void angles_now(const struct cart *c, const struct cart_config *cfg,
+                              const struct cart_in *in, struct ctl_input *a)
 {
-    struct ctl_input a;
-    a.phi = tilt_phi(&c->tilt, &cfg->ang, in->tilt_raw);
-    a.alpha = gimbal_alpha(&cfg->ang, in->gimbal_raw, c->gimbal_zero);
-    return a;
+    a->phi = tilt_phi(&c->tilt, &cfg->ang, in->tilt_raw);
+    a->alpha = gimbal_alpha(&cfg->ang, in->gimbal_raw, c->gimbal_zero);
 }
 
 void cart_init(struct cart *c, const struct cart_config *cfg, const struct cart_in *in)
@@ -30,7 +28,8 @@ void cart_init(struct cart *c, const struct cart_config *cfg, const struct cart_
     c->wheel_count = 0;
     supervisor_init(&c->sup);
     flywheel_init(&c->fw, 0);
-    struct ctl_input a = angles_now(c, cfg, in);
+    struct ctl_input a;
+    angles_now(c, cfg, in, &a);
     control_reset(&c->ctl, &a);
     c->last = (struct cart_out){0};
     c->last.gimbal_mode = supervisor_gimbal_mode(SUP_INIT);
@@ -61,7 +60,8 @@ uint8_t cart_recover(struct cart *c, const struct cart_config *cfg, const struct
         c->gimbal_zero = gimbal_zero_for(&cfg->ang, in->gimbal_raw, rec->alpha);
         flywheel_resume(&c->fw, &cfg->fw, cfg->wheel_cpr, c->wheel_count, rec->wheel_rpm,
                         rec->wheel_duty);
-        struct ctl_input a = angles_now(c, cfg, in);
+        struct ctl_input a;
+        angles_now(c, cfg, in, &a);
         control_reset(&c->ctl, &a);
     }
     supervisor_boot(&c->sup, ro.state, ro.fault, ro.rearms);
@@ -86,9 +86,10 @@ void cart_record(const struct cart *c, struct recovery_record *rec)
     rec->wheel_duty = c->fw.u;
 }
 
-void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_in *in,
-               struct cart_out *out)
+void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_in *in)
 {
+    struct cart_out *out = &c->last;
+
     /* A new index edge re-references the tilt (the latch is the count at the edge). */
     if (in->index_count != c->index_count) {
         c->index_count = in->index_count;
@@ -96,13 +97,13 @@ void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_
     }
     c->wheel_count = (int16_t)(uint16_t)((uint16_t)c->wheel_count + in->wheel_edges);
 
-    struct ctl_input a = angles_now(c, cfg, in);
+    struct ctl_input a;
+    angles_now(c, cfg, in, &a);
     struct ctl_output co;
     control_tick(&cfg->ctl, &c->ctl, &a, &co);
 
     /* The flywheel runs in the states the supervisor decided last tick. */
-    int16_t wduty = flywheel_tick(&c->fw, &cfg->fw, c->wheel_count,
-                                  c->last.wheel_mode == WHEEL_RUN);
+    int16_t wduty = flywheel_tick(&c->fw, &cfg->fw, c->wheel_count, out->wheel_mode == WHEEL_RUN);
 
     struct sup_input si;
     si.phi = a.phi;
@@ -119,8 +120,9 @@ void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_
     struct sup_output so;
     supervisor_step(&c->sup, &cfg->sup, &si, &so);
 
+    const uint8_t drive = so.gimbal == GIMBAL_DRIVE;
     out->gimbal_mode = so.gimbal;
-    out->gimbal_duty = so.gimbal == GIMBAL_DRIVE ? co.duty : 0;
+    out->gimbal_duty = drive ? co.duty : 0;
     out->wheel_mode = so.wheel;
     out->wheel_duty = so.wheel == WHEEL_RUN ? wduty : 0;
     out->state = so.state;
@@ -131,7 +133,6 @@ void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_
     out->alpha = a.alpha;
     out->phi_rate = co.phi_rate;
     out->alpha_rate = co.alpha_rate;
-    out->u = so.gimbal == GIMBAL_DRIVE ? co.u : 0;
+    out->u = drive ? co.u : 0;
     out->wheel_rpm = c->fw.rpm;
-    c->last = *out;
 }

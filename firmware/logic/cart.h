@@ -87,8 +87,7 @@ uint8_t cart_recover(struct cart *c, const struct cart_config *cfg, const struct
 /* The record to keep in .noinit RAM for cart_recover() after a reset. */
 void cart_record(const struct cart *c, struct recovery_record *rec);
 
-/* One control tick. */
-void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_in *in,
-               struct cart_out *out);
+/* One control tick; the result is in c->last (no copy: the tick is tight). */
+void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_in *in);
 
 #endif

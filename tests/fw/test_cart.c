@@ -16,7 +16,8 @@ static struct cart_out out;
 static void tick(uint8_t cmd)
 {
     in.cmd = cmd;
-    cart_tick(&cart, &cfg, &in, &out);
+    cart_tick(&cart, &cfg, &in);
+    out = cart.last;
     in.cmd = SUP_CMD_NONE;
 }
 

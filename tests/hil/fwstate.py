@@ -25,7 +25,8 @@ LAYOUTS = {
     "tach_last": ("<B", "value"),
     "reset_mcucsr": ("<B", "value"),
     "reset_keep": ("<HHB18sH", "magic resets valid data crc"),   # reset.c struct keep
-    # app.c's last tick decision (struct cart_out, logic/cart.h)
+    # the last tick's decision: struct cart_out, the last member of app.c's
+    # struct cart `cart` (logic/cart.h), so it sits at the end of that symbol
     "last_out": ("<BhBhBHBBhhhhhh", "gimbal_mode gimbal_duty wheel_mode wheel_duty state fault "
                  "result tilt_ref phi alpha phi_rate alpha_rate u wheel_rpm"),
     "keep_loaded_valid": ("<B", "value"),
@@ -35,6 +36,9 @@ LAYOUTS = {
     "cmd_wheel": ("<HBBBB", "ocr com pwm dir brake"),
 }
 
+# Watched names that are the last member of a bigger variable: name -> variable.
+MEMBERS_AT_END = {"last_out": "cart"}
+
 
 class Watched:
     """Watch a set of firmware variables; decode them from a step result."""
@@ -43,8 +47,13 @@ class Watched:
         self.names = list(names)
         self.spec = []
         for n in self.names:
-            addr, size = syms[n]
             fmt, fields = LAYOUTS[n]
+            if n in MEMBERS_AT_END:
+                addr, whole = syms[MEMBERS_AT_END[n]]
+                size = struct.calcsize(fmt)
+                addr += whole - size
+            else:
+                addr, size = syms[n]
             if struct.calcsize(fmt) != size:
                 raise AssertionError("%s is %d bytes in the ELF, %d in fwstate.LAYOUTS"
                                      % (n, size, struct.calcsize(fmt)))
