@@ -152,3 +152,22 @@ def test_watchdog_reset_relocks_the_phase_and_the_cart_recovers(balance, protoco
     tel = [tm for t, tm in run.telemetry if t > t_lock]
     assert tel and tel[-1].state == frames.STATES.index("BALANCING")
     assert np.max(np.abs(R["phi"][after])) < np.radians(6)
+
+
+def test_step_boundaries_sit_just_after_the_motor_commit(balance, protocol_elf, hil_binary):
+    """With the harness sampling the PWM every 100 cycles: whenever the gimbal duty changed
+    in a step, the new value was there only in the step's last few samples - the firmware
+    committed it shortly before the boundary, so the plant, which takes the end-of-step
+    value for the whole next step, is late by only those cycles (not by up to a tick)."""
+    outs = []
+    run = Runner(balance.with_(duration=1.5), protocol_elf, binary=hil_binary,
+                 harness_extra=["--duty-sample", "100"],
+                 reply_hook=lambda n, out: outs.append((n, out))).run()
+    assert run.phase_locked
+    late = []
+    for (_, a), (n, b) in zip(outs, outs[1:]):
+        if n == 16000 and b.gimbal_high != a.gimbal_high and b.n_duty_samples == 160:
+            new = (b.gimbal_high_sum - 160 * a.gimbal_high) / (b.gimbal_high - a.gimbal_high)
+            late.append(new * 100)          # cycles the new duty was on before the boundary
+    assert len(late) > 500
+    assert max(late) <= 700, max(late)      # measured: 400-500 cycles (25-31 us)

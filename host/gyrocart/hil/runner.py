@@ -106,10 +106,13 @@ class Runner:
     pin       CPU pinning of both processes (harness.Harness)
     progress  callable(fraction) or None
     pause_hook  callable(step_index, harness) for tests (e.g. stopping the harness a while)
+    harness_extra  options for gyrocart-hil (default: no duty sampling, not needed here)
+    reply_hook  callable(step_cycles, StepOut) for tests, after every run step
     """
 
     def __init__(self, scenario, elf, eeprom=None, pty=None, speed=1.0, duration=None, pin=True,
-                 binary=None, progress=None, pause_hook=None, n_sub=N_SUB, substeps=1):
+                 binary=None, progress=None, pause_hook=None, n_sub=N_SUB, substeps=1,
+                 harness_extra=("--duty-sample", "0"), reply_hook=None):
         self.scn = scenario
         self.elf = str(elf)
         self.eeprom = eeprom
@@ -122,6 +125,8 @@ class Runner:
         self.pause_hook = pause_hook
         self.n_sub = n_sub
         self.substeps = substeps
+        self.harness_extra = list(harness_extra)
+        self.reply_hook = reply_hook
 
     # ---- serial requests at simulated times ----
     def _queue(self, frame_bytes):
@@ -233,7 +238,7 @@ class Runner:
         # No duty sampling (about 20 % of the harness's time): the phase lock makes the
         # PWM registers at the end of a step the whole next step's duty.
         h = H.Harness(self.elf, eeprom=self.eeprom, watch=watch, pin=self.pin, binary=self.binary,
-                      extra=["--duty-sample", "0"])
+                      extra=self.harness_extra)
         res.harness_cpu = h.cpu
         wall0 = time.perf_counter()
         cpu0 = time.process_time()
@@ -390,6 +395,8 @@ class Runner:
                 out = h.step(n_cyc, tilt=tilt_pts, gimbal=gim_pts, wheel=wheel_pts, uart=uart,
                              pokes=pokes, levels=levels, adc_mv=adc)
                 step_i += 1
+                if self.reply_hook:
+                    self.reply_hook(n_cyc, out)
                 t1 = (h.ideal - origin) / F_CPU
                 if out.flags & H.OUT_RESET:
                     res.events.append((t1, "MCU reset"))
