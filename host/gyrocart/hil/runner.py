@@ -43,7 +43,7 @@ from .symbols import data_symbols
 F_CPU = 16_000_000
 TICK = 16_000                 # cycles per control tick (firmware/config.h CONTROL_HZ = 1000)
 DT = TICK / F_CPU
-BOOT_STEP = 250               # cycles per step while looking for the first tick
+BOOT_STEP = 100               # cycles per step while looking for the first tick (its resolution)
 TCCR0_ADDR = 0x53             # ATmega128 TCCR0 in the data space (I/O 0x33): the tick's timer
 COMMIT_MARGIN = 400           # cycles after the tick ISR's entry: motors_commit() is done by then
 INDEX_LEAD = 5.0              # the tilt starts this many states on the far side of the index
