@@ -66,6 +66,13 @@ def test_defaults_and_units(tmp_path, table, plant_model):
     ('name = "t"\nduration = 1.0\ninitial = 3\n', "initial", "must be a table"),
     ("name = \n", "", "not valid TOML"),
     (GOOD + "hold_s = 0.1\n", "initial.hold_s", "at least 0.15 s"),
+    (GOOD + "[gains]\nK_alpha = -0.1\nC_alpha = 0.05\n", "gains.K_phi", "missing key"),
+    (GOOD + "[gains]\nK_alpha = -0.1\nC_alpha = 0.05\nK_phi = 1.0\nK_beta = 1\n", "gains.K_beta",
+     "unknown key"),
+    (GOOD + "[gains]\nK_alpha = -900.0\nC_alpha = 0.05\nK_phi = 1.0\n", "gains.K_alpha",
+     "outside [-32768, 32767]"),
+    (GOOD + "[firmware]\nparams = { k_phi = 10 }\n[gains]\nK_alpha = -0.1\nC_alpha = 0.05\nK_phi = 1.0\n",
+     "firmware.params.k_phi", "given twice"),
 ])
 def test_bad_file_is_one_line_naming_file_and_key(tmp_path, table, text, key, words):
     with pytest.raises(InputFileError) as e:
@@ -74,6 +81,15 @@ def test_bad_file_is_one_line_naming_file_and_key(tmp_path, table, text, key, wo
     assert "\n" not in msg
     assert msg.startswith(str(tmp_path / "bad.toml") + ": ")
     assert key in msg and words in msg
+
+
+def test_si_gains_become_firmware_units(tmp_path, table, plant_model):
+    """The LQR gains of the shipped scenarios, by hand: k = K g / tau * 2^Q with g = 2 pi /
+    11800 rad per gimbal count, t = 2 pi / 7200 per tilt count, tau = 1.28393e-3 N m per duty
+    step, C_m = 0.0106988 N m s/rad, 1000 ticks/s; Q12, Q6, Q12."""
+    s = load(tmp_path, GOOD + "[gains]\nK_alpha = -0.1434\nC_alpha = 0.05578\nK_phi = 3.1765\n", table)
+    p = s.firmware["params"]
+    assert (p["k_alpha"], p["c_alpha"], p["k_phi"], p["k_phidot"]) == (-244, 1197, 8843, 0)
 
 
 def test_missing_scenario_file(tmp_path, table):

@@ -78,6 +78,13 @@ SECTIONS = {
         "no_resets": (_BOOL, True),
     },
 }
+# [gains]: the paper's SI gains, converted to the firmware's k_alpha ... (hil/gains.py)
+GAINS = {
+    "K_alpha": (_NUM, REQUIRED),      # N m/rad
+    "C_alpha": (_NUM, REQUIRED),      # N m s/rad
+    "K_phi": (_NUM, REQUIRED),        # N m/rad
+    "K_phidot": (_NUM, 0.0),          # N m s/rad
+}
 ARRAYS = {
     "disturbance": {              # force pulses F_d
         "t": (_NONNEG, REQUIRED),
@@ -214,8 +221,13 @@ def _check_params(path, key, params, table):
 def parse_scenario(doc, path, param_table):
     """Build a Scenario from a parsed TOML document; relative cart paths are relative to `path`."""
     for k in doc:
-        if k not in TOP and k not in SECTIONS and k not in ARRAYS:
+        if k not in TOP and k not in SECTIONS and k not in ARRAYS and k != "gains":
             _fail(path, k, "unknown key")
+    gains = None
+    if "gains" in doc:
+        if not isinstance(doc["gains"], dict):
+            _fail(path, "gains", "must be a table [gains]")
+        gains = _fields(path, "gains.", doc["gains"], GAINS)
     top = _fields(path, "", {k: v for k, v in doc.items() if k in TOP}, TOP)
     _choice(path, "configuration", top["configuration"], ("cart", "single", "double"))
     sec = {}
@@ -269,6 +281,15 @@ def parse_scenario(doc, path, param_table):
         cart_path = cart if os.path.isabs(cart) else os.path.join(os.path.dirname(os.path.abspath(path)), cart)
         if not os.path.isfile(cart_path):
             _fail(path, "cart", "no such cart file: %s" % cart_path)
+    fwsec = sec["firmware"]
+    if gains is not None:
+        from . import gains as G
+        both = sorted(set(G.NAMES.values()) & set(fwsec["params"]))
+        if both:
+            _fail(path, "firmware.params.%s" % both[0], "given twice: also by [gains]")
+        from ..model.cart import load_cart
+        fwsec = dict(fwsec, params=dict(fwsec["params"], **G.to_raw(load_cart(cart_path), gains,
+                                                                    param_table, path)))
     ini = dict(sec["initial"])
     ini["phi"] = math.radians(ini["phi_deg"])
     ini["alpha"] = math.radians(ini["alpha_deg"])
@@ -276,7 +297,7 @@ def parse_scenario(doc, path, param_table):
     ini["alphadot"] = math.radians(ini["alphadot_dps"])
     return Scenario(path=path, name=top["name"], description=top["description"], cart_path=cart_path,
                     configuration=top["configuration"], duration=top["duration"], seed=top["seed"],
-                    initial=ini, firmware=sec["firmware"], track=tr, load=sec["load"],
+                    initial=ini, firmware=fwsec, track=tr, load=sec["load"],
                     noise=sec["noise"], plant=sec["plant"], criteria=sec["criteria"],
                     disturbances=sorted(arrays["disturbance"], key=lambda d: d["t"]),
                     faults=sorted(arrays["fault"], key=lambda f: f["t"]),
