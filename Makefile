@@ -129,6 +129,10 @@ sim: deps firmware
 	@echo "make sim: the HIL harness has not landed yet (issue: HIL)." >&2
 	@exit 1
 
+# ---- benchmark (not a test: bench/run.py, writes bench/results.json) -------
+bench: deps firmware $(HIL_BIN)
+	$(VPY) -m bench.run
+
 # ---- generated documentation -----------------------------------------------
 docs: docs/pins.md
 

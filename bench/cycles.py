@@ -1,0 +1,150 @@
+"""Control-tick cycles of a firmware ELF, measured from outside while it runs a HIL scenario.
+
+The scenario runs in lockstep with the Python plant (gyrocart.hil.Runner) exactly as
+`gyrocart sim` runs it, but on bench/build/gyrocart-hil-trace (the unmodified harness
+plus the cycle tracer, bench/trace/hil_trace.c), which writes one record per tick.
+
+Conventions of the figures (all in CPU cycles at 16 MHz):
+- isr: the tick interrupt's own cycles, from the vector's JMP to its RETI, without the
+  interrupts that preempt it (it runs with interrupts enabled), plus the 4 cycles of
+  the chip's interrupt response (push PC, vector), which simavr services in zero cycles
+  (ATmega128 datasheet, "Interrupt Response Time");
+- isr_span: vector entry to the end of RETI, preempting interrupts included;
+- func: control_tick's own cycles, CALL and RET included (rate filters + law + sign);
+- law: the law's inlined instructions (and any routine they call);
+- update offset: from the Timer0 compare match that raised the tick to the start of the
+  instruction that writes OCR1AL (the gimbal duty, the second and committing byte of the
+  16-bit write) or TCCR1A (the PWM COM bits); jitter = max - min of the offset.
+  The compare matches are taken on the ideal 16000-cycle grid through the earliest one
+  (simavr raises the flag at the first instruction boundary at or after the match, so
+  a raise can be up to one instruction late; the grid removes that).
+- stack: RAMEND - the lowest SP seen at any instruction boundary of the whole run.
+"""
+
+import os
+import tempfile
+
+import numpy as np
+
+from . import build, elfinfo
+
+CHIP_INT_RESPONSE = 4        # cycles: ATmega128 datasheet, interrupt response time
+TICK = 16000
+FIELDS = ("match", "entry", "exit", "own", "func", "law", "ocra", "ocrb", "tccr", "nested")
+
+
+def law_spans(kind):
+    root = build.ROOT
+    if kind == "fixed":
+        return [("control.c",) + elfinfo.function_span(os.path.join(root, "firmware/logic/control.c"), "law"),
+                ("mul16.h",) + elfinfo.function_span(os.path.join(root, "firmware/logic/mul16.h"), "mul_ss16")]
+    return [("control_float.c",) + elfinfo.function_span(os.path.join(root, "bench/float/control_float.c"), "law")]
+
+
+def parse_trace(path):
+    recs, tail = [], {}
+    with open(path) as f:
+        for line in f:
+            p = line.split()
+            if p[0] == "T":
+                recs.append([int(x) for x in p[1:]])
+            else:
+                tail[p[0]] = int(p[1])
+    arr = np.array(recs, dtype=np.int64).reshape(-1, len(FIELDS))
+    return {k: arr[:, i] for i, k in enumerate(FIELDS)}, tail
+
+
+def _where(elf, pc):
+    """'function+offset' of a flash byte address."""
+    if pc is None:
+        return None
+    best = None
+    for name, (addr, size) in elfinfo.symbols(elf).items():
+        if addr <= pc < addr + max(size, 1) and addr < 0x800000 and size:
+            best = "%s+%#x" % (name, pc - addr)
+    return best or hex(pc)
+
+
+def stats(x):
+    x = np.asarray(x)
+    return {"min": int(x.min()), "median": float(np.median(x)), "max": int(x.max()), "n": int(x.size)}
+
+
+def measure(elf, scenario="balance", duration=None, kind="fixed"):
+    """Run the scenario on the traced harness; returns the figures (dict) and the run."""
+    from gyrocart.hil.harness import repo_root
+    from gyrocart.hil.runner import Runner
+    from gyrocart.hil.scenario import load_scenario
+    exe = build.tracer()
+    syms = elfinfo.symbols(elf)
+    func = syms["control_tick"][0]
+    ranges = elfinfo.law_ranges(elf, "control_tick", law_spans(kind))
+    scn = load_scenario(scenario, repo_root())
+    if duration is not None:
+        scn = scn.with_(duration=duration)
+    with tempfile.TemporaryDirectory() as d:
+        cfg = os.path.join(d, "trace.cfg")
+        out = os.path.join(d, "trace.txt")
+        with open(cfg, "w") as f:
+            f.write("out %s\nfunc %#x\n" % (out, func))
+            for lo, hi in ranges:
+                f.write("law %#x %#x\n" % (lo, hi))
+        old = os.environ.get("GYROCART_TRACE")
+        os.environ["GYROCART_TRACE"] = cfg
+        try:
+            run = Runner(scn, elf, binary=exe).run()
+        finally:
+            if old is None:
+                del os.environ["GYROCART_TRACE"]
+            else:
+                os.environ["GYROCART_TRACE"] = old
+        if not os.path.exists(out):
+            raise RuntimeError("the tracer wrote no records")
+        r, tail = parse_trace(out)
+    n = r["entry"].size
+    if n < 2:
+        raise RuntimeError("only %d ticks traced" % n)
+    # the compare-match grid: period exactly TICK (checked), phase of the earliest raise
+    k = np.round((r["match"] - r["match"][0]) / TICK).astype(np.int64)
+    phase = int(np.min(r["match"] - k * TICK))
+    grid = phase + k * TICK
+    raise_late = r["match"] - grid
+    res = {
+        "elf": os.path.relpath(elf, build.ROOT),
+        "scenario": scenario,
+        "ticks": int(n),
+        "isr": stats(r["own"] + CHIP_INT_RESPONSE),
+        "isr_simavr": stats(r["own"]),
+        "isr_span": stats(r["exit"] - r["entry"] + CHIP_INT_RESPONSE),
+        "func": stats(r["func"]),
+        "law": stats(r["law"]),
+        "latency": stats(r["entry"] - grid),
+        "match_raise_late": stats(raise_late),
+        "preempted_ticks": int(np.count_nonzero(r["nested"])),
+        "law_ranges": [[hex(a), hex(b)] for a, b in ranges],
+        "min_sp": tail.get("S"),
+        "ramend": tail.get("R"),
+        "min_sp_at": _where(elf, tail.get("P")),
+        "stack_high_water": (tail["R"] - tail["S"]) if "S" in tail and "R" in tail else None,
+        "pwm_writes_outside_tick": tail.get("W"),
+        "ticks_due_inside_a_tick": tail.get("N"),
+        "sim_s": run.sim_s,
+        "resets": run.resets,
+    }
+    for reg in ("ocra", "tccr"):
+        has = r[reg] > 0
+        if not np.all(has):
+            raise RuntimeError("%d ticks without a write to %s" % (int(np.count_nonzero(~has)), reg))
+        off = r[reg] - grid
+        res["update_" + reg] = stats(off)
+        res["update_" + reg]["jitter"] = int(off.max() - off.min())
+    # the firmware's own figure (STATUS stack_free, from its painted stack), if asked for
+    status = [fr for _, fr in run.replies if fr.type == 0x82 and len(fr.payload) >= 35]
+    if status and "_end" in syms:
+        room = tail["R"] + 1 - (syms["_end"][0] & 0xFFFF)
+        res["stack_high_water_firmware"] = room - int.from_bytes(status[-1].payload[33:35], "little")
+    states = np.asarray(run.rows.get("state", []))
+    if states.size:
+        res["balancing_ticks_fraction"] = float(np.mean(states == 3))
+        res["final_state"] = int(states[-1])
+    return res, run

@@ -1,0 +1,231 @@
+"""`make bench`: performance figures of the real firmware ELF; prints a table and writes
+bench/results.json.
+
+    python -m bench.run [--elf F] [--json F] [--quick]
+
+Each measurement is made here, in this run (nothing is copied from elsewhere).  A missed
+target is printed, marked MISSED, and the exit status stays 0; a measurement that could
+not be made is printed as FAILED with its reason and the exit status is 1.
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+import traceback
+
+from . import build, elfinfo
+
+ROOT = build.ROOT
+CYCLE_SCENARIO = os.path.join(ROOT, "bench", "scenarios", "balance_armed.toml")
+MIN_TICKS = 10_000
+
+# target: (json key path, comparison, limit, unit)
+TARGETS = {
+    "law_max": ("<=", 300, "cycles"),
+    "isr_max": ("<=", 1000, "cycles"),
+    "update_jitter": ("<=", 16, "cycles"),
+    "flash": ("<=", 24 * 1024, "bytes"),
+    "ram_total": ("<=", 2048, "bytes"),
+    "hil_x": (">=", 20, "x real time"),
+}
+
+
+def _met(name, value):
+    op, lim, _ = TARGETS[name]
+    return value <= lim if op == "<=" else value >= lim
+
+
+class Bench:
+    def __init__(self):
+        self.results = {}
+        self.failed = {}
+
+    def section(self, name, fn):
+        t0 = time.time()
+        try:
+            self.results[name] = fn()
+        except Exception as exc:       # a measurement that could not be made: reported, exit 1
+            self.failed[name] = "%s: %s" % (type(exc).__name__, exc)
+            traceback.print_exc(file=sys.stderr)
+        self.results.setdefault("_wall_s", {})[name] = round(time.time() - t0, 2)
+
+
+def cycles_section(elf, duration):
+    from . import cycles
+    res, _ = cycles.measure(elf, CYCLE_SCENARIO, duration=duration, kind="fixed")
+    if res["ticks"] < MIN_TICKS:
+        raise RuntimeError("only %d ticks traced (need %d)" % (res["ticks"], MIN_TICKS))
+    return res
+
+
+def float_section(elf_fixed_res, duration):
+    from . import cycles
+    elf = build.float_elf()
+    res, _ = cycles.measure(elf, CYCLE_SCENARIO, duration=duration, kind="float")
+    if res["ticks"] < MIN_TICKS:
+        raise RuntimeError("only %d ticks traced (need %d)" % (res["ticks"], MIN_TICKS))
+    res["footprint"] = elfinfo.footprint(elf)
+    if elf_fixed_res:
+        res["law_ratio_fixed_to_float"] = elf_fixed_res["law"]["median"] / res["law"]["median"]
+        res["func_ratio_fixed_to_float"] = elf_fixed_res["func"]["median"] / res["func"]["median"]
+    return res
+
+
+def footprint_section(elf, cyc):
+    fp = elfinfo.footprint(elf)
+    if not cyc or cyc.get("stack_high_water") is None:
+        raise RuntimeError("no stack high-water mark: the cycle run failed")
+    fp["stack_high_water"] = cyc["stack_high_water"]
+    fp["stack_high_water_firmware"] = cyc.get("stack_high_water_firmware")
+    fp["ram_total"] = fp["static_ram"] + fp["stack_high_water"]
+    return fp
+
+
+def model_section():
+    from gyrocart.model import bench as mb
+    r = mb.run(n_rhs=20000, n_steps=1000, n_gains=100000)
+    return {"rhs_per_s": r["rhs_single_per_s"], "rhs_double_per_s": r["rhs_double_per_s"],
+            "plant_steps_per_s": r["plant_steps_per_s"], "gain_sets_per_s": r["gain_sets_per_s"]}
+
+
+def fmt_row(label, value, target=None):
+    mark = ""
+    if target is not None:
+        op, lim, unit = TARGETS[target]
+        mark = "%s %g %s  %s" % (op, lim, unit, "ok" if _met(target, value[0]) else "MISSED")
+        value = value[1]
+    return "  %-46s %-28s %s" % (label, value, mark)
+
+
+def stat_s(s):
+    return "%d / %g / %d" % (s["min"], s["median"], s["max"])
+
+
+def report(b):
+    r, out = b.results, []
+    out.append("gyrocart benchmark (%s, load %.2f)" % (time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+                                                       os.getloadavg()[0]))
+
+    def failed(name):
+        if name in b.failed:
+            out.append("  %-46s FAILED: %s" % (name, b.failed[name]))
+            return True
+        if name not in r:
+            out.append("  %-46s not run" % name)
+            return True
+        return False
+
+    out.append("1. control tick (simavr cycles, min / median / max)")
+    if not failed("cycles"):
+        c = r["cycles"]
+        out.append("  %d ticks of %s, %.0f %% of them BALANCING"
+                   % (c["ticks"], os.path.basename(CYCLE_SCENARIO), 100 * c.get("balancing_ticks_fraction", 0)))
+        out.append(fmt_row("whole tick ISR (own, + 4 response)", (c["isr"]["max"], stat_s(c["isr"])), "isr_max"))
+        out.append(fmt_row("  span incl. preempting ISRs", stat_s(c["isr_span"])))
+        out.append(fmt_row("control law alone", (c["law"]["max"], stat_s(c["law"])), "law_max"))
+        out.append(fmt_row("control_tick (rate filters + law)", stat_s(c["func"])))
+        out.append(fmt_row("entry latency after compare match", stat_s(c["latency"])))
+        j = max(c["update_ocra"]["jitter"], c["update_tccr"]["jitter"])
+        out.append(fmt_row("PWM update offset (OCR1AL write)", stat_s(c["update_ocra"])))
+        out.append(fmt_row("PWM update offset (TCCR1A write)", stat_s(c["update_tccr"])))
+        out.append(fmt_row("PWM update jitter (max - min)", (j, "%d" % j), "update_jitter"))
+    out.append("2. law in avr-libc float (benchmark-only build)")
+    if not failed("float"):
+        f = r["float"]
+        out.append(fmt_row("float law alone", stat_s(f["law"])))
+        out.append(fmt_row("float control_tick", stat_s(f["func"])))
+        out.append(fmt_row("float whole tick ISR", stat_s(f["isr"])))
+        if "law_ratio_fixed_to_float" in f:
+            out.append(fmt_row("fixed / float, law (medians)", "%.3f" % f["law_ratio_fixed_to_float"]))
+            out.append(fmt_row("fixed / float, control_tick", "%.3f" % f["func_ratio_fixed_to_float"]))
+        out.append(fmt_row("float build flash", "%d B" % f["footprint"]["flash"]))
+    out.append("3. footprint")
+    if not failed("footprint"):
+        fp = r["footprint"]
+        out.append(fmt_row("flash (.text + .data)", (fp["flash"], "%d B" % fp["flash"]), "flash"))
+        out.append(fmt_row("static RAM (.data + .bss + .noinit)", "%d B" % fp["static_ram"]))
+        out.append(fmt_row("stack high-water in HIL (lowest SP)", "%d B" % fp["stack_high_water"]))
+        if fp.get("stack_high_water_firmware") is not None:
+            out.append(fmt_row("  the firmware's own (painted, STATUS)", "%d B" % fp["stack_high_water_firmware"]))
+        out.append(fmt_row("static RAM + stack", (fp["ram_total"], "%d B" % fp["ram_total"]), "ram_total"))
+    out.append("4. HIL speed (simulated s per wall s)")
+    if not failed("speed"):
+        s = r["speed"]
+        out.append(fmt_row("default scenario, lockstep with plant", (s["hil_x"], "%.1fx" % s["hil_x"]), "hil_x"))
+        out.append(fmt_row("harness alone, same firmware", "%.1fx" % s["harness_alone_x"]))
+        out.append(fmt_row("ratio HIL / harness alone", "%.2f" % s["ratio_hil_to_harness"]))
+    out.append("5. serial (simulated)")
+    if not failed("serial"):
+        s = r["serial"]
+        out.append(fmt_row("PARAM_GET round trip at %d Bd" % s["baud"], "%.3f ms" % s["param_get_ms"]))
+        out.append(fmt_row("atomic PARAM_SET of 4, round trip", "%.3f ms" % s["param_set4_ms"]))
+    if not failed("telemetry"):
+        t = r["telemetry"]
+        out.append(fmt_row("highest telemetry rate, no lost frames", "%s Hz (firmware cap %d Hz)"
+                           % (t["max_rate_hz"], t["firmware_cap_hz"])))
+    out.append("6. model (host Python)")
+    if not failed("model"):
+        m = r["model"]
+        out.append(fmt_row("plant RHS evaluations per s", "%.0f" % m["rhs_per_s"]))
+        out.append(fmt_row("gain sets per s, exact stability test", "%.0f" % m["gain_sets_per_s"]))
+    return "\n".join(out)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="bench.run", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--elf", default=os.path.join(ROOT, "firmware", "build", "gyrocart.elf"))
+    ap.add_argument("--json", default=os.path.join(ROOT, "bench", "results.json"))
+    ap.add_argument("--duration", type=float, default=10.5,
+                    help="scenario seconds after release for the cycle runs (10.5: > 10^4 ticks)")
+    ap.add_argument("--only", action="append", help="run only these sections (repeatable)")
+    a = ap.parse_args(argv)
+    if not os.path.isfile(a.elf):
+        print("bench: %s: no firmware ELF" % a.elf, file=sys.stderr)
+        return 1
+    from . import serial, speed
+    b = Bench()
+    want = (lambda n: not a.only or n in a.only)
+    if want("cycles"):
+        b.section("cycles", lambda: cycles_section(a.elf, a.duration))
+    if want("float"):
+        b.section("float", lambda: float_section(b.results.get("cycles"), a.duration))
+    if want("footprint"):
+        b.section("footprint", lambda: footprint_section(a.elf, b.results.get("cycles")))
+    if want("speed"):
+        b.section("speed", lambda: speed.measure(a.elf))
+    if want("serial"):
+        b.section("serial", lambda: serial.rtt(a.elf))
+    if want("telemetry"):
+        b.section("telemetry", lambda: serial.telemetry(a.elf))
+    if want("model"):
+        b.section("model", model_section)
+    text = report(b)
+    print(text)
+    missed = []
+    c, fp, sp = b.results.get("cycles"), b.results.get("footprint"), b.results.get("speed")
+    checks = []
+    if c:
+        checks += [("law_max", c["law"]["max"]), ("isr_max", c["isr"]["max"]),
+                   ("update_jitter", max(c["update_ocra"]["jitter"], c["update_tccr"]["jitter"]))]
+    if fp:
+        checks += [("flash", fp["flash"]), ("ram_total", fp["ram_total"])]
+    if sp:
+        checks += [("hil_x", sp["hil_x"])]
+    targets = {n: {"value": v, "op": TARGETS[n][0], "limit": TARGETS[n][1], "unit": TARGETS[n][2],
+                   "met": _met(n, v)} for n, v in checks}
+    missed = [n for n, t in targets.items() if not t["met"]]
+    doc = {"results": b.results, "targets": targets, "missed": missed, "failed": b.failed,
+           "elf": os.path.relpath(a.elf, ROOT), "load_avg": os.getloadavg()[0]}
+    with open(a.json + ".tmp", "w") as f:
+        json.dump(doc, f, indent=1, sort_keys=True)
+    os.replace(a.json + ".tmp", a.json)
+    print("  wrote %s%s%s" % (os.path.relpath(a.json, ROOT),
+                              "; targets missed: " + ", ".join(missed) if missed else "",
+                              "; MEASUREMENTS FAILED: " + ", ".join(b.failed) if b.failed else ""))
+    return 1 if b.failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,81 @@
+"""The benchmark's own honesty (bench/): the cycle tracer counts exactly, and a
+measurement that cannot be made makes `bench.run` exit non-zero.
+
+The tracer (bench/trace/hil_trace.c, linked into the unmodified HIL harness) runs a
+probe program (tick_probe.c) built with two delays inside its timed function: the
+ISR's and the function's own cycles must differ by exactly the delay difference, each
+tick must be identical (no jitter, no preemption), and the compare matches must come
+every 16000 cycles.
+"""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from repo_paths import ROOT
+
+sys.path.insert(0, str(ROOT))
+from bench import build, cycles, elfinfo  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+OUT = os.path.join(str(ROOT), "build", "bench_runner")
+
+
+def probe(delay):
+    os.makedirs(OUT, exist_ok=True)
+    elf = os.path.join(OUT, "tick_probe_%d.elf" % delay)
+    subprocess.run(["avr-gcc", "-mmcu=atmega128", "-Os", "-DF_CPU=16000000UL", "-DDELAY=%d" % delay,
+                    os.path.join(HERE, "tick_probe.c"), "-o", elf], check=True)
+    return elf
+
+
+def trace(elf, tmp_path):
+    cfg, out = tmp_path / ("%s.cfg" % os.path.basename(elf)), tmp_path / ("%s.txt" % os.path.basename(elf))
+    func, size = elfinfo.symbols(elf)["control_tick"]
+    cfg.write_text("out %s\nfunc %#x\nlaw %#x %#x\n" % (out, func, func, func + size))
+    env = dict(os.environ, GYROCART_TRACE=str(cfg))
+    subprocess.run([build.tracer(), "--free-run", "0.05", elf], env=env, check=True,
+                   capture_output=True, timeout=60)
+    return cycles.parse_trace(str(out))
+
+
+@pytest.fixture(scope="module")
+def traces(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("trace")
+    return {d: trace(probe(d), tmp) for d in (100, 400)}
+
+
+def test_delay_difference_is_counted_exactly(traces):
+    (a, _), (b, _) = traces[100], traces[400]
+    assert a["own"].size >= 45 and b["own"].size >= 45
+    for r in (a, b):
+        assert len(set(r["own"])) == 1 and len(set(r["func"])) == 1, "every probe tick is the same"
+        assert not r["nested"].any()
+    assert int(b["own"][0]) - int(a["own"][0]) == 300
+    assert int(b["func"][0]) - int(a["func"][0]) == 300
+    assert 0 < int(a["func"][0]) < int(a["own"][0])
+    # the law range is control_tick's body, so law = func without the CALL into it
+    # (CALL 4 cycles, RCALL 3), burn() included through the law's own call
+    assert int(b["law"][0]) - int(a["law"][0]) == 300
+    assert int(a["func"][0]) - int(a["law"][0]) in (3, 4)
+
+
+def test_ticks_follow_the_compare_match_without_jitter(traces):
+    r, tail = traces[100]
+    assert set((r["match"][1:] - r["match"][:-1]).tolist()) == {16000}
+    for reg in ("ocra", "tccr"):
+        off = r[reg] - r["match"]
+        assert (r[reg] > 0).all() and len(set(off.tolist())) == 1
+    assert (r["ocra"] < r["tccr"]).all()
+    assert tail["R"] == 0x10FF and 0x100 < tail["S"] < tail["R"]
+
+
+def test_a_measurement_that_cannot_be_made_exits_nonzero(tmp_path):
+    # the footprint needs the stack high-water mark of the cycle run, which is not run here
+    p = subprocess.run([sys.executable, "-m", "bench.run", "--only", "footprint",
+                        "--json", str(tmp_path / "r.json")], cwd=str(ROOT), capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 1
+    assert "FAILED" in p.stdout
