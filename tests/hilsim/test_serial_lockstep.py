@@ -83,7 +83,9 @@ def test_gains_set_while_balancing_take_effect_at_a_tick_and_are_acknowledged(
 
 
 def test_unstable_gains_over_serial_fall_and_the_gimbal_is_cut(balance, protocol_elf, hil_binary, table):
-    serial = [{"t": T_SET, "send": "params", "params": {"k_alpha": 256}}]
+    # K_alpha > 0 (the paper's unstable case); the gimbal limit out of the way (as in
+    # hil/scenarios/unstable.toml) so that it is the fall the supervisor must catch
+    serial = [{"t": T_SET, "send": "params", "params": {"k_alpha": 244, "alpha_limit": 30000}}]
     crit = dict(balance.criteria, final_state="fallen", settle_within_s=-1.0, max_phi_deg=1e9,
                 gimbal_safe_after_s=0.01)
     scn = balance.with_(serial=serial, criteria=crit, duration=5.0)
@@ -94,3 +96,41 @@ def test_unstable_gains_over_serial_fall_and_the_gimbal_is_cut(balance, protocol
     failed = ["%s: %s" % (n, d) for n, ok, d in out if not ok]
     assert not failed, "; ".join(failed)
     assert summary["fall_time_s"] > T_SET
+
+
+def test_eeprom_persists_between_runs(balance, protocol_elf, hil_binary, table, tmp_path):
+    """A value saved to the EEPROM in one run is there in the next, through the image file."""
+    ee = tmp_path / "sim.eeprom"
+    short = balance.with_(duration=0.3, criteria=dict(balance.criteria, final_state="any"))
+    first = short.with_(serial=[{"t": 0.05, "send": "params", "params": {"duty_max": 550}},
+                                {"t": 0.06, "send": "save", "params": {}}])
+    run1 = Runner(first, protocol_elf, binary=hil_binary, eeprom=str(ee)).run()
+    saves = [fr for _, fr in run1.replies if fr.type == frames.PARAM_SAVE | 0x80]
+    assert saves and saves[0].payload[0] == 0, saves
+    assert ee.stat().st_size == 4096
+    # the next run sets nothing; it asks what is in force after boot
+    second = short.with_(firmware=dict(short.firmware, params={}),
+                         serial=[{"t": 0.05, "send": "get", "params": {"duty_max": 0}}])
+    run2 = Runner(second, protocol_elf, binary=hil_binary, eeprom=str(ee)).run()
+    gets = [fr for _, fr in run2.replies if fr.type == frames.PARAM_GET | 0x80]
+    assert gets and gets[0].payload[0] == 0
+    assert gets[0].payload[2] == table["duty_max"].id
+    assert int.from_bytes(gets[0].payload[3:5], "little") == 550
+    # and without the image file the firmware starts from its defaults
+    run3 = Runner(second, protocol_elf, binary=hil_binary).run()
+    gets = [fr for _, fr in run3.replies if fr.type == frames.PARAM_GET | 0x80]
+    assert int.from_bytes(gets[0].payload[3:5], "little") == table["duty_max"].default
+
+
+def test_injected_thermal_flag_faults_and_cuts_the_gimbal(balance, protocol_elf, hil_binary):
+    """The gimbal bridge's THERMAL FLAG pulled low at 1 s while balancing: the supervisor
+    latches its thermal fault (SUP_F_THERMAL_GIMBAL) and the gimbal bridge stops driving."""
+    scn = balance.with_(duration=1.5, faults=[{"t": 1.0, "duration": 0.0, "kind": "thermal_gimbal",
+                                              "counts": 0.0}])
+    run = Runner(scn, protocol_elf, binary=hil_binary).run()
+    tel = [tm for t, tm in run.telemetry if t >= 0.5]
+    assert tel[0].state == frames.STATES.index("BALANCING")
+    assert tel[-1].state == frames.STATES.index("FAULT") and tel[-1].faults & 0x0004
+    R = run.rows
+    after = R["t"] >= 1.01
+    assert not np.any((R["gimbal_cmd"][after] != 0) & ~R["gimbal_brake"][after])
