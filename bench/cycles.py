@@ -67,7 +67,8 @@ def _where(elf, pc):
 
 def stats(x):
     x = np.asarray(x)
-    return {"min": int(x.min()), "median": float(np.median(x)), "max": int(x.max()), "n": int(x.size)}
+    return {"min": int(x.min()), "median": float(np.median(x)), "p99": float(np.percentile(x, 99)),
+            "max": int(x.max()), "n": int(x.size)}
 
 
 def measure(elf, scenario="balance", duration=None, kind="fixed"):
@@ -82,6 +83,9 @@ def measure(elf, scenario="balance", duration=None, kind="fixed"):
     scn = load_scenario(scenario, repo_root())
     if duration is not None:
         scn = scn.with_(duration=duration)
+    # one STATUS request 0.1 s before the end: the firmware's own (painted) stack
+    # high-water mark, to compare with the lowest SP the tracer sees
+    scn = scn.with_(serial=list(scn.serial) + [{"t": scn.duration - 0.1, "send": "status", "params": {}}])
     with tempfile.TemporaryDirectory() as d:
         cfg = os.path.join(d, "trace.cfg")
         out = os.path.join(d, "trace.txt")
@@ -138,6 +142,10 @@ def measure(elf, scenario="balance", duration=None, kind="fixed"):
         off = r[reg] - grid
         res["update_" + reg] = stats(off)
         res["update_" + reg]["jitter"] = int(off.max() - off.min())
+        # how often the update is delayed (by an interrupt before it in the tick)
+        res["update_" + reg]["ticks_at_min"] = int(np.count_nonzero(off == off.min()))
+        # the same from the ISR's entry: without the entry latency
+        res["update_" + reg + "_from_entry"] = stats(r[reg] - r["entry"])
     # the firmware's own figure (STATUS stack_free, from its painted stack), if asked for
     status = [fr for _, fr in run.replies if fr.type == 0x82 and len(fr.payload) >= 35]
     if status and "_end" in syms:

@@ -18,7 +18,7 @@ import traceback
 from . import build, elfinfo
 
 ROOT = build.ROOT
-CYCLE_SCENARIO = os.path.join(ROOT, "bench", "scenarios", "balance_armed.toml")
+CYCLE_SCENARIO = "balance"          # the default scenario (hil/scenarios/balance.toml)
 MIN_TICKS = 10_000
 
 # target: (json key path, comparison, limit, unit)
@@ -121,7 +121,7 @@ def report(b):
     if not failed("cycles"):
         c = r["cycles"]
         out.append("  %d ticks of %s, %.0f %% of them BALANCING"
-                   % (c["ticks"], os.path.basename(CYCLE_SCENARIO), 100 * c.get("balancing_ticks_fraction", 0)))
+                   % (c["ticks"], CYCLE_SCENARIO, 100 * c.get("balancing_ticks_fraction", 0)))
         out.append(fmt_row("whole tick ISR (own, + 4 response)", (c["isr"]["max"], stat_s(c["isr"])), "isr_max"))
         out.append(fmt_row("  span incl. preempting ISRs", stat_s(c["isr_span"])))
         out.append(fmt_row("control law alone", (c["law"]["max"], stat_s(c["law"])), "law_max"))
@@ -131,6 +131,10 @@ def report(b):
         out.append(fmt_row("PWM update offset (OCR1AL write)", stat_s(c["update_ocra"])))
         out.append(fmt_row("PWM update offset (TCCR1A write)", stat_s(c["update_tccr"])))
         out.append(fmt_row("PWM update jitter (max - min)", (j, "%d" % j), "update_jitter"))
+        u = c["update_ocra"]
+        out.append("  %-46s %.1f %% of ticks at the minimum offset, p99 %g"
+                   % ("", 100.0 * u["ticks_at_min"] / u["n"], u["p99"]))
+        out.append(fmt_row("  OCR1AL write from ISR entry (no latency)", stat_s(c["update_ocra_from_entry"])))
     out.append("2. law in avr-libc float (benchmark-only build)")
     if not failed("float"):
         f = r["float"]
@@ -138,7 +142,8 @@ def report(b):
         out.append(fmt_row("float control_tick", stat_s(f["func"])))
         out.append(fmt_row("float whole tick ISR", stat_s(f["isr"])))
         if "law_ratio_fixed_to_float" in f:
-            out.append(fmt_row("fixed / float, law (medians)", "%.3f" % f["law_ratio_fixed_to_float"]))
+            out.append(fmt_row("fixed / float, law (medians)", "%.3f (float %.1fx slower)"
+                               % (f["law_ratio_fixed_to_float"], 1 / f["law_ratio_fixed_to_float"])))
             out.append(fmt_row("fixed / float, control_tick", "%.3f" % f["func_ratio_fixed_to_float"]))
         out.append(fmt_row("float build flash", "%d B" % f["footprint"]["flash"]))
     out.append("3. footprint")
@@ -154,8 +159,13 @@ def report(b):
     if not failed("speed"):
         s = r["speed"]
         out.append(fmt_row("default scenario, lockstep with plant", (s["hil_x"], "%.1fx" % s["hil_x"]), "hil_x"))
-        out.append(fmt_row("harness alone, same firmware", "%.1fx" % s["harness_alone_x"]))
+        out.append(fmt_row("harness alone, same firmware and options", "%.1fx" % s["harness_alone_x"]))
+        out.append(fmt_row("  with the harness's default duty sampling", "%.1fx" % s["harness_alone_duty_sampling_x"]))
         out.append(fmt_row("ratio HIL / harness alone", "%.2f" % s["ratio_hil_to_harness"]))
+        if s.get("cpu"):
+            out.append(fmt_row("  per sim. ms: harness / Python CPU, wall",
+                               "%.0f / %.0f / %.0f us" % (s["cpu"]["harness_us_per_ms"],
+                                                        s["cpu"]["python_us_per_ms"], s["cpu"]["wall_us_per_ms"])))
     out.append("5. serial (simulated)")
     if not failed("serial"):
         s = r["serial"]
@@ -177,8 +187,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(prog="bench.run", description=__doc__.split("\n\n")[0])
     ap.add_argument("--elf", default=os.path.join(ROOT, "firmware", "build", "gyrocart.elf"))
     ap.add_argument("--json", default=os.path.join(ROOT, "bench", "results.json"))
-    ap.add_argument("--duration", type=float, default=10.5,
-                    help="scenario seconds after release for the cycle runs (10.5: > 10^4 ticks)")
+    ap.add_argument("--duration", type=float, default=None,
+                    help="scenario seconds after release for the cycle runs (default: the "
+                         "scenario's own, 10 s + 1 s hold: > 10^4 ticks)")
     ap.add_argument("--only", action="append", help="run only these sections (repeatable)")
     a = ap.parse_args(argv)
     if not os.path.isfile(a.elf):

@@ -70,11 +70,16 @@ def rtt(elf):
         rep, c_get = link.request(PARAM_GET, bytes((params[0].id,)), PARAM_GET_REPLY)
         if rep.payload[:1] != b"\x00":
             raise RuntimeError("PARAM_GET failed: status %r" % rep.payload[:1])
-        values = [p.default for p in params]
+        # new values (each default + 1, in range), so the set really changes all four
+        values = [p.default + 1 if p.default < p.max else p.default - 1 for p in params]
         payload = b"".join(bytes((p.id,)) + raw_bytes(p, v) for p, v in zip(params, values))
         rep, c_set = link.request(frames.PARAM_SET, payload, PARAM_SET_REPLY)
         if rep.payload[:1] != b"\x00":
             raise RuntimeError("PARAM_SET of 4 failed: status %r" % rep.payload[:1])
+        for k, (p, v) in enumerate(zip(params, values)):
+            entry = rep.payload[2 + 3 * k:5 + 3 * k]
+            if entry != bytes((p.id,)) + raw_bytes(p, v):
+                raise RuntimeError("PARAM_SET reply: %s not in force" % p.name)
     finally:
         link.close()
     return {"baud": BAUD, "param_get_ms": c_get / F_CPU * 1e3, "param_set4_ms": c_set / F_CPU * 1e3,

@@ -2,9 +2,14 @@
 the Python plant (gyrocart.hil.Runner, both processes pinned to one CPU as `gyrocart sim`
 runs them), and of the harness alone on the same firmware for the same simulated time
 (gyrocart-hil --free-run: inputs held, no plant), measured in one bench run, best of
-`repeat` (other load on the machine only ever slows a run down)."""
+`repeat` (other load on the machine only ever slows a run down).  The harness alone runs
+with the options the Runner gives it (--duty-sample 0: gyrocart.hil.runner starts the
+harness so), and also with the harness's default duty sampling, for reference."""
+
+RUNNER_HARNESS_OPTIONS = ["--duty-sample", "0"]     # as gyrocart.hil.runner.Runner.run
 
 import re
+import resource
 import subprocess
 
 from gyrocart.hil.harness import default_harness_path, repo_root
@@ -12,8 +17,8 @@ from gyrocart.hil.runner import Runner
 from gyrocart.hil.scenario import load_scenario
 
 
-def free_run(elf, seconds):
-    p = subprocess.run([default_harness_path(), "--free-run", "%g" % seconds, str(elf)],
+def free_run(elf, seconds, options=()):
+    p = subprocess.run([default_harness_path(), "--free-run", "%g" % seconds] + list(options) + [str(elf)],
                        capture_output=True, text=True, timeout=300)
     m = re.search(r"= ([\d.]+)x real time", p.stderr)
     if p.returncode != 0 or not m:
@@ -21,17 +26,29 @@ def free_run(elf, seconds):
     return float(m.group(1))
 
 
-def measure(elf, scenario="balance", repeat=2):
+def measure(elf, scenario="balance", repeat=3):
     scn = load_scenario(scenario, repo_root())
     hil = []
     sim_s = None
+    cpu = None
     for _ in range(repeat):
+        c0, s0 = resource.getrusage(resource.RUSAGE_CHILDREN), resource.getrusage(resource.RUSAGE_SELF)
         run = Runner(scn, str(elf), pin=True).run()
+        c1, s1 = resource.getrusage(resource.RUSAGE_CHILDREN), resource.getrusage(resource.RUSAGE_SELF)
         if run.dead or run.wall_s <= 0:
             raise RuntimeError("the HIL run did not complete")
-        hil.append(run.sim_s / run.wall_s)
+        x = run.sim_s / run.wall_s
+        if not hil or x > max(hil):
+            # CPU per simulated ms: where the time of the best run went
+            ms = run.sim_s * 1e3
+            cpu = {"harness_us_per_ms": (c1.ru_utime + c1.ru_stime - c0.ru_utime - c0.ru_stime) / ms * 1e6,
+                   "python_us_per_ms": (s1.ru_utime + s1.ru_stime - s0.ru_utime - s0.ru_stime) / ms * 1e6,
+                   "wall_us_per_ms": run.wall_s / ms * 1e6}
+        hil.append(x)
         sim_s = run.sim_s
-    alone = max(free_run(elf, sim_s) for _ in range(repeat))
+    alone = max(free_run(elf, sim_s, RUNNER_HARNESS_OPTIONS) for _ in range(repeat))
+    alone_sampling = max(free_run(elf, sim_s) for _ in range(repeat))
     best = max(hil)
     return {"scenario": scenario, "sim_s": sim_s, "hil_x": best, "harness_alone_x": alone,
-            "ratio_hil_to_harness": best / alone, "runs_x": hil}
+            "harness_alone_duty_sampling_x": alone_sampling, "harness_options": RUNNER_HARNESS_OPTIONS,
+            "ratio_hil_to_harness": best / alone, "runs_x": hil, "cpu": cpu}
