@@ -42,14 +42,17 @@ def law_spans(kind):
 
 
 def parse_trace(path):
-    recs, tail = [], {}
+    recs, tail, prof = [], {}, {}
     with open(path) as f:
         for line in f:
             p = line.split()
             if p[0] == "T":
                 recs.append([int(x) for x in p[1:]])
+            elif p[0] == "H":
+                prof[int(p[1])] = int(p[2])
             else:
                 tail[p[0]] = int(p[1])
+    tail["profile"] = prof
     arr = np.array(recs, dtype=np.int64).reshape(-1, len(FIELDS))
     return {k: arr[:, i] for i, k in enumerate(FIELDS)}, tail
 
@@ -63,6 +66,18 @@ def _where(elf, pc):
         if addr <= pc < addr + max(size, 1) and addr < 0x800000 and size:
             best = "%s+%#x" % (name, pc - addr)
     return best or hex(pc)
+
+
+def profile_by_function(elf, prof, ticks, top=12):
+    """Self cycles per tick of each function that ran in the tick, largest first."""
+    funcs = sorted((a, a + n, name) for name, (a, n) in elfinfo.symbols(elf).items()
+                   if n and a < 0x800000)
+    per = {}
+    for pc, cyc in prof.items():
+        name = next((nm for lo, hi, nm in funcs if lo <= pc < hi), hex(pc))
+        per[name] = per.get(name, 0) + cyc
+    rows = sorted(per.items(), key=lambda kv: -kv[1])
+    return [[name, round(c / ticks, 1)] for name, c in rows[:top]]
 
 
 def stats(x):
@@ -126,6 +141,7 @@ def measure(elf, scenario="balance", duration=None, kind="fixed"):
         "match_raise_late": stats(raise_late),
         "preempted_ticks": int(np.count_nonzero(r["nested"])),
         "law_ranges": [[hex(a), hex(b)] for a, b in ranges],
+        "profile_self_cycles_per_tick": profile_by_function(elf, tail["profile"], n),
         "min_sp": tail.get("S"),
         "ramend": tail.get("R"),
         "min_sp_at": _where(elf, tail.get("P")),

@@ -135,6 +135,10 @@ def report(b):
         out.append("  %-46s %.1f %% of ticks at the minimum offset, p99 %g"
                    % ("", 100.0 * u["ticks_at_min"] / u["n"], u["p99"]))
         out.append(fmt_row("  OCR1AL write from ISR entry (no latency)", stat_s(c["update_ocra_from_entry"])))
+        out.append("  where the tick's own cycles go (self cycles per tick, mean):")
+        prof = c["profile_self_cycles_per_tick"]
+        for i in range(0, len(prof), 3):
+            out.append("    " + "   ".join("%-22s %6.1f" % (n[:22], v) for n, v in prof[i:i + 3]))
     out.append("2. law in avr-libc float (benchmark-only build)")
     if not failed("float"):
         f = r["float"]

@@ -34,7 +34,8 @@
  *   ocra, ocrb, tccr  start cycle of the tick's write to OCR1AL / OCR1BL /
  *           TCCR1A (OUT or STS), 0 if none
  *   nested  interrupts that preempted the tick
- * and "S min_sp", "P pc_at_min_sp", "R ramend", "W outside_writes",
+ * then "H pc cycles" for every instruction address that ran in the tick (the
+ * tick's own cycles summed over the run: a profile), and "S min_sp", "P pc_at_min_sp", "R ramend", "W outside_writes",
  * "N ticks_nested_in_ticks" at the end.
  */
 #define _POSIX_C_SOURCE 200809L
@@ -78,6 +79,8 @@ static uint16_t min_sp = 0xFFFF;
 static uint32_t min_sp_pc;        /* where it was reached */
 static uint32_t outside_writes;   /* PWM register writes outside the tick (start-up) */
 static uint32_t ticks_in_ticks;
+
+static uint64_t *profile;         /* tick-context cycles per flash byte address */
 
 static struct tick_rec *recs;
 static size_t n_recs, cap_recs;
@@ -139,6 +142,8 @@ static void traced_run(avr_t *a)
     int in_tick = tick_depth && depth0 == tick_depth;
     if (in_tick && ran) {
         cur.own += (uint32_t)dc;
+        if (pc0 < flash_size)
+            profile[pc0] += dc;
         /* function entry: its first instruction; the CALL just before counts too */
         if (!func_active && pc0 == func_addr) {
             func_active = 1;
@@ -212,6 +217,9 @@ static void write_records(void)
                 (unsigned long long)r->ocra, (unsigned long long)r->ocrb,
                 (unsigned long long)r->tccr, r->nested);
     }
+    for (uint32_t pc = 0; pc < flash_size; pc++)
+        if (profile[pc])
+            fprintf(out, "H %u %llu\n", pc, (unsigned long long)profile[pc]);
     fprintf(out, "S %u\nP %u\nR %u\nW %u\nN %u\n", min_sp, min_sp_pc, trace_regs.ramend,
             outside_writes, ticks_in_ticks);
     if (fclose(out) != 0)
@@ -259,6 +267,8 @@ int __wrap_avr_load_firmware(avr_t *avr, elf_firmware_t *firmware)
     if (!cfg || !*cfg)
         return r;
     read_config(cfg, avr);
+    if (!(profile = calloc(flash_size, sizeof *profile)))
+        fail("out of memory");
     avr_irq_t *irq = avr_get_interrupt_irq(avr, trace_regs.tick_vector);
     if (!irq)
         fail("no interrupt IRQ for the tick vector");

@@ -79,3 +79,26 @@ def test_a_measurement_that_cannot_be_made_exits_nonzero(tmp_path):
                        text=True, timeout=120)
     assert p.returncode == 1
     assert "FAILED" in p.stdout
+
+
+def test_tracing_does_not_change_the_run(tmp_path):
+    # the tracer only observes: the default scenario gives the same trajectory, bit for bit
+    import numpy as np
+    from gyrocart.hil.harness import repo_root
+    from gyrocart.hil.runner import Runner
+    from gyrocart.hil.scenario import load_scenario
+    elf = os.path.join(str(ROOT), "firmware", "build", "gyrocart.elf")
+    scn = load_scenario("balance", repo_root()).with_(duration=0.3)
+    plain = Runner(scn, elf).run()
+    cfg = tmp_path / "t.cfg"
+    cfg.write_text("out %s\nfunc %#x\n" % (tmp_path / "t.txt", elfinfo.symbols(elf)["control_tick"][0]))
+    os.environ["GYROCART_TRACE"] = str(cfg)
+    try:
+        traced = Runner(scn, elf, binary=build.tracer()).run()
+    finally:
+        del os.environ["GYROCART_TRACE"]
+    recs, _ = cycles.parse_trace(str(tmp_path / "t.txt"))
+    assert recs["own"].size > 1000
+    for col in ("phi", "alpha", "gimbal_cmd", "state", "fw_tick"):
+        assert np.array_equal(np.asarray(plain.rows[col]), np.asarray(traced.rows[col])), col
+    assert bytes(plain.uart_out) == bytes(traced.uart_out)
