@@ -18,6 +18,9 @@ Conventions of the figures (all in CPU cycles at 16 MHz):
   The compare matches are taken on the ideal 16000-cycle grid through the earliest one
   (simavr raises the flag at the first instruction boundary at or after the match, so
   a raise can be up to one instruction late; the grid removes that).
+- duty_effective: when the new OCR1A value reaches the pin, the next Timer1 BOTTOM after
+  the write (OCR1x is double-buffered in fast PWM); its jitter is 0 when every write of
+  the run falls inside the same PWM period of the tick, else a multiple of 800.
 - stack: RAMEND - the lowest SP seen at any instruction boundary of the whole run.
 """
 
@@ -30,6 +33,7 @@ from . import build, elfinfo
 
 CHIP_INT_RESPONSE = 4        # cycles: ATmega128 datasheet, interrupt response time
 TICK = 16000
+PWM_TOP = 799                # firmware/drv/motors.h MOTOR_PWM_TOP: 20 kHz at clk/1
 FIELDS = ("match", "entry", "exit", "own", "func", "law", "ocra", "ocrb", "tccr", "nested")
 
 
@@ -167,6 +171,15 @@ def measure(elf, scenario="balance", duration=None, kind="fixed"):
     if status and "_end" in syms:
         room = tail["R"] + 1 - (syms["_end"][0] & 0xFFFF)
         res["stack_high_water_firmware"] = room - int.from_bytes(status[-1].payload[33:35], "little")
+    # When the gimbal's new duty reaches the pin: OCR1A is double-buffered in fast PWM
+    # and takes the written value at the next BOTTOM of Timer1 (every PWM_TOP + 1 cycles
+    # from Timer1's start; ATmega128 datasheet, fast PWM mode)
+    if "B" in tail and tail.get("X") == 0 and tail["B"] > 0:
+        period = PWM_TOP + 1
+        eff = tail["B"] + period * -((tail["B"] - (r["ocra"] + 1)) // period)
+        off = eff - grid
+        res["duty_effective"] = stats(off)
+        res["duty_effective"]["jitter"] = int(off.max() - off.min())
     states = np.asarray(run.rows.get("state", []))
     if states.size:
         res["balancing_ticks_fraction"] = float(np.mean(states == 3))

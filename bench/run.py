@@ -135,6 +135,9 @@ def report(b):
         out.append("  %-46s %.1f %% of ticks at the minimum offset, p99 %g"
                    % ("", 100.0 * u["ticks_at_min"] / u["n"], u["p99"]))
         out.append(fmt_row("  OCR1AL write from ISR entry (no latency)", stat_s(c["update_ocra_from_entry"])))
+        if "duty_effective" in c:
+            d = c["duty_effective"]
+            out.append(fmt_row("  new duty on the pin (next Timer1 BOTTOM)", "%s, jitter %d" % (stat_s(d), d["jitter"])))
         out.append("  where the tick's own cycles go (self cycles per tick, mean):")
         prof = c["profile_self_cycles_per_tick"]
         for i in range(0, len(prof), 3):

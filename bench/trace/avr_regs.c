@@ -14,6 +14,7 @@
 
 const struct trace_regs trace_regs = {
     .ocr1al = OCR1AL, .ocr1bl = OCR1BL, .tccr1a = TCCR1A,
+    .tccr1b = TCCR1B, .tcnt1l = TCNT1L, .tcnt1h = TCNT1H,
     .ramend = RAMEND,
     .tick_vector = TIMER0_COMP_vect_num,
 };

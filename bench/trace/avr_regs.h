@@ -8,6 +8,7 @@
 struct trace_regs {
     uint16_t ocr1al, ocr1bl, tccr1a;   /* the PWM update: OCR1x low bytes (the 16-bit write's
                                         * second, committing access) and the COM bits */
+    uint16_t tccr1b, tcnt1l, tcnt1h;   /* Timer1 start / restart: the PWM period's phase */
     uint16_t ramend;
     uint8_t tick_vector;               /* TIMER0_COMP: the control tick */
 };

@@ -36,7 +36,7 @@
  *   nested  interrupts that preempted the tick
  * then "H pc cycles" for every instruction address that ran in the tick (the
  * tick's own cycles summed over the run: a profile), and "S min_sp", "P pc_at_min_sp", "R ramend", "W outside_writes",
- * "N ticks_nested_in_ticks" at the end.
+ * "N ticks_nested_in_ticks", "B timer1_start_cycle", "X timer1_restarts" at the end.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
@@ -79,6 +79,8 @@ static uint16_t min_sp = 0xFFFF;
 static uint32_t min_sp_pc;        /* where it was reached */
 static uint32_t outside_writes;   /* PWM register writes outside the tick (start-up) */
 static uint32_t ticks_in_ticks;
+static uint64_t timer1_start;     /* cycle of the last write to TCCR1B or TCNT1 */
+static uint32_t timer1_restarts;  /* such writes once the ticks run */
 
 static uint64_t *profile;         /* tick-context cycles per flash byte address */
 
@@ -172,7 +174,13 @@ static void traced_run(avr_t *a)
         if (func_active && sp_inst == (uint16_t)(func_sp + 2u))
             func_active = 0;   /* its RET (ATmega128: 2-byte return address) */
         last_dc = (uint32_t)dc;
-    } else if (ran && (wr == trace_regs.ocr1al || wr == trace_regs.ocr1bl ||
+    }
+    if (ran && (wr == trace_regs.tccr1b || wr == trace_regs.tcnt1l || wr == trace_regs.tcnt1h)) {
+        timer1_start = c0;             /* the last (re)start of Timer1's count */
+        if (n_recs || tick_depth)
+            timer1_restarts++;         /* after the first tick: the phase moved */
+    }
+    if (!in_tick && ran && (wr == trace_regs.ocr1al || wr == trace_regs.ocr1bl ||
                        wr == trace_regs.tccr1a) && !tick_depth) {
         outside_writes++;
     }
@@ -220,8 +228,9 @@ static void write_records(void)
     for (uint32_t pc = 0; pc < flash_size; pc++)
         if (profile[pc])
             fprintf(out, "H %u %llu\n", pc, (unsigned long long)profile[pc]);
-    fprintf(out, "S %u\nP %u\nR %u\nW %u\nN %u\n", min_sp, min_sp_pc, trace_regs.ramend,
-            outside_writes, ticks_in_ticks);
+    fprintf(out, "S %u\nP %u\nR %u\nW %u\nN %u\nB %llu\nX %u\n", min_sp, min_sp_pc,
+            trace_regs.ramend, outside_writes, ticks_in_ticks, (unsigned long long)timer1_start,
+            timer1_restarts);
     if (fclose(out) != 0)
         fprintf(stderr, "hil_trace: writing the records failed: %s\n", strerror(errno));
     out = NULL;
