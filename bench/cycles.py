@@ -54,11 +54,29 @@ def parse_trace(path):
                 recs.append([int(x) for x in p[1:]])
             elif p[0] == "H":
                 prof[int(p[1])] = int(p[2])
+            elif p[0] == "V":
+                tail.setdefault("preempt_by", {})[int(p[1])] = int(p[2])
             else:
                 tail[p[0]] = int(p[1])
     tail["profile"] = prof
     arr = np.array(recs, dtype=np.int64).reshape(-1, len(FIELDS))
     return {k: arr[:, i] for i, k in enumerate(FIELDS)}, tail
+
+
+def _vector_names(header="/usr/lib/avr/include/avr/iom128.h"):
+    """{vector number: name} from avr-libc's ATmega128 header."""
+    import re
+    try:
+        text = open(header).read()
+    except OSError:
+        return {}
+    return {int(n): name for name, n in re.findall(r"#define\s+(\w+)_vect_num\s+(\d+)", text)}
+
+
+def _vector_name(elf, v, _names={}):
+    if not _names:
+        _names.update(_vector_names())
+    return "%d %s" % (v, _names.get(v, "?"))
 
 
 def _where(elf, pc):
@@ -144,6 +162,7 @@ def measure(elf, scenario="balance", duration=None, kind="fixed"):
         "latency": stats(r["entry"] - grid),
         "match_raise_late": stats(raise_late),
         "preempted_ticks": int(np.count_nonzero(r["nested"])),
+        "preemptions_by_vector": {_vector_name(elf, v): n for v, n in sorted(tail.get("preempt_by", {}).items())},
         "law_ranges": [[hex(a), hex(b)] for a, b in ranges],
         "profile_self_cycles_per_tick": profile_by_function(elf, tail["profile"], n),
         "min_sp": tail.get("S"),

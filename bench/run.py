@@ -127,6 +127,9 @@ def report(b):
         out.append(fmt_row("control law alone", (c["law"]["max"], stat_s(c["law"])), "law_max"))
         out.append(fmt_row("control_tick (rate filters + law)", stat_s(c["func"])))
         out.append(fmt_row("entry latency after compare match", stat_s(c["latency"])))
+        out.append(fmt_row("ticks preempted by other interrupts", "%d: %s" % (
+            c["preempted_ticks"], ", ".join("%s x%d" % (k.split()[1], n)
+                                           for k, n in c["preemptions_by_vector"].items()))))
         j = max(c["update_ocra"]["jitter"], c["update_tccr"]["jitter"])
         out.append(fmt_row("PWM update offset (OCR1AL write)", stat_s(c["update_ocra"])))
         out.append(fmt_row("PWM update offset (TCCR1A write)", stat_s(c["update_tccr"])))

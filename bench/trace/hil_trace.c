@@ -34,7 +34,7 @@
  *   ocra, ocrb, tccr  start cycle of the tick's write to OCR1AL / OCR1BL /
  *           TCCR1A (OUT or STS), 0 if none
  *   nested  interrupts that preempted the tick
- * then "H pc cycles" for every instruction address that ran in the tick (the
+ * then "V vector count" for the interrupts that preempted ticks, "H pc cycles" for every instruction address that ran in the tick (the
  * tick's own cycles summed over the run: a profile), and "S min_sp", "P pc_at_min_sp", "R ramend", "W outside_writes",
  * "N ticks_nested_in_ticks", "B timer1_start_cycle", "X timer1_restarts" at the end.
  */
@@ -79,6 +79,7 @@ static uint16_t min_sp = 0xFFFF;
 static uint32_t min_sp_pc;        /* where it was reached */
 static uint32_t outside_writes;   /* PWM register writes outside the tick (start-up) */
 static uint32_t ticks_in_ticks;
+static uint32_t preempt_by[64];   /* interrupts that preempted a tick, by vector */
 static uint64_t timer1_start;     /* cycle of the last write to TCCR1B or TCNT1 */
 static uint32_t timer1_restarts;  /* such writes once the ticks run */
 
@@ -205,8 +206,10 @@ static void traced_run(avr_t *a)
             cur.entry = a->cycle;
             tick_depth = depth1;
         } else if (tick_depth) {
-            if (depth0 == tick_depth)
+            if (depth0 == tick_depth) {
                 cur.nested++;
+                preempt_by[v->vector & 63]++;
+            }
             if (v->vector == trace_regs.tick_vector)
                 ticks_in_ticks++;
         }
@@ -228,6 +231,9 @@ static void write_records(void)
     for (uint32_t pc = 0; pc < flash_size; pc++)
         if (profile[pc])
             fprintf(out, "H %u %llu\n", pc, (unsigned long long)profile[pc]);
+    for (unsigned v = 0; v < 64; v++)
+        if (preempt_by[v])
+            fprintf(out, "V %u %u\n", v, preempt_by[v]);
     fprintf(out, "S %u\nP %u\nR %u\nW %u\nN %u\nB %llu\nX %u\n", min_sp, min_sp_pc,
             trace_regs.ramend, outside_writes, ticks_in_ticks, (unsigned long long)timer1_start,
             timer1_restarts);
