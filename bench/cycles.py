@@ -142,6 +142,10 @@ def measure(elf, scenario="balance", duration=None, kind="fixed"):
         if not os.path.exists(out):
             raise RuntimeError("the tracer wrote no records")
         r, tail = parse_trace(out)
+    if run.resets:
+        # a reset empties simavr's interrupt stack under the tracer: its tick bookkeeping
+        # would be wrong from there on
+        raise RuntimeError("the MCU reset %d times during the cycle run" % run.resets)
     n = r["entry"].size
     if n < 2:
         raise RuntimeError("only %d ticks traced" % n)
