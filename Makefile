@@ -127,9 +127,17 @@ $(HOST_BUILD)/test_%: tests/fw/test_%.c tests/fw/check.h $(HOST_BUILD)/liblogic.
 test: deps firmware host-tests
 	$(VPY) -m pytest tests -q
 
-sim: deps firmware
-	@echo "make sim: the HIL harness has not landed yet (issue: HIL)." >&2
-	@exit 1
+# The main job: the firmware balancing the simulated cart (default scenario),
+# outputs in sim-output/ (CSV, PNG, summary).
+SIM_OUT      := sim-output
+SIM_SCENARIO ?= balance
+sim: deps firmware $(HIL_BIN)
+	@mkdir -p $(SIM_OUT)
+	$(VPY) -m gyrocart sim $(SIM_SCENARIO) --out $(SIM_OUT)
+
+# ---- benchmark (not a test: bench/run.py, writes bench/results.json) -------
+bench: deps firmware $(HIL_BIN)
+	$(VPY) -m bench.run
 
 # ---- generated documentation -----------------------------------------------
 docs: docs/pins.md
