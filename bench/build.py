@@ -6,6 +6,7 @@
   bench/float/control_float.c, built with the firmware's own flags (`make fw-vars`).
 """
 
+import glob
 import os
 import re
 import subprocess
@@ -26,10 +27,11 @@ def _newer(target, sources):
 def tracer():
     os.makedirs(OUT, exist_ok=True)
     exe = os.path.join(OUT, "gyrocart-hil-trace")
-    srcs = [os.path.join(ROOT, p) for p in ("hil/hil.c", "hil/edges.c", "hil/m128_regs.c",
-                                            "bench/trace/hil_trace.c", "bench/trace/avr_regs.c")]
-    hdrs = [os.path.join(ROOT, p) for p in ("hil/edges.h", "hil/hil_proto.h", "hil/m128_regs.h",
-                                            "bench/trace/avr_regs.h", "firmware/board.h")]
+    # every C file of the harness (as hil/hil.mk builds it), plus the tracer
+    srcs = sorted(glob.glob(os.path.join(ROOT, "hil", "*.c"))) + \
+        [os.path.join(ROOT, p) for p in ("bench/trace/hil_trace.c", "bench/trace/avr_regs.c")]
+    hdrs = sorted(glob.glob(os.path.join(ROOT, "hil", "*.h"))) + \
+        [os.path.join(ROOT, p) for p in ("bench/trace/avr_regs.h", "firmware/board.h")]
     if _newer(exe, srcs + hdrs):
         return exe
     cflags = ["-std=c11", "-O2", "-g", "-Wall", "-Wextra", "-Werror", "-I" + os.path.join(ROOT, "firmware"),
