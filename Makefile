@@ -86,11 +86,17 @@ $(FW_BUILD)/version.h: FORCE | $(DEPS)
 
 # version.h: generated first (order-only); only identity.c includes it, and -MMD
 # records that, so a new version rebuilds identity.o, not everything.
-$(FW_BUILD)/obj/%.o: firmware/%.c | $(FW_BUILD)/version.h $(DEPS)
+$(FW_BUILD)/obj/%.o: firmware/%.c $(FW_BUILD)/flags.txt | $(FW_BUILD)/version.h $(DEPS)
 	@mkdir -p $(dir $@)
 	avr-gcc $(FW_CFLAGS) $(FW_INC) -MMD -MP -c $< -o $@
 
-$(FW_ELF): $(FW_OBJS)
+# The compiler flags in force: rewritten only when they change, so a change of
+# flags rebuilds everything and nothing else does.
+$(FW_BUILD)/flags.txt: FORCE
+	@mkdir -p $(dir $@)
+	@echo '$(FW_CFLAGS) $(FW_INC) $(FW_LDFLAGS)' | cmp -s - $@ || echo '$(FW_CFLAGS) $(FW_INC) $(FW_LDFLAGS)' > $@
+
+$(FW_ELF): $(FW_OBJS) $(FW_BUILD)/flags.txt
 	avr-gcc $(FW_LDFLAGS) $(FW_OBJS) -o $@
 	@tools/fw-size.sh $@ $(FLASH_LIMIT) $(RAM_LIMIT)
 

@@ -21,6 +21,7 @@ import subprocess
 
 import pytest
 
+from avr_callgraph import FORBIDDEN, call_graph, reachable
 from repo_paths import ROOT
 
 BENCH = ROOT / "tests" / "bench"
@@ -41,9 +42,6 @@ LAW_BUDGET = 300
 
 TICK_ROOTS = ["control_tick", "control_law", "rate_update", "supervisor_step",
               "flywheel_tick", "tilt_phi", "gimbal_alpha", "tilt_index"]
-FORBIDDEN = re.compile(r"^__(u?div|u?mod|divmod|udivmod)|[sd]f[0-9]?$|^__fix|^__float|"
-                       r"^__(add|sub|mul|div|cmp|neg)[sd]f|^__fp|di3$")
-
 
 def fw_cflags():
     out = subprocess.run(["make", "-s", "fw-vars"], cwd=ROOT, capture_output=True, text=True,
@@ -58,7 +56,10 @@ def bench():
     harness = OUT / "simavr_cycles"
     host = OUT / "vectors_host"
     srcs = [str(ROOT / "firmware" / "logic" / (m + ".c")) for m in LOGIC]
-    subprocess.run(["avr-gcc", "-mmcu=atmega128"] + fw_cflags() + VEC +
+    # -fno-lto: the bench keeps each module a separate function, so each can be
+    # timed and its call graph read (the shipped image's tick is checked as a
+    # whole in tests/test_firmware_image.py).
+    subprocess.run(["avr-gcc", "-mmcu=atmega128"] + fw_cflags() + ["-fno-lto"] + VEC +
                    ["-I" + str(ROOT / "firmware"), "-I" + str(BENCH), "-Wl,--gc-sections",
                     str(BENCH / "bench_control.c")] + srcs + ["-o", str(elf)], check=True)
     subprocess.run(["gcc", "-O1", "-Wall", "-Werror", str(BENCH / "simavr_cycles.c"),
@@ -102,33 +103,6 @@ def test_cycles(bench):
     print("\n".join(lines))
     assert set(res) == set(REGIONS)
     assert max(res[10]) <= LAW_BUDGET, "control law: %d cycles > %d" % (max(res[10]), LAW_BUDGET)
-
-
-def call_graph(elf):
-    dis = subprocess.run(["avr-objdump", "-d", str(elf)], capture_output=True, text=True,
-                         check=True).stdout
-    graph, func = {}, None
-    for line in dis.splitlines():
-        m = re.match(r"^[0-9a-f]+ <([^>]+)>:$", line)
-        if m:
-            func = m.group(1)
-            graph[func] = set()
-            continue
-        m = re.search(r"\b(r?call|r?jmp)\s+\S+\s+;\s+0x[0-9a-f]+ <([^>+]+)>", line)
-        if func and m and m.group(2) != func:
-            graph[func].add(m.group(2))
-    return graph
-
-
-def reachable(graph, root):
-    seen, todo = set(), [root]
-    while todo:
-        f = todo.pop()
-        if f in seen:
-            continue
-        seen.add(f)
-        todo.extend(graph.get(f, ()))
-    return seen - {root}
 
 
 def test_tick_path_has_no_division_or_float(bench):

@@ -4,6 +4,7 @@ import re
 import struct
 import subprocess
 
+from avr_callgraph import FORBIDDEN, call_graph, reachable
 from repo_paths import ROOT
 
 # avr-libc / libgcc soft-float entry points: none may be linked.
@@ -30,6 +31,18 @@ def test_soft_float_pattern_catches_float_code(tmp_path):
     elf = tmp_path / "f.elf"
     subprocess.run(["avr-gcc", "-mmcu=atmega128", "-Os", str(src), "-o", str(elf)], check=True)
     assert any(SOFT_FLOAT.search(name) for name in symbols(elf))
+
+
+def test_control_interrupt_neither_divides_nor_uses_float(fw_elf):
+    """Everything the shipped image's control tick (TIMER0_COMP, vector 15) can call."""
+    graph = call_graph(fw_elf)
+    assert "__vector_15" in graph, "no TIMER0_COMP handler in the image"
+    path = reachable(graph, "__vector_15")
+    assert "app_tick" in path or any("cart_tick" in f for f in path) or len(path) > 3, path
+    bad = sorted(f for f in path if FORBIDDEN.search(f))
+    assert not bad, "the control interrupt reaches %s" % bad
+    # the checker itself: start-up configuration does divide
+    assert any(FORBIDDEN.search(f) for f in reachable(graph, "main"))
 
 
 def test_identity_record(fw_elf, tmp_path):

@@ -75,7 +75,7 @@ def test_same_flags_and_defines():
     for flag in ("-Werror", "-Wall", "-Wextra"):
         assert flag in pio_flags
     # PlatformIO's own defaults that would change the build are removed
-    assert "-flto" in words(env["build_unflags"])
+    assert "-std=gnu11" in words(env["build_unflags"]) and "-flto" in words(env["build_unflags"])
 
 
 def test_same_programmer_and_fuses():
