@@ -72,9 +72,12 @@ def test_pty_run_is_paced_and_ends_at_duration(hil_elf, hil_binary, tmp_path):
     out, err = p.communicate(timeout=30)
     assert p.returncode == 0, err
     sim, wall = map(float, re.search(r"([\d.]+) s simulated in ([\d.]+) s", out).groups())
-    # 1 s after release plus the scenario's hold and the boot, at twice real time
-    assert 1.0 <= sim <= 1.3
-    assert 0.85 * sim / 2 <= wall <= 1.5 * sim / 2 + 0.3
+    # --duration counts from the end of boot (the cart is held until armed)
+    assert 1.0 <= sim <= 1.1
+    # paced: never faster than twice real time (the lockstep alone runs several times
+    # faster); the upper bound only catches a run that did not pace at all sensibly,
+    # loose because other load on the machine can slow any run down
+    assert 0.95 * sim / 2 <= wall <= 3 * sim / 2 + 1.0
 
 
 def test_pty_sends_nothing_on_the_users_behalf(protocol_elf, hil_binary, tmp_path):
