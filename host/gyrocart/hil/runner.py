@@ -366,12 +366,16 @@ class Runner:
                     else:
                         tilt_pts, gim_pts, wheel_pts = [], [], []
                         n = self.n_sub if n_cyc == TICK else 1
-                        for j in range(1, n + 1):
+                        for j in range(1, n):
                             _, al, th, ti = plant.interpolate(j / n)
                             off = n_cyc * j // n
                             tilt_pts.append((off, enc.tilt(ti)))
                             gim_pts.append((off, enc.gimbal(al)))
                             wheel_pts.append((off, enc.tach(theta_base + th)))
+                        # the step's end is the plant's state itself (= interpolate(1.0))
+                        tilt_pts.append((n_cyc, enc.tilt(plant.tilt)))
+                        gim_pts.append((n_cyc, enc.gimbal(plant.alpha)))
+                        wheel_pts.append((n_cyc, enc.tach(theta_base + plant.theta)))
                 if stuck:
                     tilt_pts = []
                 if n_tilt and tilt_pts:
