@@ -29,21 +29,24 @@
 
 /* Q formats of the control law are derived in docs/control.md: the law sums
  * K*angle (Q12 gains x Q0 counts) and K*rate (Q6 gains x Q8 counts/tick) in a
- * Q11 duty accumulator; the defaults are for the scaled cart of the paper
- * (H ~ 0.276 N m s, 3e-3 N m per duty step, gimbal 2000 x 5.9 = 11800
- * counts/rev, tilt 7200 counts/rev). */
+ * Q11 duty accumulator.  The default gains balance the scaled cart of the
+ * paper as modelled in host/gyrocart/data/scaled-cart.toml: the LQR design
+ * of `gyrocart model design` (K_alpha = -0.1434 N m/rad, C_alpha = 0.0558
+ * N m s/rad, K_phi = 3.176 N m/rad) converted to firmware units for 11800
+ * gimbal and 7200 tilt counts per revolution and 1.284e-3 N m per duty step
+ * (the motor and H-bridge model), as hil/scenarios/balance.toml shows. */
 #define PARAM_TABLE(X) \
     /* control law: u = -K_alpha*alpha - C_alpha*alpha_rate + K_phi*phi + K_phidot*phi_rate + M_2 */ \
-    X(K_ALPHA,      "k_alpha",      PT_I16, "duty/count",  -32768, 32767,   -218, 12) \
-    X(C_ALPHA,      "c_alpha",      PT_I16, "duty*tk/cnt", -32768, 32767,    341,  6) \
-    X(K_PHI,        "k_phi",        PT_I16, "duty/count",  -32768, 32767,   2383, 12) \
+    X(K_ALPHA,      "k_alpha",      PT_I16, "duty/count",  -32768, 32767,   -244, 12) \
+    X(C_ALPHA,      "c_alpha",      PT_I16, "duty*tk/cnt", -32768, 32767,   1197,  6) \
+    X(K_PHI,        "k_phi",        PT_I16, "duty/count",  -32768, 32767,   8843, 12) \
     X(K_PHIDOT,     "k_phidot",     PT_I16, "duty*tk/cnt", -32768, 32767,      0,  6) \
     X(M2,           "m2",           PT_I16, "duty",          -799,   799,      0,  0) \
     X(RATE_CUTOFF,  "rate_cutoff",  PT_U16, "Hz",               1,   400,     40,  0) \
     X(DUTY_MAX,     "duty_max",     PT_U16, "duty",             0,   799,    600,  0) \
     /* supervisor */ \
     X(PHI_LIMIT,    "phi_limit",    PT_I16, "count",           20,   600,    300,  0) \
-    X(ALPHA_LIMIT,  "alpha_limit",  PT_I16, "count",           10, 30000,   2000,  0) \
+    X(ALPHA_LIMIT,  "alpha_limit",  PT_I16, "count",           10, 30000,   3000,  0) \
     X(ENC_ERR_MAX,  "enc_err_max",  PT_U16, "count",            1,   254,     10,  0) \
     X(AUTO_REARM,   "auto_rearm",   PT_U8,  "count",            0,     3,      1,  0) \
     /* sensors and wiring */ \
@@ -59,9 +62,9 @@
     X(WHEEL_RPM,    "wheel_rpm",    PT_U16, "rpm",              0,  9000,   5000,  0) \
     X(WHEEL_ARM,    "wheel_arm",    PT_U16, "rpm",              0,  9000,   4000,  0) \
     X(WHEEL_RAMP,   "wheel_ramp",   PT_U16, "rpm/s",           10, 10000,    800,  0) \
-    X(WHEEL_KP,     "wheel_kp",     PT_U16, "duty/rpm",         0, 32767,     64,  8) \
-    X(WHEEL_KI,     "wheel_ki",     PT_U16, "duty/rpm/s",       0,  7999,     32,  8) \
-    X(WHEEL_DUTY,   "wheel_duty",   PT_U16, "duty",             0,   799,    700,  0) \
+    X(WHEEL_KP,     "wheel_kp",     PT_U16, "duty/rpm",         0, 32767,   2560,  8) \
+    X(WHEEL_KI,     "wheel_ki",     PT_U16, "duty/rpm/s",       0,  7999,    800,  8) \
+    X(WHEEL_DUTY,   "wheel_duty",   PT_U16, "duty",             0,   799,    799,  0) \
     X(WMOTOR_SIGN,  "wmotor_sign",  PT_I16, "sign",            -1,     1,      1,  0) \
     X(WHEEL_STALL,  "wheel_stall",  PT_U16, "rpm",              0,  9000,    300,  0) \
     X(WHEEL_STALL_T,"wheel_stall_t",PT_U16, "ms",             100, 60000,   2000,  0) \
