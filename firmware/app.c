@@ -69,7 +69,10 @@ static void apply_motors(const struct cart_out *o)
         gimbal_coast();
     else
         gimbal_brake();
-    if (o->wheel_mode == WHEEL_RUN)
+    /* Zero duty coasts the flywheel: the LMD18201 at PWM low with BRAKE low
+     * shorts the winding, which would brake the wheel whenever the speed
+     * loop asks for nothing (its energy would go into the bridge). */
+    if (o->wheel_mode == WHEEL_RUN && o->wheel_duty != 0)
         flywheel_drive(o->wheel_duty);
     else
         flywheel_coast();

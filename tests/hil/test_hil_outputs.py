@@ -81,20 +81,22 @@ def test_duty_dir_brake_through_the_states(fw_elf, syms):
         c.step(TICK, tilt=0.5)
         c.wheel_rpm(6000, tab["wheel_cpr"].default)
         c.until(lambda c: c.state["last_out"]["state"] == READY, 40, cycles=4 * TICK)
-        # above its set point the flywheel loop gives duty 0: OC1B off, BRAKE low
+        # above its set point the flywheel loop gives duty 0: the flywheel coasts
+        # (OC1B off, BRAKE high), rather than being braked by the bridge
         c.until(lambda c: c.state["last_out"]["wheel_duty"] == 0, 40)
-        assert outputs(c) == (TOP + 1, 0, hc.PIN_GIMBAL_BRAKE)
+        W = hc.PIN_WHEEL_BRAKE
+        assert outputs(c) == (TOP + 1, 0, hc.PIN_GIMBAL_BRAKE | W)
         r = c.ask(messages.arm)
         assert (r.status, r.state) == (0, BALANCING)
-        assert outputs(c) == (401, 0, hc.PIN_GIMBAL_DIR)
+        assert outputs(c) == (401, 0, hc.PIN_GIMBAL_DIR | W)
 
         cases = [
-            ({"m2": -TOP}, -TOP, (TOP + 1, 0, 0)),                  # 100 %, DIR low
-            ({"m2": TOP}, TOP, (TOP + 1, 0, hc.PIN_GIMBAL_DIR)),
-            ({"m2": 1}, 1, (2, 0, hc.PIN_GIMBAL_DIR)),               # shortest pulse
-            ({"m2": 0}, 0, (0, 0, 0)),                              # disconnected, low
-            ({"m2": 100, "gmotor_sign": -1}, -100, (101, 0, 0)),
-            ({"m2": 300, "duty_max": 200, "gmotor_sign": 1}, 200, (201, 0, hc.PIN_GIMBAL_DIR)),
+            ({"m2": -TOP}, -TOP, (TOP + 1, 0, W)),                  # 100 %, DIR low
+            ({"m2": TOP}, TOP, (TOP + 1, 0, hc.PIN_GIMBAL_DIR | W)),
+            ({"m2": 1}, 1, (2, 0, hc.PIN_GIMBAL_DIR | W)),           # shortest pulse
+            ({"m2": 0}, 0, (0, 0, W)),                              # disconnected, low
+            ({"m2": 100, "gmotor_sign": -1}, -100, (101, 0, W)),
+            ({"m2": 300, "duty_max": 200, "gmotor_sign": 1}, 200, (201, 0, hc.PIN_GIMBAL_DIR | W)),
         ]
         for params, duty, expected in cases:
             link.set_params(c, tab, params)
@@ -104,7 +106,7 @@ def test_duty_dir_brake_through_the_states(fw_elf, syms):
 
         r = c.ask(messages.disarm)                  # BALANCING -> READY: gimbal braked
         assert (r.status, r.state) == (0, READY)
-        assert outputs(c) == (TOP + 1, 0, hc.PIN_GIMBAL_BRAKE)
+        assert outputs(c) == (TOP + 1, 0, hc.PIN_GIMBAL_BRAKE | W)
         r = c.ask(messages.disarm)                  # READY -> INIT: flywheel coasts
         assert (r.status, r.state) == (0, INIT)
         assert outputs(c) == (TOP + 1, 0, hc.PIN_GIMBAL_BRAKE | hc.PIN_WHEEL_BRAKE)
