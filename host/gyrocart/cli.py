@@ -17,6 +17,7 @@ from .errors import GyrocartError
 COMMAND_MODULES = [
     "gyrocart.tool",          # the tuner over serial: info, params, set, stream, log, ...
     "gyrocart.model.cli",     # the plant model: analyze, design, simulate, figures
+    "gyrocart.hil.cli",       # the simulated cart: sim
 ]
 
 

@@ -1,0 +1,39 @@
+"""The protocol frames the HIL sends and reads at simulated times, through the host
+codec gyrocart.protocol (docs/protocol.md): this module only names what the runner
+uses, so the wire format lives in one place.
+"""
+
+from ..protocol import Frame, FrameDecoder, MsgType, ProtocolError, parse_frame, request
+
+HELLO, STATUS = MsgType.HELLO, MsgType.STATUS
+PARAM_GET, PARAM_SET = MsgType.PARAM_GET, MsgType.PARAM_SET
+PARAM_SAVE, PARAM_LOAD, PARAM_DEFAULTS = MsgType.PARAM_SAVE, MsgType.PARAM_LOAD, MsgType.PARAM_DEFAULTS
+ARM, DISARM, CLEAR_FAULT, TELEM_RATE = MsgType.ARM, MsgType.DISARM, MsgType.CLEAR_FAULT, MsgType.TELEM_RATE
+TELEMETRY, BOOT = MsgType.TELEMETRY, MsgType.BOOT
+SEND_TYPES = {"hello": HELLO, "status": STATUS, "arm": ARM, "disarm": DISARM, "clear_fault": CLEAR_FAULT,
+              "save": PARAM_SAVE, "load": PARAM_LOAD, "defaults": PARAM_DEFAULTS}
+STATES = ("INIT", "SPINUP", "READY", "BALANCING", "FALLEN", "FAULT")   # supervisor.h enum sup_state
+
+Receiver = FrameDecoder
+
+
+def encode(mtype, seq, payload=b""):
+    return request(mtype, seq & 0xFF, payload)
+
+
+def param_set_payload(assigns):
+    """assigns: [(fwparams.Param, raw)] -> PARAM_SET payload."""
+    from .fwparams import raw_bytes
+    return b"".join(bytes((p.id,)) + raw_bytes(p, v) for p, v in assigns)
+
+
+def telem_rate_payload(hz):
+    return int(hz).to_bytes(2, "little")
+
+
+def parse_telemetry(payload):
+    """gyrocart.protocol.Telemetry (seq, tick, phi, alpha, ..., state, faults), or None."""
+    try:
+        return parse_frame(Frame(TELEMETRY, 0, bytes(payload)))
+    except ProtocolError:
+        return None

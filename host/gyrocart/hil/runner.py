@@ -1,0 +1,493 @@
+"""One HIL run: the firmware in the harness, the plant in this process, in lockstep.
+
+The simulation owns time.  Each exchange is one control tick (1 ms = 16000 cycles):
+
+  1. the bridge inputs the MCU held at the end of the last step (coupling.bridge_from)
+     hold for the whole of the next step (the firmware commits commands once per tick,
+     and the step boundaries sit just after that commit: "phase lock" below);
+  2. the plant integrates that step (Plant.step: one RK4 step of 1 ms; the fastest mode,
+     the nutation, has w_n dt = 0.04, see docs/sim.md);
+  3. the encoder path over the step (n_sub points on the plant's Hermite curve) goes to
+     the harness, which times every edge to the cycle and runs the MCU for the step;
+  4. the reply gives the new bridge state, the UART bytes the MCU sent (with their cycle)
+     and the watched firmware variables.
+
+Nothing depends on wall-clock time (except pacing with --pty), so pausing either
+process changes nothing and the same scenario and seed give the same run, bit for bit.
+
+Timeline of a run (t = scenario time, 0 at release):
+  boot   the MCU starts; the cart is held still; short steps until the first control
+         tick has ended (phase lock: the ISR's entry = its end - its own duration, from
+         the watched `ticks` and `timing.cycles_last`);
+  hold   initial.hold_s seconds: the tilt encoder is moved through the index to phi0 and
+         the gimbal to alpha0 (a person setting the cart up), parameters and TELEM_RATE are
+         sent; the flywheel runs as its motor drives it;
+  run    from t = 0 the plant is free: phi0, alpha0 and the given rates; ARM at arm_at.
+"""
+
+import math
+import os
+import select
+import signal
+import struct
+import time
+
+import numpy as np
+
+from ..model.plant import Plant
+from . import frames
+from . import harness as H
+from .coupling import Encoders, bridge_from, sense_mv, Bridge
+from .symbols import data_symbols
+
+F_CPU = 16_000_000
+TICK = 16_000                 # cycles per control tick (firmware/config.h CONTROL_HZ = 1000)
+DT = TICK / F_CPU
+BOOT_STEP = 250               # cycles per step while looking for the first tick
+TCCR0_ADDR = 0x53             # ATmega128 TCCR0 in the data space (I/O 0x33): the tick's timer
+COMMIT_MARGIN = 400           # cycles after the tick ISR's entry: motors_commit() is done by then
+INDEX_LEAD = 5.0              # the tilt starts this many states on the far side of the index
+MOVE_S = 0.05                 # setting up the initial pose takes this long
+SPIN_DELAY_S = 0.1            # the spin request goes out this long into the hold (after the
+                              # firmware's first flywheel speed measurement, a 64-tick window)
+PTY_KEEP_S = 600.0            # rows kept of a --pty session (the last 10 minutes)
+N_SUB = 2                     # encoder points per step (docs/sim.md: error < 0.05 count)
+
+COLUMNS = ("t", "phi", "tilt", "alpha", "phidot", "alphadot", "omega_rpm", "gimbal_cmd", "gimbal_brake",
+           "wheel_cmd", "wheel_brake", "F_d", "state", "tilt_count", "gimbal_count", "fw_tilt",
+           "fw_gimbal", "fw_tick", "led")
+# fw_tick: the control tick whose sensor snapshot fell in this step: the firmware's
+# tick_in.tick at the step's end, which the tick interrupt sets just before its snapshot
+
+
+class Stop(Exception):
+    """SIGTERM or SIGINT during a run: end it cleanly."""
+
+
+class Run:
+    """Everything a run produced: rows (numpy arrays by column), events, telemetry, timing."""
+
+    def __init__(self, scenario):
+        self.scenario = scenario
+        self.rows = {}
+        self.events = []          # (t, text): state changes, replies, faults
+        self.telemetry = []       # (t, frames.Telemetry)
+        self.replies = []         # (t, frames.Frame) replies to requests
+        self.uart_out = bytearray()
+        self.wall_s = 0.0
+        self.sim_s = 0.0
+        self.resets = 0
+        self.dead = False
+        self.stopped = False
+        self.phase_locked = False
+        self.late_ticks = 0       # exchanges in which no tick's snapshot fell (delayed entry)
+        self.watched = ()
+        self.harness_cpu = None
+
+
+def _phase_watch(syms):
+    watch, where = [], {}
+    off = 0
+    for name, length in (("ticks", 4), ("timing", 2), ("tick_in", 4), ("enc_tilt", 2), ("enc_gimbal", 2)):
+        if name in syms and syms[name][1] >= length:
+            watch.append((syms[name][0], length))
+            where[name] = (off, length)
+            off += length
+    return watch, where
+
+
+class Runner:
+    """Run a Scenario on a firmware ELF.
+
+    eeprom    EEPROM image file (persists between runs) or None (blank each run)
+    pty       None, or a (master_fd, path) pair from open_pty(): USART0 is bridged to it,
+              the run is paced to the wall clock by `speed`, and lasts `duration` (None: until stopped)
+    pin       CPU pinning of both processes (harness.Harness)
+    progress  callable(fraction) or None
+    pause_hook  callable(step_index, harness) for tests (e.g. stopping the harness a while)
+    """
+
+    def __init__(self, scenario, elf, eeprom=None, pty=None, speed=1.0, duration=None, pin=True,
+                 binary=None, progress=None, pause_hook=None, n_sub=N_SUB, substeps=1):
+        self.scn = scenario
+        self.elf = str(elf)
+        self.eeprom = eeprom
+        self.pty = pty
+        self.speed = speed
+        self.duration = scenario.duration if duration is None and pty is None else duration
+        self.pin = pin
+        self.binary = binary
+        self.progress = progress
+        self.pause_hook = pause_hook
+        self.n_sub = n_sub
+        self.substeps = substeps
+
+    # ---- serial requests at simulated times ----
+    def _queue(self, frame_bytes):
+        self._tx.append(frame_bytes)
+
+    def _send_params(self, params):
+        from .fwparams import load_table, table_path
+        from .harness import repo_root
+        table = load_table(table_path(repo_root()))
+        items = [(table[n], v) for n, v in params.items()]
+        for i in range(0, len(items), 31):      # PROTO_MAX_IDS per PARAM_SET
+            self._request(frames.PARAM_SET, frames.param_set_payload(items[i:i + 31]))
+
+    def _request(self, mtype, payload=b""):
+        self._seq = (self._seq + 1) & 0xFF
+        self._queue(frames.encode(mtype, self._seq, payload))
+
+    def _do_serial(self, ev):
+        if ev["send"] == "params":
+            self._send_params(ev["params"])
+        elif ev["send"] == "get":
+            from .fwparams import load_table, table_path
+            from .harness import repo_root
+            table = load_table(table_path(repo_root()))
+            self._request(frames.PARAM_GET, bytes(table[n].id for n in ev["params"]))
+        else:
+            self._request(frames.SEND_TYPES[ev["send"]])
+
+    # ---- the run ----
+    def run(self):
+        scn = self.scn
+        cart = scn.make_cart()
+        enc = Encoders(cart)
+        ini = scn.initial
+        rng = np.random.default_rng(scn.seed)
+        n_tilt, n_gim = scn.noise["tilt_counts"], scn.noise["gimbal_counts"]
+        ground = math.radians(scn.plant["ground_deg"])
+        res = Run(scn)
+        self._tx = []
+        self._seq = 0
+        rx = frames.Receiver()
+
+        syms = data_symbols(self.elf)
+        watch, where = _phase_watch(syms)
+        res.watched = tuple(where)
+
+        # all five watched (the drivers' firmware): one unpack per step
+        full_watch = len(where) == 5
+        watch_fmt = struct.Struct("<IHIhh")
+
+        def wval(out, name, signed=False):
+            if name not in where:
+                return None
+            o, n = where[name]
+            return int.from_bytes(out.watch[o:o + n], "little", signed=signed)
+
+        omega0 = 0.0 if ini["flywheel"] == "rest" else (
+            ini["flywheel_rpm"] * math.pi / 30 if ini["flywheel_rpm"] >= 0 else cart.Omega)
+        # Held plant: only the flywheel moves (phi, alpha forced after each step).
+        plant = Plant(cart, phi=0.0, alpha=0.0, Omega=omega0, substeps=self.substeps)
+        theta_base = 0.0
+        held = True
+        grounded = False
+
+        phi0, alpha0 = ini["phi"], ini["alpha"]
+        tilt_start = -INDEX_LEAD / enc.k_tilt if phi0 >= 0 else INDEX_LEAD / enc.k_tilt
+        hold_cycles = int(round(ini["hold_s"] * 1000)) * TICK
+
+        # events in scenario time
+        dist = [(d["t"], d["t"] + d["duration"], d["force_n"]) for d in scn.disturbances]
+        faults = [dict(f) for f in scn.faults]     # copies: the runner marks one-shot faults done
+        serial = list(scn.serial)
+        fw = scn.firmware
+        # ARM twice (firmware/app.c): in INIT it starts the flywheel, in READY it balances.
+        # On a pseudo-terminal the person at the other end does all that (nothing is sent
+        # for them), and the cart is held until the firmware drives the gimbal.
+        if self.pty is not None:
+            serial = []
+        elif fw["spin"]:
+            serial.append({"t": -ini["hold_s"] + SPIN_DELAY_S, "send": "arm", "params": {}})
+        if fw["arm"]:
+            serial.append({"t": fw["arm_at"], "send": "arm", "params": {}})
+        serial.sort(key=lambda e: e["t"])
+        end_t = self.duration   # None: until stopped (pty)
+
+        # A paced (--pty) session may last hours: keep its last PTY_KEEP_S of rows only.
+        if self.pty is not None:
+            from collections import deque
+            rows = deque(maxlen=int(PTY_KEEP_S / DT))
+        else:
+            rows = []
+        last_tc, last_tk = 0, None
+        RPM = 30.0 / math.pi
+        PIN_LED = H.PIN_STATUS_LED
+        state = -1
+        stopping = []
+
+        def on_signal(signum, frame):
+            stopping.append(signum)
+
+        old = {}
+        if self.pty is not None:
+            for s in (signal.SIGTERM, signal.SIGINT):
+                old[s] = signal.signal(s, on_signal)
+        else:
+            old[signal.SIGTERM] = signal.signal(signal.SIGTERM, on_signal)
+
+        # No duty sampling (about 20 % of the harness's time): the phase lock makes the
+        # PWM registers at the end of a step the whole next step's duty.
+        h = H.Harness(self.elf, eeprom=self.eeprom, watch=watch, pin=self.pin, binary=self.binary,
+                      extra=["--duty-sample", "0"])
+        res.harness_cpu = h.cpu
+        wall0 = time.perf_counter()
+        try:
+            # ---------------- boot: find the tick phase ----------------
+            out = h.step(1, tilt=[(0, enc.tilt(tilt_start))], gimbal=[(0, enc.gimbal(0.0))],
+                         wheel=[(0, 0.0)])
+            boundary = None
+            if "ticks" in where and "timing" in where:
+                while h.ideal < 40 * TICK:
+                    out = h.step(BOOT_STEP)
+                    if out.dead:
+                        break
+                    if wval(out, "ticks"):
+                        entry = h.ideal - wval(out, "timing")
+                        boundary = entry + COMMIT_MARGIN
+                        while boundary <= h.ideal:
+                            boundary += TICK
+                        res.phase_locked = True
+                        break
+            if boundary is None:
+                boundary = ((h.ideal // TICK) + 1) * TICK
+            if boundary > h.ideal:
+                out = h.step(boundary - h.ideal)
+            # t = 0 at the release; on a pseudo-terminal t counts from the end of boot and
+            # the cart is released when the firmware first drives the gimbal
+            origin = h.ideal + (hold_cycles if self.pty is None else 0)
+            release = origin if self.pty is None else None
+            move_end = h.ideal + int(MOVE_S * F_CPU)
+            move_start = h.ideal
+            # boot-time requests (in order): parameters, telemetry rate
+            if self.pty is None and fw["telemetry_hz"]:
+                self._request(frames.TELEM_RATE, frames.telem_rate_payload(fw["telemetry_hz"]))
+            if fw["params"] and self.pty is None:
+                self._send_params(fw["params"])
+            bridge = bridge_from(out)
+            si = 0
+            step_i = 0
+            last_progress = wall0
+            pty_in = b""
+            relock = 0              # after an MCU reset: 1 wait for `ticks` cleared, 2 for its first tick
+            boundary = None         # a shortened step ends here (the new phase)
+            while True:
+                c0 = h.ideal
+                if relock:
+                    n_cyc = BOOT_STEP
+                elif boundary is not None:
+                    n_cyc, boundary = boundary - c0, None
+                else:
+                    n_cyc = TICK
+                dt = n_cyc / F_CPU
+                t0 = (c0 - origin) / F_CPU
+                if end_t is not None and t0 >= end_t - 1e-12:
+                    break
+                if stopping:
+                    res.stopped = True
+                    break
+                if held and self.pty is not None and c0 >= move_end and bridge.gimbal_driving():
+                    release = c0
+                if held and release is not None and c0 >= release:
+                    # release: the plant is free from here, at the initial state
+                    theta_base += plant.theta
+                    plant = Plant(cart, phi=phi0, alpha=alpha0, phidot=ini["phidot"],
+                                  alphadot=ini["alphadot"], Omega=plant.Omega, substeps=self.substeps)
+                    held = False
+                    res.events.append((t0, "released"))
+                tm = t0 + 0.5 * dt
+                # serial requests due in this step
+                while si < len(serial) and serial[si]["t"] <= tm:
+                    self._do_serial(serial[si])
+                    res.events.append((serial[si]["t"], "sent " + serial[si]["send"]))
+                    si += 1
+                # faults active in this step
+                levels = H.LVL_GIMBAL_THERMAL | H.LVL_WHEEL_THERMAL
+                stuck = False
+                pokes = ()
+                for f in (faults if faults and faults[0]["t"] <= tm else ()):
+                    if f["t"] <= tm and (f["duration"] == 0 or tm < f["t"] + f["duration"]):
+                        k = f["kind"]
+                        if k == "thermal_gimbal":
+                            levels &= ~H.LVL_GIMBAL_THERMAL
+                        elif k == "thermal_wheel":
+                            levels &= ~H.LVL_WHEEL_THERMAL
+                        elif k == "tilt_encoder_stuck":
+                            stuck = True
+                        elif not f.get("_done"):
+                            f["_done"] = True
+                            if k == "stop_tick":
+                                # a debugger's write stopping Timer0: the watchdog must bite
+                                pokes = ((TCCR0_ADDR, 0),)
+                                res.events.append((f["t"], "fault stop_tick (TCCR0 = 0)"))
+                                continue
+                            if k == "tilt_encoder_jump":
+                                enc.jump_tilt += f["counts"]
+                            else:
+                                enc.jump_gimbal += f["counts"]
+                            res.events.append((f["t"], "fault %s %+g counts" % (k, f["counts"])))
+                F_d = 0.0
+                for a, b, F in (dist if dist and dist[0][0] <= tm else ()):
+                    if a <= tm < b:
+                        F_d += F
+                # ---- the plant over this step ----
+                plant.step(dt, bridge.gimbal_duty, bridge.gimbal_brake, bridge.wheel_duty,
+                           bridge.wheel_brake, F_d)
+                if held:
+                    s_end = min(1.0, max(0.0, (c0 + n_cyc - move_start) / (move_end - move_start)))
+                    phi_h = tilt_start + (phi0 - tilt_start) * s_end
+                    alpha_h = alpha0 * s_end
+                    plant.phi = plant.tilt = phi_h
+                    plant.alpha = alpha_h
+                    plant.phidot = plant.alphadot = 0.0
+                    tilt_pts = [(n_cyc, enc.tilt(phi_h))]
+                    gim_pts = [(n_cyc, enc.gimbal(alpha_h))]
+                    wheel_pts = [(n_cyc, enc.tach(theta_base + plant.theta))]
+                else:
+                    if not grounded and abs(plant.phi) >= ground:
+                        grounded = True
+                        res.events.append((t0 + dt, "on the ground"))
+                    if grounded:
+                        plant.phi = plant.tilt = math.copysign(ground, plant.phi)
+                        plant.phidot = 0.0
+                        tilt_pts = [(n_cyc, enc.tilt(plant.tilt))]
+                        gim_pts = [(n_cyc, enc.gimbal(plant.alpha))]
+                        wheel_pts = [(n_cyc, enc.tach(theta_base + plant.theta))]
+                    else:
+                        tilt_pts, gim_pts, wheel_pts = [], [], []
+                        n = self.n_sub if n_cyc == TICK else 1
+                        for j in range(1, n + 1):
+                            _, al, th, ti = plant.interpolate(j / n)
+                            off = n_cyc * j // n
+                            tilt_pts.append((off, enc.tilt(ti)))
+                            gim_pts.append((off, enc.gimbal(al)))
+                            wheel_pts.append((off, enc.tach(theta_base + th)))
+                if stuck:
+                    tilt_pts = []
+                if n_tilt and tilt_pts:
+                    z = rng.standard_normal(len(tilt_pts)) * n_tilt
+                    tilt_pts = [(o, p + dz) for (o, p), dz in zip(tilt_pts, z)]
+                if n_gim and gim_pts:
+                    z = rng.standard_normal(len(gim_pts)) * n_gim
+                    gim_pts = [(o, p + dz) for (o, p), dz in zip(gim_pts, z)]
+                # ---- serial bytes for this step ----
+                uart = []
+                if self._tx:
+                    data = b"".join(self._tx)
+                    self._tx = []
+                    uart = [(0, b) for b in data]
+                if pty_in:
+                    uart += [(0, b) for b in pty_in]
+                    pty_in = b""
+                adc = (sense_mv(plant.i_gimbal), sense_mv(plant.i_wheel))
+                if self.pause_hook:
+                    self.pause_hook(step_i, h)
+                out = h.step(n_cyc, tilt=tilt_pts, gimbal=gim_pts, wheel=wheel_pts, uart=uart,
+                             pokes=pokes, levels=levels, adc_mv=adc)
+                step_i += 1
+                t1 = (h.ideal - origin) / F_CPU
+                if out.flags & H.OUT_RESET:
+                    res.events.append((t1, "MCU reset"))
+                    # the tick restarts at a new phase: short steps until its first tick
+                    # has run, then one step to the new boundary (as at boot)
+                    relock = 1 if res.phase_locked else 0
+                elif relock == 1 and wval(out, "ticks") == 0:
+                    relock = 2      # the C start-up has cleared .bss: `ticks` is this run's
+                elif relock == 2 and wval(out, "ticks"):
+                    relock = 0
+                    boundary = h.ideal - wval(out, "timing") + COMMIT_MARGIN
+                    while boundary <= h.ideal:
+                        boundary += TICK
+                    res.events.append((t1, "phase locked again"))
+                res.resets = out.resets
+                bridge = bridge_from(out)
+                # ---- what the MCU sent ----
+                if out.uart:
+                    data = bytes(b for _, b in out.uart)
+                    res.uart_out += data
+                    if self.pty is not None:
+                        try:
+                            os.write(self.pty[0], data)
+                        except OSError:
+                            pass
+                    for fr in rx.feed(data):
+                        if fr.type == frames.TELEMETRY:
+                            tm_ = frames.parse_telemetry(fr.payload)
+                            if tm_ is not None:
+                                res.telemetry.append((t1, tm_))
+                                if tm_.state != state:
+                                    name = frames.STATES[tm_.state] if tm_.state < len(frames.STATES) else str(tm_.state)
+                                    res.events.append((t1, "state " + name))
+                                    state = tm_.state
+                        else:
+                            res.replies.append((t1, fr))
+                            if fr.type == frames.BOOT and len(res.replies) > 1 and self.pty is None \
+                                    and fw["telemetry_hz"]:
+                                # a restart (after the first boot): ask for telemetry again,
+                                # as a host that sees the BOOT frame does
+                                self._request(frames.TELEM_RATE, frames.telem_rate_payload(fw["telemetry_hz"]))
+                            st = fr.payload[0] if fr.payload else -1
+                            res.events.append((t1, "reply 0x%02X status %d" % (fr.type, st)))
+                # ---- record: one tuple per step, in COLUMNS order ----
+                if tilt_pts:
+                    last_tc = math.floor(tilt_pts[-1][1])
+                if full_watch:
+                    _, _, tk, ft, fg = watch_fmt.unpack_from(out.watch)
+                else:
+                    ft = wval(out, "enc_tilt", True) or 0
+                    fg = wval(out, "enc_gimbal", True) or 0
+                    tk = wval(out, "tick_in")
+                    tk = -1 if tk is None else tk
+                if tk >= 0 and n_cyc == TICK and tk == last_tk:
+                    res.late_ticks += 1
+                last_tk = tk
+                rows.append((t1, plant.phi, plant.tilt, plant.alpha, plant.phidot, plant.alphadot,
+                             plant.Omega * RPM, bridge.gimbal_duty, bridge.gimbal_brake,
+                             bridge.wheel_duty, bridge.wheel_brake, F_d, state, last_tc,
+                             math.floor(gim_pts[-1][1]), ft, fg, tk, bool(out.pins & PIN_LED)))
+                if out.dead:
+                    res.dead = True
+                    res.events.append((t1, "MCU stopped"))
+                    break
+                # ---- pacing and the pseudo-terminal ----
+                if self.pty is not None:
+                    target = wall0 + (h.ideal / F_CPU) / self.speed
+                    while True:
+                        wait = target - time.perf_counter()
+                        r, _, _ = select.select([self.pty[0]], [], [], max(0.0, wait))
+                        if r:
+                            try:
+                                pty_in += os.read(self.pty[0], 4096)
+                            except OSError:
+                                pass
+                        if wait <= 0 or stopping:
+                            break
+                if self.progress and end_t:
+                    now = time.perf_counter()
+                    if now - last_progress > 0.25:
+                        last_progress = now
+                        self.progress(max(0.0, min(1.0, t1 / end_t)))
+            res.sim_s = h.ideal / F_CPU
+        finally:
+            res.wall_s = time.perf_counter() - wall0
+            h.close()
+            for s, hnd in old.items():
+                signal.signal(s, hnd)
+        if self.progress and end_t:
+            self.progress(1.0)
+        cols = list(zip(*rows)) if rows else [()] * len(COLUMNS)
+        res.rows = {c: np.asarray(v) for c, v in zip(COLUMNS, cols)}
+        res.stopped = res.stopped or bool(stopping)
+        return res
+
+
+def open_pty():
+    """A pseudo-terminal pair in raw mode: (master_fd, slave_path).  The slave stays open
+    here too, so the path keeps working while a client closes and reopens it."""
+    import tty
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    os.set_blocking(master, False)
+    return master, os.ttyname(slave), slave
