@@ -155,13 +155,14 @@ def test_restore_onto_another_version(gyrocart, device, tmp_path):
 
 def test_arm_disarm_status(gyrocart, device):
     d = device()
-    status, out, _ = gyrocart("--port", d.port, "--json", "arm")
-    assert status == 0 and json.loads(out)["state"] == 1
+    # the stand-in's fake control side goes to state 1 (SPINUP) and stays: one ARM
+    status, out, _ = gyrocart("--port", d.port, "--json", "arm", "--no-wait")
+    assert status == 0 and json.loads(out)["state"] == 1 and json.loads(out)["state_name"] == "SPINUP"
     status, out, _ = gyrocart("--port", d.port, "status", "--once", "--json")
     s = json.loads(out)
     assert s["state"] == 1 and s["wheel_rpm"] == 5000 and s["lost"] == 0
     status, out, _ = gyrocart("--port", d.port, "status", "--duration", "0.3")
-    assert status == 0 and out.startswith("state   1  phi")
+    assert status == 0 and out.startswith("SPINUP     phi")
     assert gyrocart("--port", d.port, "disarm")[0] == 0
     assert d.stop().count("arm") == 1
 
@@ -170,7 +171,7 @@ def test_retry_resends_the_same_request(gyrocart, device):
     """Two ARM replies lost: the tool resends the same frame, and the firmware
     recognises the resends - the cart is armed exactly once."""
     d = device("--drop-type", "20", "--drop-replies", "2")
-    status, out, err = gyrocart("--port", d.port, "arm")
+    status, out, err = gyrocart("--port", d.port, "arm", "--no-wait")
     assert status == 0, err
     events = d.stop()
     assert events.count("arm") == 1 and events.count("dropped a0") == 2
@@ -179,7 +180,7 @@ def test_retry_resends_the_same_request(gyrocart, device):
 def test_timeout_is_bounded(gyrocart, device):
     d = device("--drop-type", "20", "--drop-replies", "100")
     t0 = time.monotonic()
-    status, _, err = gyrocart("--port", d.port, "arm", "--retries", "2", "--timeout", "0.05")
+    status, _, err = gyrocart("--port", d.port, "arm", "--no-wait", "--retries", "2", "--timeout", "0.05")
     assert time.monotonic() - t0 < 3
     assert status == 14
     assert "no reply to ARM after 3 attempts" in one_line(err)

@@ -2,11 +2,13 @@
 (`gyrocart sim --pty`: the real firmware image in simavr on the plant model,
 its USART on a pseudo-terminal), through pyserial.
 
-These tests SKIP only while `gyrocart sim` does not exist (the HIL work); the
-moment it is registered they run.  Assumed interface: `gyrocart sim --pty`
-prints the pty's path as the first line of its standard output and runs
-until terminated.  If that differs, adapt `sim_port` below - the tests
-themselves do not depend on it.
+One sim process serves the whole module (started once, always terminated,
+also when a test fails), run at SPEED x real time.  The tests run in file
+order and build on each other like a session at the bench: look, change,
+store, design, balance, record, step, stop.  Durations given to the tool
+(log, step) are the cart's own time, so they hold at any --speed.
+
+They SKIP only while `gyrocart sim` does not exist in this installation.
 """
 
 import json
@@ -16,12 +18,20 @@ import re
 import select
 import subprocess
 import sys
+import time
+import tomllib
 
 import pytest
 
 from gyrocart import cli
+from gyrocart.model.cart import load_cart
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CART = os.path.join(ROOT, "host", "gyrocart", "data", "scaled-cart.toml")
+SPEED = 4.0               # simulated seconds per wall second: the machine keeps up (2 cores)
+# Flywheel drive as in every HIL scenario: the default 700-step cap stops the
+# wheel's back-EMF near 4700 rpm, below the cart file's 5000.
+WHEEL = ("wheel_duty=799", "wheel_kp=10", "wheel_ki=3.125")
 
 
 def sim_available():
@@ -33,77 +43,216 @@ def sim_available():
 
 
 @pytest.fixture(scope="module")
-def sim_port():
+def sim_port(tmp_path_factory):
     if not sim_available():
-        pytest.skip("`gyrocart sim --pty` does not exist yet (HIL issue): the end-to-end "
-                    "tuner tests wait for it")
-    proc = subprocess.Popen([sys.executable, "-m", "gyrocart", "sim", "--pty"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    ready, _, _ = select.select([proc.stdout], [], [], 60)
-    line = proc.stdout.readline().strip() if ready else ""
-    if not line.startswith("/dev/"):
-        proc.kill()
-        pytest.fail("`gyrocart sim --pty` did not print a pty path first (got %r)" % line)
-    yield line
-    proc.terminate()
-    proc.communicate(timeout=20)
+        pytest.skip("`gyrocart sim --pty` does not exist in this installation (HIL)")
+    tmp = tmp_path_factory.mktemp("sim")
+    proc = subprocess.Popen([sys.executable, "-m", "gyrocart", "sim", "--pty", "--speed", str(SPEED),
+                             "--eeprom", str(tmp / "eeprom.bin")],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(tmp))
+    try:
+        ready, _, _ = select.select([proc.stdout], [], [], 60)
+        line = proc.stdout.readline().strip() if ready else ""
+        if not line.startswith("/dev/"):
+            pytest.fail("`gyrocart sim --pty` did not print a pty path first (got %r)" % line)
+        yield line
+    finally:
+        proc.terminate()              # the sim asks its harness to quit (and saves the EEPROM)
+        try:
+            proc.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
 
 
-def run(gyrocart, port, *argv):
-    status, out, err = gyrocart("--port", port, *argv)
-    assert status == 0, err
+@pytest.fixture
+def g(gyrocart, sim_port):
+    """g(*argv) -> (status, stdout, stderr) of `gyrocart --port SIM *argv`."""
+    return lambda *argv: gyrocart("--port", sim_port, *argv)
+
+
+def ok(g, *argv):
+    status, out, err = g(*argv)
+    assert status == 0, (argv, err)
     return out
 
 
-def test_info_params_get_set(gyrocart, sim_port):
-    info = json.loads(run(gyrocart, sim_port, "--json", "info"))
-    assert info["identity"]["mcu"] == "atmega128"
-    rows = json.loads(run(gyrocart, sim_port, "--json", "params"))
-    names = re.findall(r'X\(\s*\w+\s*,\s*"(\w+)"', open(ROOT + "/firmware/logic/param_table.h").read())
+def js(g, *argv):
+    return json.loads(ok(g, "--json", *argv))
+
+
+def one_line(err):
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gyrocart: "), err
+    return lines[0]
+
+
+def scenario_gains():
+    """The balance scenario's gains (hil/scenarios/balance.toml, written by the HIL
+    work from gyrocart.model.design.lqr(cart) through GainScales)."""
+    with open(os.path.join(ROOT, "hil", "scenarios", "balance.toml"), "rb") as f:
+        params = tomllib.load(f)["firmware"]["params"]
+    return {n: params[n] for n in ("k_alpha", "c_alpha", "k_phi")}
+
+
+def test_info_and_params(g):
+    info = js(g, "info")
+    assert info["identity"]["mcu"] == "atmega128" and info["identity"]["control_hz"] == 1000
+    assert info["status"]["state_name"] in ("INIT", "SPINUP", "READY")
+    text = ok(g, "info")
+    assert re.search(r"^state +(INIT|SPINUP|READY), faults none$", text, re.M), text
+    rows = json.loads(ok(g, "--json", "params"))
+    table = open(os.path.join(ROOT, "firmware", "logic", "param_table.h")).read()
+    names = re.findall(r'X\(\s*\w+\s*,\s*"(\w+)"', table)
     assert [r["name"] for r in rows] == names
-    run(gyrocart, sim_port, "set", "duty_max=550", "tilt_trim=3")
-    assert json.loads(run(gyrocart, sim_port, "--json", "get", "duty_max", "tilt_trim")) == {
-        "duty_max": 550, "tilt_trim": 3}
-    status, _, _ = gyrocart("--port", sim_port, "set", "duty_max=550", "tilt_trim=999")
-    assert status == 18
+    tilt = next(r for r in rows if r["name"] == "tilt_cpr")
+    assert tilt["value"] == 7200 and tilt["unit"] == "count/rev"
+    assert "tilt_cpr" in ok(g, "params")
 
 
-def test_storage_and_backup(gyrocart, sim_port, tmp_path):
-    run(gyrocart, sim_port, "save")
-    run(gyrocart, sim_port, "defaults")
-    run(gyrocart, sim_port, "load")
-    assert json.loads(run(gyrocart, sim_port, "--json", "get", "duty_max")) == {"duty_max": 550}
-    f = tmp_path / "b.toml"
-    run(gyrocart, sim_port, "backup", f)
-    run(gyrocart, sim_port, "defaults")
-    run(gyrocart, sim_port, "restore", f)
-    assert json.loads(run(gyrocart, sim_port, "--json", "get", "duty_max")) == {"duty_max": 550}
-    run(gyrocart, sim_port, "defaults")
+def test_get_set_atomic_and_checked(g):
+    assert ok(g, "get", "duty_max") == "duty_max = 600 duty\n"
+    out = ok(g, "set", "duty_max=550", "tilt_trim=3", "k_phidot=0.01")
+    assert "k_phidot = 0.015625" in out and "rounded to the step 2^-6" in out
+    assert js(g, "get", "duty_max", "tilt_trim") == {"duty_max": 550, "tilt_trim": 3}
+    # one value out of range: refused on the host, the other one not applied either
+    status, _, err = g("set", "duty_max=500", "tilt_trim=999")
+    assert status == 18 and "nothing was sent" in one_line(err)
+    status, _, err = g("set", "duty_max=500", "no_such=1")
+    assert status == 18 and "unknown parameter" in one_line(err)
+    assert js(g, "get", "duty_max", "tilt_trim", "k_phidot") == {
+        "duty_max": 550, "tilt_trim": 3, "k_phidot": 0.015625}
+    ok(g, "set", "k_phidot=0")
 
 
-def test_arm_balance_stream_log_plot(gyrocart, sim_port, tmp_path):
-    run(gyrocart, sim_port, "arm")
-    s = json.loads(run(gyrocart, sim_port, "status", "--once", "--json"))
-    assert s["state"] != 0
-    out = run(gyrocart, sim_port, "stream", "--count", "20", "--json")
-    assert len(out.splitlines()) == 20
-    log = tmp_path / "run.csv"
-    run(gyrocart, sim_port, "log", log, "--duration", "2")
-    assert "# end received=" in log.read_text()
-    png = tmp_path / "run.png"
-    run(gyrocart, sim_port, "plot", log, "--output", png)
-    assert png.stat().st_size > 1000
+def test_save_load_defaults_backup_restore(g, tmp_path):
+    saved = js(g, "save")
+    ok(g, "defaults")
+    assert js(g, "get", "duty_max", "tilt_trim") == {"duty_max": 600, "tilt_trim": 0}
+    assert js(g, "load")["seq"] == saved["seq"]
+    assert js(g, "get", "duty_max", "tilt_trim") == {"duty_max": 550, "tilt_trim": 3}
+    assert js(g, "info")["status"]["ee_seq"] == saved["seq"]
+    f = tmp_path / "before.toml"
+    ok(g, "backup", f)
+    assert g("backup", f)[0] == 3                      # never overwritten without --force
+    ok(g, "defaults")
+    ok(g, "restore", f)
+    assert js(g, "get", "duty_max", "tilt_trim") == {"duty_max": 550, "tilt_trim": 3}
+    text, n = re.subn(r"^(duty_max\s*=\s*)550\b", r"\g<1>900", f.read_text(), flags=re.M)
+    assert n == 1
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    ok(g, "set", "duty_max=560")
+    status, _, err = g("restore", bad)                  # out of range: nothing applied
+    assert status == 19 and "duty_max" in one_line(err)
+    assert js(g, "get", "duty_max", "tilt_trim") == {"duty_max": 560, "tilt_trim": 3}
+    ok(g, "defaults")
 
 
-def test_design_push_and_step(gyrocart, sim_port, tmp_path):
-    cart = os.path.join(ROOT, "host", "gyrocart", "data", "scaled-cart.toml")
-    d = json.loads(run(gyrocart, sim_port, "--json", "design", "--cart", cart, "--gains",
-                       "K_alpha=-0.3,C_alpha=0.05,K_phi=1.2", "--push"))
-    assert d["stable"] and d["pushed"]
-    got = json.loads(run(gyrocart, sim_port, "--json", "get", *d["firmware"]))
+def test_design_lqr_push_as_the_hil_scenarios(g):
+    d = js(g, "design", "--cart", CART, "--push")
+    assert d["method"].startswith("lqr") and d["stable"] and d["pushed"] and not d["saved"]
+    # The HIL scenarios hold the same design, converted independently of this run
+    assert d["raw"]["k_phidot"] == 0
+    assert {n: d["raw"][n] for n in ("k_alpha", "c_alpha", "k_phi")} == scenario_gains()
+    got = js(g, "get", *d["firmware"])
     assert got == d["firmware"]
-    run(gyrocart, sim_port, "arm")
-    r = json.loads(run(gyrocart, sim_port, "--json", "step", "--m2", "10", "--cart", cart,
-                       "--no-plot"))
-    assert r["m2_restored"] == 0 and math.isfinite(r["rms_diff_phi_deg"])
-    run(gyrocart, sim_port, "disarm")
+    # the exact test on the held gains: all poles in the left half plane
+    assert all(re < 0 for re, _ in d["poles"])
+
+
+def test_design_refuses_unstable_and_out_of_range_without_sending(g):
+    before = js(g, "get", "k_alpha", "c_alpha", "k_phi", "k_phidot")
+    status, out, err = g("design", "--cart", CART, "--gains", "K_alpha=0.3,C_alpha=0.05,K_phi=1.2",
+                         "--push")
+    assert status == 21 and "UNSTABLE" in out and "not pushed" in one_line(err)
+    status, _, err = g("design", "--cart", CART, "--gains", "K_alpha=-0.2,C_alpha=0.1,K_phi=40",
+                       "--push")
+    assert status == 18 and "k_phi" in one_line(err)
+    status, _, err = g("design", "--cart", CART, "--method", "place", "--push")
+    assert status == 2 and "--poles" in one_line(err)
+    assert js(g, "get", "k_alpha", "c_alpha", "k_phi", "k_phidot") == before
+
+
+def test_arm_spins_up_waits_and_balances(g, tmp_path):
+    ok(g, "set", *WHEEL)
+    a = js(g, "arm")
+    assert a["state_name"] == "BALANCING" and a["steps"][-1] == "arm"
+    assert js(g, "arm")["steps"] == []                  # already balancing: nothing sent
+    time.sleep(2.0 / SPEED)                             # 2 s of cart time to settle
+    s = json.loads(ok(g, "status", "--once", "--json"))
+    assert s["state_name"] == "BALANCING" and s["fault_names"] == []
+    assert abs(s["phi_deg"]) < 3 and s["wheel_rpm"] > 4500
+    line = ok(g, "status", "--once")
+    assert line.startswith("BALANCING  phi") and "faults none" in line
+
+
+def test_stream_log_plot(g, tmp_path):
+    out = ok(g, "stream", "--count", "20", "--json")
+    frames = [json.loads(x) for x in out.splitlines()]
+    assert len(frames) == 20 and all(f["state"] == 3 for f in frames)
+    ticks = [f["tick"] for f in frames]
+    assert all(b - a == 50 for a, b in zip(ticks, ticks[1:]))   # 20 Hz default, none lost
+    table = ok(g, "stream", "--count", "3")
+    assert table.splitlines()[0].split()[:3] == ["tick", "phi", "alpha"]
+    log = tmp_path / "run.csv"
+    r = js(g, "log", log, "--duration", "1")
+    # one second of the cart's time at 200 frames/s, whatever --speed the sim runs at
+    assert 199 <= r["received"] <= 201 and r["lost"] == 0
+    text = log.read_text()
+    assert "# param k_alpha=-0.0595703125 duty/count" in text and text.rstrip().endswith("# end received=%d lost=0" % r["received"])
+    png = tmp_path / "run.png"
+    ok(g, "plot", log, "--output", png, "--channels", "phi,alpha,command")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10000
+
+
+def test_step_against_the_model(g, tmp_path):
+    png = tmp_path / "step.png"
+    log = tmp_path / "step.csv"
+    r = js(g, "step", "--m2", "50", "--pre", "0.5", "--duration", "4", "--cart", CART,
+           "--output", png, "--log", log)
+    assert js(g, "get", "m2") == {"m2": 0} and r["m2_restored"] == 0 and r["m2_step"] == 50
+    assert r["lost"] == 0 and 895 <= r["samples"] <= 905            # 4.5 s of cart time at 200/s
+    assert png.read_bytes()[:4] == b"\x89PNG" and "step_m2" in log.read_text()
+    # Steady state of the step: alpha = M_2/K_alpha (-25 deg here), phi back to 0.
+    # The simulated cart may stop anywhere within the band the gimbal's Coulomb
+    # friction holds (N tau_c / |K_alpha|, ~8 deg; docs/model.md), which the
+    # ideal-torque model lacks: agreement is asked to that band plus 15 %.
+    gm = load_cart(CART).gimbal_motor
+    band = math.degrees(gm.N * gm.tau_c / abs(r["si_gains"]["K_alpha"]))
+    model = r["model_alpha_final_deg"]
+    assert -30 < model < -20
+    assert abs(r["alpha_final_deg"] - model) < band + 0.15 * abs(model), (r, band)
+    # the tilt's response (peak ~1.4 deg) within the +-0.5 deg stick-slip cycle
+    assert 1.0 < r["model_phi_peak_deg"] < 2.0
+    assert r["rms_diff_phi_deg"] < 0.6 * r["model_phi_peak_deg"], r
+    assert js(g, "status", "--once")["state_name"] == "BALANCING"
+
+
+def test_disarm_spinup_timeout_and_refusals(g):
+    d = js(g, "disarm")
+    assert (d["before"], d["state_name"]) == ("BALANCING", "READY")
+    d = js(g, "disarm")
+    assert (d["before"], d["state_name"]) == ("READY", "INIT")
+    # a flywheel that cannot reach wheel_arm: a bounded wait, one line, status 23
+    ok(g, "set", "wheel_arm=6000")
+    t0 = time.monotonic()
+    status, _, err = g("arm", "--wait", "1.5")
+    assert status == 23 and "did not reach READY within 1.5 s" in one_line(err)
+    assert time.monotonic() - t0 < 5
+    assert js(g, "status", "--once")["state_name"] == "SPINUP"
+    ok(g, "set", "wheel_arm=4000")
+    # READY by itself; the disarmed cart has fallen over: ARM is refused, by name
+    status, _, err = g("arm")
+    s = js(g, "status", "--once")
+    assert abs(s["phi_deg"]) >= 15, s                   # phi_limit 300 counts = 15 deg
+    assert status == 16 and "TILT" in one_line(err) and "state READY" in err
+    status, _, err = g("clear-fault")                   # nothing to clear in READY
+    assert status == 16 and "BAD_STATE" in one_line(err)
+    d = js(g, "disarm")
+    assert d["state_name"] == "INIT"
+    ok(g, "set", "wheel_arm=6000")                      # so that SPINUP lasts
+    d = js(g, "arm", "--no-wait")                      # one ARM: starts the flywheel only
+    assert (d["before"], d["state_name"], d["steps"]) == ("INIT", "SPINUP", ["arm"])
+    ok(g, "disarm")
+    ok(g, "defaults")

@@ -2,6 +2,7 @@
 lost-frame accounting, the SI <-> firmware gain conversion."""
 
 import math
+import os
 
 import pytest
 
@@ -67,3 +68,38 @@ def test_gain_conversion_round_trip_and_known_value():
     # the firmware adds only what the motor's own damping does not give
     assert fw["c_alpha"] == pytest.approx((0.05 - 0.01) * (2 * math.pi / 8000) * 1000 / 3e-3)
     assert s.to_si(**fw) == pytest.approx(si)
+
+
+def test_encoders_from_the_firmware_parameters():
+    from gyrocart.device.units import Encoders
+    enc = Encoders.from_params({"tilt_cpr": 7200, "gimbal_cpr": 2000, "gimbal_gear": 5.8984375})
+    assert enc.tilt_from_firmware and enc.tilt_deg(20) == 1.0
+    assert enc.gimbal_cpr == 11796.875 and abs(enc.gimbal_deg(11796.875 / 4) - 90.0) < 1e-12
+    assert Encoders.from_params({"tilt_cpr": 3600, "gimbal_cpr": 500}).tilt_deg(10) == 1.0
+    old = Encoders.from_params({"gimbal_cpr": 2000, "gimbal_gear": 5.9})   # no tilt_cpr
+    assert not old.tilt_from_firmware and old.tilt_cpr == 7200
+
+
+def test_gain_scales_of_the_cart_file_give_the_hil_scenario_gains():
+    """The model's LQR design for the scaled cart, converted for the default
+    encoders, is the HIL scenarios' k_alpha, c_alpha, k_phi (raw)."""
+    import tomllib
+    from gyrocart.device.units import Encoders
+    from gyrocart.tool import model_link
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    m = model_link.load()
+    cart = m.cart.load_cart(os.path.join(root, "host", "gyrocart", "data", "scaled-cart.toml"))
+    enc = Encoders.from_params({"tilt_cpr": 7200, "gimbal_cpr": 2000, "gimbal_gear": 1510 / 256})
+    scales, warnings = model_link.gain_scales(m, cart, enc, 1000)
+    assert warnings == []
+    si, _ = model_link.design(m, cart, "lqr")
+    fw = scales.to_firmware(*si)
+    with open(os.path.join(root, "hil", "scenarios", "balance.toml"), "rb") as f:
+        params = tomllib.load(f)["firmware"]["params"]
+    assert round(fw["k_alpha"] * 4096) == params["k_alpha"]
+    assert round(fw["c_alpha"] * 64) == params["c_alpha"]
+    assert round(fw["k_phi"] * 4096) == params["k_phi"]
+    # a cart file that disagrees with the firmware's encoders is reported
+    _, warnings = model_link.gain_scales(m, cart, Encoders.from_params(
+        {"tilt_cpr": 3600, "gimbal_cpr": 2000, "gimbal_gear": 1510 / 256}), 1000)
+    assert len(warnings) == 1 and "tilt encoder" in warnings[0]

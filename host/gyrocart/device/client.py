@@ -27,6 +27,7 @@ import time
 from ..protocol import messages as msg
 from ..protocol.frame import FrameDecoder
 from ..protocol.messages import MsgType, ProtocolError, Status
+from .names import reason_text, state_name
 from .errors import (DeviceError, DeviceRefused, DeviceReset, DeviceTimeout, HandshakeFailed,
                      ParameterError, VerifyFailed)
 from .params import ParamInfo, ParamTable
@@ -353,8 +354,8 @@ class Cart:
         def run():
             r = self.request(mtype, build, what=what)
             if r.status != Status.OK:
-                raise DeviceRefused("the cart refused %s: %s (reason %d, state %d)" % (
-                    what, msg.status_name(r.status), r.reason, r.state))
+                raise DeviceRefused("the cart refused %s in state %s: %s" % (
+                    what, state_name(r.state), reason_text(r.reason)))
             return r.state
         return self._changing(what.lower(), run)
 

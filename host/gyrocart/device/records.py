@@ -4,6 +4,8 @@ dataclasses of gyrocart.protocol.messages)."""
 
 import dataclasses
 
+from . import names
+
 # STATUS reset_cause bits (MCUCSR at start-up).
 RESET_CAUSE_BITS = ((0, "power-on"), (1, "external"), (2, "brown-out"), (3, "watchdog"), (4, "JTAG"))
 # STATUS boot_flags bits.
@@ -20,6 +22,8 @@ def status_dict(st):
     d = dataclasses.asdict(st)
     d["reset_cause_names"] = bit_names(st.reset_cause, RESET_CAUSE_BITS)
     d["boot_flag_names"] = bit_names(st.boot_flags, BOOT_FLAG_BITS)
+    d["state_name"] = names.state_name(st.state)
+    d["fault_names"] = [n for n, _ in names.fault_list(st.faults)]
     return d
 
 

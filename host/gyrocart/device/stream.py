@@ -25,6 +25,7 @@ class TelemetryStream:
         self.period = None
         self.tracker = SeqTracker()
         self._last_tick = None
+        self._pending = []            # samples received after the last samples() stopped
 
     @property
     def received(self):
@@ -52,23 +53,37 @@ class TelemetryStream:
         hz = self.cart.identity().control_hz or 1000
         return max(0.5, 5.0 * (self.period or hz) / hz + self.cart.timeout)
 
-    def samples(self, duration=None, count=None):
-        """Yield Telemetry samples until `duration` seconds or `count` samples
-        (forever when both are None)."""
+    def samples(self, duration=None, count=None, ticks=None):
+        """Yield Telemetry samples until `duration` seconds (wall clock), `count`
+        samples or `ticks` control ticks of the cart's own time after the first
+        sample (forever when all are None).  The cart's time is what a recording
+        means; it differs from the wall clock only on a simulated cart run
+        faster or slower than real time.  Samples that arrived after the stop
+        are kept for the next call (none is lost between two calls)."""
         start = time.monotonic()
         last_seen = start
         n = 0
+        first_tick = None
         while True:
-            now = time.monotonic()
-            if duration is not None and now - start >= duration:
-                return
-            wait = 0.05 if duration is None else max(0.0, min(0.05, start + duration - now))
-            batch = self.cart._telemetry_frames(wait)
-            if batch:
-                last_seen = time.monotonic()
-            elif time.monotonic() - last_seen > self._silence_limit():
-                self._diagnose_silence()
-            for sample in batch:
+            if self._pending:
+                batch, self._pending = self._pending, []
+            else:
+                now = time.monotonic()
+                if duration is not None and now - start >= duration:
+                    return
+                wait = 0.05 if duration is None else max(0.0, min(0.05, start + duration - now))
+                batch = self.cart._telemetry_frames(wait)
+                if batch:
+                    last_seen = time.monotonic()
+                elif time.monotonic() - last_seen > self._silence_limit():
+                    self._diagnose_silence()
+            for i, sample in enumerate(batch):
+                if first_tick is None:
+                    first_tick = sample.tick
+                if (ticks is not None and sample.tick - first_tick >= ticks) or (
+                        count is not None and n >= count):
+                    self._pending = batch[i:]
+                    return
                 if self._last_tick is not None and sample.tick < self._last_tick:
                     raise DeviceReset("the cart restarted during the stream (tick went from %d "
                                       "to %d)" % (self._last_tick, sample.tick))
@@ -76,8 +91,8 @@ class TelemetryStream:
                 self.tracker.update(sample.seq)
                 yield sample
                 n += 1
-                if count is not None and n >= count:
-                    return
+            if count is not None and n >= count:
+                return
 
     def _diagnose_silence(self):
         # The tick of a sample and the uptime count the same control ticks.

@@ -1,8 +1,11 @@
 """Firmware units <-> physical units.
 
-Tilt: the firmware counts 20 per degree (firmware/logic/param_table.h).
-Gimbal: gimbal_cpr counts per motor-side revolution times gimbal_gear
-(parameters of the firmware).  Time: one tick is 1/control_hz.
+The firmware describes its encoders itself, as parameters
+(firmware/logic/param_table.h): the tilt encoder has tilt_cpr counts per
+revolution (1800 lines x 4 = 7200 on the scaled cart, 20 per degree); the
+gimbal has gimbal_cpr counts per motor revolution times gimbal_gear.  An older
+firmware without tilt_cpr is taken to count 7200.  Time: one tick is
+1/control_hz.  Encoders.from_params() is the one place that reads them.
 
 Gains: the firmware's law is
     u[duty] = -k_alpha*alpha - c_alpha*alpha_rate + k_phi*phi + k_phidot*phi_rate + m2
@@ -18,12 +21,9 @@ motor's own back-EMF already gives (gyrocart.model.motor.motor_damping).
 import math
 from dataclasses import dataclass
 
-TILT_COUNTS_PER_DEG = 20
+TILT_CPR_FALLBACK = 7200     # firmware before the tilt_cpr parameter: 20 counts/degree
 PWM_TOP = 799                 # duty steps for 100 % (docs/protocol.md)
-
-
-def tilt_deg(counts):
-    return counts / TILT_COUNTS_PER_DEG
+ENCODER_PARAMS = ("tilt_cpr", "gimbal_cpr", "gimbal_gear")
 
 
 def gimbal_counts_per_rev(params):
@@ -33,6 +33,38 @@ def gimbal_counts_per_rev(params):
 
 def gimbal_deg(counts, counts_per_rev):
     return counts * 360.0 / counts_per_rev if counts_per_rev else float("nan")
+
+
+@dataclass(frozen=True)
+class Encoders:
+    """Counts per revolution of the tilt and of the gimbal, as the firmware holds them."""
+
+    tilt_cpr: float
+    gimbal_cpr: float              # per gimbal revolution: gimbal_cpr x gimbal_gear
+    tilt_from_firmware: bool = True
+
+    @classmethod
+    def from_params(cls, params):
+        """From {name: value} of (some of) ENCODER_PARAMS; tilt_cpr may be missing
+        (older firmware: TILT_CPR_FALLBACK, tilt_from_firmware False)."""
+        tilt = params.get("tilt_cpr")
+        return cls(tilt_cpr=float(tilt or TILT_CPR_FALLBACK),
+                   gimbal_cpr=float(gimbal_counts_per_rev(params)),
+                   tilt_from_firmware=tilt is not None)
+
+    def tilt_deg(self, counts):
+        return counts * 360.0 / self.tilt_cpr
+
+    def gimbal_deg(self, counts):
+        return gimbal_deg(counts, self.gimbal_cpr)
+
+    @property
+    def rad_per_tilt_count(self):
+        return 2 * math.pi / self.tilt_cpr
+
+    @property
+    def rad_per_gimbal_count(self):
+        return 2 * math.pi / self.gimbal_cpr if self.gimbal_cpr else float("nan")
 
 
 @dataclass(frozen=True)
@@ -60,7 +92,3 @@ class GainScales:
                         self.torque_per_duty, self.control_hz)
         return (k_alpha * tau / g, c_alpha * tau / (g * f) + self.motor_damping,
                 k_phi * tau / t, k_phidot * tau / (t * f))
-
-
-def tilt_rad_per_count():
-    return math.radians(1.0 / TILT_COUNTS_PER_DEG)

@@ -1,23 +1,46 @@
-"""`gyrocart arm|disarm|clear-fault` and `gyrocart status` (a live one-line view)."""
+"""`gyrocart arm|disarm|clear-fault` and `gyrocart status` (a live one-line view).
+
+The firmware's ARM means two things (docs/protocol.md): from INIT it starts the
+flywheel (SPINUP, which becomes READY by itself once the wheel is above
+wheel_arm), from READY it balances.  `gyrocart arm` does what a person means by
+"arm": spin up if needed, wait with progress until READY, then balance.
+`--no-wait` sends exactly one ARM.
+"""
 
 import dataclasses
 import json
 import sys
 import time
 
-from ..device import units
+from ..device import names
+from ..device.errors import DeviceError, DeviceRefused
 from ..errors import UsageError
-from .common import device_options, emit_json, open_cart, wants_json
+from .common import device_options, emit_json, encoders, open_cart, progress, wants_json
 
 STATUS_RATE_HZ = 20
+WAIT_RATE_HZ = 10            # telemetry while waiting for READY
+SPINUP_TIMEOUT_S = 30.0      # the scaled cart needs ~6 s from rest (800 rpm/s ramp to 4000 rpm)
+
+
+class SpinupTimeout(DeviceError):
+    """The flywheel did not bring the cart to READY within --wait seconds."""
+
+    exit_status = 23
 
 
 def register(sub):
-    for name, method, helptext in (("arm", "arm", "arm the controller (flywheel spin-up, balance)"),
-                                   ("disarm", "disarm", "disarm the controller"),
+    p = sub.add_parser("arm", parents=[device_options()],
+                       help="spin the flywheel up if needed, wait for READY, then balance")
+    p.add_argument("--no-wait", action="store_true",
+                   help="send a single ARM (INIT: start the flywheel; READY: balance) and exit")
+    p.add_argument("--wait", type=float, default=SPINUP_TIMEOUT_S, metavar="S",
+                   help="longest wait for the flywheel to reach READY (default %g s)" % SPINUP_TIMEOUT_S)
+    p.set_defaults(func=run_arm)
+    for name, method, helptext in (("disarm", "disarm", "disarm: stop balancing (READY), or "
+                                    "stop the flywheel (INIT)"),
                                    ("clear-fault", "clear_fault", "clear a latched fault")):
         p = sub.add_parser(name, parents=[device_options()], help=helptext)
-        p.set_defaults(func=run_arm, method=method)
+        p.set_defaults(func=run_simple, method=method)
     p = sub.add_parser("status", parents=[device_options()],
                        help="live one-line view: state, phi, alpha, flywheel speed, faults")
     p.add_argument("--once", action="store_true", help="print one line and exit")
@@ -25,26 +48,93 @@ def register(sub):
     p.set_defaults(func=run_status)
 
 
-def run_arm(args):
-    with open_cart(args) as cart:
-        state = getattr(cart, args.method)()
+def _report(args, what, before, after, steps):
     if wants_json(args):
-        emit_json({"done": args.method, "state": state})
+        emit_json({"done": what, "state": after, "state_name": names.state_name(after),
+                   "before": names.state_name(before), "steps": steps})
     else:
-        print("%s: accepted, state %d" % (args.method.replace("_", "-"), state))
+        print("%s: %s -> %s" % (what.replace("_", "-"), names.state_name(before),
+                                names.state_name(after)))
+
+
+def run_simple(args):
+    with open_cart(args) as cart:
+        before = cart.status().state
+        state = getattr(cart, args.method)()
+    _report(args, args.method, before, state, [args.method])
     return 0
 
 
-def status_line(sample, cpr, lost):
-    return ("state %3d  phi %+7.2f deg  alpha %+8.2f deg  wheel %5d rpm  faults 0x%04X  lost %d" % (
-        sample.state, units.tilt_deg(sample.phi), units.gimbal_deg(sample.alpha, cpr),
-        sample.wheel_rpm, sample.faults, lost))
+def run_arm(args):
+    if not args.wait > 0:
+        raise UsageError("--wait must be positive")
+    with open_cart(args) as cart:
+        st = cart.status()
+        before = state = st.state
+        if args.no_wait:
+            state = cart.arm()
+            _report(args, "arm", before, state, ["arm"])
+            return 0
+        steps = []
+        if state == names.BALANCING:
+            _report(args, "arm", before, state, steps)
+            return 0
+        if state in (names.FAULT, names.FALLEN):
+            raise DeviceRefused("the cart is %s (faults %s): `gyrocart clear-fault` first" % (
+                names.state_name(state), names.fault_names(st.faults)))
+        if state == names.INIT:
+            state = cart.arm()                 # starts the flywheel
+            steps.append("spin")
+        if state == names.SPINUP:
+            state = wait_ready(cart, args.wait)
+            steps.append("wait")
+        if state != names.READY:
+            raise DeviceRefused("the cart went to %s instead of READY: not armed" %
+                                names.state_name(state))
+        state = cart.arm()                     # balance
+        steps.append("arm")
+    _report(args, "arm", before, state, steps)
+    return 0
 
 
-def status_dict(sample, cpr, lost):
+def wait_ready(cart, limit):
+    """Watch the telemetry until the state leaves SPINUP; returns the new state.
+    Progress (wheel speed against wheel_arm) on stderr; SpinupTimeout after `limit` s."""
+    target = cart.get(["wheel_arm"])["wheel_arm"] if "wheel_arm" in cart.params().by_name else None
+    start = time.monotonic()
+    last_note = 0.0
+    rpm = 0
+    with cart.stream(WAIT_RATE_HZ) as s:
+        for sample in s.samples(duration=limit):
+            rpm = sample.wheel_rpm
+            if sample.state != names.SPINUP:
+                progress("flywheel at %d rpm: %s" % (rpm, names.state_name(sample.state)))
+                if sample.state in (names.FAULT, names.FALLEN):
+                    raise DeviceRefused("the cart went to %s during spin-up (faults %s): not armed"
+                                        % (names.state_name(sample.state),
+                                           names.fault_names(sample.faults)))
+                return sample.state
+            now = time.monotonic()
+            if now - last_note >= 1.0:
+                progress("spinning up: flywheel %d rpm%s (%.0f s)" % (
+                    rpm, " of %d" % target if target is not None else "", now - start))
+                last_note = now
+    raise SpinupTimeout("the flywheel did not reach READY within %g s (%d rpm%s): not armed; "
+                        "the flywheel keeps running (`gyrocart disarm` stops it)" % (
+                            limit, rpm, ", needs %d" % target if target is not None else ""))
+
+
+def status_line(sample, enc, lost):
+    return ("%-9s  phi %+7.2f deg  alpha %+8.2f deg  wheel %5d rpm  faults %s  lost %d" % (
+        names.state_name(sample.state), enc.tilt_deg(sample.phi), enc.gimbal_deg(sample.alpha),
+        sample.wheel_rpm, names.fault_names(sample.faults), lost))
+
+
+def status_dict(sample, enc, lost):
     d = dataclasses.asdict(sample)
-    d.update(phi_deg=units.tilt_deg(sample.phi), alpha_deg=units.gimbal_deg(sample.alpha, cpr),
-             lost=lost)
+    d.update(phi_deg=enc.tilt_deg(sample.phi), alpha_deg=enc.gimbal_deg(sample.alpha),
+             state_name=names.state_name(sample.state),
+             fault_names=[n for n, _ in names.fault_list(sample.faults)], lost=lost)
     return d
 
 
@@ -53,26 +143,20 @@ def run_status(args):
         raise UsageError("--duration must be positive")
     live = sys.stdout.isatty() and not wants_json(args)
     with open_cart(args) as cart:
-        cpr = units.gimbal_counts_per_rev(cart.get(["gimbal_cpr", "gimbal_gear"])
-                                          if _has(cart, "gimbal_cpr", "gimbal_gear") else {})
+        enc = encoders(cart)
         with cart.stream(STATUS_RATE_HZ) as s:
             last_print = 0.0
             for sample in s.samples(duration=args.duration, count=1 if args.once else None):
                 now = time.monotonic()
                 if live:
-                    sys.stdout.write("\r" + status_line(sample, cpr, s.lost))
+                    sys.stdout.write("\r" + status_line(sample, enc, s.lost) + "\033[K")
                     sys.stdout.flush()
                 elif args.once or now - last_print >= 0.5:
                     if wants_json(args):
-                        print(json.dumps(status_dict(sample, cpr, s.lost)), flush=True)
+                        print(json.dumps(status_dict(sample, enc, s.lost)), flush=True)
                     else:
-                        print(status_line(sample, cpr, s.lost), flush=True)
+                        print(status_line(sample, enc, s.lost), flush=True)
                     last_print = now
         if live:
             sys.stdout.write("\n")
     return 0
-
-
-def _has(cart, *names):
-    return all(n in cart.params().by_name for n in names)
-

@@ -103,3 +103,15 @@ def table(rows, headers):
     lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in cells]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(lines)
+
+
+def encoders(cart):
+    """The cart's encoder scales from its own parameters (device.units.Encoders);
+    warns once when the firmware is too old to describe the tilt encoder."""
+    from ..device.units import ENCODER_PARAMS, Encoders, TILT_CPR_FALLBACK
+    have = [n for n in ENCODER_PARAMS if n in cart.params().by_name]
+    enc = Encoders.from_params(cart.get(have) if have else {})
+    if not enc.tilt_from_firmware:
+        warn("this firmware has no tilt_cpr parameter: assuming %d tilt counts per revolution"
+             % TILT_CPR_FALLBACK)
+    return enc

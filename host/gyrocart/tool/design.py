@@ -1,24 +1,57 @@
-"""`gyrocart design --cart FILE --gains ... [--push] [--save]`: SI gains of the
-paper's law -> firmware units, checked as the firmware will hold them
-(quantized), then pushed atomically and read back."""
+"""`gyrocart design --cart FILE [--method lqr|place ... | --gains ...] [--push] [--save]`.
+
+Gains of the paper's law designed by the model (LQR or pole placement,
+gyrocart.model.design), or given in SI units; converted to firmware units
+through the motor, H-bridge and encoder models (device.units.GainScales, the
+same conversion the HIL scenarios use), rounded to what the firmware can hold
+(its Q formats and ranges, from its own parameter descriptions), and checked
+AS HELD with the exact stability test.  Unstable or out-of-range gains are
+never sent; --push sets all four in one atomic PARAM_SET and reads them back.
+"""
+
+import math
 
 from ..device.errors import VerifyFailed
 from ..device.params import format_value
 from ..errors import UsageError
 from . import model_link
-from .common import device_options, emit_json, open_cart, progress, table, wants_json, warn
+from .common import device_options, emit_json, encoders, open_cart, progress, table, wants_json, warn
 
-SI_NAMES = ("K_alpha", "C_alpha", "K_phi", "K_phidot")
+SI_NAMES = model_link.SI_NAMES
 FW_NAMES = ("k_alpha", "c_alpha", "k_phi", "k_phidot")
+
+
+def finite(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise UsageError("not a number: %r" % text) from None
+    if not math.isfinite(v):
+        raise UsageError("not a finite number: %r" % text)
+    return v
 
 
 def register(sub):
     p = sub.add_parser("design", parents=[device_options()],
-                       help="convert SI gains to firmware units, check stability, push them")
+                       help="design gains with the model (or convert given SI gains), check them as "
+                            "the firmware holds them, push")
     p.add_argument("--cart", required=True, metavar="FILE", help="cart file (TOML) of the model")
-    p.add_argument("--gains", required=True, metavar="K_alpha=..,C_alpha=..,K_phi=..[,K_phidot=..]",
-                   help="the paper's gains in SI units (N m/rad, N m s/rad)")
-    p.add_argument("--psidot", type=float, default=0.0, help="turn rate for the stability test (rad/s)")
+    p.add_argument("--method", choices=("lqr", "place"), default="lqr",
+                   help="how the model designs the gains (default lqr); ignored with --gains")
+    p.add_argument("--gains", metavar="K_alpha=..,C_alpha=..,K_phi=..[,K_phidot=..]",
+                   help="use these SI gains (N m/rad, N m s/rad) instead of designing")
+    p.add_argument("--poles", metavar="P1,P2,P3,P4", help="--method place: four poles, e.g. "
+                   "'-20+25j,-20-25j,-15,-1'")
+    p.add_argument("--phidot-gain", action="store_true", help="design with the phidot gain too")
+    for name, unit, dflt in (("phi", "deg", 2.0), ("alpha", "deg", 30.0), ("phidot", "deg/s", 30.0)):
+        p.add_argument("--max-%s" % name, type=finite, default=dflt, metavar=unit.upper(),
+                       help="lqr: largest acceptable %s, %s (default %g)" % (name, unit, dflt))
+    p.add_argument("--max-alphadot", type=finite, default=3.0, metavar="RAD/S",
+                   help="lqr: largest alphadot, rad/s (default 3)")
+    p.add_argument("--max-torque", type=finite, default=0.5, metavar="NM",
+                   help="lqr: largest gimbal torque M_u, N m (default 0.5)")
+    p.add_argument("--psidot", type=finite, help="turn rate for design and test, rad/s "
+                   "(default: the cart file's track)")
     p.add_argument("--push", action="store_true", help="set the gains on the cart and read them back")
     p.add_argument("--save", action="store_true", help="with --push: save them to the EEPROM")
     p.set_defaults(func=run)
@@ -31,49 +64,82 @@ def parse_gains(text):
         name = name.strip()
         if not sep or name not in SI_NAMES:
             raise UsageError("--gains: expected %s=VALUE, got %r" % ("|".join(SI_NAMES), item))
+        if name in out:
+            raise UsageError("--gains: %s given twice" % name)
         try:
             out[name] = float(value)
         except ValueError:
             raise UsageError("--gains: %s=%r is not a number" % (name, value)) from None
+        if not math.isfinite(out[name]):
+            raise UsageError("--gains: %s must be finite" % name)
     missing = [n for n in SI_NAMES[:3] if n not in out]
     if missing:
         raise UsageError("--gains: missing %s" % ", ".join(missing))
     return tuple(out.get(n, 0.0) for n in SI_NAMES)
 
 
+def parse_poles(text):
+    if not text:
+        raise UsageError("--method place needs --poles P1,P2,P3,P4")
+    try:
+        return [complex(p.strip().replace(" ", "")) for p in text.split(",")]
+    except ValueError:
+        raise UsageError("--poles: cannot read %r (example: -20+25j,-20-25j,-15,-1)" % text) from None
+
+
+def si_gains(args, model, cartm, psidot):
+    """(SI gains, how they were obtained) - asked for, or designed by the model."""
+    if args.gains:
+        return parse_gains(args.gains), "given"
+    maxima = dict(phi=math.radians(args.max_phi), alpha=math.radians(args.max_alpha),
+                  phidot=math.radians(args.max_phidot), alphadot=args.max_alphadot,
+                  M_u=args.max_torque)
+    poles = parse_poles(args.poles) if args.method == "place" else None
+    si, res = model_link.design(model, cartm, args.method, maxima, poles, args.phidot_gain, psidot)
+    return si, res["method"]
+
+
 def run(args):
     if args.save and not args.push:
         raise UsageError("--save needs --push")
-    si = parse_gains(args.gains)
+    if args.gains and (args.poles or args.phidot_gain):
+        raise UsageError("--gains gives the gains: --poles and --phidot-gain are for designing")
     model = model_link.load()
     cartm = model.cart.load_cart(args.cart)
+    psidot = cartm.psidot if args.psidot is None else args.psidot
+    si, how = si_gains(args, model, cartm, psidot)      # before connecting: nothing to undo
     with open_cart(args) as cart:
         tbl = cart.params()
-        fw_params = cart.get([n for n in ("gimbal_cpr", "gimbal_gear") if n in tbl.by_name])
-        scales, warnings = model_link.gain_scales(model, cartm, fw_params,
+        scales, warnings = model_link.gain_scales(model, cartm, encoders(cart),
                                                   cart.identity().control_hz)
         for w in warnings:
             warn(w)
         fw = scales.to_firmware(*si)
+        # rounded to 2^-Q and range-checked by the firmware's own descriptions
+        # (ParameterError, status 18, before anything is sent)
         assigns = tbl.raw_assignments({n: fw[n] for n in FW_NAMES})
         held = [p.scaled(raw) for p, raw in assigns]
         si_held = scales.to_si(*held)
-        stable, poles = model_link.stability(model, cartm, si_held, args.psidot)
+        stable, poles, window = model_link.stability(model, cartm, si_held, psidot)
         rows = [(sn, "%.6g" % a, p.name, format_value(p, raw), raw, "%.6g" % b,
                  "%.2g" % (abs(b - a) / abs(a) if a else abs(b)))
                 for sn, a, (p, raw), b in zip(SI_NAMES, si, assigns, si_held)]
-        result = {"si": dict(zip(SI_NAMES, si)), "firmware": {p.name: p.scaled(r) for p, r in assigns},
+        result = {"method": how, "psidot": psidot,
+                  "si": dict(zip(SI_NAMES, si)), "firmware": {p.name: p.scaled(r) for p, r in assigns},
                   "raw": {p.name: r for p, r in assigns}, "si_held": dict(zip(SI_NAMES, si_held)),
                   "stable": stable, "poles": [[z.real, z.imag] for z in poles],
+                  "kphi_window": [_num(window[0]), _num(window[1])],
                   "torque_per_duty": scales.torque_per_duty, "motor_damping": scales.motor_damping,
+                  "rad_per_tilt_count": scales.rad_per_tilt_count,
+                  "rad_per_gimbal_count": scales.rad_per_gimbal_count,
                   "pushed": False, "saved": False}
         if not stable:
             _report(args, rows, result)
             raise model_link.UnstableGains(
-                "the gains as the firmware holds them are unstable for this cart: not pushed")
+                "the gains as the firmware would hold them are unstable for this cart: not pushed")
         if args.push:
             progress("pushing gains")
-            cart.set_raw(assigns)
+            cart.set_raw(assigns)                 # one PARAM_SET: all four at one tick, or none
             back = cart.get_raw([p for p, _ in assigns])
             if back != [raw for _, raw in assigns]:
                 raise VerifyFailed("read-back differs from the gains pushed: %s" % back)
@@ -85,14 +151,24 @@ def run(args):
     return 0
 
 
+def _num(x):
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
 def _report(args, rows, result):
     if wants_json(args):
         emit_json(result)
         return
+    print("gains: %s; torque %.4g N m per duty step, C_m %.4g N m s/rad" % (
+        result["method"], result["torque_per_duty"], result["motor_damping"]))
     print(table(rows, ("gain", "SI asked", "param", "firmware", "raw", "SI held", "rel. err")))
-    print("closed loop %s; poles %s" % (
+    print("as held: closed loop %s; poles %s" % (
         "STABLE" if result["stable"] else "UNSTABLE",
         ", ".join("%.3g%+.3gj" % tuple(p) for p in result["poles"])))
+    lo, hi = result["kphi_window"]
+    if lo is not None:
+        print("stable K_phi for these K_alpha, C_alpha: %.4g .. %.4g N m/rad (held %.4g)" % (
+            lo, hi, result["si_held"]["K_phi"]))
     if result["pushed"]:
         print("pushed and read back%s" % (", saved to EEPROM" if result["saved"] else
                                           " (not saved)"))

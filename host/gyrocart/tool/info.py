@@ -3,9 +3,11 @@ counters and the stack high-water mark."""
 
 import dataclasses
 
+from ..device.names import fault_names, state_name
 from ..device.records import BOOT_FLAG_BITS, RESET_CAUSE_BITS, bit_names, status_dict
 from .common import device_options, emit_json, open_cart, wants_json
 
+TILT_REF = {0: "none (index not seen yet)", 1: "index", 2: "restored after a reset"}
 COUNTERS = ("crc_errors", "frame_errors", "uart_frame_errors", "uart_overruns", "encoder_errors",
             "deadline_misses", "telem_dropped")
 
@@ -27,7 +29,8 @@ def run(args):
                                                         ident.proto_version))
     print("mcu        %s at %.1f MHz, control %d Hz" % (ident.mcu, ident.f_cpu / 1e6, ident.control_hz))
     print("params     %d (table 0x%04X)" % (ident.param_count, ident.table_hash))
-    print("state      %d, fault %d" % (st.state, st.fault))
+    print("state      %s, faults %s" % (state_name(st.state), fault_names(st.faults)))
+    print("tilt ref   %s" % TILT_REF.get(st.tilt_ref, str(st.tilt_ref)))
     print("uptime     %.3f s" % (st.uptime / hz))
     print("reset      %s (MCUCSR 0x%02X)" % (", ".join(bit_names(st.reset_cause, RESET_CAUSE_BITS))
                                               or "none recorded", st.reset_cause))

@@ -1,22 +1,30 @@
-"""The one place where the tuner calls the plant model (gyrocart.model).
+"""The one place where the tuner calls the plant model (gyrocart.model, docs/model.md).
 
-The model lives in its own package, written in parallel; when it is absent
-from the installed gyrocart, `design` and the prediction of `step` stop with
-ModelUnavailable (exit status 20) and say so, the device side still works.
+When the model is absent from the installed gyrocart, `design` and the
+prediction of `step` stop with ModelUnavailable (exit status 20) and say so;
+the device side still works.
 
-Used from the model (its public API as of this writing):
-    cart.load_cart(path)                  -> Cart (gimbal_motor, bridge, tilt_cpr, gimbal_cpr)
+Used from the model:
+    cart.load_cart(path)                      -> Cart (gimbal_motor, bridge, tilt_cpr, gimbal_cpr,
+                                                 Omega, psidot, with_(Omega=...))
+    design.lqr(cart, maxima, use_phidot, psidot) / design.place(cart, poles, use_phidot, psidot)
+                                              -> {"gains": {K_alpha, ...}, "analysis": ...}
     motor.output_torque(duty, brake, omega, motor, bridge) -> (N m, A)
-    motor.motor_damping(motor, bridge)    -> C_m, N m s/rad
-    linear.is_stable(cart, K_alpha, C_alpha, K_phi, K_phidot, psidot)  exact Hurwitz test
-    linear.poles(cart, gains, psidot)     -> closed-loop poles
-    dynamics.make_rhs(cart, gains, M_2=...) -> f(t, x), x = (phi, alpha, phidot, alphadot)
+    motor.motor_damping(motor, bridge)        -> C_m, N m s/rad
+    linear.is_stable(cart, K_alpha, C_alpha, K_phi, K_phidot, psidot)   the exact Hurwitz test
+    linear.poles(cart, gains, psidot), linear.kphi_window(cart, K_alpha, C_alpha, K_phidot, psidot)
+    dynamics.make_rhs(cart, gains, M_2=...)   -> f(t, x), x = (phi, alpha, phidot, alphadot)
 """
 
 import math
 
-from ..device.units import PWM_TOP, GainScales, tilt_rad_per_count
+from ..device.units import PWM_TOP, GainScales
 from ..errors import GyrocartError
+
+SI_NAMES = ("K_alpha", "C_alpha", "K_phi", "K_phidot")
+# Counts per revolution the firmware holds may differ from the cart file's by the
+# rounding of gimbal_gear to Q8 (1/256 of 5.9 = 0.07 %): not worth a warning.
+ENCODER_RTOL = 2e-3
 
 
 class ModelUnavailable(GyrocartError):
@@ -34,54 +42,68 @@ class UnstableGains(GyrocartError):
 def load():
     """The model's modules as a namespace, or ModelUnavailable."""
     try:
-        from ..model import cart, dynamics, linear, motor
+        from ..model import cart, design, dynamics, linear, motor
     except ImportError as exc:
         raise ModelUnavailable("the plant model (gyrocart.model) is not available in this "
                                "installation (%s): design and step predictions need it" % exc) from None
-    return type("Model", (), {"cart": cart, "dynamics": dynamics, "linear": linear,
-                              "motor": motor})
+    return type("Model", (), {"cart": cart, "design": design, "dynamics": dynamics,
+                              "linear": linear, "motor": motor})
 
 
-def gain_scales(model, cart, fw_params, control_hz):
-    """GainScales for this cart and firmware.
+def gain_scales(model, cart, enc, control_hz):
+    """GainScales for this cart file and the firmware's encoders (device.units.Encoders).
 
-    The encoder scales come from the firmware's own parameters (what the
-    running control law uses): gimbal counts per gimbal revolution are
-    gimbal_cpr * gimbal_gear; the tilt is 20 counts per degree.  The torque per
-    duty step is the motor/H-bridge model's stall torque at full duty / PWM_TOP.
-    Returns (scales, warnings) - a warning when the cart file disagrees.
+    The encoder scales are the firmware's (what its control law counts); the
+    torque per duty step is the motor/H-bridge model's output torque at full
+    duty and zero speed over PWM_TOP; C_m is the motor's own damping.
+    Returns (scales, warnings) - a warning when the cart file disagrees with
+    the firmware about an encoder.
     """
     warnings = []
-    counts_rev = fw_params["gimbal_cpr"] * fw_params.get("gimbal_gear", 1)
-    tilt_rev = 360 / math.degrees(tilt_rad_per_count())
-    for what, file_value, fw_value in (("gimbal", getattr(cart, "gimbal_cpr", None), counts_rev),
-                                       ("tilt", getattr(cart, "tilt_cpr", None), tilt_rev)):
-        # A cart file may count encoder lines (x4 in quadrature): both agree.
-        if file_value and abs(file_value - fw_value) > 1e-9 and abs(4 * file_value - fw_value) > 1e-9:
-            warnings.append("%s encoder: cart file says %s counts/rev, firmware %s" % (
-                what, file_value, fw_value))
+    for what, file_value, fw_value in (("tilt", cart.tilt_cpr, enc.tilt_cpr),
+                                       ("gimbal", cart.gimbal_cpr, enc.gimbal_cpr)):
+        if abs(file_value - fw_value) > ENCODER_RTOL * fw_value:
+            warnings.append("%s encoder: the cart file says %g counts/rev, the firmware %g; "
+                            "using the firmware's" % (what, file_value, fw_value))
     torque_full, _ = model.motor.output_torque(1.0, False, 0.0, cart.gimbal_motor, cart.bridge)
-    scales = GainScales(rad_per_gimbal_count=2 * math.pi / counts_rev,
-                        rad_per_tilt_count=tilt_rad_per_count(),
+    scales = GainScales(rad_per_gimbal_count=enc.rad_per_gimbal_count,
+                        rad_per_tilt_count=enc.rad_per_tilt_count,
                         torque_per_duty=torque_full / PWM_TOP, control_hz=control_hz,
                         motor_damping=model.motor.motor_damping(cart.gimbal_motor, cart.bridge))
     return scales, warnings
 
 
+def design(model, cart, method, maxima=None, poles=None, use_phidot=False, psidot=0.0):
+    """SI gains (K_alpha, C_alpha, K_phi, K_phidot) from the model's designer.
+    Its errors (no stabilizing design, bad poles) are UsageError (status 2)."""
+    if method == "lqr":
+        res = model.design.lqr(cart, maxima, use_phidot, psidot)
+    else:
+        res = model.design.place(cart, poles, use_phidot, psidot)
+    g = res["gains"]
+    return tuple(float(g.get(n, 0.0)) for n in SI_NAMES), res
+
+
 def stability(model, cart, si, psidot=0.0):
-    """(stable, poles) of the closed loop with SI gains (K_alpha, C_alpha, K_phi, K_phidot)."""
+    """(stable, poles, K_phi window) of the closed loop with SI gains, by the exact test."""
     K_alpha, C_alpha, K_phi, K_phidot = si
     stable = bool(model.linear.is_stable(cart, K_alpha, C_alpha, K_phi, K_phidot, psidot))
-    gains = {"K_alpha": K_alpha, "C_alpha": C_alpha, "K_phi": K_phi, "K_phidot": K_phidot}
-    return stable, list(model.linear.poles(cart, gains, psidot))
+    gains = dict(zip(SI_NAMES, si))
+    window = model.linear.kphi_window(cart, K_alpha, C_alpha, K_phidot, psidot)
+    return stable, list(model.linear.poles(cart, gains, psidot)), window
+
+
+def cart_at_speed(cart, wheel_rpm):
+    """The cart file's cart with the flywheel at a measured speed (the H of the
+    running cart, which may differ from the file's nominal speed)."""
+    return cart.with_(Omega=wheel_rpm * 2 * math.pi / 60.0)
 
 
 def predict_step(model, cart, si, m2_torque, x0, t):
     """Model response (phi, alpha in rad) at times t to a constant M_2 from state x0."""
     import numpy as np
     from scipy.integrate import solve_ivp
-    K_alpha, C_alpha, K_phi, K_phidot = si
-    gains = {"K_alpha": K_alpha, "C_alpha": C_alpha, "K_phi": K_phi, "K_phidot": K_phidot}
+    gains = dict(zip(SI_NAMES, si))
     f = model.dynamics.make_rhs(cart, gains, M_2=m2_torque)
     sol = solve_ivp(f, (t[0], t[-1]), list(x0), t_eval=t, rtol=1e-8, atol=1e-10)
     if not sol.success:

@@ -4,10 +4,11 @@ of opening a window (what scripts and tests use)."""
 
 import collections
 import os
+import sys
 
 from ..device.logfile import read_log
 from ..device.records import CHANNEL_NAMES, CHANNEL_UNITS
-from ..errors import UsageError
+from ..errors import InputFileError, UsageError
 from .common import device_options, open_cart
 
 DEFAULT_CHANNELS = ("phi", "alpha", "command")
@@ -71,10 +72,15 @@ def plot_file(args):
     return _finish(plt, fig, args.output)
 
 
-def _finish(plt, fig, output):
+def _finish(plt, fig, output, json_out=False):
     if output:
-        fig.savefig(output, dpi=90)
-        print("plot written to %s" % output)
+        try:
+            fig.savefig(output, dpi=90)
+        except OSError as exc:
+            plt.close(fig)
+            raise InputFileError("cannot write %s: %s" % (output, exc.strerror)) from None
+        # with --json standard output holds the JSON document only
+        print("plot written to %s" % output, file=sys.stderr if json_out else sys.stdout)
     else:
         plt.show()
     plt.close(fig)

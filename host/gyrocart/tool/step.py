@@ -9,12 +9,11 @@ import sys
 
 import numpy as np
 
-from ..device import units
 from ..device.logfile import LogWriter
 from ..device.params import format_value
 from ..errors import InputFileError, UsageError
 from . import model_link
-from .common import device_options, emit_json, open_cart, progress, wants_json, warn
+from .common import device_options, emit_json, encoders, open_cart, progress, wants_json, warn
 from .design import FW_NAMES
 
 
@@ -33,19 +32,21 @@ def register(sub):
     p.set_defaults(func=run)
 
 
-def record(cart, info, raw_step, raw_old, pre, duration, rate):
+def record(cart, info, raw_step, raw_old, pre, duration, rate, hz):
     """(samples, step_tick): telemetry before and after setting m2, with m2
     restored whatever happens.  step_tick is the first tick at which the new
     value can have been in force (one telemetry period of uncertainty)."""
     samples, step_tick = [], None
     with cart.stream(rate) as s:
-        samples += list(s.samples(duration=pre))
+        # durations in the cart's own time (its ticks): the same as the wall
+        # clock on the bench, scaled on a simulated cart run at --speed X
+        samples += list(s.samples(ticks=int(round(pre * hz))))
         try:
             cart.set_raw([(info, raw_step)])
             step_tick = (cart.telemetry_tick_before_reply or
                          (samples[-1].tick if samples else 0)) + 1
             progress("m2 = %s applied, recording %.1f s" % (format_value(info, raw_step), duration))
-            samples += list(s.samples(duration=duration))
+            samples += list(s.samples(ticks=int(round(duration * hz))))
         finally:
             try:
                 cart.set_raw([(info, raw_old)])
@@ -68,20 +69,20 @@ def run(args):
         info = tbl.lookup("m2")
         raw_old = cart.get_raw([info])[0]
         raw_step = info.to_raw(args.m2)
-        names = [n for n in FW_NAMES + ("gimbal_cpr", "gimbal_gear") if n in tbl.by_name]
-        fw = cart.get(names)
+        fw = cart.get([n for n in FW_NAMES if n in tbl.by_name])
+        enc = encoders(cart)
         ident = cart.identity()
         all_raws = cart.get_raw(list(tbl))
         samples, step_tick, lost = record(cart, info, raw_step, raw_old, args.pre,
-                                          args.duration, args.rate)
+                                          args.duration, args.rate, ident.control_hz or 1000)
     if not samples:
         raise UsageError("no telemetry received")
     hz = ident.control_hz or 1000
     tick = np.array([s.tick for s in samples], dtype=float)
     t = (tick - step_tick) / hz
-    cpr = units.gimbal_counts_per_rev(fw)
-    phi = np.radians([units.tilt_deg(s.phi) for s in samples])
-    alpha = np.radians([units.gimbal_deg(s.alpha, cpr) for s in samples])
+    phi = np.radians([enc.tilt_deg(s.phi) for s in samples])
+    alpha = np.radians([enc.gimbal_deg(s.alpha) for s in samples])
+    wheel_rpm = float(np.mean([s.wheel_rpm for s in samples]))
     if not (t < 0).any() or not (t >= 0).any():
         raise UsageError("no samples on one side of the step (is --pre too short?)")
     # the response: change from the mean before the step
@@ -89,11 +90,19 @@ def run(args):
     alpha = alpha - alpha[t < 0].mean()
     result = {"m2_step": info.scaled(raw_step), "m2_restored": info.scaled(raw_old),
               "step_tick": step_tick, "samples": len(samples), "lost": lost,
-              "phi_peak_deg": float(np.degrees(np.max(np.abs(phi[t >= 0]))))}
+              "phi_peak_deg": float(np.degrees(np.max(np.abs(phi[t >= 0])))),
+              "alpha_peak_deg": float(np.degrees(np.max(np.abs(alpha[t >= 0])))),
+              "wheel_rpm": wheel_rpm}
     pred = None
     if model:
-        pred = predict(model, cartm, fw, hz, t, info.scaled(raw_step) - info.scaled(raw_old))
+        pred, si = predict(model, cartm, fw, enc, wheel_rpm, hz, t,
+                           info.scaled(raw_step) - info.scaled(raw_old))
+        result["si_gains"] = dict(zip(model_link.SI_NAMES, si))
         after = t >= 0
+        result["model_phi_peak_deg"] = float(np.degrees(np.max(np.abs(pred[0]))))
+        result["model_alpha_peak_deg"] = float(np.degrees(np.max(np.abs(pred[1]))))
+        result["model_alpha_final_deg"] = float(np.degrees(pred[1][-1]))
+        result["alpha_final_deg"] = float(np.degrees(np.mean(alpha[after][-max(1, len(pred[1]) // 5):])))
         diff = np.degrees(phi[after] - pred[0])
         result["rms_diff_phi_deg"] = float(np.sqrt(np.mean(diff ** 2)))
         result["rms_diff_alpha_deg"] = float(np.sqrt(np.mean(np.degrees(alpha[after] - pred[1]) ** 2)))
@@ -108,7 +117,12 @@ def run(args):
         print("step m2 %s -> %s duty, %d samples, %d lost" % (
             format_value(info, raw_old), format_value(info, raw_step), len(samples), lost))
         print("peak |phi - phi before| = %.3f deg" % result["phi_peak_deg"])
+        print("peak |alpha - alpha before| = %.3f deg" % result["alpha_peak_deg"])
         if pred is not None:
+            print("model (flywheel at the measured %.0f rpm): peak phi %.3f deg, alpha settles at "
+                  "%.3f deg (measured, last fifth: %.3f deg)" % (
+                      wheel_rpm, result["model_phi_peak_deg"], result["model_alpha_final_deg"],
+                      result["alpha_final_deg"]))
             print("model vs measured: rms difference phi %.3f deg, alpha %.3f deg" % (
                 result["rms_diff_phi_deg"], result["rms_diff_alpha_deg"]))
     if not args.no_plot:
@@ -116,12 +130,15 @@ def run(args):
     return 0
 
 
-def predict(model, cartm, fw, hz, t, m2_delta_duty):
+def predict(model, cartm, fw, enc, wheel_rpm, hz, t, m2_delta_duty):
     """The model's response to the step alone: (dphi, dalpha) in rad after it,
-    from rest at the upright equilibrium with M_2 = the step in N m.  The
-    measured response is compared as a change from its mean before the step,
-    so an offset of the equilibrium (trim, load) does not count as error."""
-    scales, warnings = model_link.gain_scales(model, cartm, fw, hz)
+    from rest at the upright equilibrium with M_2 = the step in N m, the
+    flywheel at the speed measured during the step.  The measured response is
+    compared as a change from its mean before the step, so an offset of the
+    equilibrium (trim, load) does not count as error."""
+    scales, warnings = model_link.gain_scales(model, cartm, enc, hz)
+    if wheel_rpm > 0:
+        cartm = model_link.cart_at_speed(cartm, wheel_rpm)
     for w in warnings:
         warn(w)
     si = scales.to_si(*(fw.get(n, 0.0) for n in FW_NAMES))
@@ -129,7 +146,7 @@ def predict(model, cartm, fw, hz, t, m2_delta_duty):
     if len(after) < 2:
         raise UsageError("too few samples after the step")
     return model_link.predict_step(model, cartm, si, m2_delta_duty * scales.torque_per_duty,
-                                   (0.0, 0.0, 0.0, 0.0), after)
+                                   (0.0, 0.0, 0.0, 0.0), after), si
 
 
 def _write_log(path, ident, tbl, raws, rate, samples, lost, extra):
@@ -160,4 +177,4 @@ def _plot(args, t, phi, alpha, pred):
         a.axvline(0.0, color="k", lw=0.5)
         a.grid(True, alpha=0.3)
         a.legend()
-    _finish(plt, fig, args.output)
+    _finish(plt, fig, args.output, wants_json(args))

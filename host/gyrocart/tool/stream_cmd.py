@@ -4,7 +4,6 @@ import dataclasses
 import json
 import os
 import sys
-import time
 
 from ..device.logfile import LogWriter
 from ..device.records import CHANNEL_NAMES
@@ -72,10 +71,13 @@ def run_log(args):
             log = LogWriter(f, ident, tbl, raws, args.rate)
             with cart.stream(args.rate) as s:
                 try:
-                    t0, shown = time.monotonic(), 0.0
-                    for sample in s.samples(duration=args.duration):
+                    hz, t0, shown = ident.control_hz or 1000, None, 0.0
+                    # --duration is the cart's own time (its ticks): the wall
+                    # clock on the bench, scaled on a simulated cart at --speed X
+                    for sample in s.samples(ticks=int(round(args.duration * hz))):
                         log.write(sample)
-                        el = time.monotonic() - t0
+                        t0 = sample.tick if t0 is None else t0
+                        el = (sample.tick - t0) / hz
                         if progress_enabled() and el - shown >= 1.0:
                             shown = el
                             progress("log %.0f/%.0f s, %d frames, %d lost" % (
