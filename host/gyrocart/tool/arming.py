@@ -48,13 +48,16 @@ def register(sub):
     p.set_defaults(func=run_status)
 
 
-def _report(args, what, before, after, steps):
+def _report(args, what, before, after, steps, path=None):
+    """path: the states passed through, in order (default before, after)."""
+    path = [names.state_name(x) for x in (path or [before, after])]
+    path = [x for i, x in enumerate(path) if i == 0 or x != path[i - 1]]
     if wants_json(args):
         emit_json({"done": what, "state": after, "state_name": names.state_name(after),
-                   "before": names.state_name(before), "steps": steps})
+                   "before": names.state_name(before), "steps": steps, "path": path})
     else:
-        print("%s: %s -> %s" % (what.replace("_", "-"), names.state_name(before),
-                                names.state_name(after)))
+        print("%s: %s" % (what.replace("_", "-"), " -> ".join(path or ["?"])) +
+              (" (unchanged)" if len(path) == 1 else ""))
 
 
 def run_simple(args):
@@ -82,18 +85,22 @@ def run_arm(args):
         if state in (names.FAULT, names.FALLEN):
             raise DeviceRefused("the cart is %s (faults %s): `gyrocart clear-fault` first" % (
                 names.state_name(state), names.fault_names(st.faults)))
+        path = [state]
         if state == names.INIT:
             state = cart.arm()                 # starts the flywheel
             steps.append("spin")
+            path.append(state)
         if state == names.SPINUP:
             state = wait_ready(cart, args.wait)
             steps.append("wait")
+            path.append(state)
         if state != names.READY:
             raise DeviceRefused("the cart went to %s instead of READY: not armed" %
                                 names.state_name(state))
         state = cart.arm()                     # balance
         steps.append("arm")
-    _report(args, "arm", before, state, steps)
+        path.append(state)
+    _report(args, "arm", before, state, steps, path)
     return 0
 
 
@@ -104,9 +111,12 @@ def wait_ready(cart, limit):
     start = time.monotonic()
     last_note = 0.0
     rpm = 0
+    best = (0, start)            # (highest rpm so far, when it was first reached)
     with cart.stream(WAIT_RATE_HZ) as s:
         for sample in s.samples(duration=limit):
             rpm = sample.wheel_rpm
+            if rpm > best[0] + 20:
+                best = (rpm, time.monotonic())
             if sample.state != names.SPINUP:
                 progress("flywheel at %d rpm: %s" % (rpm, names.state_name(sample.state)))
                 if sample.state in (names.FAULT, names.FALLEN):
@@ -119,9 +129,12 @@ def wait_ready(cart, limit):
                 progress("spinning up: flywheel %d rpm%s (%.0f s)" % (
                     rpm, " of %d" % target if target is not None else "", now - start))
                 last_note = now
-    raise SpinupTimeout("the flywheel did not reach READY within %g s (%d rpm%s): not armed; "
+    levelled = time.monotonic() - best[1] >= min(3.0, limit / 2)
+    raise SpinupTimeout("the flywheel did not reach READY within %g s (%d rpm%s%s): not armed; "
                         "the flywheel keeps running (`gyrocart disarm` stops it)" % (
-                            limit, rpm, ", needs %d" % target if target is not None else ""))
+                            limit, rpm, ", needs wheel_arm %d" % target if target is not None else "",
+                            ", no longer rising: raise wheel_duty or lower wheel_arm"
+                            if levelled else ""))
 
 
 def status_line(sample, enc, lost):
