@@ -319,13 +319,14 @@ def test_step_device_side(gyrocart, device, tmp_path):
     assert status == 18 and "out of range" in one_line(err)
 
 
-def test_design_reports_missing_model(gyrocart, device):
-    try:
-        import gyrocart.model.cart  # noqa: F401
-    except ImportError:
-        pass
-    else:
-        pytest.skip("the plant model is installed: design is covered end to end")
+def test_design_reports_missing_model(gyrocart, device, monkeypatch):
+    """An installation whose gyrocart.model lacks what the tuner needs: design
+    says so with status 20 (a None in sys.modules fails the import as if absent)."""
+    import importlib
+    import sys
+    importlib.import_module("gyrocart.model.design")
+    monkeypatch.delattr(sys.modules["gyrocart.model"], "design")
+    monkeypatch.setitem(sys.modules, "gyrocart.model.design", None)
     d = device()
     status, _, err = gyrocart("--port", d.port, "design", "--cart", "x.toml",
                               "--gains", "K_alpha=-0.3,C_alpha=0.05,K_phi=1.2")
