@@ -86,11 +86,17 @@ $(FW_BUILD)/version.h: FORCE | $(DEPS)
 
 # version.h: generated first (order-only); only identity.c includes it, and -MMD
 # records that, so a new version rebuilds identity.o, not everything.
-$(FW_BUILD)/obj/%.o: firmware/%.c | $(FW_BUILD)/version.h $(DEPS)
+$(FW_BUILD)/obj/%.o: firmware/%.c $(FW_BUILD)/flags.txt | $(FW_BUILD)/version.h $(DEPS)
 	@mkdir -p $(dir $@)
 	avr-gcc $(FW_CFLAGS) $(FW_INC) -MMD -MP -c $< -o $@
 
-$(FW_ELF): $(FW_OBJS)
+# The compiler flags in force: rewritten only when they change, so a change of
+# flags rebuilds everything and nothing else does.
+$(FW_BUILD)/flags.txt: FORCE
+	@mkdir -p $(dir $@)
+	@echo '$(FW_CFLAGS) $(FW_INC) $(FW_LDFLAGS)' | cmp -s - $@ || echo '$(FW_CFLAGS) $(FW_INC) $(FW_LDFLAGS)' > $@
+
+$(FW_ELF): $(FW_OBJS) $(FW_BUILD)/flags.txt
 	avr-gcc $(FW_LDFLAGS) $(FW_OBJS) -o $@
 	@tools/fw-size.sh $@ $(FLASH_LIMIT) $(RAM_LIMIT)
 
@@ -127,9 +133,17 @@ $(HOST_BUILD)/test_%: tests/fw/test_%.c tests/fw/check.h $(HOST_BUILD)/liblogic.
 test: deps firmware host-tests
 	$(VPY) -m pytest tests -q
 
-sim: deps firmware
-	@echo "make sim: the HIL harness has not landed yet (issue: HIL)." >&2
-	@exit 1
+# The main job: the firmware balancing the simulated cart (default scenario),
+# outputs in sim-output/ (CSV, PNG, summary).
+SIM_OUT      := sim-output
+SIM_SCENARIO ?= balance
+sim: deps firmware $(HIL_BIN)
+	@mkdir -p $(SIM_OUT)
+	$(VPY) -m gyrocart sim $(SIM_SCENARIO) --out $(SIM_OUT)
+
+# ---- benchmark (not a test: bench/run.py, writes bench/results.json) -------
+bench: deps firmware $(HIL_BIN)
+	$(VPY) -m bench.run
 
 # ---- generated documentation -----------------------------------------------
 docs: docs/pins.md

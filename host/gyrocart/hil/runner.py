@@ -43,7 +43,7 @@ from .symbols import data_symbols
 F_CPU = 16_000_000
 TICK = 16_000                 # cycles per control tick (firmware/config.h CONTROL_HZ = 1000)
 DT = TICK / F_CPU
-BOOT_STEP = 250               # cycles per step while looking for the first tick
+BOOT_STEP = 100               # cycles per step while looking for the first tick (its resolution)
 TCCR0_ADDR = 0x53             # ATmega128 TCCR0 in the data space (I/O 0x33): the tick's timer
 COMMIT_MARGIN = 400           # cycles after the tick ISR's entry: motors_commit() is done by then
 INDEX_LEAD = 5.0              # the tilt starts this many states on the far side of the index
@@ -75,6 +75,7 @@ class Run:
         self.replies = []         # (t, frames.Frame) replies to requests
         self.uart_out = bytearray()
         self.wall_s = 0.0
+        self.cpu_s = 0.0          # CPU time of this process during the run (plant and coupling)
         self.sim_s = 0.0
         self.resets = 0
         self.dead = False
@@ -105,10 +106,13 @@ class Runner:
     pin       CPU pinning of both processes (harness.Harness)
     progress  callable(fraction) or None
     pause_hook  callable(step_index, harness) for tests (e.g. stopping the harness a while)
+    harness_extra  options for gyrocart-hil (default: no duty sampling, not needed here)
+    reply_hook  callable(step_cycles, StepOut) for tests, after every run step
     """
 
     def __init__(self, scenario, elf, eeprom=None, pty=None, speed=1.0, duration=None, pin=True,
-                 binary=None, progress=None, pause_hook=None, n_sub=N_SUB, substeps=1):
+                 binary=None, progress=None, pause_hook=None, n_sub=N_SUB, substeps=1,
+                 harness_extra=("--duty-sample", "0"), reply_hook=None):
         self.scn = scenario
         self.elf = str(elf)
         self.eeprom = eeprom
@@ -121,6 +125,8 @@ class Runner:
         self.pause_hook = pause_hook
         self.n_sub = n_sub
         self.substeps = substeps
+        self.harness_extra = list(harness_extra)
+        self.reply_hook = reply_hook
 
     # ---- serial requests at simulated times ----
     def _queue(self, frame_bytes):
@@ -199,10 +205,11 @@ class Runner:
         # for them), and the cart is held until the firmware drives the gimbal.
         if self.pty is not None:
             serial = []
-        elif fw["spin"]:
-            serial.append({"t": -ini["hold_s"] + SPIN_DELAY_S, "send": "arm", "params": {}})
-        if fw["arm"]:
-            serial.append({"t": fw["arm_at"], "send": "arm", "params": {}})
+        else:
+            if fw["spin"]:
+                serial.append({"t": -ini["hold_s"] + SPIN_DELAY_S, "send": "arm", "params": {}})
+            if fw["arm"]:
+                serial.append({"t": fw["arm_at"], "send": "arm", "params": {}})
         serial.sort(key=lambda e: e["t"])
         end_t = self.duration   # None: until stopped (pty)
 
@@ -231,9 +238,10 @@ class Runner:
         # No duty sampling (about 20 % of the harness's time): the phase lock makes the
         # PWM registers at the end of a step the whole next step's duty.
         h = H.Harness(self.elf, eeprom=self.eeprom, watch=watch, pin=self.pin, binary=self.binary,
-                      extra=["--duty-sample", "0"])
+                      extra=self.harness_extra)
         res.harness_cpu = h.cpu
         wall0 = time.perf_counter()
+        cpu0 = time.process_time()
         try:
             # ---------------- boot: find the tick phase ----------------
             out = h.step(1, tilt=[(0, enc.tilt(tilt_start))], gimbal=[(0, enc.gimbal(0.0))],
@@ -358,12 +366,16 @@ class Runner:
                     else:
                         tilt_pts, gim_pts, wheel_pts = [], [], []
                         n = self.n_sub if n_cyc == TICK else 1
-                        for j in range(1, n + 1):
+                        for j in range(1, n):
                             _, al, th, ti = plant.interpolate(j / n)
                             off = n_cyc * j // n
                             tilt_pts.append((off, enc.tilt(ti)))
                             gim_pts.append((off, enc.gimbal(al)))
                             wheel_pts.append((off, enc.tach(theta_base + th)))
+                        # the step's end is the plant's state itself (= interpolate(1.0))
+                        tilt_pts.append((n_cyc, enc.tilt(plant.tilt)))
+                        gim_pts.append((n_cyc, enc.gimbal(plant.alpha)))
+                        wheel_pts.append((n_cyc, enc.tach(theta_base + plant.theta)))
                 if stuck:
                     tilt_pts = []
                 if n_tilt and tilt_pts:
@@ -387,6 +399,8 @@ class Runner:
                 out = h.step(n_cyc, tilt=tilt_pts, gimbal=gim_pts, wheel=wheel_pts, uart=uart,
                              pokes=pokes, levels=levels, adc_mv=adc)
                 step_i += 1
+                if self.reply_hook:
+                    self.reply_hook(n_cyc, out)
                 t1 = (h.ideal - origin) / F_CPU
                 if out.flags & H.OUT_RESET:
                     res.events.append((t1, "MCU reset"))
@@ -472,6 +486,7 @@ class Runner:
             res.sim_s = h.ideal / F_CPU
         finally:
             res.wall_s = time.perf_counter() - wall0
+            res.cpu_s = time.process_time() - cpu0
             h.close()
             for s, hnd in old.items():
                 signal.signal(s, hnd)
