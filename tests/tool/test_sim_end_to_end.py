@@ -19,7 +19,6 @@ import select
 import subprocess
 import sys
 import time
-import tomllib
 
 import pytest
 
@@ -29,9 +28,6 @@ from gyrocart.model.cart import load_cart
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CART = os.path.join(ROOT, "host", "gyrocart", "data", "scaled-cart.toml")
 SPEED = 4.0               # simulated seconds per wall second: the machine keeps up (2 cores)
-# Flywheel drive as in every HIL scenario: the default 700-step cap stops the
-# wheel's back-EMF near 4700 rpm, below the cart file's 5000.
-WHEEL = ("wheel_duty=799", "wheel_kp=10", "wheel_ki=3.125")
 
 
 def sim_available():
@@ -85,14 +81,6 @@ def one_line(err):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("gyrocart: "), err
     return lines[0]
-
-
-def scenario_gains():
-    """The balance scenario's gains (hil/scenarios/balance.toml, written by the HIL
-    work from gyrocart.model.design.lqr(cart) through GainScales)."""
-    with open(os.path.join(ROOT, "hil", "scenarios", "balance.toml"), "rb") as f:
-        params = tomllib.load(f)["firmware"]["params"]
-    return {n: params[n] for n in ("k_alpha", "c_alpha", "k_phi")}
 
 
 def test_info_and_params(g):
@@ -149,14 +137,16 @@ def test_save_load_defaults_backup_restore(g, tmp_path):
     ok(g, "defaults")
 
 
-def test_design_lqr_push_as_the_hil_scenarios(g):
+def test_design_lqr_push_gives_the_firmware_defaults(g):
+    rows = {r["name"]: r for r in js(g, "params")}
+    ok(g, "set", "k_alpha=-0.1", "c_alpha=10", "k_phi=1")       # something else first
     d = js(g, "design", "--cart", CART, "--push")
     assert d["method"].startswith("lqr") and d["stable"] and d["pushed"] and not d["saved"]
-    # The HIL scenarios hold the same design, converted independently of this run
-    assert d["raw"]["k_phidot"] == 0
-    assert {n: d["raw"][n] for n in ("k_alpha", "c_alpha", "k_phi")} == scenario_gains()
-    got = js(g, "get", *d["firmware"])
-    assert got == d["firmware"]
+    # The firmware's defaults are the same LQR design for the scaled cart, put into
+    # firmware units by the firmware's authors (firmware/logic/param_table.h)
+    assert d["raw"] == {n: round(rows[n]["default"] * 2 ** rows[n]["q"])
+                        for n in ("k_alpha", "c_alpha", "k_phi", "k_phidot")}
+    assert js(g, "get", *d["firmware"]) == d["firmware"]
     # the exact test on the held gains: all poles in the left half plane
     assert all(re < 0 for re, _ in d["poles"])
 
@@ -175,7 +165,6 @@ def test_design_refuses_unstable_and_out_of_range_without_sending(g):
 
 
 def test_arm_spins_up_waits_and_balances(g, tmp_path):
-    ok(g, "set", *WHEEL)
     a = js(g, "arm")
     assert a["state_name"] == "BALANCING" and a["steps"][-1] == "arm"
     assert js(g, "arm")["steps"] == []                  # already balancing: nothing sent

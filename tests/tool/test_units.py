@@ -80,10 +80,11 @@ def test_encoders_from_the_firmware_parameters():
     assert not old.tilt_from_firmware and old.tilt_cpr == 7200
 
 
-def test_gain_scales_of_the_cart_file_give_the_hil_scenario_gains():
+def test_gain_scales_of_the_cart_file_give_the_firmware_defaults():
     """The model's LQR design for the scaled cart, converted for the default
-    encoders, is the HIL scenarios' k_alpha, c_alpha, k_phi (raw)."""
-    import tomllib
+    encoders, is the firmware's default k_alpha, c_alpha, k_phi (raw, in
+    firmware/logic/param_table.h, converted by the firmware's authors)."""
+    import re
     from gyrocart.device.units import Encoders
     from gyrocart.tool import model_link
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -94,12 +95,25 @@ def test_gain_scales_of_the_cart_file_give_the_hil_scenario_gains():
     assert warnings == []
     si, _ = model_link.design(m, cart, "lqr")
     fw = scales.to_firmware(*si)
-    with open(os.path.join(root, "hil", "scenarios", "balance.toml"), "rb") as f:
-        params = tomllib.load(f)["firmware"]["params"]
-    assert round(fw["k_alpha"] * 4096) == params["k_alpha"]
-    assert round(fw["c_alpha"] * 64) == params["c_alpha"]
-    assert round(fw["k_phi"] * 4096) == params["k_phi"]
+    table = open(os.path.join(root, "firmware", "logic", "param_table.h")).read()
+    default = {n: (int(d), int(q)) for n, d, q in re.findall(
+        r'X\(\s*\w+\s*,\s*"(\w+)",[^,]+,[^,]+,[^,]+,[^,]+,\s*(-?\d+),\s*(\d+)\)', table)}
+    for name in ("k_alpha", "c_alpha", "k_phi", "k_phidot"):
+        raw, q = default[name]
+        assert round(fw[name] * 2 ** q) == raw, name
     # a cart file that disagrees with the firmware's encoders is reported
     _, warnings = model_link.gain_scales(m, cart, Encoders.from_params(
         {"tilt_cpr": 3600, "gimbal_cpr": 2000, "gimbal_gear": 1510 / 256}), 1000)
     assert len(warnings) == 1 and "tilt encoder" in warnings[0]
+
+
+def test_scales_for_a_cart_file_alone():
+    """scales_for(cart) uses the cart file's own encoders (7200 tilt, 11800
+    gimbal counts/rev) and its motor and bridge (docs/model.md's figures)."""
+    from gyrocart.tool import model_link
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    m = model_link.load()
+    cart = m.cart.load_cart(os.path.join(root, "host", "gyrocart", "data", "scaled-cart.toml"))
+    s = model_link.scales_for(cart)
+    assert s.rad_per_tilt_count == 2 * math.pi / 7200 and s.rad_per_gimbal_count == 2 * math.pi / 11800
+    assert abs(s.torque_per_duty - 1.284e-3) < 1e-6 and abs(s.motor_damping - 0.0107) < 1e-4

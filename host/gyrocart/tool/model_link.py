@@ -18,7 +18,7 @@ Used from the model:
 
 import math
 
-from ..device.units import PWM_TOP, GainScales
+from ..device.units import PWM_TOP, Encoders, GainScales
 from ..errors import GyrocartError
 
 SI_NAMES = ("K_alpha", "C_alpha", "K_phi", "K_phidot")
@@ -65,12 +65,23 @@ def gain_scales(model, cart, enc, control_hz):
         if abs(file_value - fw_value) > ENCODER_RTOL * fw_value:
             warnings.append("%s encoder: the cart file says %g counts/rev, the firmware %g; "
                             "using the firmware's" % (what, file_value, fw_value))
-    torque_full, _ = model.motor.output_torque(1.0, False, 0.0, cart.gimbal_motor, cart.bridge)
-    scales = GainScales(rad_per_gimbal_count=enc.rad_per_gimbal_count,
-                        rad_per_tilt_count=enc.rad_per_tilt_count,
-                        torque_per_duty=torque_full / PWM_TOP, control_hz=control_hz,
-                        motor_damping=model.motor.motor_damping(cart.gimbal_motor, cart.bridge))
-    return scales, warnings
+    return scales_for(cart, enc, control_hz, model.motor), warnings
+
+
+def scales_for(cart, enc=None, control_hz=1000, motor=None):
+    """GainScales of a cart file's motor and bridge, with the encoders `enc`
+    (device.units.Encoders; None: the cart file's own counts per revolution).
+    The one construction of the SI <-> firmware conversion: the HIL's scenario
+    gains can use it too."""
+    if motor is None:
+        motor = load().motor
+    if enc is None:
+        enc = Encoders(tilt_cpr=cart.tilt_cpr, gimbal_cpr=cart.gimbal_cpr)
+    torque_full, _ = motor.output_torque(1.0, False, 0.0, cart.gimbal_motor, cart.bridge)
+    return GainScales(rad_per_gimbal_count=enc.rad_per_gimbal_count,
+                      rad_per_tilt_count=enc.rad_per_tilt_count,
+                      torque_per_duty=torque_full / PWM_TOP, control_hz=control_hz,
+                      motor_damping=motor.motor_damping(cart.gimbal_motor, cart.bridge))
 
 
 def design(model, cart, method, maxima=None, poles=None, use_phidot=False, psidot=0.0):
