@@ -2,6 +2,7 @@
 lost-frame accounting, the SI <-> firmware gain conversion."""
 
 import math
+import os
 
 import pytest
 
@@ -67,3 +68,52 @@ def test_gain_conversion_round_trip_and_known_value():
     # the firmware adds only what the motor's own damping does not give
     assert fw["c_alpha"] == pytest.approx((0.05 - 0.01) * (2 * math.pi / 8000) * 1000 / 3e-3)
     assert s.to_si(**fw) == pytest.approx(si)
+
+
+def test_encoders_from_the_firmware_parameters():
+    from gyrocart.device.units import Encoders
+    enc = Encoders.from_params({"tilt_cpr": 7200, "gimbal_cpr": 2000, "gimbal_gear": 5.8984375})
+    assert enc.tilt_from_firmware and enc.tilt_deg(20) == 1.0
+    assert enc.gimbal_cpr == 11796.875 and abs(enc.gimbal_deg(11796.875 / 4) - 90.0) < 1e-12
+    assert Encoders.from_params({"tilt_cpr": 3600, "gimbal_cpr": 500}).tilt_deg(10) == 1.0
+    old = Encoders.from_params({"gimbal_cpr": 2000, "gimbal_gear": 5.9})   # no tilt_cpr
+    assert not old.tilt_from_firmware and old.tilt_cpr == 7200
+
+
+def test_gain_scales_of_the_cart_file_give_the_firmware_defaults():
+    """The model's LQR design for the scaled cart, converted for the default
+    encoders, is the firmware's default k_alpha, c_alpha, k_phi (raw, in
+    firmware/logic/param_table.h, converted by the firmware's authors)."""
+    import re
+    from gyrocart.device.units import Encoders
+    from gyrocart.tool import model_link
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    m = model_link.load()
+    cart = m.cart.load_cart(os.path.join(root, "host", "gyrocart", "data", "scaled-cart.toml"))
+    enc = Encoders.from_params({"tilt_cpr": 7200, "gimbal_cpr": 2000, "gimbal_gear": 1510 / 256})
+    scales, warnings = model_link.gain_scales(m, cart, enc, 1000)
+    assert warnings == []
+    si, _ = model_link.design(m, cart, "lqr")
+    fw = scales.to_firmware(*si)
+    table = open(os.path.join(root, "firmware", "logic", "param_table.h")).read()
+    default = {n: (int(d), int(q)) for n, d, q in re.findall(
+        r'X\(\s*\w+\s*,\s*"(\w+)",[^,]+,[^,]+,[^,]+,[^,]+,\s*(-?\d+),\s*(\d+)\)', table)}
+    for name in ("k_alpha", "c_alpha", "k_phi", "k_phidot"):
+        raw, q = default[name]
+        assert round(fw[name] * 2 ** q) == raw, name
+    # a cart file that disagrees with the firmware's encoders is reported
+    _, warnings = model_link.gain_scales(m, cart, Encoders.from_params(
+        {"tilt_cpr": 3600, "gimbal_cpr": 2000, "gimbal_gear": 1510 / 256}), 1000)
+    assert len(warnings) == 1 and "tilt encoder" in warnings[0]
+
+
+def test_scales_for_a_cart_file_alone():
+    """scales_for(cart) uses the cart file's own encoders (7200 tilt, 11800
+    gimbal counts/rev) and its motor and bridge (docs/model.md's figures)."""
+    from gyrocart.tool import model_link
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    m = model_link.load()
+    cart = m.cart.load_cart(os.path.join(root, "host", "gyrocart", "data", "scaled-cart.toml"))
+    s = model_link.scales_for(cart)
+    assert s.rad_per_tilt_count == 2 * math.pi / 7200 and s.rad_per_gimbal_count == 2 * math.pi / 11800
+    assert abs(s.torque_per_duty - 1.284e-3) < 1e-6 and abs(s.motor_damping - 0.0107) < 1e-4
