@@ -1,13 +1,11 @@
 """A scenario's [gains] (the paper's SI gains) in the firmware's raw parameter units.
 
-The conversion is the host tool's (gyrocart.device.units.GainScales: torque per duty
-step from the motor/H-bridge model at zero speed, the motor's own damping C_m taken
-off C_alpha), with the encoder scales of the cart the plant simulates (its counts per
-revolution are what the firmware counts), then each value times 2^Q of its parameter,
+The conversion is the host tool's, built in one place (gyrocart.tool.model_link.scales_for:
+torque per duty step from the motor/H-bridge model at zero speed, the motor's own damping
+C_m taken off C_alpha), with the encoder scales of the cart the plant simulates (its counts
+per revolution are what the firmware counts), then each value times 2^Q of its parameter,
 rounded, and checked against the parameter's range.
 """
-
-import math
 
 from ..errors import InputFileError
 
@@ -17,13 +15,8 @@ CONTROL_HZ = 1000
 
 def to_raw(cart, gains, table, path="<scenario>"):
     """{wire name: raw} for the SI gains {K_alpha, C_alpha, K_phi[, K_phidot]}."""
-    from ..device.units import PWM_TOP, GainScales
-    from ..model import motor
-    torque_full, _ = motor.output_torque(1.0, False, 0.0, cart.gimbal_motor, cart.bridge)
-    scales = GainScales(rad_per_gimbal_count=2 * math.pi / cart.gimbal_cpr,
-                        rad_per_tilt_count=2 * math.pi / cart.tilt_cpr,
-                        torque_per_duty=torque_full / PWM_TOP, control_hz=CONTROL_HZ,
-                        motor_damping=motor.motor_damping(cart.gimbal_motor, cart.bridge))
+    from ..tool.model_link import scales_for
+    scales = scales_for(cart, control_hz=CONTROL_HZ)
     fw = scales.to_firmware(gains["K_alpha"], gains["C_alpha"], gains["K_phi"], gains.get("K_phidot", 0.0))
     out = {}
     for name, value in fw.items():
