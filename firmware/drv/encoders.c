@@ -81,7 +81,8 @@ ISR(INT0_vect)
      * The pending INT4/5 will then find no change and count nothing. */
     quad_update(&enc_tilt, tilt_ab());
     enc_tilt_at_index = enc_tilt.count;
-    if (enc_index_seen != 255u)
-        enc_index_seen++;
+    /* wraps modulo 256: readers compare with the count they last took, so
+     * the index keeps re-referencing the tilt however long the cart runs */
+    enc_index_seen++;
 }
 

@@ -28,7 +28,7 @@
 struct enc_snapshot {
     int16_t tilt;             /* tilt count since start-up (wraps; use differences) */
     int16_t tilt_at_index;    /* tilt count latched at the last index rising edge */
-    uint8_t index_seen;       /* number of index edges seen, saturating at 255 */
+    uint8_t index_seen;       /* index edges seen, modulo 256 (compare with the last value taken) */
     uint8_t tilt_errors;      /* illegal (double) transitions, saturating */
     int16_t gimbal;
     uint8_t gimbal_errors;

@@ -35,8 +35,8 @@ struct cart_config {
 struct cart_in {
     int16_t tilt_raw;        /* tilt count since start-up (wraps) */
     int16_t tilt_at_index;   /* tilt count latched at the last index edge */
-    uint8_t index_count;     /* index edges seen so far (saturating) */
-    uint8_t tilt_errors;     /* illegal transitions (saturating counter) */
+    uint8_t index_count;     /* index edges seen so far, modulo 256 */
+    uint8_t tilt_errors;     /* illegal transitions, modulo 256 */
     int16_t gimbal_raw;      /* gimbal count since start-up (wraps) */
     uint8_t gimbal_errors;
     uint8_t wheel_edges;     /* flywheel tach edges during the last tick */

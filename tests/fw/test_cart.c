@@ -92,6 +92,21 @@ int main(void)
           out.gimbal_duty, out.phi);
     CHECK(out.u <= p.DUTY_MAX, "saturated to duty_max");
 
+    /* The index counter wraps after 256 passes: a pass still re-references the tilt. */
+    for (int k = 2; k <= 256; k++) {
+        in.index_count = (uint8_t)k;
+        tick(SUP_CMD_NONE);
+    }
+    CHECK_EQ_INT(in.index_count, 0, "index counter wrapped");
+    in.tilt_at_index = 43;          /* the index now latches 3 counts further on (lost counts) */
+    in.index_count = 1;
+    tick(SUP_CMD_NONE);
+    CHECK_EQ_INT(out.phi, 2 * p.TILT_SIGN + p.TILT_TRIM, "re-referenced after the counter wrapped");
+    in.tilt_at_index = 40;
+    in.index_count = 2;
+    tick(SUP_CMD_NONE);
+    CHECK_EQ_INT(out.phi, 5 * p.TILT_SIGN + p.TILT_TRIM, "and back");
+
     /* It falls over: past phi_limit. */
     in.tilt_raw = (int16_t)(40 + p.PHI_LIMIT + 5);
     tick(SUP_CMD_NONE);
