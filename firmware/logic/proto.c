@@ -523,7 +523,7 @@ void proto_poll(uint32_t tick_now)
     advance_save();
     flush();
     send_telemetry();
-    for (;;) {
+    for (uint8_t budget = PROTO_RX_BUDGET; budget; ) {
         flush();
         if (tx_len || waiting != W_NONE)
             break;
@@ -541,6 +541,7 @@ void proto_poll(uint32_t tick_now)
         }
         last_rx = now;
         frame_rx_feed(&rx, b);
+        budget--;
     }
 }
 

@@ -32,6 +32,11 @@
 #define PROTO_TELEM_MAX_HZ   200u
 #define PROTO_MAX_IDS        31u    /* entries in one PARAM_GET / PARAM_SET */
 #define PROTO_RX_IDLE_TICKS  (CONTROL_HZ / 20u)   /* 50 ms: a partial frame is dropped */
+/* Received bytes examined per proto_poll() call at most: the main loop comes
+ * back (to kick the watchdog, to derive configurations) even while a flood
+ * of garbage arrives faster than it can be examined; what the receive ring
+ * cannot hold meanwhile is dropped and counted as an overrun. */
+#define PROTO_RX_BUDGET      32u
 
 /* Message types. */
 #define MSG_HELLO           0x01u
