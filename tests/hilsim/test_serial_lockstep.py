@@ -134,3 +134,40 @@ def test_injected_thermal_flag_faults_and_cuts_the_gimbal(balance, protocol_elf,
     R = run.rows
     after = R["t"] >= 1.01
     assert not np.any((R["gimbal_cmd"][after] != 0) & ~R["gimbal_brake"][after])
+
+
+def test_watchdog_reset_relocks_the_phase_and_the_cart_recovers(balance, protocol_elf, hil_binary):
+    """The tick's timer stopped at 1 s (a poke of TCCR0 = 0): the watchdog resets the MCU,
+    the runner finds the new tick phase, and every exchange after holds one tick again;
+    the firmware re-arms itself (auto_rearm, recovery.h) and keeps the cart up."""
+    scn = balance.with_(duration=2.5, faults=[{"t": 1.0, "duration": 0.0, "kind": "stop_tick",
+                                              "counts": 0.0}])
+    run = Runner(scn, protocol_elf, binary=hil_binary).run()
+    ev = [e for _, e in run.events]
+    assert run.resets == 1 and "MCU reset" in ev and "phase locked again" in ev
+    t_lock = [t for t, e in run.events if e == "phase locked again"][0]
+    R = run.rows
+    after = R["t"] > t_lock + 0.002
+    assert np.all(np.diff(R["fw_tick"][after]) == 1)
+    tel = [tm for t, tm in run.telemetry if t > t_lock]
+    assert tel and tel[-1].state == frames.STATES.index("BALANCING")
+    assert np.max(np.abs(R["phi"][after])) < np.radians(6)
+
+
+def test_step_boundaries_sit_just_after_the_motor_commit(balance, protocol_elf, hil_binary):
+    """With the harness sampling the PWM every 100 cycles: whenever the gimbal duty changed
+    in a step, the new value was there only in the step's last few samples - the firmware
+    committed it shortly before the boundary, so the plant, which takes the end-of-step
+    value for the whole next step, is late by only those cycles (not by up to a tick)."""
+    outs = []
+    run = Runner(balance.with_(duration=1.5), protocol_elf, binary=hil_binary,
+                 harness_extra=["--duty-sample", "100"],
+                 reply_hook=lambda n, out: outs.append((n, out))).run()
+    assert run.phase_locked
+    late = []
+    for (_, a), (n, b) in zip(outs, outs[1:]):
+        if n == 16000 and b.gimbal_high != a.gimbal_high and b.n_duty_samples == 160:
+            new = (b.gimbal_high_sum - 160 * a.gimbal_high) / (b.gimbal_high - a.gimbal_high)
+            late.append(new * 100)          # cycles the new duty was on before the boundary
+    assert len(late) > 500
+    assert max(late) <= 700, max(late)      # measured: 400-500 cycles (25-31 us)

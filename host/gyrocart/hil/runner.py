@@ -44,6 +44,7 @@ F_CPU = 16_000_000
 TICK = 16_000                 # cycles per control tick (firmware/config.h CONTROL_HZ = 1000)
 DT = TICK / F_CPU
 BOOT_STEP = 250               # cycles per step while looking for the first tick
+TCCR0_ADDR = 0x53             # ATmega128 TCCR0 in the data space (I/O 0x33): the tick's timer
 COMMIT_MARGIN = 400           # cycles after the tick ISR's entry: motors_commit() is done by then
 INDEX_LEAD = 5.0              # the tilt starts this many states on the far side of the index
 MOVE_S = 0.05                 # setting up the initial pose takes this long
@@ -74,6 +75,7 @@ class Run:
         self.replies = []         # (t, frames.Frame) replies to requests
         self.uart_out = bytearray()
         self.wall_s = 0.0
+        self.cpu_s = 0.0          # CPU time of this process during the run (plant and coupling)
         self.sim_s = 0.0
         self.resets = 0
         self.dead = False
@@ -104,10 +106,13 @@ class Runner:
     pin       CPU pinning of both processes (harness.Harness)
     progress  callable(fraction) or None
     pause_hook  callable(step_index, harness) for tests (e.g. stopping the harness a while)
+    harness_extra  options for gyrocart-hil (default: no duty sampling, not needed here)
+    reply_hook  callable(step_cycles, StepOut) for tests, after every run step
     """
 
     def __init__(self, scenario, elf, eeprom=None, pty=None, speed=1.0, duration=None, pin=True,
-                 binary=None, progress=None, pause_hook=None, n_sub=N_SUB, substeps=1):
+                 binary=None, progress=None, pause_hook=None, n_sub=N_SUB, substeps=1,
+                 harness_extra=("--duty-sample", "0"), reply_hook=None):
         self.scn = scenario
         self.elf = str(elf)
         self.eeprom = eeprom
@@ -120,6 +125,8 @@ class Runner:
         self.pause_hook = pause_hook
         self.n_sub = n_sub
         self.substeps = substeps
+        self.harness_extra = list(harness_extra)
+        self.reply_hook = reply_hook
 
     # ---- serial requests at simulated times ----
     def _queue(self, frame_bytes):
@@ -198,19 +205,23 @@ class Runner:
         # for them), and the cart is held until the firmware drives the gimbal.
         if self.pty is not None:
             serial = []
-        elif fw["spin"]:
-            serial.append({"t": -ini["hold_s"] + SPIN_DELAY_S, "send": "arm", "params": {}})
-        if fw["arm"]:
-            serial.append({"t": fw["arm_at"], "send": "arm", "params": {}})
+        else:
+            if fw["spin"]:
+                serial.append({"t": -ini["hold_s"] + SPIN_DELAY_S, "send": "arm", "params": {}})
+            if fw["arm"]:
+                serial.append({"t": fw["arm_at"], "send": "arm", "params": {}})
         serial.sort(key=lambda e: e["t"])
         end_t = self.duration   # None: until stopped (pty)
 
         # A paced (--pty) session may last hours: keep its last PTY_KEEP_S of rows only.
         if self.pty is not None:
             from collections import deque
-            cols = {c: deque(maxlen=int(PTY_KEEP_S / DT)) for c in COLUMNS}
+            rows = deque(maxlen=int(PTY_KEEP_S / DT))
         else:
-            cols = {c: [] for c in COLUMNS}
+            rows = []
+        last_tc, last_tk = 0, None
+        RPM = 30.0 / math.pi
+        PIN_LED = H.PIN_STATUS_LED
         state = -1
         stopping = []
 
@@ -227,9 +238,10 @@ class Runner:
         # No duty sampling (about 20 % of the harness's time): the phase lock makes the
         # PWM registers at the end of a step the whole next step's duty.
         h = H.Harness(self.elf, eeprom=self.eeprom, watch=watch, pin=self.pin, binary=self.binary,
-                      extra=["--duty-sample", "0"])
+                      extra=self.harness_extra)
         res.harness_cpu = h.cpu
         wall0 = time.perf_counter()
+        cpu0 = time.process_time()
         try:
             # ---------------- boot: find the tick phase ----------------
             out = h.step(1, tilt=[(0, enc.tilt(tilt_start))], gimbal=[(0, enc.gimbal(0.0))],
@@ -267,8 +279,17 @@ class Runner:
             step_i = 0
             last_progress = wall0
             pty_in = b""
+            relock = 0              # after an MCU reset: 1 wait for `ticks` cleared, 2 for its first tick
+            boundary = None         # a shortened step ends here (the new phase)
             while True:
                 c0 = h.ideal
+                if relock:
+                    n_cyc = BOOT_STEP
+                elif boundary is not None:
+                    n_cyc, boundary = boundary - c0, None
+                else:
+                    n_cyc = TICK
+                dt = n_cyc / F_CPU
                 t0 = (c0 - origin) / F_CPU
                 if end_t is not None and t0 >= end_t - 1e-12:
                     break
@@ -284,7 +305,7 @@ class Runner:
                                   alphadot=ini["alphadot"], Omega=plant.Omega, substeps=self.substeps)
                     held = False
                     res.events.append((t0, "released"))
-                tm = t0 + 0.5 * DT
+                tm = t0 + 0.5 * dt
                 # serial requests due in this step
                 while si < len(serial) and serial[si]["t"] <= tm:
                     self._do_serial(serial[si])
@@ -293,6 +314,7 @@ class Runner:
                 # faults active in this step
                 levels = H.LVL_GIMBAL_THERMAL | H.LVL_WHEEL_THERMAL
                 stuck = False
+                pokes = ()
                 for f in (faults if faults and faults[0]["t"] <= tm else ()):
                     if f["t"] <= tm and (f["duration"] == 0 or tm < f["t"] + f["duration"]):
                         k = f["kind"]
@@ -303,45 +325,50 @@ class Runner:
                         elif k == "tilt_encoder_stuck":
                             stuck = True
                         elif not f.get("_done"):
+                            f["_done"] = True
+                            if k == "stop_tick":
+                                # a debugger's write stopping Timer0: the watchdog must bite
+                                pokes = ((TCCR0_ADDR, 0),)
+                                res.events.append((f["t"], "fault stop_tick (TCCR0 = 0)"))
+                                continue
                             if k == "tilt_encoder_jump":
                                 enc.jump_tilt += f["counts"]
                             else:
                                 enc.jump_gimbal += f["counts"]
-                            f["_done"] = True
                             res.events.append((f["t"], "fault %s %+g counts" % (k, f["counts"])))
                 F_d = 0.0
                 for a, b, F in (dist if dist and dist[0][0] <= tm else ()):
                     if a <= tm < b:
                         F_d += F
                 # ---- the plant over this step ----
-                plant.step(DT, bridge.gimbal_duty, bridge.gimbal_brake, bridge.wheel_duty,
+                plant.step(dt, bridge.gimbal_duty, bridge.gimbal_brake, bridge.wheel_duty,
                            bridge.wheel_brake, F_d)
                 if held:
-                    s_end = min(1.0, max(0.0, (c0 + TICK - move_start) / (move_end - move_start)))
+                    s_end = min(1.0, max(0.0, (c0 + n_cyc - move_start) / (move_end - move_start)))
                     phi_h = tilt_start + (phi0 - tilt_start) * s_end
                     alpha_h = alpha0 * s_end
                     plant.phi = plant.tilt = phi_h
                     plant.alpha = alpha_h
                     plant.phidot = plant.alphadot = 0.0
-                    tilt_pts = [(TICK, enc.tilt(phi_h))]
-                    gim_pts = [(TICK, enc.gimbal(alpha_h))]
-                    wheel_pts = [(TICK, enc.tach(theta_base + plant.theta))]
+                    tilt_pts = [(n_cyc, enc.tilt(phi_h))]
+                    gim_pts = [(n_cyc, enc.gimbal(alpha_h))]
+                    wheel_pts = [(n_cyc, enc.tach(theta_base + plant.theta))]
                 else:
                     if not grounded and abs(plant.phi) >= ground:
                         grounded = True
-                        res.events.append((t0 + DT, "on the ground"))
+                        res.events.append((t0 + dt, "on the ground"))
                     if grounded:
                         plant.phi = plant.tilt = math.copysign(ground, plant.phi)
                         plant.phidot = 0.0
-                        tilt_pts = [(TICK, enc.tilt(plant.tilt))]
-                        gim_pts = [(TICK, enc.gimbal(plant.alpha))]
-                        wheel_pts = [(TICK, enc.tach(theta_base + plant.theta))]
+                        tilt_pts = [(n_cyc, enc.tilt(plant.tilt))]
+                        gim_pts = [(n_cyc, enc.gimbal(plant.alpha))]
+                        wheel_pts = [(n_cyc, enc.tach(theta_base + plant.theta))]
                     else:
                         tilt_pts, gim_pts, wheel_pts = [], [], []
-                        n = self.n_sub
+                        n = self.n_sub if n_cyc == TICK else 1
                         for j in range(1, n + 1):
                             _, al, th, ti = plant.interpolate(j / n)
-                            off = TICK * j // n
+                            off = n_cyc * j // n
                             tilt_pts.append((off, enc.tilt(ti)))
                             gim_pts.append((off, enc.gimbal(al)))
                             wheel_pts.append((off, enc.tach(theta_base + th)))
@@ -365,12 +392,25 @@ class Runner:
                 adc = (sense_mv(plant.i_gimbal), sense_mv(plant.i_wheel))
                 if self.pause_hook:
                     self.pause_hook(step_i, h)
-                out = h.step(TICK, tilt=tilt_pts, gimbal=gim_pts, wheel=wheel_pts, uart=uart,
-                             levels=levels, adc_mv=adc)
+                out = h.step(n_cyc, tilt=tilt_pts, gimbal=gim_pts, wheel=wheel_pts, uart=uart,
+                             pokes=pokes, levels=levels, adc_mv=adc)
                 step_i += 1
+                if self.reply_hook:
+                    self.reply_hook(n_cyc, out)
                 t1 = (h.ideal - origin) / F_CPU
                 if out.flags & H.OUT_RESET:
                     res.events.append((t1, "MCU reset"))
+                    # the tick restarts at a new phase: short steps until its first tick
+                    # has run, then one step to the new boundary (as at boot)
+                    relock = 1 if res.phase_locked else 0
+                elif relock == 1 and wval(out, "ticks") == 0:
+                    relock = 2      # the C start-up has cleared .bss: `ticks` is this run's
+                elif relock == 2 and wval(out, "ticks"):
+                    relock = 0
+                    boundary = h.ideal - wval(out, "timing") + COMMIT_MARGIN
+                    while boundary <= h.ideal:
+                        boundary += TICK
+                    res.events.append((t1, "phase locked again"))
                 res.resets = out.resets
                 bridge = bridge_from(out)
                 # ---- what the MCU sent ----
@@ -393,25 +433,16 @@ class Runner:
                                     state = tm_.state
                         else:
                             res.replies.append((t1, fr))
+                            if fr.type == frames.BOOT and len(res.replies) > 1 and self.pty is None \
+                                    and fw["telemetry_hz"]:
+                                # a restart (after the first boot): ask for telemetry again,
+                                # as a host that sees the BOOT frame does
+                                self._request(frames.TELEM_RATE, frames.telem_rate_payload(fw["telemetry_hz"]))
                             st = fr.payload[0] if fr.payload else -1
                             res.events.append((t1, "reply 0x%02X status %d" % (fr.type, st)))
-                # ---- record ----
-                cols["t"].append(t1)
-                cols["phi"].append(plant.phi)
-                cols["tilt"].append(plant.tilt)
-                cols["alpha"].append(plant.alpha)
-                cols["phidot"].append(plant.phidot)
-                cols["alphadot"].append(plant.alphadot)
-                cols["omega_rpm"].append(plant.Omega * 30 / math.pi)
-                cols["gimbal_cmd"].append(bridge.gimbal_duty)
-                cols["gimbal_brake"].append(bridge.gimbal_brake)
-                cols["wheel_cmd"].append(bridge.wheel_duty)
-                cols["wheel_brake"].append(bridge.wheel_brake)
-                cols["F_d"].append(F_d)
-                cols["state"].append(state)
-                cols["tilt_count"].append(math.floor(tilt_pts[-1][1]) if tilt_pts else
-                                          (cols["tilt_count"][-1] if cols["tilt_count"] else 0))
-                cols["gimbal_count"].append(math.floor(gim_pts[-1][1]))
+                # ---- record: one tuple per step, in COLUMNS order ----
+                if tilt_pts:
+                    last_tc = math.floor(tilt_pts[-1][1])
                 if full_watch:
                     _, _, tk, ft, fg = watch_fmt.unpack_from(out.watch)
                 else:
@@ -419,12 +450,13 @@ class Runner:
                     fg = wval(out, "enc_gimbal", True) or 0
                     tk = wval(out, "tick_in")
                     tk = -1 if tk is None else tk
-                cols["fw_tilt"].append(ft)
-                cols["fw_gimbal"].append(fg)
-                if tk >= 0 and cols["fw_tick"] and tk == cols["fw_tick"][-1]:
+                if tk >= 0 and n_cyc == TICK and tk == last_tk:
                     res.late_ticks += 1
-                cols["fw_tick"].append(tk)
-                cols["led"].append(bool(out.pins & H.PIN_STATUS_LED))
+                last_tk = tk
+                rows.append((t1, plant.phi, plant.tilt, plant.alpha, plant.phidot, plant.alphadot,
+                             plant.Omega * RPM, bridge.gimbal_duty, bridge.gimbal_brake,
+                             bridge.wheel_duty, bridge.wheel_brake, F_d, state, last_tc,
+                             math.floor(gim_pts[-1][1]), ft, fg, tk, bool(out.pins & PIN_LED)))
                 if out.dead:
                     res.dead = True
                     res.events.append((t1, "MCU stopped"))
@@ -450,12 +482,14 @@ class Runner:
             res.sim_s = h.ideal / F_CPU
         finally:
             res.wall_s = time.perf_counter() - wall0
+            res.cpu_s = time.process_time() - cpu0
             h.close()
             for s, hnd in old.items():
                 signal.signal(s, hnd)
         if self.progress and end_t:
             self.progress(1.0)
-        res.rows = {c: np.asarray(v) for c, v in cols.items()}
+        cols = list(zip(*rows)) if rows else [()] * len(COLUMNS)
+        res.rows = {c: np.asarray(v) for c, v in zip(COLUMNS, cols)}
         res.stopped = res.stopped or bool(stopping)
         return res
 
