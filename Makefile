@@ -46,7 +46,7 @@ AVRDUDE_CMD  := $(AVRDUDE) -p m128 -c $(PROGRAMMER) -P $(PORT)
 include firmware/fuses.mk
 include hil/hil.mk
 
-.PHONY: all help deps firmware host-tests test sim bench docs flash fuses eeprom-dump fw-vars clean distclean
+.PHONY: all help deps firmware host-tests test sim bench reliability docs flash fuses eeprom-dump fw-vars clean distclean
 .DEFAULT_GOAL := firmware
 
 all: firmware host-tests
@@ -138,6 +138,12 @@ sim: deps firmware $(HIL_BIN)
 # ---- benchmark (not a test: bench/run.py, writes bench/results.json) -------
 bench: deps firmware $(HIL_BIN)
 	$(VPY) -m bench.run
+
+# ---- reliability (issue 7): fuzzing, serial garbage, power loss, faults, bad input
+# Full-size runs (10^6 fuzz inputs, 10^4 frames, a cut every 1000 cycles of a save);
+# writes docs/reliability.md from the results, exit 1 if a check failed.
+reliability: deps firmware $(HIL_BIN)
+	$(VPY) -m reliability.run
 
 # ---- generated documentation -----------------------------------------------
 docs: docs/pins.md

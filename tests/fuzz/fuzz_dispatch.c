@@ -94,8 +94,11 @@ static void request(uint8_t type, uint8_t seq, const uint8_t *payload, uint8_t l
     fakes_rx(f, n);
     int expect = type <= MSG_REQUEST_LAST;
     unsigned tight = (flags & 4) ? 20 : 0;
+    /* a request: until its reply (a save takes up to ~300 ticks); anything else: a
+     * few ticks, in which a reply would have come (requests are answered in 1-3) */
+    int wait = expect ? WAIT_TICKS : 10;
     int t;
-    for (t = 0; t < WAIT_TICKS && replies == 0; t++) {
+    for (t = 0; t < wait && replies == 0; t++) {
         fake_tx_room = (unsigned)t < tight ? 8 : 128;
         run_tick();
     }

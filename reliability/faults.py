@@ -1,0 +1,169 @@
+"""Issue 7.4: fault injection in HIL scenarios (hil/scenarios/faults/*.toml), each with
+its expected reaction, checked from the run: the firmware's telemetry (state, latched
+fault flags), the bridge outputs per tick, the plant's tilt, resets, and replies.
+
+"Gimbal safe" = the gimbal H-bridge not driving (duty 0 or BRAKE) at the end of every
+step from then on.  The firmware samples its inputs once per tick and commits outputs at
+the start of the next tick, so a condition that appears at t0 is first seen by the tick
+at about t0 + 1 ms and reaches the pins at the tick after: "within one control period"
+of the tick that saw it = at most 2 ms from t0 (the step ending at t0 + 2 ms is safe).
+A state seen in telemetry (100 Hz) was reached up to 10 ms earlier."""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from reliability import hilrun
+
+TICK_S = 1e-3
+F = {"fallen": 0x0001, "gimbal_limit": 0x0002, "thermal_gimbal": 0x0004, "thermal_wheel": 0x0008,
+     "enc_tilt": 0x0010, "enc_gimbal": 0x0020, "deadline": 0x0040, "wheel_stall": 0x0080,
+     "wheel_slow": 0x0100, "reset": 0x0200}       # SUP_F_* (firmware/logic/supervisor.h)
+BALANCING, FAULT, SPINUP = 3, 5, 1
+E_REFUSED = 9
+
+
+@dataclass
+class FaultResult:
+    name: str
+    description: str
+    injected: str
+    expected: str
+    checks: list = field(default_factory=list)    # (what, ok, detail)
+    observed: str = ""
+
+    @property
+    def ok(self):
+        return bool(self.checks) and all(ok for _, ok, _ in self.checks)
+
+
+def _driving(R):
+    return (R["gimbal_cmd"] != 0) & ~R["gimbal_brake"].astype(bool)
+
+
+def _safe_from(R, t):
+    """Rows with t1 >= t: (all safe, how many driving, of how many)."""
+    m = R["t"] >= t - 1e-9
+    d = _driving(R)[m]
+    return not d.any() and m.any(), int(np.count_nonzero(d)), int(np.count_nonzero(m))
+
+
+def _first_tel(res, pred):
+    return next(((t, m) for t, m in res.telemetry if pred(m)), (None, None))
+
+
+def _latched_fault(res, flag, onset, c, name):
+    """FAULT with `flag` latched, reported after onset; gimbal safe within 2 ms of onset
+    when the flag comes with the onset (latency=True) or else from the report on."""
+    t_f, m = _first_tel(res, lambda m: m.state == FAULT)
+    c.append(("state FAULT reported", t_f is not None and t_f >= onset,
+              "first FAULT telemetry at %s s (onset %.3f s)" % (None if t_f is None else round(t_f, 3), onset)))
+    if t_f is None:
+        return None
+    c.append(("%s latched" % name, bool(m.faults & flag), "faults 0x%04x" % m.faults))
+    last = res.telemetry[-1][1]
+    c.append(("still latched at the end", last.state == FAULT and bool(last.faults & flag),
+              "state %d faults 0x%04x" % (last.state, last.faults)))
+    return t_f
+
+
+def _check(name, res, summary, crit, scn):
+    R = res.rows
+    c = []
+    onset = min([f["t"] for f in scn.faults] + [s["t"] for s in scn.serial if s["send"] == "params"] or [0.0])
+    reps = hilrun.replies(res)
+    if name in ("thermal_gimbal", "thermal_wheel"):
+        expected = ("%s flag latched and reported (FAULT), gimbal safe within one control period "
+                    "(2 ms of the flag), no reset" % name)
+        _latched_fault(res, F[name], onset, c, name)
+        ok, n, of = _safe_from(R, onset + 2 * TICK_S)
+        c.append(("gimbal safe from onset + 2 ms", ok, "%d of %d ticks driving" % (n, of)))
+        d = _driving(R)[(R["t"] > onset) & (R["t"] < onset + 2 * TICK_S - 1e-9)]
+        observed = "gimbal driving in %d tick(s) after the flag" % int(np.count_nonzero(d))
+    elif name in ("tilt_glitch", "tilt_glitches", "gimbal_glitches"):
+        expected = "balance kept: BALANCING throughout, no fault latched, |phi| < 3 deg, no reset"
+        after = [(t, m) for t, m in res.telemetry if t >= onset]
+        bad = [(round(t, 3), m.state, m.faults) for t, m in after if m.state != BALANCING or m.faults]
+        c.append(("BALANCING, no fault, after the glitches", bool(after) and not bad, "%s" % bad[:3]))
+        mphi = float(np.degrees(np.max(np.abs(R["phi"][R["t"] >= onset]))))
+        c.append(("|phi| < 3 deg", mphi < 3.0, "max |phi| %.2f deg" % mphi))
+        observed = "max |phi| %.2f deg after the glitches" % mphi
+        st = [p for _, fr, p in reps if fr.type == 0x82]
+        if st:
+            observed += ", STATUS encoder_errors %d" % st[-1].encoder_errors
+    elif name == "tilt_stuck":
+        expected = ("a fault latched and reported (FAULT), gimbal safe from the report on; no dedicated "
+                    "stuck-encoder detection exists, so the cart is not expected to stay up")
+        t_f = _latched_fault(res, 0xFFFF, onset, c, "a fault")
+        if t_f is not None:
+            ok, n, of = _safe_from(R, t_f)
+            c.append(("gimbal safe from the FAULT report", ok, "%d of %d ticks driving" % (n, of)))
+        tel = _first_tel(res, lambda m: m.state == FAULT)[1]
+        fell = next((t for t, e in res.events if e == "on the ground"), None)
+        observed = "FAULT 0x%04x at %s s after the tilt froze at %.1f s; cart on the ground at %s s" % (
+            tel.faults if tel else 0, None if t_f is None else round(t_f, 3), onset,
+            None if fell is None else round(fell, 3))
+    elif name == "wheel_loss":
+        expected = "wheel_slow latched and reported (FAULT), gimbal safe from the report on, no reset"
+        t_f = _latched_fault(res, F["wheel_slow"], onset, c, "wheel_slow")
+        if t_f is not None:
+            ok, n, of = _safe_from(R, t_f)
+            c.append(("gimbal safe from the FAULT report", ok, "%d of %d ticks driving" % (n, of)))
+        observed = "FAULT %s s after the drive was cut" % (None if t_f is None else round(t_f - onset, 3))
+    elif name in ("wheel_stall", "slow_spinup"):
+        arm = [p for t, fr, p in reps if fr.type == 0xA0 and t >= -1e-9]
+        c.append(("ARM at release refused", bool(arm) and arm[0].status == E_REFUSED,
+                  "ARM replies after release: %s" % [(a.status, getattr(a, "state", None)) for a in arm]))
+        ok, n, of = _safe_from(R, R["t"][0] if len(R["t"]) else 0.0)
+        c.append(("gimbal never driven", ok, "%d of %d ticks driving" % (n, of)))
+        ever = any(m.state == BALANCING for _, m in res.telemetry)
+        c.append(("never BALANCING", not ever, ""))
+        last = res.telemetry[-1][1]
+        if name == "wheel_stall":
+            expected = "wheel_stall latched and reported (FAULT) within wheel_stall_t, ARM refused, gimbal never driven"
+            t_f = _latched_fault(res, F["wheel_stall"], -math.inf, c, "wheel_stall")
+            observed = "FAULT 0x%04x at %s s (spin requested at %.2f s)" % (
+                last.faults, None if t_f is None else round(t_f, 3), -scn.initial["hold_s"] + 0.1)
+        else:
+            expected = "stays in SPINUP (never READY), ARM refused, gimbal never driven, no fault"
+            c.append(("still SPINUP, no fault", last.state == SPINUP and last.faults == 0,
+                      "state %d faults 0x%04x" % (last.state, last.faults)))
+            observed = "state %d at the end, rpm %.0f" % (last.state, float(R["omega_rpm"][-1]))
+    elif name == "watchdog":
+        expected = ("watchdog reset (WDRF) while balancing; the firmware resumes BALANCING from its "
+                    ".noinit record (rule R4), |phi| < 6 deg, exactly one reset")
+        boots = [p for _, fr, p in reps if fr.type == 0xC1]
+        causes = [b.reset_cause for b in boots[1:]]
+        c.append(("one watchdog reset", res.resets == 1 and causes == [0x08],
+                  "%d resets, causes %s" % (res.resets, causes)))
+        t_r = next((t for t, e in res.events if e == "MCU reset"), None)
+        t_b, _ = _first_tel(res, lambda m: m.state == BALANCING) if t_r is None else next(
+            ((t, m) for t, m in res.telemetry if t > t_r and m.state == BALANCING), (None, None))
+        c.append(("BALANCING again after the reset", t_b is not None,
+                  "at %s s (reset at %s s)" % (t_b and round(t_b, 3), t_r and round(t_r, 3))))
+        mphi = summary["max_abs_phi_deg"]
+        c.append(("|phi| < 6 deg", mphi is not None and mphi < 6.0, "max |phi| %.2f deg" % (mphi or -1)))
+        c.append(("BALANCING at the end", summary["final_state"] == "BALANCING", str(summary["final_state"])))
+        observed = "reset %s ms after the tick stopped, BALANCING again %s ms after the reset" % (
+            t_r and round((t_r - onset) * 1000), t_b and t_r and round((t_b - t_r) * 1000))
+    else:
+        raise KeyError(name)
+    for cname, ok, detail in crit:
+        if cname == "no_resets" or cname == "final_state":
+            c.append(("scenario: " + cname, ok, detail))
+    return expected, c, observed
+
+
+SCENARIOS = ("thermal_gimbal", "thermal_wheel", "tilt_glitch", "tilt_glitches", "gimbal_glitches",
+             "tilt_stuck", "wheel_loss", "wheel_stall", "slow_spinup", "watchdog")
+
+
+def run(name):
+    scn = hilrun.fault_scenario(name)
+    res, summary, crit = hilrun.run(scn)
+    expected, checks, observed = _check(name, res, summary, crit, scn)
+    ev = sorted({e for _, e in res.events if e.startswith("fault")})
+    ev += ["PARAM_SET %s at t = %g s" % (s["params"], s["t"]) for s in scn.serial if s["send"] == "params"]
+    injected = "; ".join(ev) or scn.description
+    return FaultResult(name, scn.description, injected, expected, checks, observed)
