@@ -13,6 +13,9 @@ from dataclasses import dataclass, field
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TARGETS = ("deframe", "dispatch")
 HANG_S = 10                     # one input running this long is a hang
+# Longest input per target: deframe 1024 bytes (~10 maximal frames of line bytes),
+# dispatch 2048 (up to 32 records of up to 99 bytes are read; longer adds nothing).
+MAX_LEN = {"deframe": 1024, "dispatch": 2048}
 
 _DONE = re.compile(rb"Done (\d+) runs in (\d+) second")
 
@@ -60,7 +63,8 @@ def run(target, bindir, runs=None, seconds=None, processes=2, keep_new=None):
         for k in range(processes):
             args = [os.path.join(bindir, "fuzz_" + target), new, seeds,
                     "-seed=%d" % (k + 1), "-timeout=%d" % HANG_S, "-rss_limit_mb=2048",
-                    "-artifact_prefix=%s/" % work, "-print_final_stats=1"]
+                    "-artifact_prefix=%s/" % work, "-print_final_stats=1",
+                    "-max_len=%d" % MAX_LEN.get(target, 4096)]
             if runs is not None:
                 args.append("-runs=%d" % (runs // processes))
             if seconds is not None:
