@@ -110,7 +110,7 @@ def file_cases(d):
         "scenario not TOML": j("garbage.toml"),
         "scenario: unknown key": _edit(BALANCE, j("s1.toml"), append="\nspeedup = 3\n"),
         "scenario: unknown fault kind": _edit(BALANCE, j("s2.toml"), append='\n[[fault]]\nt = 1.0\nkind = "gremlins"\n'),
-        "scenario: unknown firmware parameter": _edit(BALANCE, j("s3.toml"), {"k_phi = 8843": "k_phi = 8843, k_magic = 1"}),
+        "scenario: unknown firmware parameter": _edit(BALANCE, j("s3.toml"), {"wheel_ki = 800 }": "wheel_ki = 800, k_magic = 1 }"}),
         "scenario: parameter out of range": _edit(BALANCE, j("s4.toml"), {"wheel_duty = 799": "wheel_duty = 800"}),
         "scenario: hold too short for the spin request": _edit(BALANCE, j("s5.toml"), {"hold_s = 1.0": "hold_s = 0.1"}),
         "scenario: negative duration": _edit(BALANCE, j("s6.toml"), {"duration = 10.0": "duration = -1.0"}),

@@ -51,11 +51,18 @@ uint8_t frame_rx_can_feed(const struct frame_rx *rx)
     return !rx->ready && rx->cand == rx->total && rx->total < FRAME_MAX;
 }
 
-/* Reject the candidate: drop its first byte, re-examine the rest. */
+/* Reject the candidate: drop its first byte, re-examine the rest.  The
+ * bytes up to the next SYNC0 would each be skipped at once (a candidate
+ * starts only at a SYNC0), so they go in the same move: one memmove per
+ * rejection instead of one per byte, which keeps a flood of long bad
+ * candidates from costing the square of their length. */
 static void drop_first(struct frame_rx *rx)
 {
-    rx->total--;
-    memmove(rx->buf, rx->buf + 1, rx->total);
+    uint8_t i = 1;
+    while (i < rx->total && rx->buf[i] != FRAME_SYNC0)
+        i++;
+    rx->total = (uint8_t)(rx->total - i);
+    memmove(rx->buf, rx->buf + i, rx->total);
     rx->cand = 0;
     rx->crc = 0;
 }

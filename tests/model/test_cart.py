@@ -59,6 +59,15 @@ def test_negative_mass_and_inertia():
     _err(d, "load.I_L11", "negative")
 
 
+def test_inertias_no_rigid_body_has():
+    d = scaled_doc(); d["body"]["I_B11"] = 0.2          # > I_B22 + I_B33
+    _err(d, "body.I_B11", "no rigid body")
+    d = scaled_doc(); d["cage"]["I_C33"] = 2e-3          # > I_C11 + I_C22 = 1.4e-3
+    _err(d, "cage.I_C33", "no rigid body")
+    d = scaled_doc(); d["wheel"]["I_G33"] = 3 * d["wheel"]["I_G11"]   # a wheel: I_G33 <= 2 I_G11
+    _err(d, "wheel.I_G33", "no rigid body")
+
+
 def test_bad_values():
     d = scaled_doc(); d["configuration"] = "triple"
     _err(d, "configuration")

@@ -24,7 +24,6 @@ def test_device_parameters_unchanged_by_the_bad_commands(result):
     assert result.params_unchanged, result.params_detail
 
 
-@pytest.mark.xfail(strict=True, reason="gyrocart.model.cart accepts inertias no rigid body has")
 def test_impossible_inertias_are_refused(result):
     c = next(c for c in result.cases if c.what == toolinput.INCONSISTENT)
     assert c.ok, (c.status_got, c.stderr)

@@ -274,6 +274,17 @@ def parse_cart(doc, path="<cart>"):
         r, d_w = math.inf, 0.0
 
     b, c, w = sec["body"], sec["cage"], sec["wheel"]
+    # Principal moments of a rigid body obey the triangle inequality (each is at
+    # most the sum of the other two): a file that breaks it describes no body.
+    for name, t, keys in (("body", b, ("I_B11", "I_B22", "I_B33")),
+                          ("cage", c, ("I_C11", "I_C22", "I_C33")),
+                          ("load", load, ("I_L11", "I_L22", "I_L33")),
+                          ("wheel", dict(w, I_G22=w["I_G11"]), ("I_G11", "I_G22", "I_G33"))):
+        for i, key in enumerate(keys):
+            others = [t[k] for j, k in enumerate(keys) if j != i]
+            if t[key] > sum(others) * (1 + 1e-9):
+                _fail(path, "%s.%s" % (name, key), "%g exceeds %s + %s = %g: no rigid body has these "
+                      "principal moments of inertia" % (t[key], *[k for k in keys if k != key], sum(others)))
     cart = Cart(
         source=path, configuration=conf, g=g,
         m_B=b["m_B"], I_B11=b["I_B11"], I_B22=b["I_B22"], I_B33=b["I_B33"], d1=b["d1"],
