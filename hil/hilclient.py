@@ -9,29 +9,19 @@ Also: symbol addresses of the firmware ELF (`symbols(elf)`), for --watch/pokes.
 
 import collections
 import os
-import struct
 import subprocess
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 HIL_BIN = os.path.join(ROOT, "hil", "build", "gyrocart-hil")
 
-HELLO = struct.Struct("<4sIIHH")
-STEP_HDR = struct.Struct("<4sIHHBBBBHH")
-SAMPLE = struct.Struct("<Id")
-UBYTE = struct.Struct("<IB")
-POKE = struct.Struct("<HB")
-STEP_OUT = struct.Struct("<4sQIBBHHHIIHHH")
-
-LVL_GIMBAL_THERMAL = 0x01
-LVL_WHEEL_THERMAL = 0x02
-OUT_RESET = 0x01
-OUT_STOPPED = 0x02
-PIN_GIMBAL_DIR = 0x01
-PIN_GIMBAL_BRAKE = 0x02
-PIN_WHEEL_DIR = 0x04
-PIN_WHEEL_BRAKE = 0x08
-PIN_STATUS_LED = 0x10
+# The wire format (hil/hil_proto.h) is written down once on the Python side, in
+# the package's harness client; this test-and-bench client shares it.
+from gyrocart.hil.harness import (  # noqa: E402,F401
+    HELLO, LVL_GIMBAL_THERMAL, LVL_WHEEL_THERMAL, OUT_RESET, OUT_STOPPED, PIN_GIMBAL_BRAKE,
+    PIN_GIMBAL_DIR, PIN_STATUS_LED, PIN_WHEEL_BRAKE, PIN_WHEEL_DIR, POKE, SAMPLE, STEP_HDR,
+    STEP_OUT)
+from gyrocart.hil.harness import UART_BYTE as UBYTE  # noqa: E402
 
 StepResult = collections.namedtuple(
     "StepResult",
