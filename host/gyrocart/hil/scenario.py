@@ -13,12 +13,8 @@ import math
 import os
 from dataclasses import dataclass, field
 
-try:
-    import tomllib
-except ImportError:  # Python < 3.11
-    import tomli as tomllib
-
 from ..errors import InputFileError
+from ..tomlfile import read_toml
 
 # key -> (kind, default); default REQUIRED means the key must be given.
 REQUIRED = object()
@@ -320,16 +316,7 @@ def load_scenario(name_or_path, root, param_table=None):
     path = find_scenario(name_or_path, root)
     if param_table is None:
         param_table = load_table(table_path(root))
-    try:
-        with open(path, "rb") as f:
-            doc = tomllib.load(f)
-    except FileNotFoundError:
-        raise InputFileError("%s: no such scenario file" % path) from None
-    except OSError as exc:
-        raise InputFileError("%s: cannot read: %s" % (path, exc.strerror)) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputFileError("%s: not valid TOML: %s" % (path, exc)) from None
-    return parse_scenario(doc, path, param_table)
+    return parse_scenario(read_toml(path, "scenario file"), path, param_table)
 
 
 def list_scenarios(root):

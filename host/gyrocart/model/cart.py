@@ -9,12 +9,8 @@ import math
 import os
 from dataclasses import dataclass, field
 
-try:
-    import tomllib
-except ImportError:  # Python < 3.11
-    import tomli as tomllib
-
 from ..errors import InputFileError
+from ..tomlfile import read_toml
 
 DATA_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data")
 SCALED_CART = os.path.join(DATA_DIR, "scaled-cart.toml")
@@ -311,13 +307,4 @@ def parse_cart(doc, path="<cart>"):
 def load_cart(path=None):
     """Read a cart file (default: the shipped scaled-cart.toml)."""
     path = SCALED_CART if path is None else str(path)
-    try:
-        with open(path, "rb") as f:
-            doc = tomllib.load(f)
-    except FileNotFoundError:
-        raise InputFileError("%s: no such cart file" % path) from None
-    except OSError as exc:
-        raise InputFileError("%s: cannot read: %s" % (path, exc.strerror)) from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputFileError("%s: not valid TOML: %s" % (path, exc)) from None
-    return parse_cart(doc, path)
+    return parse_cart(read_toml(path, "cart file"), path)
