@@ -2,7 +2,13 @@
 
 Subpackages:
   gyrocart.model     the paper's plant: cart files, nonlinear dynamics, linear analysis, gain design
-  gyrocart.cli       the `gyrocart` command
+  gyrocart.protocol  the serial protocol: frames, messages, parameter descriptions, the EEPROM record
+  gyrocart.device    talking to the cart over its serial link: client, parameters, stream, backup
+  gyrocart.tool      the tuner's commands (`gyrocart --port PORT <command>`) over gyrocart.device
+  gyrocart.hil       hardware-in-the-loop: the firmware ELF on simavr against the plant (`gyrocart sim`)
+
+Modules: gyrocart.cli (the `gyrocart` command), errors and exits (one-line errors and their
+exit statuses), optvalues, ranges, outpaths, tomlfile, helptext (shared by the commands).
 """
 
 __version__ = "0.1.0"
