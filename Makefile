@@ -27,8 +27,11 @@ FW_OPT       := -Os
 FW_WARN      := -Wall -Wextra -Werror
 FW_SECTIONS  := -ffunction-sections -fdata-sections
 FW_DEFS      := -DF_CPU=$(F_CPU)
+# DWARF, not avr-gcc's default STABS: the host reads the variables' layouts and the I/O
+# registers' addresses from it (gyrocart.hil.layouts); it changes nothing in flash.
+FW_DEBUG     := -gdwarf-4
 FW_INC       := -Ifirmware -I$(FW_BUILD)
-FW_CFLAGS    := -mmcu=$(MCU) $(FW_CSTD) $(FW_OPT) $(FW_WARN) $(FW_SECTIONS) $(FW_DEFS) -g
+FW_CFLAGS    := -mmcu=$(MCU) $(FW_CSTD) $(FW_OPT) $(FW_WARN) $(FW_SECTIONS) $(FW_DEFS) $(FW_DEBUG)
 FW_LDFLAGS   := -mmcu=$(MCU) -Wl,--gc-sections -Wl,-u,fw_identity
 # avr-libc's include directory, as the AVR compiler finds <avr/io.h> (for host programs
 # that read the chip's register headers: the HIL harness).  Recursive: avr-gcc is asked

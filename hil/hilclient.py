@@ -49,16 +49,11 @@ def m128_header(_found=[]):
     return _found[0]
 
 
-def io_register(name):
-    """Data-space address of an ATmega128 I/O register, from avr-libc's iom128.h."""
-    import re
-    with open(m128_header()) as f:
-        text = f.read()
-    m = re.search(r"^#define\s+%s\s+_SFR_(IO|MEM)8\((0x[0-9A-Fa-f]+)\)" % re.escape(name), text, re.M)
-    if not m:
-        raise KeyError(name)
-    addr = int(m.group(2), 16)
-    return addr + 0x20 if m.group(1) == "IO" else addr
+def io_register(elf, name):
+    """Data-space address of an ATmega128 I/O register, as the ELF's debug information
+    gives it (avr-libc's device start-up file describes the registers)."""
+    from gyrocart.hil.layouts import load
+    return load(elf).address(name)
 
 
 class Hil:
@@ -69,6 +64,7 @@ class Hil:
         for addr, n in watch:
             args += ["--watch", "%d:%d" % (addr, n)]
         args += list(extra_args) + [str(elf)]
+        self.elf = str(elf)
         self.watch = list(watch)
         # stderr to a file, not a pipe: a chatty simavr must not fill a pipe nobody reads
         # while the lockstep waits on stdout.

@@ -101,7 +101,7 @@ def brownout(elf, syms):
                   "BOOT and STATUS report BORF; rule R4: BALANCING resumed from the .noinit record")
     c, tab = _start(elf, syms)
     with c:
-        c.step(TICK, pokes=[(hc.io_register("TCCR0"), 0)])
+        c.step(TICK, pokes=[(hc.io_register(elf, "TCCR0"), 0)])
         c.step(35 * TICK)                    # WDTO_60MS: not before ~40 ms
         n = 0
         while not c.last.flags & hc.OUT_RESET:
@@ -109,7 +109,7 @@ def brownout(elf, syms):
             n += 1
             if n > 100000:
                 raise AssertionError("no watchdog reset")
-        c.step(64, pokes=[(hc.io_register("MCUCSR"), BORF)])
+        c.step(64, pokes=[(hc.io_register(elf, "MCUCSR"), BORF)])
         c.boot()
         c.step(20 * TICK)
         st = c.status()

@@ -1,10 +1,12 @@
-"""Decoders of the firmware's RAM structures the HIL tests watch.
+"""Decoders of the firmware's RAM variables the HIL tests watch.
 
-Layouts mirror firmware/drv/*.c and *.h (avr-gcc packs structs without padding).
-If a struct changes there, change it here: the size checks in watch() catch most drifts.
+Each variable's layout (member offsets, sizes, signs) is read from the ELF's debug
+information (gyrocart.hil.layouts), so nothing here restates a struct of firmware/.
+A struct decodes to {member: value} (nested structs flattened, arrays of bytes as
+bytes, others as name0, name1, ...), anything else to its value.
 """
 
-import struct
+from gyrocart.hil import layouts
 
 import hilclient
 
@@ -12,63 +14,32 @@ TICK = 16000   # cycles per control tick
 BOOT = 160000  # a fixed start-up allowance, only where nothing is watched (boot() is better)
 BOOT_MAX = 40 * TICK   # start-up takes ~70k cycles (EEPROM record, configuration)
 
-# name: (format, field names)
-LAYOUTS = {
-    "enc_tilt": ("<hBH", "count state errors"),           # struct quad
-    "enc_gimbal": ("<hBH", "count state errors"),
-    "enc_tilt_at_index": ("<h", "value"),
-    "enc_index_seen": ("<B", "value"),
-    "enc_index_rejected": ("<B", "value"),
-    "timing": ("<6H", "cycles_last cycles_max interval_last interval_max late overruns"),
-    "tick_in": ("<IhhBHhHBBHHHB", "tick tilt tilt_at_index index_seen tilt_errors gimbal "
-                "gimbal_errors wheel_edges thermal adc0 adc1 cycles_prev deadline_missed"),
-    "ticks": ("<I", "value"),
-    "tach_last": ("<B", "value"),
-    "reset_mcucsr": ("<B", "value"),
-    "reset_keep": ("<HHB18sH", "magic resets valid data crc"),   # reset.c struct keep
-    # the last tick's decision: struct cart_out, the last member of app.c's
-    # struct cart `cart` (logic/cart.h), so it sits at the end of that symbol
-    "last_out": ("<BhBhBHBBhhhhhh", "gimbal_mode gimbal_duty wheel_mode wheel_duty state fault "
-                 "result tilt_ref phi alpha phi_rate alpha_rate u wheel_rpm"),
-    "keep_loaded_valid": ("<B", "value"),
-    "uart_st": ("<3H", "framing overrun rx_full"),
-    "uart_rx": ("<HBBB", "buf head tail mask"),
-    # motors.c struct motor_cmd
-    "cmd_gimbal": ("<HBBBBBB", "ocr com pwm dir brake early early_bits"),
-    "cmd_wheel": ("<HBBBBBB", "ocr com pwm dir brake early early_bits"),
-}
-
-# Watched names that are the last member of a bigger variable: name -> variable.
-MEMBERS_AT_END = {"last_out": "cart"}
+# Watched names that are a member of a bigger variable: name -> "variable.member".
+# last_out: the last tick's decision, struct cart_out in app.c's struct cart `cart`.
+MEMBERS = {"last_out": "cart.last"}
 
 
 class Watched:
-    """Watch a set of firmware variables; decode them from a step result."""
+    """Watch a set of firmware variables of `elf`; decode them from a step result."""
 
-    def __init__(self, syms, names):
+    def __init__(self, syms, names, elf):
+        lay = layouts.load(elf)
         self.names = list(names)
         self.spec = []
+        self.types = []
         for n in self.names:
-            fmt, fields = LAYOUTS[n]
-            if n in MEMBERS_AT_END:
-                addr, whole = syms[MEMBERS_AT_END[n]]
-                size = struct.calcsize(fmt)
-                addr += whole - size
-            else:
-                addr, size = syms[n]
-            if struct.calcsize(fmt) != size:
-                raise AssertionError("%s is %d bytes in the ELF, %d in fwstate.LAYOUTS"
-                                     % (n, size, struct.calcsize(fmt)))
-            self.spec.append((addr, size))
+            path = MEMBERS.get(n, n)
+            var = path.split(".")[0]
+            off, t = lay.member(path)
+            addr, size = syms[var]
+            if off + t.size > size:
+                raise AssertionError("%s: %d bytes at offset %d do not fit %s (%d bytes in the "
+                                     "symbol table)" % (n, t.size, off, var, size))
+            self.spec.append((addr + off, t.size))
+            self.types.append(t)
 
     def decode(self, result):
-        out = {}
-        for n, raw in zip(self.names, result.watch):
-            fmt, fields = LAYOUTS[n]
-            vals = struct.unpack(fmt, raw)
-            names = fields.split()
-            out[n] = vals[0] if names == ["value"] else dict(zip(names, vals))
-        return out
+        return {n: layouts.decode(t, raw) for n, t, raw in zip(self.names, self.types, result.watch)}
 
 
 def start(elf, syms, names, **kw):
@@ -76,7 +47,7 @@ def start(elf, syms, names, **kw):
     names = list(names)
     if "ticks" not in names:
         names.append("ticks")
-    w = Watched(syms, names)
+    w = Watched(syms, names, elf)
     h = hilclient.Hil(elf, watch=w.spec, **kw)
     return h, w
 

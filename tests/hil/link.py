@@ -98,7 +98,7 @@ class Cart:
         the watchdog; step until the reset.  `then`: pokes applied one tick after the
         stop (a tick that was running has finished by then).  Returns ms from the stop
         to the reset."""
-        self.step(TICK, pokes=[(hc.io_register("TCCR0"), 0)])
+        self.step(TICK, pokes=[(hc.io_register(self.h.elf, "TCCR0"), 0)])
         for ms in range(1, max_ms):
             self.step(TICK, pokes=then if ms == 1 else ())
             if self.last.flags & hc.OUT_RESET:

@@ -12,14 +12,12 @@ SAT_INC16 (logic/saturate.h) as the ring-overflow count."""
 
 import struct
 
-import fwstate
 import hilclient as hc
 import link
 from fwstate import TICK
 from test_hil_reset import crc_ccitt
 
 TOP = 0xFFFF
-fwstate.LAYOUTS.setdefault("tick_prev_entry", ("<H", "value"))    # drv/tick.c, Timer3 at the last entry
 
 
 def u16(v):
@@ -87,7 +85,7 @@ def test_reset_counters_saturate(fw_elf, syms, tmp_path):
         assert (st.resets["por"], st.resets["wdt"]) == (0xFFFE, 0xFFFE)
         # the .noinit count, with its record kept valid: stop the tick (no more stores),
         # then set the count to the top and the CRC to match, as reset.c computes it
-        c.step(TICK, pokes=[(hc.io_register("TCCR0"), 0)])
+        c.step(TICK, pokes=[(hc.io_register(fw_elf, "TCCR0"), 0)])
         k = c.step(TICK)["reset_keep"]
         crc = crc_ccitt(struct.pack("<HHB18s", k["magic"], TOP, k["valid"], k["data"]))
         c.watchdog_reset(then=pokes16(keep_addr + 2, TOP) + pokes16(keep_addr + 23, crc))

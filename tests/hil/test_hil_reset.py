@@ -30,7 +30,7 @@ def crc_ccitt(data, crc=0xFFFF):
 
 def watchdog_reset(h, max_ms=200):
     """Stop the tick; return (ms until the reset, result of the resetting step)."""
-    h.step(TICK, pokes=[(hc.io_register("TCCR0"), 0)])
+    h.step(TICK, pokes=[(hc.io_register(h.elf, "TCCR0"), 0)])
     for ms in range(1, max_ms):
         r = h.step(TICK)
         if r.flags & hc.OUT_RESET:
@@ -72,7 +72,7 @@ def test_noinit_record_survives_a_watchdog_reset(fw_elf, syms):
             link.balancing(c)
             c.step(20 * TICK)
             # stop the tick; one tick later a running tick has finished: no store follows
-            c.step(TICK, pokes=[(hc.io_register("TCCR0"), 0)])
+            c.step(TICK, pokes=[(hc.io_register(fw_elf, "TCCR0"), 0)])
             before = c.step(TICK)["reset_keep"]
             # the firmware stored it (every 8th tick) with the CRC reset.c computes
             assert before["valid"] == 1 and before["crc"] == crc_ccitt(

@@ -102,7 +102,7 @@ def test_rxd0_has_its_pull_up(fw_elf, syms):
     """RXD0 (PE0) is also the ISP's PDI: with the serial adapter unplugged nothing drives
     it, so the firmware keeps its pull-up on (PORTE0 = 1, DDRE0 = 0: the receiver overrides
     the direction, the pull-up stays under PORTE0's control)."""
-    porte, ddre = hc.io_register("PORTE"), hc.io_register("DDRE")
+    porte, ddre = hc.io_register(fw_elf, "PORTE"), hc.io_register(fw_elf, "DDRE")
     h = hc.Hil(fw_elf, watch=[(porte, 1), (ddre, 1)])
     with h:
         r = h.step(fwstate.BOOT)

@@ -4,10 +4,10 @@ after a watchdog reset, with the bridge inputs undriven meanwhile."""
 import pytest
 
 from gyrocart.hil import harness as H
+from gyrocart.hil import layouts
 
 from hilsim_fixtures import *  # noqa: F401,F403  (fixtures)
 
-TCCR0 = 0x53
 BRIDGE = (H.PIN_GIMBAL_DIR | H.PIN_GIMBAL_BRAKE | H.PIN_WHEEL_DIR | H.PIN_WHEEL_BRAKE
           | H.PIN_GIMBAL_PWM | H.PIN_WHEEL_PWM)
 def boots(elf, binary, hold, stop_tick_at=None, total=1_400_000, step=2000):
@@ -19,7 +19,7 @@ def boots(elf, binary, hold, stop_tick_at=None, total=1_400_000, step=2000):
         waiting = True
         while h.ideal < total:
             start = h.ideal
-            pokes = [(TCCR0, 0)] if stop_tick_at is not None and start <= stop_tick_at < start + step else []
+            pokes = [(layouts.load(elf).address("TCCR0"), 0)] if stop_tick_at is not None and start <= stop_tick_at < start + step else []
             out = h.step(step, pokes=pokes)
             outs.append((start, out))
             if out.flags & H.OUT_RESET:

@@ -37,16 +37,17 @@ import time
 import numpy as np
 
 from ..model.plant import Plant
+from ..protocol.messages import MAX_IDS
 from . import frames
 from . import harness as H
 from .coupling import Encoders, Wiring, bridge_from, sense_mv, Bridge, BridgeMonitor, wheel_supply_scale
+from . import layouts
 from .symbols import data_symbols
 
 F_CPU = 16_000_000
 TICK = 16_000                 # cycles per control tick (firmware/config.h CONTROL_HZ = 1000)
 DT = TICK / F_CPU
 BOOT_STEP = 100               # cycles per step while looking for the first tick (its resolution)
-TCCR0_ADDR = 0x53             # ATmega128 TCCR0 in the data space (I/O 0x33): the tick's timer
 COMMIT_MARGIN = 400           # cycles after the tick ISR's entry: motors_commit() is done by then
 INDEX_LEAD = 5.0              # the tilt starts this many states on the far side of the index
 MOVE_S = 0.05                 # setting up the initial pose takes this long
@@ -100,18 +101,29 @@ class Run:
         self.gimbal_encoder = {}  # edge rate (harness) and illegal transitions (firmware, harness)
 
 
-def _phase_watch(syms):
-    watch, where = [], {}
+# What the runner watches of each variable: its leading members through this one (None:
+# all of it).  enc_gimbal (struct quad) through `errors`, the firmware's illegal-transition
+# counter, compared with the harness's truth.  Layouts from the ELF (layouts.py).
+PHASE_WATCH = (("ticks", None), ("timing", "cycles_last"), ("tick_in", "tick"), ("enc_tilt", "count"),
+               ("enc_gimbal", "errors"))
+
+
+def _phase_watch(syms, elf):
+    """(watch regions, {name: (offset, length)} in the watch bytes, struct.Struct of them all)"""
+    watch, where, fmt = [], {}, "<"
     off = 0
-    # enc_gimbal is a struct quad (firmware/logic/quadrature.h): count (2 bytes), state,
-    # errors (2 bytes) - the firmware's illegal-transition counter, compared with the
-    # harness's truth
-    for name, length in (("ticks", 4), ("timing", 2), ("tick_in", 4), ("enc_tilt", 2), ("enc_gimbal", 5)):
-        if name in syms and syms[name][1] >= length:
+    lay = layouts.load(elf)
+    for name, through in PHASE_WATCH:
+        if name not in syms or name not in lay:
+            continue
+        f, _ = layouts.struct_format(lay.variable(name), through)
+        length = struct.calcsize(f)
+        if syms[name][1] >= length:
             watch.append((syms[name][0], length))
             where[name] = (off, length)
             off += length
-    return watch, where
+            fmt += f[1:]
+    return watch, where, struct.Struct(fmt)
 
 
 class Runner:
@@ -189,8 +201,8 @@ class Runner:
     def _send_params(self, params):
         table = self._param_table()
         items = [(table[n], v) for n, v in params.items()]
-        for i in range(0, len(items), 31):      # PROTO_MAX_IDS per PARAM_SET
-            self.request(frames.PARAM_SET, frames.param_set_payload(items[i:i + 31]))
+        for i in range(0, len(items), MAX_IDS):     # entries per PARAM_SET
+            self.request(frames.PARAM_SET, frames.param_set_payload(items[i:i + MAX_IDS]))
 
 
     def _do_serial(self, ev):
@@ -222,12 +234,11 @@ class Runner:
         rx = frames.Receiver()
 
         syms = data_symbols(self.elf)
-        watch, where = _phase_watch(syms)
+        watch, where, watch_fmt = _phase_watch(syms, self.elf)
         res.watched = tuple(where)
 
         # all five watched (the drivers' firmware): one unpack per step
-        full_watch = len(where) == 5
-        watch_fmt = struct.Struct("<IHIhhBH")
+        full_watch = len(where) == len(PHASE_WATCH)
 
         def wval(out, name, signed=False):
             if name not in where:
@@ -433,7 +444,7 @@ class Runner:
                                 continue
                             if k == "stop_tick":
                                 # a debugger's write stopping Timer0: the watchdog must bite
-                                pokes = ((TCCR0_ADDR, 0),)
+                                pokes = ((layouts.load(self.elf).address("TCCR0"), 0),)
                                 res.events.append((f["t"], "fault stop_tick (TCCR0 = 0)"))
                                 continue
                             if k == "tilt_encoder_jump":
