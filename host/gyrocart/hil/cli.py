@@ -107,6 +107,10 @@ def run_sim(args):
         output_file(path, flag)
     # the scenario's firmware parameters are checked against the firmware that runs it
     table = load_table(elf)
+    # and its variables' layouts read (the runner watches them): now, before a pty session
+    # starts, not while a tool on the line waits for its first reply
+    from . import layouts
+    layouts.load(elf)
     scn = load_scenario(args.scenario, root, table)
     if args.seed is not None:
         if seed_problem(args.seed):
