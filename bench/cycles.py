@@ -30,10 +30,12 @@ import tempfile
 
 import numpy as np
 
+from gyrocart.hil import board
+
 from . import build, elfinfo
 
 CHIP_INT_RESPONSE = 4        # cycles: ATmega128 datasheet, interrupt response time
-TICK = 16000
+TICK = board.clock().tick    # cycles per control tick (firmware/board.h, config.h)
 PWM_TOP = 799                # firmware/drv/motors.h MOTOR_PWM_TOP: 20 kHz at clk/1
 FIELDS = ("match", "entry", "exit", "own", "func", "law", "ocra", "ocrb", "tccr", "nested")
 

@@ -12,12 +12,13 @@
 
 from gyrocart.hil import frames
 from gyrocart.hil.fwparams import load_table, raw_bytes
+from gyrocart.hil import board
 from gyrocart.hil.harness import Harness
 
-F_CPU = 16_000_000
+F_CPU = board.clock().f_cpu
 BAUD = 250_000              # firmware/board.h BOARD_HOST_BAUD
 BYTE = 11 * F_CPU // BAUD   # cycles per byte on simavr's line
-TICK = 16000
+TICK = board.clock().tick
 PARAM_GET, PARAM_SET_REPLY, PARAM_GET_REPLY = 0x11, 0x92, 0x91
 TELEMETRY_MAX_HZ = 200      # firmware/logic/proto.h PROTO_TELEM_MAX_HZ
 

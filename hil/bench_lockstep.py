@@ -12,13 +12,14 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import hilclient  # noqa: E402
+from gyrocart.hil import board  # noqa: E402
 
 
 def main():
     elf = sys.argv[1]
     seconds = float(sys.argv[2]) if len(sys.argv) > 2 else 5.0
     per_step = int(sys.argv[3]) if len(sys.argv) > 3 else 1
-    tick = 16000
+    tick = board.clock().tick
     steps = int(seconds * 1000)
     with hilclient.Hil(elf) as h:
         t0 = time.perf_counter()

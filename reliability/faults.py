@@ -19,7 +19,7 @@ import numpy as np
 from gyrocart.hil import board
 from reliability import hilrun
 
-TICK_S = 1e-3
+TICK_S = 1.0 / board.clock().control_hz
 INDEX_WINDOW = board.define("TILT_INDEX_WINDOW", "logic/angles.h")   # counts around the upright in which an index edge is taken
 TEL_LAG = 5             # counts: telemetry against the plant at the end of its step (pushed cart)
 THERMAL_DEBOUNCE = board.define("THERMAL_DEBOUNCE_TICKS", "config.h")

@@ -17,6 +17,7 @@ import sys
 import tempfile
 import time
 
+from gyrocart.hil import board
 from reliability import paths
 
 FULL = dict(fuzz_runs=1_000_000, garbage_items=10_000, powerloss_stride=1000)
@@ -110,7 +111,7 @@ def section_powerloss(size, out, fails):
     out.append("Save of NEW over slot A: %d cycles (%.1f ms) from the request to the reply; the "
                "record bytes it changed, in write order: %s. Cut every %d cycles from the request "
                "to 4 ticks after the reply: **%d cut points**, %d power-ups in all (%.0f s).\n" % (
-                   r.save_cycles, r.save_cycles / 16000.0, ", ".join("0x%03x" % a for a in rec),
+                   r.save_cycles, r.save_cycles * 1e3 / board.clock().f_cpu, ", ".join("0x%03x" % a for a in rec),
                    size["powerloss_stride"], len(r.cuts), r.trials, time.time() - t0))
     out.append("Raw values: OLD_A = %s; OLD_B = %s; NEW = %s (every other parameter at its "
                "default).\n" % (powerloss.OLD_A, powerloss.OLD_B, powerloss.NEW))

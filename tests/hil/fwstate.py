@@ -6,11 +6,11 @@ A struct decodes to {member: value} (nested structs flattened, arrays of bytes a
 bytes, others as name0, name1, ...), anything else to its value.
 """
 
-from gyrocart.hil import layouts
+from gyrocart.hil import board, layouts
 
 import hilclient
 
-TICK = 16000   # cycles per control tick
+TICK = board.clock().tick   # cycles per control tick
 BOOT = 160000  # a fixed start-up allowance, only where nothing is watched (boot() is better)
 BOOT_MAX = 40 * TICK   # start-up takes ~70k cycles (EEPROM record, configuration)
 

@@ -15,6 +15,7 @@ the wheel by its rate, so the firmware always sees a consistent tachometer.
 import fwstate
 import hilclient as hc
 from fwstate import TICK
+from gyrocart.hil import board
 from gyrocart.protocol import FrameDecoder, messages, parse_frame
 
 BOOT_MAX = 40 * TICK       # start-up takes ~70k cycles; give up well after that
@@ -71,7 +72,7 @@ class Cart:
 
     def wheel_rpm(self, rpm, cpr=100):
         """Tach pulses from now on at rpm (cpr pulses per revolution: param wheel_cpr)."""
-        self.wheel_per_cycle = rpm * cpr / 60.0 / 16e6
+        self.wheel_per_cycle = rpm * cpr / 60.0 / board.clock().f_cpu
 
     def boot(self, chunk=TICK // 4):
         """Step until the firmware has (re)started and run its first control tick: ticks

@@ -5,8 +5,10 @@ current-sense shunt and amplifier gain, the thermal debounce, the supervisor's f
 bits, for example).  The one reader of firmware constants outside firmware/tools
 (which expands board.h's X-macros with the C preprocessor, without this package)."""
 
+import functools
 import os
 import re
+from collections import namedtuple
 
 from ..errors import InputFileError
 
@@ -37,6 +39,22 @@ def define(name, header=None):
         raise InputFileError("%s: no integer #define %s" % (path, name))
     v = m.group(1)
     return int(v, 16) if v[:2] in ("0x", "0X") else int(v)
+
+
+Clock = namedtuple("Clock", "f_cpu control_hz tick")
+
+
+@functools.lru_cache(maxsize=None)
+def clock():
+    """Clock(f_cpu, control_hz, tick): the crystal (board.h BOARD_F_CPU_HZ), the control
+    rate (config.h CONTROL_HZ) and the cycles per control tick, their quotient (whole: the
+    firmware's build checks it, drv/tick.c).  The harness and the firmware's HELLO report
+    the same f_cpu; the tests check that they do."""
+    f_cpu, hz = define("BOARD_F_CPU_HZ"), define("CONTROL_HZ", "config.h")
+    if not hz or f_cpu % hz:
+        raise InputFileError("%s: CONTROL_HZ %d does not divide BOARD_F_CPU_HZ %d"
+                             % (firmware_dir(), hz, f_cpu))
+    return Clock(f_cpu, hz, f_cpu // hz)
 
 
 def sense_mv_per_a(path=None):

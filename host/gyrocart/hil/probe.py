@@ -5,10 +5,11 @@ the lockstep tests need only one that runs.  probe() answers which, so a test
 can say precisely why it does not apply to the image at hand.
 """
 
+from . import board
 from . import frames
 from . import harness as H
 
-F_CPU = 16_000_000
+F_CPU = board.clock().f_cpu
 
 
 def speaks_protocol(elf, binary=None):

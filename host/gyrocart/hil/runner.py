@@ -38,14 +38,15 @@ import numpy as np
 
 from ..model.plant import Plant
 from ..protocol.messages import MAX_IDS
+from . import board
 from . import frames
 from . import harness as H
 from .coupling import Encoders, Wiring, bridge_from, sense_mv, Bridge, BridgeMonitor, wheel_supply_scale
 from . import layouts
 from .symbols import data_symbols
 
-F_CPU = 16_000_000
-TICK = 16_000                 # cycles per control tick (firmware/config.h CONTROL_HZ = 1000)
+F_CPU = board.clock().f_cpu   # firmware/board.h
+TICK = board.clock().tick     # cycles per control tick (firmware/config.h CONTROL_HZ)
 DT = TICK / F_CPU
 BOOT_STEP = 100               # cycles per step while looking for the first tick (its resolution)
 COMMIT_MARGIN = 400           # cycles after the tick ISR's entry: motors_commit() is done by then
