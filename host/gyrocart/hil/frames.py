@@ -3,6 +3,7 @@ codec gyrocart.protocol (docs/protocol.md): this module only names what the runn
 uses, so the wire format lives in one place.
 """
 
+from ..device.names import STATES as _STATE_NAMES
 from ..protocol import FRAME_MAX, Frame, FrameDecoder, MsgType, ProtocolError, parse_frame, request
 
 HELLO, STATUS = MsgType.HELLO, MsgType.STATUS
@@ -12,7 +13,8 @@ ARM, DISARM, CLEAR_FAULT, TELEM_RATE = MsgType.ARM, MsgType.DISARM, MsgType.CLEA
 TELEMETRY, BOOT = MsgType.TELEMETRY, MsgType.BOOT
 SEND_TYPES = {"hello": HELLO, "status": STATUS, "arm": ARM, "disarm": DISARM, "clear_fault": CLEAR_FAULT,
               "save": PARAM_SAVE, "load": PARAM_LOAD, "defaults": PARAM_DEFAULTS}
-STATES = ("INIT", "SPINUP", "READY", "BALANCING", "FALLEN", "FAULT")   # supervisor.h enum sup_state
+# enum sup_state by value, from the host's one table of the supervisor's names
+STATES = tuple(_STATE_NAMES[i] for i in range(len(_STATE_NAMES)))
 REPLY = 0x80
 ARM_RESULTS = (ARM | REPLY, DISARM | REPLY, CLEAR_FAULT | REPLY, MsgType.MOTOR_TEST | REPLY)
 
