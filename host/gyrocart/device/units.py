@@ -86,6 +86,21 @@ class GainScales:
                 "k_phi": K_phi * t / tau,
                 "k_phidot": K_phidot * t * f / tau}
 
+    @classmethod
+    def for_cart(cls, cart, motor, enc=None, control_hz=1000):
+        """The scales of a cart file's motor and bridge (model.cart.Cart), with the encoders
+        `enc` (Encoders; None: the cart file's own counts per revolution).  `motor` is the
+        model's motor module (gyrocart.model.motor): the torque per duty step is its output
+        torque at full duty and zero speed over PWM_TOP, C_m its motor damping.  The one
+        construction of the SI <-> firmware conversion (the tuner and the HIL's scenario gains)."""
+        if enc is None:
+            enc = Encoders(tilt_cpr=cart.tilt_cpr, gimbal_cpr=cart.gimbal_cpr)
+        torque_full, _ = motor.output_torque(1.0, False, 0.0, cart.gimbal_motor, cart.bridge)
+        return cls(rad_per_gimbal_count=enc.rad_per_gimbal_count,
+                   rad_per_tilt_count=enc.rad_per_tilt_count,
+                   torque_per_duty=torque_full / PWM_TOP, control_hz=control_hz,
+                   motor_damping=motor.motor_damping(cart.gimbal_motor, cart.bridge))
+
     def to_si(self, k_alpha, c_alpha, k_phi, k_phidot=0.0):
         """Firmware gains -> (K_alpha, C_alpha, K_phi, K_phidot) in SI: the inverse."""
         g, t, tau, f = (self.rad_per_gimbal_count, self.rad_per_tilt_count,

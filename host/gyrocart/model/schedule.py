@@ -31,11 +31,12 @@ import numpy as np
 
 from ..errors import UsageError
 from ..protocol.messages import SCHED_MIN_SPAN_RPM
+from ..protocol.schedule_table import MAX_POINTS
 from .gains import Gains, as_gains
 from .linear import damping, is_stable, poles
 
 RPM = 30.0 / math.pi          # rpm per rad/s
-MAX_POINTS_FIRMWARE = 4       # points the firmware's table holds (param_table.h, sched_n)
+MAX_POINTS_FIRMWARE = MAX_POINTS   # points the firmware's table holds (param_table.h, sched_n)
 MIN_SPAN_RPM = SCHED_MIN_SPAN_RPM   # the firmware needs neighbouring points this far apart
 
 

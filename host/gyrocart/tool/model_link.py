@@ -18,7 +18,7 @@ Used from the model:
 
 import math
 
-from ..device.units import PWM_TOP, Encoders, GainScales
+from ..device.units import GainScales
 from .. import exits
 from ..errors import GyrocartError
 
@@ -71,18 +71,11 @@ def gain_scales(model, cart, enc, control_hz):
 
 def scales_for(cart, enc=None, control_hz=1000, motor=None):
     """GainScales of a cart file's motor and bridge, with the encoders `enc`
-    (device.units.Encoders; None: the cart file's own counts per revolution).
-    The one construction of the SI <-> firmware conversion: the HIL's scenario
-    gains can use it too."""
+    (device.units.Encoders; None: the cart file's own counts per revolution):
+    GainScales.for_cart with the model's motor (ModelUnavailable without it)."""
     if motor is None:
         motor = load().motor
-    if enc is None:
-        enc = Encoders(tilt_cpr=cart.tilt_cpr, gimbal_cpr=cart.gimbal_cpr)
-    torque_full, _ = motor.output_torque(1.0, False, 0.0, cart.gimbal_motor, cart.bridge)
-    return GainScales(rad_per_gimbal_count=enc.rad_per_gimbal_count,
-                      rad_per_tilt_count=enc.rad_per_tilt_count,
-                      torque_per_duty=torque_full / PWM_TOP, control_hz=control_hz,
-                      motor_damping=motor.motor_damping(cart.gimbal_motor, cart.bridge))
+    return GainScales.for_cart(cart, motor, enc, control_hz)
 
 
 def design(model, cart, method, maxima=None, poles=None, use_phidot=False, psidot=0.0):

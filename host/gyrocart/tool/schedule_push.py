@@ -19,19 +19,11 @@ import math
 
 from ..errors import UsageError
 from ..optvalues import finite, positive, rpm
+from ..protocol.schedule_table import GAIN_SUFFIX, MAX_POINTS, point_names
 from . import model_link
 from .common import emit_json, encoders, open_cart, progress, push_verified, table, wants_json, warn
 
 SI_NAMES = model_link.SI_NAMES
-GAIN_SUFFIX = ("k_alpha", "c_alpha", "k_phi", "k_phidot")
-MAX_POINTS = 4
-
-
-def point_names(i):
-    """(speed parameter, [gain parameters]) of point i."""
-    if i == 0:
-        return "wheel_arm", list(GAIN_SUFFIX)
-    return "sched%d_rpm" % i, ["sched%d_%s" % (i, s) for s in GAIN_SUFFIX]
 
 
 def has_schedule(tbl):
