@@ -20,11 +20,11 @@ def test_elf_decoding_is_what_the_firmware_sends(fw_elf, syms):
     assert len(wire) == len(table) > 0
     for d, p in zip(wire.params, table.values()):
         got = (p.id, p.name, p.type, p.unit, p.min, p.max, p.default, p.q, p.cls)
-        sent = (d.id, d.name, "PT_" + ParamType(d.type).name, d.unit, d.min, d.max, d.default, d.q,
-                ParamClass(d.cls).name)
+        sent = (d.id, d.name, ParamType(d.type), d.unit, d.min, d.max, d.default, d.q,
+                ParamClass(d.cls))
         assert got == sent
     assert list(table) == [d.name for d in wire.params]      # id order
-    assert table["tilt_sign"].cls == "IDLE" and table["k_alpha"].cls == "LIVE"
+    assert table["tilt_sign"].cls == ParamClass.IDLE and table["k_alpha"].cls == ParamClass.LIVE
 
 
 GOOD = 'name = "t"\nduration = 1.0\n[initial]\nphi_deg = 2.0\nalpha_deg = 25.0\n'

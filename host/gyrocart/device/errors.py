@@ -65,9 +65,10 @@ class VerifyFailed(DeviceError):
     exit_status = exits.VERIFY
 
 
-class ParameterError(DeviceError):
+class ParameterError(DeviceError, ValueError):
     """An unknown parameter name or a value outside its range, caught on the
-    host before anything was sent."""
+    host before anything was sent (a ValueError too: what the protocol layer's
+    PARAM_SET builders raise for a value out of range)."""
 
     exit_status = exits.PARAMETER
 

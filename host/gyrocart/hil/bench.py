@@ -52,19 +52,24 @@ class _StubHarness:
 
     def __init__(self, elf, watch=(), **kw):
         from . import harness as H
+        from .runner import _phase_watch
+        from .symbols import data_symbols
         self.H = H
         self.watch_len = sum(n for _, n in watch)
+        # the runner's watch, as the firmware's layouts make it: ticks, the tick's duration,
+        # tick_in.tick, then the encoder counts and errors
+        self.fmt = _phase_watch(data_symbols(elf), elf)[2]
+        self.n_fields = len(self.fmt.unpack(bytes(self.fmt.size)))
         self.cycle = self.ideal = 0
         self.cpu = None
         self.ticks = 0
 
     def step(self, cycles, **kw):
-        import struct
         H = self.H
         self.ideal += cycles
         self.cycle = self.ideal
         self.ticks += 1
-        watch = (struct.pack("<IHIhh", self.ticks, 320, self.ticks, 0, 0) + bytes(8))[:self.watch_len]
+        watch = self.fmt.pack(self.ticks, 320, self.ticks, *[0] * (self.n_fields - 3))[:self.watch_len]
         return H.StepOut(False, self.cycle, 0, 0, H.PIN_GIMBAL_DIR | H.PIN_WHEEL_DIR, 799, 16, 720,
                          0, 0, 0, (), watch)
 

@@ -11,23 +11,15 @@ wire (gyrocart.protocol).
 
 import functools
 import os
-import struct
-from collections import namedtuple
 
 from ..errors import InputFileError
+from ..protocol.params import Param
+from . import layouts
 from .elfsections import section_bytes
 from .symbols import symbols
 
-Param = namedtuple("Param", "id name type unit min max default q cls")
-
-TABLE_SYMBOL = "param_descs"
-# struct param_desc as avr-gcc lays it out (no padding on the AVR, little-endian):
-# char name[PARAM_NAME_MAX = 16], char unit[PARAM_UNIT_MAX = 12], int32 min, max, def,
-# uint8 type, q, offset, cls.
-_DESC = struct.Struct("<16s12siiiBBBB")
-CLASS_NAMES = {0: "LIVE", 1: "IDLE"}                     # params.h PARAM_CLASS_*, the wire codes
-TYPE_NAMES = {1: "PT_U8", 2: "PT_U16", 3: "PT_I16"}      # params.h PT_*, the wire codes
-_TYPE_RANGE = {"PT_U8": (0, 255), "PT_U16": (0, 65535), "PT_I16": (-32768, 32767)}
+TABLE_SYMBOL = "param_descs"      # an array of struct param_desc (logic/params.h), its
+                                  # layout from the ELF's debug information (layouts.py)
 
 
 def default_elf(root):
@@ -36,7 +28,8 @@ def default_elf(root):
 
 
 def load_table(elf):
-    """{wire name: Param} in id order, decoded from the ELF's `param_descs`."""
+    """{wire name: protocol.params.Param} in id order, decoded from the ELF's `param_descs`
+    (the same descriptions the tool gets over the wire)."""
     st = _stat(elf)
     return dict(_load_cached(os.path.realpath(str(elf)), st.st_mtime_ns, st.st_size, str(elf)))
 
@@ -56,19 +49,22 @@ def _load_cached(path, _mtime_ns, _size, shown):
         raise InputFileError("%s: no %s in the ELF: not a gyrocart firmware with its parameter table"
                              % (shown, TABLE_SYMBOL))
     addr, size = sym
-    if not size or size % _DESC.size:
-        raise InputFileError("%s: %s is %d bytes, not a whole number of %d-byte descriptions "
-                             "(struct param_desc changed?)" % (shown, TABLE_SYMBOL, size, _DESC.size))
+    try:
+        desc = layouts.load(path).struct("param_desc")
+    except layouts.LayoutError as exc:
+        raise InputFileError(str(exc)) from None
+    if not size or size % desc.size:
+        raise InputFileError("%s: %s is %d bytes, not a whole number of %d-byte descriptions"
+                             % (shown, TABLE_SYMBOL, size, desc.size))
     raw = section_bytes(path, addr, size)
     out = []
-    for i in range(size // _DESC.size):
-        name, unit, lo, hi, dflt, code, q, _offset, cls = _DESC.unpack_from(raw, i * _DESC.size)
-        p = Param(i, _cstr(name), code and TYPE_NAMES.get(code), _cstr(unit), lo, hi, dflt, q,
-                  CLASS_NAMES.get(cls))
-        tlo, thi = _TYPE_RANGE.get(p.type, (1, 0))
-        if not (p.name and tlo <= p.min <= p.default <= p.max <= thi and q < 16 and p.cls):
-            raise InputFileError("%s: parameter description %d (%r) does not decode: %s"
-                                 % (shown, i, p.name, p))
+    for i in range(size // desc.size):
+        d = layouts.decode(desc, raw[i * desc.size:(i + 1) * desc.size])
+        p = Param(id=i, name=_cstr(d["name"]), type=d["type"], q=d["q"], min=d["min"], max=d["max"],
+                  default=d["def"], unit=_cstr(d["unit"]), cls=d["cls"])
+        if p.problem():
+            raise InputFileError("%s: parameter description %d (%r) does not decode (%s): %s"
+                                 % (shown, i, p.name, p.problem(), p))
         out.append((p.name, p))
     return tuple(out)
 
@@ -79,6 +75,4 @@ def _cstr(b):
 
 def raw_bytes(param, value):
     """The 2-byte little-endian wire form of a raw value (docs/protocol.md, "Parameters")."""
-    if param.type == "PT_I16":
-        return int(value).to_bytes(2, "little", signed=True)
-    return int(value).to_bytes(2, "little", signed=False)
+    return param.wire(value)

@@ -3,13 +3,14 @@
 The conversion is the host's one SI <-> firmware construction (device.units.GainScales.for_cart:
 torque per duty step from the motor/H-bridge model at zero speed, the motor's own damping
 C_m taken off C_alpha), with the encoder scales of the cart the plant simulates (its counts
-per revolution are what the firmware counts), then each value times 2^Q of its parameter,
-rounded, and checked against the parameter's range.
+per revolution are what the firmware counts), then each value to the nearest raw step of its
+parameter (protocol.params, the one scaling), checked against the parameter's range.
 """
 
 from ..device.units import GainScales
 from ..errors import InputFileError
 from ..protocol.messages import SCHED_MIN_SPAN_RPM
+from ..protocol.params import nearest_raw
 from ..protocol.schedule_table import COUNT, point_names, spaced
 from . import board
 
@@ -25,7 +26,7 @@ def to_raw(cart, gains, table, path="<scenario>"):
     out = {}
     for name, value in fw.items():
         p = table[name]
-        raw = int(round(value * (1 << p.q)))
+        raw = nearest_raw(value, p.q)
         if not p.min <= raw <= p.max:
             key = [k for k, v in NAMES.items() if v == name][0]
             raise InputFileError("%s: gains.%s: %g is %d in firmware units (%s, Q%d), outside [%d, %d]"

@@ -1,8 +1,10 @@
 """The host side of the gyrocart serial protocol (docs/protocol.md).
 
     frame      CRC-16/XMODEM, frame encoding, a streaming decoder that resynchronizes
-    messages   message types, status codes, request builders, reply and telemetry parsers,
-               parameter descriptions
+    messages   message types, status codes, request builders, reply and telemetry parsers
+    params     the parameters as the firmware describes them: the host's one model (Param,
+               ParamTable), its exact scaling, the type and class codes
+    schedule_table  the gain schedule's parameters and rule
     eeprom     the A/B parameter record in an EEPROM image (e.g. from `make eeprom-dump`)
     device     the device's side in Python (parse requests, encode replies), for fake devices
 

@@ -4,17 +4,20 @@ telemetry parsers, and the parameter descriptions the firmware sends about itsel
 Builders return complete frames (bytes).  Parsers take a Frame (from FrameDecoder)
 and return a dataclass, or raise ProtocolError when the payload does not have the
 documented layout.  Values of parameters are "raw" integers (the firmware's
-storage); ParamDesc converts them to and from physical values (raw / 2**q).
+storage); the descriptions (ParamDesc) and their scaling are gyrocart.protocol.params.
 """
 
 import enum
 import struct
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 from .. import exits
 from ..errors import GyrocartError
 from .frame import Frame, encode_frame
+# the parameter descriptions and their wire codes: the one model, in params.py
+from .params import (TYPE_RANGE, ParamClass, ParamDesc, ParamTable, ParamType,  # noqa: F401
+                     raw_to_wire, wire_to_raw)
 
 PROTO_VERSION = 2       # firmware/logic/proto.h: HELLO must say the same (Cart._handshake)
 REPLY = 0x80
@@ -65,26 +68,12 @@ class Status(enum.IntEnum):
     E_LOCKED = 11           # PARAM_SET/LOAD/DEFAULTS: an IDLE-class parameter would change while BALANCING
 
 
-class ParamClass(enum.IntEnum):
-    """PARAM_DESC `class`: when a parameter may change (firmware/logic/param_table.h)."""
-    LIVE = 0                # also while BALANCING (gains, trims)
-    IDLE = 1                # not while BALANCING: the set is refused with E_LOCKED
-
-
 def status_name(code):
     try:
         return Status(code).name
     except ValueError:
         return "status %d" % code
 
-
-class ParamType(enum.IntEnum):
-    U8 = 1
-    U16 = 2
-    I16 = 3
-
-
-TYPE_RANGE = {ParamType.U8: (0, 255), ParamType.U16: (0, 65535), ParamType.I16: (-32768, 32767)}
 
 # STATUS boot_flags
 BOOT_DEFAULTS = 0x01
@@ -93,20 +82,6 @@ BOOT_EE_CORRUPT = 0x04
 BOOT_EE_OTHER = 0x08
 # STATUS reset_cause (MCUCSR bits) and the order of the resets-by-cause counters
 RESET_CAUSES = ("por", "ext", "bor", "wdt", "jtag")
-
-
-def wire_to_raw(word, ptype):
-    """A 16-bit wire value as the parameter's raw value (signed for i16)."""
-    if ParamType(ptype) == ParamType.I16 and word >= 0x8000:
-        return word - 0x10000
-    return word
-
-
-def raw_to_wire(raw):
-    """A raw value (-32768..65535) as its 16-bit wire value."""
-    if not -32768 <= raw <= 65535:
-        raise ValueError("raw value %r does not fit 16 bits" % (raw,))
-    return raw & 0xFFFF
 
 
 # ---- requests ------------------------------------------------------------------
@@ -249,35 +224,6 @@ class StatusReport:
     @property
     def booted_with_defaults(self):
         return bool(self.boot_flags & BOOT_DEFAULTS)
-
-
-@dataclass
-class ParamDesc:
-    status: int
-    id: int
-    count: int
-    type: int
-    q: int
-    min: int
-    max: int
-    default: int
-    name: str
-    unit: str
-    cls: int = ParamClass.LIVE
-
-    def to_physical(self, raw):
-        return raw / (1 << self.q)
-
-    def from_physical(self, value):
-        """The raw value nearest to a physical value; ValueError if out of range."""
-        raw = int(round(value * (1 << self.q)))
-        self.check(raw)
-        return raw
-
-    def check(self, raw):
-        if not self.min <= raw <= self.max:
-            raise ValueError("%s = %r (raw) is outside [%d, %d]" % (self.name, raw, self.min, self.max))
-        return raw
 
 
 @dataclass
@@ -457,46 +403,3 @@ def parse_reply(frame: Frame):
     if req == MsgType.TELEM_RATE:
         return TelemRate(*_fixed(_RATE, p, name))
     raise ProtocolError("reply to unknown request %s" % name)
-
-
-# ---- the parameter table, as discovered ----------------------------------------------
-
-@dataclass
-class ParamTable:
-    """The firmware's parameters, from PARAM_DESC replies for ids 0..count-1."""
-    params: List[ParamDesc] = field(default_factory=list)
-
-    @classmethod
-    def from_descs(cls, descs: Iterable[ParamDesc]):
-        descs = sorted(descs, key=lambda d: d.id)
-        bad = [d for d in descs if d.status != Status.OK]
-        if bad:
-            raise ProtocolError("parameter %d described with %s" % (bad[0].id, status_name(bad[0].status)))
-        count = descs[0].count if descs else 0
-        if [d.id for d in descs] != list(range(count)) or any(d.count != count for d in descs):
-            raise ProtocolError("descriptions do not cover ids 0..%d exactly once" % (count - 1))
-        return cls(list(descs))
-
-    def __len__(self):
-        return len(self.params)
-
-    def __getitem__(self, key):
-        if isinstance(key, str):
-            for d in self.params:
-                if d.name == key:
-                    return d
-            raise KeyError("no parameter named %r" % key)
-        return self.params[key]
-
-    def set_entries(self, physical: Dict[str, float]):
-        """(id, raw) pairs for PARAM_SET from {name: physical value}; ValueError if any
-        is unknown or out of range (checked here too, so a bad set is never sent)."""
-        entries = []
-        for pname, value in physical.items():
-            d = self[pname]
-            entries.append((d.id, d.from_physical(value)))
-        return entries
-
-    def values(self, reply: ParamValues):
-        """{name: raw value} from a PARAM_GET/PARAM_SET reply."""
-        return {self.params[i].name: v for i, v in reply.raw(self.params).items()}
