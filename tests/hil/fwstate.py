@@ -38,6 +38,10 @@ class Watched:
             self.spec.append((addr + off, t.size))
             self.types.append(t)
 
+    def raw(self, result, name):
+        """The bytes of watched `name` in a step result."""
+        return bytes(result.watch[self.names.index(name)])
+
     def decode(self, result):
         return {n: layouts.decode(t, raw) for n, t, raw in zip(self.names, self.types, result.watch)}
 

@@ -70,6 +70,10 @@ class Cart:
         self.state = self.w.decode(r)
         return self.state
 
+    def raw(self, name):
+        """The bytes of a watched variable after the last step."""
+        return self.w.raw(self.last, name)
+
     def wheel_rpm(self, rpm, cpr=100):
         """Tach pulses from now on at rpm (cpr pulses per revolution: param wheel_cpr)."""
         self.wheel_per_cycle = rpm * cpr / 60.0 / board.clock().f_cpu

@@ -14,6 +14,7 @@ import struct
 
 import hilclient as hc
 import link
+from gyrocart.hil import layouts
 from fwstate import TICK
 from test_hil_reset import crc_ccitt
 
@@ -32,14 +33,16 @@ def pokes16(addr, value):
 def test_uart_counters_saturate_in_status(fw_elf, syms):
     """uart_overruns is DOR plus ring overflows: the sum saturates, it does not wrap
     (0xFFF0 + 0x20 read as 16)."""
-    addr, _ = syms["uart_st"]          # struct uart_stats: framing, overrun, rx_full (u16 each)
+    base, _ = syms["uart_st"]          # struct uart_stats: framing, overrun, rx_full (u16 each)
+    lay = layouts.load(fw_elf)
+    framing, overrun, rx_full = (base + lay.member("uart_st." + m)[0] for m in ("framing", "overrun", "rx_full"))
     with link.Cart(fw_elf, syms, ["uart_st"]) as c:
         c.boot()
         c.step(4 * TICK)
-        c.step(TICK, pokes=pokes16(addr, TOP) + pokes16(addr + 2, 0xFFF0) + pokes16(addr + 4, 0x0020))
+        c.step(TICK, pokes=pokes16(framing, TOP) + pokes16(overrun, 0xFFF0) + pokes16(rx_full, 0x0020))
         st = c.status()
         assert (st.uart_frame_errors, st.uart_overruns) == (TOP, TOP)
-        c.step(TICK, pokes=pokes16(addr + 2, 0x0123) + pokes16(addr + 4, 0x0045))
+        c.step(TICK, pokes=pokes16(overrun, 0x0123) + pokes16(rx_full, 0x0045))
         assert c.status().uart_overruns == 0x0168          # below the top: the plain sum
 
 
@@ -78,6 +81,8 @@ def test_reset_counters_saturate(fw_elf, syms, tmp_path):
     ee = tmp_path / "eeprom.bin"
     ee.write_bytes(bytes(image))
     keep_addr, _ = syms["reset_keep"]
+    lay = layouts.load(fw_elf)
+    resets_at, crc_at = lay.member("reset_keep.resets")[0], lay.member("reset_keep.crc")[0]
     with link.Cart(fw_elf, syms, ["reset_keep"], eeprom=ee) as c:
         c.boot()
         c.step(20 * TICK)
@@ -86,9 +91,11 @@ def test_reset_counters_saturate(fw_elf, syms, tmp_path):
         # the .noinit count, with its record kept valid: stop the tick (no more stores),
         # then set the count to the top and the CRC to match, as reset.c computes it
         c.step(TICK, pokes=[(hc.io_register(fw_elf, "TCCR0"), 0)])
-        k = c.step(TICK)["reset_keep"]
-        crc = crc_ccitt(struct.pack("<HHB18s", k["magic"], TOP, k["valid"], k["data"]))
-        c.watchdog_reset(then=pokes16(keep_addr + 2, TOP) + pokes16(keep_addr + 23, crc))
+        c.step(TICK)
+        k = bytearray(c.raw("reset_keep"))
+        k[resets_at:resets_at + 2] = struct.pack("<H", TOP)
+        crc = crc_ccitt(bytes(k[:crc_at]))
+        c.watchdog_reset(then=pokes16(keep_addr + resets_at, TOP) + pokes16(keep_addr + crc_at, crc))
         s = c.boot()
         assert s["reset_keep"]["resets"] == TOP
         c.step(20 * TICK)

@@ -12,6 +12,7 @@ import fwstate
 import hilclient as hc
 import link
 from fwstate import BOOT, TICK
+from gyrocart.hil import layouts
 from gyrocart.protocol import messages
 
 RAMEND = 0x10FF
@@ -66,6 +67,8 @@ def test_noinit_record_survives_a_watchdog_reset(fw_elf, syms):
     (rule R4, tilt reference restored).  The same record with one bit flipped fails its
     CRC and is dropped: the firmware starts in INIT with no record."""
     keep_addr, _ = syms["reset_keep"]
+    lay = layouts.load(fw_elf)
+    data_at, crc_at = lay.member("reset_keep.data")[0], lay.member("reset_keep.crc")[0]
     for corrupt in (False, True):
         with link.Cart(fw_elf, syms, ["reset_keep", "keep_loaded_valid", "last_out"]) as c:
             c.boot()
@@ -75,10 +78,9 @@ def test_noinit_record_survives_a_watchdog_reset(fw_elf, syms):
             c.step(TICK, pokes=[(hc.io_register(fw_elf, "TCCR0"), 0)])
             before = c.step(TICK)["reset_keep"]
             # the firmware stored it (every 8th tick) with the CRC reset.c computes
-            assert before["valid"] == 1 and before["crc"] == crc_ccitt(
-                struct.pack("<HHB18s", before["magic"], before["resets"], 1, before["data"]))
+            assert before["valid"] == 1 and before["crc"] == crc_ccitt(c.raw("reset_keep")[:crc_at])
             # flip a bit of the record, or not, and wait for the watchdog
-            c.watchdog_reset(then=[(keep_addr + 5, before["data"][0] ^ 0x10)] if corrupt else [])
+            c.watchdog_reset(then=[(keep_addr + data_at, before["data"][0] ^ 0x10)] if corrupt else [])
             s = c.boot()
             kept = s["reset_keep"]
             if corrupt:
