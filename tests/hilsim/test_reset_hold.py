@@ -62,8 +62,10 @@ def test_illegal_transitions_the_firmware_counts_match_the_harness_truth(hil_elf
     addr, size = data_symbols(hil_elf)["enc_gimbal"]
     assert size in (4, 5), "enc_gimbal is a struct quad: count, state, errors (u8 or u16)"
 
+    errors_at = layouts.load(hil_elf).member("enc_gimbal.errors")[0]
+
     def fw_errors(out):
-        return int.from_bytes(out.watch[3:size], "little")
+        return int.from_bytes(out.watch[errors_at:size], "little")
 
     with H.Harness(hil_elf, pin=False, binary=hil_binary, extra=["--duty-sample", "0"],
                    watch=[(addr, size)]) as h:
