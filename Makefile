@@ -47,8 +47,10 @@ HOST_BUILD   := build/host
 HOST_CC      ?= gcc
 HOST_CFLAGS  := -std=c99 -O1 -g $(FW_WARN) -fsanitize=address,undefined \
                 -fno-sanitize-recover=all -fno-omit-frame-pointer \
-                -Ifirmware -Itests/fw/shim -Itests/fw
-HOST_TESTS   := $(patsubst tests/fw/%.c,$(HOST_BUILD)/%,$(sort $(wildcard tests/fw/test_*.c)))
+                -Ifirmware -Itests/firmware/unit/shim -Itests/firmware/unit
+# the host tests of tests/firmware/unit: build/host/unit/test_NAME
+HOST_UNIT    := $(HOST_BUILD)/unit
+HOST_TESTS   := $(patsubst tests/firmware/unit/%.c,$(HOST_UNIT)/%,$(sort $(wildcard tests/firmware/unit/test_*.c)))
 
 # ---- flashing --------------------------------------------------------------
 PROGRAMMER   ?= avrispmkII
@@ -146,10 +148,11 @@ $(HOST_BUILD)/liblogic.a: $(patsubst firmware/logic/%.c,$(HOST_BUILD)/logic/%.o,
 	@rm -f $@
 	ar rcs $@ $^
 
-$(HOST_BUILD)/test_%: tests/fw/test_%.c tests/fw/check.h $(HOST_BUILD)/liblogic.a
+$(HOST_UNIT)/test_%: tests/firmware/unit/test_%.c tests/firmware/unit/check.h $(HOST_BUILD)/liblogic.a
+	@mkdir -p $(dir $@)
 	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP $< $(HOST_BUILD)/liblogic.a -o $@ -lm
 
--include $(wildcard $(HOST_BUILD)/logic/*.d $(HOST_BUILD)/*.d)
+-include $(wildcard $(HOST_BUILD)/logic/*.d $(HOST_UNIT)/*.d)
 
 # ---- test ------------------------------------------------------------------
 test: deps firmware host-tests

@@ -1,5 +1,5 @@
 # Fuse bytes of the Robostix's ATmega128, with what each bit means.
-# A fuse bit is *programmed* when it reads 0.  tests/test_fuses.py decodes
+# A fuse bit is *programmed* when it reads 0.  tests/firmware/avr/test_fuses.py decodes
 # these values bit by bit and checks every meaning written here.
 #
 # Low fuse 0x1F = 0001 1111

@@ -46,12 +46,12 @@ hil-bench: $(HIL_BIN) $(FW_ELF) | $(DEPS_HOST)
 hil-profile: $(HIL_BIN) $(FW_ELF) | $(DEPS_HOST)
 	$(VPY) hil/profile_tick.py $(FW_ELF) 1000
 
-# The harness built against another board.h (tests/hil/test_hil_harness.py: a pin map that
+# The harness built against another board.h (tests/harness/test_hil_harness.py: a pin map that
 # does not match the chip must stop it at start-up):
 #   make hil-variant BOARD_DIR=DIR      DIR/board.h  ->  DIR/gyrocart-hil
 hil-variant: | $(HIL_DEPS)
 	@test -f "$(BOARD_DIR)/board.h" || { echo "hil-variant: BOARD_DIR=DIR with DIR/board.h" >&2; exit 2; }
 	$(HOST_CC) -I$(BOARD_DIR) $(HIL_CFLAGS) $(HIL_SRCS) -o $(BOARD_DIR)/gyrocart-hil $(HIL_LIBS)
 
-# The HIL tests (tests/hil) run the harness on the firmware ELF.
+# The HIL tests (tests/harness) run the harness on the firmware ELF.
 test: $(HIL_BIN)

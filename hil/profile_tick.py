@@ -1,5 +1,5 @@
 """Profile the control tick of the real firmware in a given state (make hil-profile):
-the harness with --profile, driven through the protocol by tests/hil/link.py to
+the harness with --profile, driven through the protocol by tests/harness/link.py to
 BALANCING (index seen, flywheel at speed, default parameters), then N ticks there.
 Only the BALANCING ticks are counted: the profile is restarted once balancing.
 
@@ -11,7 +11,7 @@ import sys
 import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:0] = [HERE, os.path.join(HERE, "..", "tests", "hil"), os.path.join(HERE, "..", "tests")]
+sys.path[:0] = [HERE, os.path.join(HERE, "..", "tests", "harness")]
 
 import hilclient  # noqa: E402
 import link  # noqa: E402

@@ -1,5 +1,5 @@
 """Fault injection: the faults the scenario runner cannot inject, on the real firmware in the
-harness with the tilt held (tests/hil/link.py's Cart; no plant): the firmware is brought
+harness with the tilt held (tests/harness/link.py's Cart; no plant): the firmware is brought
 to BALANCING with its gains at 0 and M_2 = 300, so the gimbal duty is exactly 300 - a
 known drive whose stop is visible - and then:
 

@@ -1,7 +1,7 @@
-"""The libFuzzer targets of tests/fuzz: build them (`make fuzz`, tests/tests.mk) and run them
+"""The libFuzzer targets of tests/firmware/fuzz: build them (`make fuzz`, tests/tests.mk) and run them
 bounded by a number of inputs or by time, several processes in parallel, with the
-kept corpus (tests/fuzz/corpus/TARGET) as the start.  Used by the CI pass
-(tests/reliability/test_fuzz.py) and by `make reliability` (reliability/run.py)."""
+kept corpus (tests/firmware/fuzz/corpus/TARGET) as the start.  Used by the CI pass
+(tests/system/reliability/test_fuzz.py) and by `make reliability` (reliability/run.py)."""
 
 import os
 import re
@@ -46,7 +46,7 @@ def build(out="build/fuzz"):
 
 
 def corpus_dir(target):
-    return os.path.join(ROOT, "tests", "fuzz", "corpus", target)
+    return os.path.join(ROOT, "tests", "firmware", "fuzz", "corpus", target)
 
 
 def run(target, bindir, runs=None, seconds=None, processes=2, keep_new=None):

@@ -1,5 +1,5 @@
 """Where things are, and the import paths the HIL helpers need (hil/hilclient.py and the
-HIL test helpers tests/hil/link.py, fwstate.py - reused, not copied)."""
+HIL test helpers tests/harness/link.py, fwstate.py - reused, not copied)."""
 
 import os
 import sys
@@ -9,6 +9,6 @@ FW_ELF = os.path.join(ROOT, "firmware", "build", "gyrocart.elf")
 SCENARIOS = os.path.join(ROOT, "hil", "scenarios")
 FAULT_SCENARIOS = os.path.join(SCENARIOS, "faults")
 
-for p in (os.path.join(ROOT, "hil"), os.path.join(ROOT, "tests", "hil"), os.path.join(ROOT, "host")):
+for p in (os.path.join(ROOT, "hil"), os.path.join(ROOT, "tests", "harness"), os.path.join(ROOT, "host")):
     if p not in sys.path:
         sys.path.insert(0, p)

@@ -44,7 +44,7 @@ def section_fuzz(size, out, fails):
     from reliability import fuzz
     bindir = fuzz.build()
     out.append("## 1. Protocol fuzzing (libFuzzer, ASan + UBSan)\n")
-    out.append("Targets in `tests/fuzz/`, built with Debian's clang "
+    out.append("Targets in `tests/firmware/fuzz/`, built with Debian's clang "
                "(`-fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all`), linked with "
                "the firmware's pure modules (`firmware/logic/*.c`). `fuzz_deframe`: raw byte "
                "streams into the frame receiver; oracles: every delivered frame has a valid CRC "
@@ -70,7 +70,7 @@ def section_fuzz(size, out, fails):
         out.append(_row("`fuzz_%s`" % t, r.inputs, r.processes, "%.0f" % wall, "%d%s" % (
             reports, (" (%s)" % "; ".join(str(f) for f in r.failures + r.artifacts)) if reports else ""),
             "%d -> %d" % (before, before + added), _mark(ok)))
-    out.append("\nCI (`tests/reliability/test_fuzz.py`) runs both for 25 s from the kept corpus.\n")
+    out.append("\nCI (`tests/system/reliability/test_fuzz.py`) runs both for 25 s from the kept corpus.\n")
 
 
 def section_garbage(size, out, fails):
@@ -197,7 +197,7 @@ def main(argv=None):
                 os.path.relpath(paths.FW_ELF, paths.ROOT), time.time() - t0),
             "**%s**\n" % ("All checks pass." if not fails else
                           "%d check(s) failed: %s." % (len(fails), "; ".join(fails))),
-            "CI (`make test`) runs the same checks at smaller sizes in `tests/reliability/`.\n"]
+            "CI (`make test`) runs the same checks at smaller sizes in `tests/system/reliability/`.\n"]
     text = "\n".join(head + out) + "\n"
     tmp = args.out + ".tmp"
     with open(tmp, "w") as f:

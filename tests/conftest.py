@@ -1,4 +1,5 @@
-"""Shared pytest fixtures: paths of the repository and its build outputs."""
+"""Shared pytest fixtures: paths of the repository and its build outputs, the command
+line run in-process."""
 
 import signal
 
@@ -23,3 +24,19 @@ def fw_elf():
     if not FW_ELF.exists():
         pytest.fail("%s is missing: run the tests through `make test`" % FW_ELF)
     return FW_ELF
+
+
+@pytest.fixture
+def gyrocart(capsys, monkeypatch):
+    """gyrocart(*argv) -> (exit status, stdout, stderr) of the real command line,
+    run in this process (faster than a new interpreter each time)."""
+    from gyrocart import cli
+    monkeypatch.delenv("GYROCART_PORT", raising=False)
+    monkeypatch.delenv("GYROCART_BAUD", raising=False)
+
+    def run(*argv):
+        capsys.readouterr()
+        status = cli.main([str(a) for a in argv])
+        out, err = capsys.readouterr()
+        return status, out, err
+    return run

@@ -12,7 +12,7 @@
  * write) holds MOTOR_GAP2_WORK_CYCLES of its own work - the DIR/BRAKE mask
  * and the PORT read-modify-write - counted on its disassembly; padding fills
  * it up to BRIDGE_GAP_CYCLES (none at 16 MHz).  The first gap is filled by
- * the OCR writes.  tests/test_motor_commit_timing.py counts the work on the
+ * the OCR writes.  tests/firmware/avr/test_motor_commit_timing.py counts the work on the
  * ELF (it must be this number) and checks every gap. */
 #define MOTOR_GAP2_WORK_CYCLES 22UL
 #define MOTOR_GAP2_PAD (BRIDGE_GAP_CYCLES > MOTOR_GAP2_WORK_CYCLES ? BRIDGE_GAP_CYCLES - MOTOR_GAP2_WORK_CYCLES : 0UL)

@@ -76,7 +76,7 @@ struct cart {
     int16_t gains_rpm;       /* ... computed for this speed */
     uint8_t gains_gen;       /* ... and this configuration (sched.gen); 0: not yet */
     uint8_t th_hist[2];      /* THERMAL FLAG samples, newest in bit 0 (gimbal, wheel) */
-    struct cart_out last;    /* the last member: tests/hil/fwstate.py reads it at the end */
+    struct cart_out last;    /* the last member: tests/harness/fwstate.py reads it at the end */
 };
 
 /* Parameters -> configuration (main loop: divides). */

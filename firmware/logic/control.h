@@ -13,7 +13,7 @@
  *
  * The sum is formed in a Q11 duty accumulator from 16x16->32 products only
  * (cheap on the AVR), with no division and no float, and cannot overflow
- * for any int16 inputs and gains (tests/fw/test_control.c checks the
+ * for any int16 inputs and gains (tests/firmware/unit/test_control.c checks the
  * extremes).  Result vs the exact real-valued law: |u - sat(u_exact)| <=
  * 1/2 + 11/16384 duty for the law itself; the rate filters add at most
  * (|C_alpha| + |K_phidot|) / 2^14 duty.

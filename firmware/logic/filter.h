@@ -10,7 +10,7 @@
  * The product a*(x - y) keeps its fractional part (the `frac` residue) from
  * tick to tick, so the filter has no dead band: the output stays within one
  * Q8 step of the exact real-valued filter (proof in docs/control.md, test in
- * tests/fw/test_filter.c).
+ * tests/firmware/unit/test_filter.c).
  */
 #ifndef GYROCART_FILTER_H
 #define GYROCART_FILTER_H

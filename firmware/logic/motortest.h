@@ -2,7 +2,7 @@
  * motortest.h - the bring-up motor test: drive the gimbal motor at a low,
  * bounded duty for a bounded time, only while the cart is not balancing,
  * ending by itself in the firmware (the host is not trusted to stop it).
- * Pure C99, host-tested (tests/fw/test_motortest.c); docs/protocol.md,
+ * Pure C99, host-tested (tests/firmware/unit/test_motortest.c); docs/protocol.md,
  * MOTOR_TEST (0x23).
  *
  * Why: to confirm the gimbal motor's direction against the gimbal encoder

@@ -8,7 +8,7 @@
  * product in the same asm statement: the law's differences of two products
  * then never hold four 32-bit products in registers at once.  On the host (and on AVRs
  * without a multiplier) the plain C expression is used, so the sanitizer
- * tests check the C form and tests/test_control_avr.py checks that the AVR
+ * tests check the C form and tests/firmware/avr/test_control_avr.py checks that the AVR
  * build gives bit-identical results on the same inputs.
  */
 #ifndef GYROCART_MUL16_H

@@ -248,7 +248,7 @@ static __attribute__((noinline)) uint8_t submit_staged(uint8_t check_schedule)
  * Kept out of proto_poll(): inlined there (with the class check) it slowed the
  * loop that takes received bytes - under garbage at near the line rate the
  * receive ring then lost 139 bytes instead of 109, a request right after it
- * among them (tests/reliability/test_serial_garbage.py). */
+ * among them (tests/system/reliability/test_serial_garbage.py). */
 static __attribute__((noinline)) uint8_t do_set(uint8_t seq, const uint8_t *p, uint8_t n)
 {
     uint8_t status = ST_OK, bad = 0xFF;

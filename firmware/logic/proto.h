@@ -18,7 +18,7 @@
  * app_ee_ready().  A reply is queued only when all of it fits, so the
  * transmit ring must be able to report at least FRAME_MAX (103) bytes free
  * when empty (128 bytes is a good size); receive ring: 64 bytes or more.
- * Measured costs on the AVR: tests/fw/avr/bench.py.
+ * Measured costs on the AVR: tests/firmware/avr/bench.py.
  */
 #ifndef GYROCART_PROTO_H
 #define GYROCART_PROTO_H

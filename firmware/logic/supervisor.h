@@ -1,6 +1,6 @@
 /*
  * supervisor.h - the cart's state machine, one step per control tick.
- * Pure C99, host-tested transition by transition (tests/fw/test_supervisor.c);
+ * Pure C99, host-tested transition by transition (tests/firmware/unit/test_supervisor.c);
  * the table of states, transitions and fault reactions is docs/control.md.
  *
  *   INIT --SPIN--> SPINUP --wheel >= wheel_arm--> READY --ARM--> BALANCING

@@ -11,11 +11,11 @@ that this script rewrites:
           constants - expanded by the C preprocessor (board_table.signals), so the
           guide cannot drift from the pins the firmware uses;
   fuses   the fuse bytes and their meaning, copied from firmware/fuses.mk (whose
-          comments tests/test_fuses.py checks bit by bit).
+          comments tests/firmware/avr/test_fuses.py checks bit by bit).
 
     hardware_doc.py DOC           rewrite DOC in place (`make docs`)
     hardware_doc.py --check DOC   exit 1 if DOC differs from what it would write
-A test (tests/test_hardware_doc.py) checks the committed file is current.
+A test (tests/firmware/tools/test_hardware_doc.py) checks the committed file is current.
 """
 
 import os

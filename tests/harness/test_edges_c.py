@@ -1,4 +1,4 @@
-"""Build and run tests/hil/test_edges.c (the harness's edge planner, hil/edges.c) on the
+"""Build and run tests/harness/test_edges.c (the harness's edge planner, hil/edges.c) on the
 host under AddressSanitizer and UndefinedBehaviorSanitizer."""
 
 import re

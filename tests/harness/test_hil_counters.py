@@ -6,7 +6,7 @@ The driver counters behind STATUS are checked here, on the real image: the UART'
 (through the sum STATUS reports), the deadline misses, the reset counters in the
 EEPROM and the .noinit reset count.  The logic's own counters (crc_errors,
 frame_errors, telem_dropped, the encoder error totals) are checked by the host C
-tests (tests/fw).  simavr raises neither a framing error nor a data overrun, so the
+tests (tests/firmware/unit).  simavr raises neither a framing error nor a data overrun, so the
 USART's FE/DOR increments themselves cannot be provoked here: they use the same
 SAT_INC16 (logic/saturate.h) as the ring-overflow count."""
 

@@ -9,11 +9,9 @@ GYROCART_HIL and GYROCART_ELF override the paths (to try another build).
 """
 
 import os
-import pathlib
-
 import pytest
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
+from repo_paths import ROOT
 
 
 def _model_available():

@@ -1,14 +1,16 @@
-"""Paths of the repository and its build outputs, for every test module.
+"""Paths of the repository and its build outputs, for every test module: the one
+definition of the repository's root.
 
-(Imported by name from the tests; not a conftest, because several conftest.py
-files share that module name and shadow each other.)
+(Imported by name from the tests - pytest.ini puts tests/support on sys.path; not a
+conftest, because several conftest.py files share that module name and shadow each other.)
 """
 
 import pathlib
 
-ROOT = pathlib.Path(__file__).resolve().parent.parent
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 FW_ELF = ROOT / "firmware" / "build" / "gyrocart.elf"
 HOST_BUILD = ROOT / "build" / "host"
+HOST_UNIT = HOST_BUILD / "unit"          # the host builds of tests/firmware/unit/test_*.c
 
 
 def make(*targets, **variables):

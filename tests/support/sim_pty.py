@@ -1,7 +1,7 @@
 """`gyrocart sim --pty` as a test fixture's engine: start it, wait for the pty path it
 prints first, and always end it (it asks its harness to quit and saves the EEPROM).
 
-(Imported by name from the tests, like repo_paths; not a conftest.)
+(Imported by name from the tests, like repo_paths: tests/support; not a conftest.)
 """
 
 import contextlib

@@ -16,7 +16,7 @@ import subprocess
 import sys
 import time
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from repo_paths import ROOT
 SCENARIOS = os.path.join(ROOT, "hil", "scenarios")
 CART = os.path.join(ROOT, "host", "gyrocart", "data", "scaled-cart.toml")
 REPLY_TIMEOUT = 0.5       # s per attempt (the tool's default 0.1 s is for real hardware)

@@ -4,8 +4,6 @@ Needs a firmware that speaks the protocol (it is armed, and reports its state, o
 the serial line); skipped with that reason otherwise.
 """
 
-import pathlib
-
 import pytest
 
 from gyrocart.hil import results
@@ -14,8 +12,7 @@ from gyrocart.hil.runner import Runner
 from gyrocart.hil.scenario import list_scenarios, load_scenario
 
 from hilsim_fixtures import *  # noqa: F401,F403  (fixtures)
-
-ROOT = pathlib.Path(__file__).resolve().parents[2]
+from repo_paths import ROOT
 
 
 @pytest.mark.parametrize("name", list_scenarios(str(ROOT)))

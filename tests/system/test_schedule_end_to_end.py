@@ -1,6 +1,6 @@
 """`gyrocart design --schedule ... --push` and `gyrocart params` (schedule part) end to
 end against the simulated cart (`gyrocart sim --pty`: the shipped firmware in simavr),
-as tests/tool does: one sim for the module, commands run in-process through a real pty.
+as tests/gyrocart/tool does: one sim for the module, commands run in-process through a real pty.
 """
 
 import json
@@ -11,7 +11,7 @@ import pytest
 from gyrocart import cli
 from sim_pty import running_sim
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from repo_paths import ROOT
 CART = os.path.join(ROOT, "host", "gyrocart", "data", "scaled-cart.toml")
 
 

@@ -23,7 +23,7 @@ from gyrocart import cli
 from sim_pty import running_sim
 from gyrocart.model.cart import load_cart
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from repo_paths import ROOT
 CART = os.path.join(ROOT, "host", "gyrocart", "data", "scaled-cart.toml")
 SPEED = 4.0               # simulated seconds per wall second: the machine keeps up (2 cores)
 

@@ -2,7 +2,7 @@
 
 The firmware sends these as numbers (docs/protocol.md, "ARM/DISARM/CLEAR_FAULT";
 enum sup_state, SUP_F_* and enum sup_result in firmware/logic/supervisor.h).
-The wire carries no names, so this is the host's copy; tests/tool/test_names.py
+The wire carries no names, so this is the host's copy; tests/gyrocart/device/test_names.py
 checks it against supervisor.h so that the two cannot drift apart.
 """
 

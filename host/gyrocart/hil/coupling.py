@@ -81,7 +81,7 @@ def bridge_from(out, wiring=AS_DESIGNED):
     and the BRAKE level: with BRAKE low the PWM-high part of the period drives (sign from
     DIRECTION) and the low part shorts the winding; with BRAKE high the PWM-high part
     shorts and the low part coasts - the LMD18201 data sheet's truth table (SNVS092,
-    Table 1) row by row, which tests/hilsim/test_bridge_model.py states and checks."""
+    Table 1) row by row, which tests/gyrocart/hil/test_bridge_model.py states and checks."""
     top1 = out.pwm_top + 1
     pins = out.pins
     g = out.gimbal_high / top1

@@ -4,7 +4,7 @@ The winding inductance is neglected (electrical time constant under the 1 ms con
 tick), so the current is algebraic in the duty, the bridge state and the speed.
 
 LMD18201 truth table (data sheet SNVS092, Table 1), with the PWM pin carrying the duty cycle
-(tests/hilsim/test_bridge_model.py checks the winding law against it row by row):
+(tests/gyrocart/hil/test_bridge_model.py checks the winding law against it row by row):
     BRAKE PWM DIR   switches on
       0    1   1    source 1, sink 2       drive +V_s
       0    1   0    sink 1, source 2       drive -V_s

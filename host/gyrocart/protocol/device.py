@@ -3,7 +3,7 @@ unsolicited frames, with the firmware's rules (docs/protocol.md).
 
 For fake devices in host-side tests and simulations; the firmware itself is C
 (firmware/logic/proto.c).  encode_reply(parse_frame(f), f.seq) gives back the
-frame f byte for byte (tests/host/test_protocol_cross.py checks it on frames the
+frame f byte for byte (tests/gyrocart/protocol/test_protocol_cross.py checks it on frames the
 C dispatcher sent).
 """
 

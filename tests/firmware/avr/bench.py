@@ -3,7 +3,7 @@
 firmware's flags), measured in simavr.  Not a test: a benchmark to run by hand,
 from the repository root:
 
-    .venv/bin/python tests/fw/avr/bench.py
+    .venv/bin/python tests/firmware/avr/bench.py
 
 Prints each figure in CPU cycles and microseconds at 16 MHz, and the static RAM
 and flash the modules take.

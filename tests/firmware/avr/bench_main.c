@@ -1,6 +1,6 @@
 /*
  * bench_main.c - cycle counts of the protocol code as built for the AVR, in
- * simavr (run: .venv/bin/python tests/fw/avr/bench.py).  Timer1 counts CPU
+ * simavr (run: .venv/bin/python tests/firmware/avr/bench.py).  Timer1 counts CPU
  * cycles (prescaler 1); each result is printed on USART0.  The app_*
  * functions are minimal stand-ins: the figures are the protocol modules' own.
  */

@@ -1,13 +1,13 @@
-"""The control modules as the AVR runs them (tests/bench/, simavr).
+"""The control modules as the AVR runs them (tests/firmware/avr/control/, simavr).
 
-Builds tests/bench/bench_control.c with the firmware's own compiler flags
+Builds tests/firmware/avr/control/bench_control.c with the firmware's own compiler flags
 (tests/tests.mk) for the ATmega128 and runs it in simavr through
-tests/bench/simavr_cycles.c.  Three things are checked:
+tests/firmware/avr/control/simavr_cycles.c.  Three things are checked:
 
 - bit-exactness: the AVR build (inline-asm multiplies, firmware/logic/mul16.h)
   emits exactly the same results as the host build (plain C, which the
-  sanitizer tests in tests/fw/ verify against real-valued references) on the
-  same workload (tests/bench/vectors.h);
+  sanitizer tests in tests/firmware/unit/ verify against real-valued references) on the
+  same workload (tests/firmware/avr/control/vectors.h);
 - the tick path has no division and no floating point: the call graph from
   every tick-path function, read from the disassembly, reaches no such
   library routine (control_tick reaches no library routine at all);

@@ -1,6 +1,6 @@
 """The AVR build against the shared vectors: avr-libc's real _crc_xmodem_update
 (the host tests use a C stand-in) and the avr-gcc build of firmware/logic/frame.c,
-run in simavr (tests/fw/avr/vectors_main.c prints the results on USART0)."""
+run in simavr (tests/firmware/avr/vectors_main.c prints the results on USART0)."""
 
 import re
 import shutil
@@ -40,7 +40,7 @@ def test_avr_crc_and_frames_match_vectors(tmp_path):
     (tmp_path / "vectors_data.h").write_text("\n".join(header) + "\n\n")
     elf = tmp_path / "vectors.elf"
     make("avr-probe", ELF=elf, INC=tmp_path,
-         SRCS="%s %s" % (ROOT / "tests" / "fw" / "avr" / "vectors_main.c", ROOT / "firmware" / "logic" / "frame.c"))
+         SRCS="%s %s" % (ROOT / "tests" / "firmware" / "avr" / "vectors_main.c", ROOT / "firmware" / "logic" / "frame.c"))
     run = subprocess.run(["simavr", "-m", "atmega128", "-f", "16000000", str(elf)], capture_output=True,
                          timeout=120)
     out = re.sub(r"\x1b\[[0-9;]*m", "", (run.stdout + run.stderr).decode("ascii", "replace"))

@@ -1,6 +1,6 @@
 /*
  * vectors_main.c - the AVR build of the CRC and the frame encoder against the
- * shared vectors, run in simavr by tests/host/test_protocol_avr.py.
+ * shared vectors, run in simavr by tests/firmware/avr/test_protocol_avr.py.
  *
  * The host tests use a C stand-in for <util/crc16.h>; this program uses the
  * real avr-libc _crc_xmodem_update (inline assembly) and the avr-gcc build of

@@ -1,4 +1,4 @@
-/* fakes.c - see fakes.h.  Same contract as tests/fw/test_proto.c's fakes. */
+/* fakes.c - see fakes.h.  Same contract as tests/firmware/unit/test_proto.c's fakes. */
 #include <stdlib.h>
 #include <string.h>
 

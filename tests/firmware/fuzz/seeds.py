@@ -1,13 +1,13 @@
-"""Write the seed inputs of the fuzz targets (tests/fuzz/corpus/*/seed-*): one valid
+"""Write the seed inputs of the fuzz targets (tests/firmware/fuzz/corpus/*/seed-*): one valid
 example of each request kind, so the fuzzer starts from the protocol's real shapes.
 The rest of the corpus is what `make reliability` kept (libFuzzer -merge=1: inputs that
-add coverage).  Run from the repository root:  python3 tests/fuzz/seeds.py"""
+add coverage).  Run from the repository root:  python3 tests/firmware/fuzz/seeds.py"""
 
 import os
 import struct
 import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "host"))
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "..", "host"))
 from gyrocart.protocol import messages  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))

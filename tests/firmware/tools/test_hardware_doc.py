@@ -5,7 +5,7 @@ import os
 import subprocess
 import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from repo_paths import ROOT
 TOOL = os.path.join(ROOT, "firmware", "tools", "hardware_doc.py")
 DOC = os.path.join(ROOT, "docs", "hardware.md")
 sys.path.insert(0, os.path.dirname(TOOL))

@@ -1,7 +1,7 @@
 /*
  * check.h - the smallest test harness for the firmware's pure modules on the
  * host.  Each test program prints one TAP-like line per check and exits
- * non-zero if any failed; tests/fw/test_c_units.py runs them under pytest.
+ * non-zero if any failed; tests/firmware/unit/test_c_units.py runs them under pytest.
  * Built with -fsanitize=address,undefined -fno-sanitize-recover=all, so a
  * sanitizer report also fails the program.
  */

@@ -1,8 +1,8 @@
-"""Run the host builds of the firmware's pure-module tests (tests/fw/test_*.c).
+"""Run the host builds of the firmware's pure-module tests (tests/firmware/unit/test_*.c).
 
-`make test` builds each tests/fw/test_NAME.c, linked with every module of
+`make test` builds each tests/firmware/unit/test_NAME.c, linked with every module of
 firmware/logic, under AddressSanitizer and UndefinedBehaviorSanitizer into
-build/host/test_NAME.  Each prints one line per check ("ok N - ..." or
+build/host/unit/test_NAME.  Each prints one line per check ("ok N - ..." or
 "not ok N - ...") and a closing "P passed, F failed"; a sanitizer report aborts it.
 """
 
@@ -12,14 +12,14 @@ import subprocess
 
 import pytest
 
-from repo_paths import HOST_BUILD, ROOT
+from repo_paths import HOST_UNIT, ROOT
 
-SOURCES = sorted((ROOT / "tests" / "fw").glob("test_*.c"))
+SOURCES = sorted((ROOT / "tests" / "firmware" / "unit").glob("test_*.c"))
 
 
 @pytest.mark.parametrize("source", SOURCES, ids=[s.stem for s in SOURCES])
 def test_c_unit(source):
-    exe = HOST_BUILD / source.stem
+    exe = HOST_UNIT / source.stem
     if not exe.exists():
         pytest.fail("%s was not built: run the tests through `make test`" % exe)
     env = dict(os.environ, ASAN_OPTIONS="abort_on_error=0:detect_leaks=1",

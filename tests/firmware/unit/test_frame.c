@@ -324,7 +324,7 @@ static void test_fuzz(void)
 }
 
 /*
- * --decode: the stand-in receiver for tests/host/test_protocol_cross.py: decode
+ * --decode: the stand-in receiver for tests/gyrocart/protocol/test_protocol_cross.py: decode
  * stdin, then drain as an idle line would, and print each frame and the counters.
  */
 static int decode_stdin(void)

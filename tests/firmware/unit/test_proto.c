@@ -6,7 +6,7 @@
  * garbage and truncated input, and a fuzz run under the sanitizers.
  *
  * Run with --device [TICKS [EEPROM_FILE]], it is instead a stand-in device
- * for the cross-language test (tests/host/test_protocol_cross.py): request
+ * for the cross-language test (tests/gyrocart/protocol/test_protocol_cross.py): request
  * bytes on stdin (from a blank EEPROM), reply bytes on stdout, TICKS control
  * ticks simulated, and the EEPROM image written to EEPROM_FILE at the end.
  */

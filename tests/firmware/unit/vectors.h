@@ -1,6 +1,6 @@
 /*
  * vectors.h - read the shared test vectors (the .txt files in tests/vectors) from the C
- * tests.  The files sit next to tests/fw; their path is found from the test
+ * tests.  The files sit two directories up from tests/firmware/unit; their path is found from the test
  * source's __FILE__ (the Makefile compiles from the repository root), or from
  * $GYROCART_ROOT.  Lines are whitespace-separated hex fields, '#' comments.
  */
@@ -22,7 +22,7 @@ static FILE *vectors_open(const char *source, const char *name)
     else {
         const char *slash = strrchr(source, '/');
         int dir = slash ? (int)(slash - source) : 0;
-        snprintf(path, sizeof path, "%.*s%s../vectors/%s", dir, source, slash ? "/" : "", name);
+        snprintf(path, sizeof path, "%.*s%s../../vectors/%s", dir, source, slash ? "/" : "", name);
     }
     FILE *f = fopen(path, "r");
     if (!f)

@@ -6,7 +6,7 @@ import re
 
 from gyrocart.device import names
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from repo_paths import ROOT
 HEADER = open(os.path.join(ROOT, "firmware", "logic", "supervisor.h")).read()
 
 

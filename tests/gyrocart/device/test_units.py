@@ -10,6 +10,7 @@ from gyrocart.device.errors import ParameterError
 from gyrocart.device.params import ParamInfo, ParamTable, format_value, parse_assignments
 from gyrocart.device.records import SeqTracker
 from gyrocart.device.units import GainScales
+from repo_paths import ROOT
 
 K = ParamInfo(id=0, name="k_alpha", type=3, q=12, min=-32768, max=32767, default=-322,
               unit="duty/count")
@@ -87,7 +88,7 @@ def test_gain_scales_of_the_cart_file_give_the_firmware_defaults():
     import re
     from gyrocart.device.units import Encoders
     from gyrocart.tool import model_link
-    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    root = ROOT
     m = model_link.load()
     cart = m.cart.load_cart(os.path.join(root, "host", "gyrocart", "data", "scaled-cart.toml"))
     enc = Encoders.from_params({"tilt_cpr": 7200, "gimbal_cpr": 2000, "gimbal_gear": 1510 / 256})
@@ -112,7 +113,7 @@ def test_scales_for_a_cart_file_alone():
     """scales_for(cart) uses the cart file's own encoders (7200 tilt, 11800
     gimbal counts/rev) and its motor and bridge (docs/model.md's figures)."""
     from gyrocart.tool import model_link
-    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    root = ROOT
     m = model_link.load()
     cart = m.cart.load_cart(os.path.join(root, "host", "gyrocart", "data", "scaled-cart.toml"))
     s = model_link.scales_for(cart)

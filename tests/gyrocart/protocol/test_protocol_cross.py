@@ -2,10 +2,10 @@
 talk to each other.
 
 - The same random streams, and a stream ending in a frame cut at each of its bytes, go
-  through the C receiver (build/host/test_frame --decode) and the Python FrameDecoder:
+  through the C receiver (build/host/unit/test_frame --decode) and the Python FrameDecoder:
   the same frames and the same error counters.
 - A session of Python-built requests drives the real C dispatcher
-  (build/host/test_proto --device, with fake drivers) and the Python parsers read
+  (build/host/unit/test_proto --device, with fake drivers) and the Python parsers read
   its replies, telemetry and EEPROM image; the parameter descriptions it sends are
   compared with firmware/logic/param_table.h, read here independently.
 """
@@ -16,14 +16,14 @@ import subprocess
 
 import pytest
 
-from repo_paths import HOST_BUILD, ROOT
+from repo_paths import HOST_UNIT, ROOT
 from gyrocart.protocol import FrameDecoder, MsgType, ParamTable, ParamType, Status, encode_frame, parse_frame
 from gyrocart.protocol import device, eeprom
 from gyrocart.protocol import messages as m
 
 
 def exe(name):
-    path = HOST_BUILD / name
+    path = HOST_UNIT / name
     if not path.exists():
         pytest.fail("%s was not built: run the tests through `make test`" % path)
     return str(path)

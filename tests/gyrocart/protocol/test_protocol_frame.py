@@ -1,5 +1,5 @@
 """The Python frame codec: shared vectors, resynchronization after garbage,
-truncated, oversized and corrupted frames (the same cases as tests/fw/test_frame.c)."""
+truncated, oversized and corrupted frames (the same cases as tests/firmware/unit/test_frame.c)."""
 
 import random
 

@@ -1,6 +1,6 @@
-"""Fixtures of the host tool's tests: real pseudo-terminals, the stand-in
-device (the firmware's dispatcher compiled for the host, tests/tool/pty_device.c)
-and a way to run `gyrocart` commands in-process.
+"""Fixtures of the host tool's tests: real pseudo-terminals and the stand-in
+device (the firmware's dispatcher compiled for the host, tests/gyrocart/tool/pty_device.c).
+The `gyrocart` commands run in-process through the fixture of tests/conftest.py.
 
 Every test here talks through a real pty with pyserial; none uses a mock
 transport.  What the stand-in device is and is not: see pty_device.c.
@@ -12,7 +12,6 @@ import subprocess
 
 import pytest
 
-from gyrocart import cli
 from repo_paths import make
 
 
@@ -59,21 +58,6 @@ def device(pty_device_exe):
     yield start
     for d in started:
         d.stop()
-
-
-@pytest.fixture
-def gyrocart(capsys, monkeypatch):
-    """gyrocart(*argv) -> (exit status, stdout, stderr) of the real command line,
-    run in this process (faster than a new interpreter each time)."""
-    monkeypatch.delenv("GYROCART_PORT", raising=False)
-    monkeypatch.delenv("GYROCART_BAUD", raising=False)
-
-    def run(*argv):
-        capsys.readouterr()
-        status = cli.main([str(a) for a in argv])
-        out, err = capsys.readouterr()
-        return status, out, err
-    return run
 
 
 @pytest.fixture

@@ -1,5 +1,5 @@
 """Every device command against the firmware's OWN protocol code (frame.c,
-proto.c, params.c, storage.c compiled for the host: tests/tool/pty_device.c)
+proto.c, params.c, storage.c compiled for the host: tests/gyrocart/tool/pty_device.c)
 behind a real pty, through pyserial.
 
 This is not the simulated firmware: the control side there is a fake (two
@@ -17,12 +17,12 @@ import time
 
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from repo_paths import ROOT
 
 
 def table_names():
     """Parameter names in id order, from the firmware's table itself."""
-    with open(ROOT + "/firmware/logic/param_table.h") as f:
+    with open(os.path.join(ROOT, "firmware", "logic", "param_table.h")) as f:
         return re.findall(r'X\(\s*\w+\s*,\s*"(\w+)"', f.read())
 
 

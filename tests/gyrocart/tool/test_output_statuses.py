@@ -2,7 +2,7 @@
 that exists and is kept without --force, is exits.OUTPUT_FILE (6) everywhere -
 backup, log, the bring-up log, sim --eeprom - while an input the command cannot
 use is exits.INPUT_FILE (3): an EEPROM image of the wrong size (a cart file the
-LQR design has no solution for: tests/model/test_cart.py)."""
+LQR design has no solution for: tests/gyrocart/model/test_cart.py)."""
 
 import subprocess
 import sys

@@ -21,7 +21,7 @@ from bench import build, cycles, elfinfo  # noqa: E402
 
 
 def probe(delay):
-    elf, = make("build/tests/bench_runner/tick_probe_%d.elf" % delay)
+    elf, = make("build/tests/system/bench/tick_probe_%d.elf" % delay)
     return str(elf)
 
 

@@ -1,6 +1,6 @@
 /*
  * tick_probe.c - a tiny AVR program with a known tick for the cycle tracer's test
- * (tests/bench_runner/test_tracer.py): Timer0 CTC at 1 kHz as the firmware's tick,
+ * (tests/system/bench/test_tracer.py): Timer0 CTC at 1 kHz as the firmware's tick,
  * an ISR that writes OCR1A and TCCR1A at a fixed point and calls control_tick(),
  * which calls burn() for DELAY cycles.  Built twice with different DELAYs, the tracer must see
  * exactly the difference in the ISR's and the function's cycles, and no jitter.

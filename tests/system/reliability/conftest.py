@@ -6,11 +6,12 @@ import sys
 
 import pytest
 
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-if ROOT not in sys.path:
-    sys.path.insert(0, ROOT)
+from repo_paths import ROOT
 
-from reliability import paths  # noqa: E402,F401  (hil/ and tests/hil on sys.path)
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from reliability import paths  # noqa: E402,F401  (hil/ and tests/harness on sys.path)
 import hilclient  # noqa: E402
 
 

@@ -1,15 +1,16 @@
 """Protocol fuzzing, the CI pass: both protocol fuzz targets (raw bytes into the deframer; valid
 frames around fuzzed payloads into the dispatcher) under ASan and UBSan for a bounded
 time, from the kept corpus.  Any crash, hang (> 10 s for one input), sanitizer report
-or oracle failure (tests/fuzz/*.c) fails the test; `make reliability` runs 10^6 inputs."""
+or oracle failure (tests/firmware/fuzz/*.c) fails the test; `make reliability` runs 10^6 inputs."""
 
-import os
 import sys
 import threading
 
 import pytest
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
+from repo_paths import ROOT
+
+sys.path.insert(0, str(ROOT))
 from reliability import fuzz  # noqa: E402
 
 SECONDS = 25                    # per target; both targets run at once (2 cores)

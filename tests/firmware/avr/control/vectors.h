@@ -1,7 +1,7 @@
 /*
  * vectors.h - one deterministic workload for the tick-path functions, built
  * twice: into bench_control.c for the AVR (inline-asm multiplies) and into
- * vectors_host.c for the host (plain C).  tests/test_control_avr.py checks
+ * vectors_host.c for the host (plain C).  tests/firmware/avr/test_control_avr.py checks
  * that both emit the same bytes: the AVR arithmetic is bit-identical to the
  * C that the sanitizer tests verify.  The includer defines EMIT16(v).
  */
