@@ -38,6 +38,15 @@ def test_design_json(capsys):
     assert main(["model", "design", "--method", "place", "--poles", "x,y"]) == 2
 
 
+def test_design_text_shows_requested_and_reached_poles(capsys):
+    assert main(["model", "design", "--method", "place", "--poles=-20+25j,-20-25j,-15,-1"]) == 0
+    out = capsys.readouterr().out
+    asked = [l for l in out.splitlines() if l.startswith("requested poles:")]
+    got = [l for l in out.splitlines() if l.startswith("reached poles:")]
+    assert asked == ["requested poles: -20+25j, -20-25j, -15+0j, -1+0j"] and len(got) == 1
+    assert "MISSED" in out
+
+
 def test_simulate_outputs(tmp_path, capsys):
     out, png = tmp_path / "t.csv", tmp_path / "t.png"
     r = _json(capsys, ["model", "simulate", "--json", "--duration", "2", "--dt", "0.01",

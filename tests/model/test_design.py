@@ -35,6 +35,20 @@ def test_place_three_gains_matches_what_it_can(cart):
     assert g["K_phidot"] == 0.0
     assert g["K_alpha"] == pytest.approx(-0.3, rel=1e-6) and g["C_alpha"] == pytest.approx(0.08, rel=1e-6)
     assert g["K_phi"] == pytest.approx(3.0, rel=1e-6)
+    assert res["placed"] and res["placement_error"] < 1e-6
+
+
+def test_place_three_gains_says_when_it_misses(cart):
+    # three gains fix only three of the four coefficients: this set is out of reach
+    want = [-20 + 25j, -20 - 25j, -15, -1]
+    res = design.place(cart, want)
+    assert not res["placed"] and res["placement_error"] > 0.1
+    assert res["requested_poles"] == [[-20, 25], [-20, -25], [-15, 0], [-1, 0]]
+    text = "\n".join(design.placement_lines(res))
+    assert "requested poles: -20+25j" in text and "MISSED" in text and "--phidot-gain" in text
+    # the same request with the fourth gain is placed, and says so by not saying MISSED
+    full = design.place(cart, want, use_phidot=True)
+    assert full["placed"] and "MISSED" not in "\n".join(design.placement_lines(full))
 
 
 def test_lqr(cart):

@@ -144,6 +144,10 @@ def test_design_refuses_unstable_and_out_of_range_without_sending(g):
     assert status == 18 and "k_phi" in one_line(err)
     status, _, err = g("design", "--cart", CART, "--method", "place", "--push")
     assert status == 2 and "--poles" in one_line(err)
+    # three gains cannot reach this set: the text says so, and shows both pole sets
+    status, out, _ = g("design", "--cart", CART, "--method", "place", "--poles=-20+25j,-20-25j,-15,-1")
+    assert status == 0 and "requested poles: -20+25j" in out and "reached poles:" in out
+    assert "MISSED" in out
     assert js(g, "get", "k_alpha", "c_alpha", "k_phi", "k_phidot") == before
 
 

@@ -216,7 +216,8 @@ def cmd_design(args):
         maxima = dict(phi=math.radians(args.max_phi), alpha=math.radians(args.max_alpha),
                       phidot=math.radians(args.max_phidot), alphadot=args.max_alphadot, M_u=args.max_torque)
         res = design.lqr(cart, maxima, args.phidot_gain, args.psidot)
-    text = "method: %s\n%s" % (res["method"], _analysis_text(res["analysis"]))
+    text = "\n".join(["method: %s" % res["method"]] + design.placement_lines(res)
+                     + [_analysis_text(res["analysis"])])
     _emit(args, res, text)
 
 

@@ -51,7 +51,7 @@ def place(cart, poles, use_phidot=False, psidot=0.0):
             res = place_poles(A0, Bu, poles)
         except (ValueError, np.linalg.LinAlgError) as exc:
             raise UsageError("pole placement failed: %s" % exc) from None
-        return _checked(cart, _from_K(res.gain_matrix), psidot, "place (4 gains)")
+        return _placed(_checked(cart, _from_K(res.gain_matrix), psidot, "place (4 gains)"), poles)
     from scipy.optimize import least_squares
     k5 = cart.k["k5"]
     a, b, c0, d, _, _ = [float(v) for v in entries(cart, 0.0, 0.0, 0.0, 0.0, psidot)]
@@ -68,8 +68,29 @@ def place(cart, poles, use_phidot=False, psidot=0.0):
 
     sol = least_squares(resid, [Ka, C, Kp], x_scale=np.abs([Ka, C, Kp]) + 1e-6)
     G = Gains(*[float(v) for v in sol.x])
-    out = _checked(cart, G, psidot, "place (3 gains, least squares on the coefficients of (28))")
+    return _placed(_checked(cart, G, psidot, "place (3 gains, least squares on the coefficients of (28))"),
+                   poles)
+
+
+# a reached pole within this relative distance of its requested one counts as placed
+PLACE_TOL = 1e-3
+
+
+def _placed(out, poles):
+    """Add the requested poles and how far the reached ones are from them.
+
+    Three gains cannot place four poles in general, so the result must say where the
+    poles went: each requested pole is paired with a reached one (the pairing that
+    minimizes the total distance), and `placement_error` is the largest distance
+    relative to the requested pole's magnitude."""
+    from scipy.optimize import linear_sum_assignment
+    reached = np.array([complex(re, im) for re, im in out["analysis"]["poles"]])
+    cost = np.abs(poles[:, None] - reached[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    rel = [float(cost[r, c] / max(abs(poles[r]), 1e-12)) for r, c in zip(rows, cols)]
     out["requested_poles"] = [[float(p.real), float(p.imag)] for p in poles]
+    out["placement_error"] = max(rel)
+    out["placed"] = max(rel) <= PLACE_TOL
     return out
 
 
@@ -138,3 +159,22 @@ def lqr(cart, maxima=None, use_phidot=False, psidot=0.0, start=None):
     out["maxima"] = m
     out["cost"] = best.fun
     return out
+
+
+def _fmt(poles):
+    return ", ".join("%.4g%+.4gj" % (re, im) for re, im in poles)
+
+
+def placement_lines(res):
+    """The text a person reads for a pole placement: both pole sets, and a miss said
+    in words (the JSON output carries the same fields)."""
+    if "requested_poles" not in res:
+        return []
+    lines = ["requested poles: " + _fmt(res["requested_poles"]),
+             "reached poles:   " + _fmt(res["analysis"]["poles"])]
+    if not res["placed"]:
+        hint = "" if "4 gains" in res["method"] else (
+            ": three gains cannot place four poles in general; --phidot-gain places all four")
+        lines.append("MISSED: the reached poles are up to %.3g %% away from the requested ones%s"
+                     % (100 * res["placement_error"], hint))
+    return lines

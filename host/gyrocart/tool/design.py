@@ -89,15 +89,16 @@ def parse_poles(text):
 
 
 def si_gains(args, model, cartm, psidot):
-    """(SI gains, how they were obtained) - asked for, or designed by the model."""
+    """(SI gains, how they were obtained, the designer's result or None) - asked for,
+    or designed by the model."""
     if args.gains:
-        return parse_gains(args.gains), "given"
+        return parse_gains(args.gains), "given", None
     maxima = dict(phi=math.radians(args.max_phi), alpha=math.radians(args.max_alpha),
                   phidot=math.radians(args.max_phidot), alphadot=args.max_alphadot,
                   M_u=args.max_torque)
     poles = parse_poles(args.poles) if args.method == "place" else None
     si, res = model_link.design(model, cartm, args.method, maxima, poles, args.phidot_gain, psidot)
-    return si, res["method"]
+    return si, res["method"], res
 
 
 def run(args):
@@ -116,7 +117,8 @@ def run(args):
     model = model_link.load()
     cartm = model.cart.load_cart(args.cart)
     psidot = cartm.psidot if args.psidot is None else args.psidot
-    si, how = si_gains(args, model, cartm, psidot)      # before connecting: nothing to undo
+    si, how, designed = si_gains(args, model, cartm, psidot)   # before connecting: nothing to undo
+    placement = model.design.placement_lines(designed) if designed else []
     with open_cart(args) as cart:
         tbl = cart.params()
         scales, warnings = model_link.gain_scales(model, cartm, encoders(cart),
@@ -142,14 +144,16 @@ def run(args):
                   "rad_per_tilt_count": scales.rad_per_tilt_count,
                   "rad_per_gimbal_count": scales.rad_per_gimbal_count,
                   "pushed": False, "saved": False}
+        if designed and "requested_poles" in designed:
+            result.update({k: designed[k] for k in ("requested_poles", "placement_error", "placed")})
         if not stable:
-            _report(args, rows, result)
+            _report(args, rows, result, placement)
             raise model_link.UnstableGains(
                 "the gains as the firmware would hold them are unstable for this cart: not pushed")
         if args.push:
             progress("pushing gains")
             push_verified(cart, assigns, "gains", result, args.save)   # all four at one tick, or none
-    _report(args, rows, result)
+    _report(args, rows, result, placement)
     return 0
 
 
@@ -157,12 +161,14 @@ def _num(x):
     return None if x is None or not math.isfinite(x) else float(x)
 
 
-def _report(args, rows, result):
+def _report(args, rows, result, placement=()):
     if wants_json(args):
         emit_json(result)
         return
     print("gains: %s; torque %.4g N m per duty step, C_m %.4g N m s/rad" % (
         result["method"], result["torque_per_duty"], result["motor_damping"]))
+    for line in placement:
+        print(line)
     print(table(rows, ("gain", "SI asked", "param", "firmware", "raw", "SI held", "rel. err")))
     print("as held: closed loop %s; poles %s" % (
         "STABLE" if result["stable"] else "UNSTABLE",
