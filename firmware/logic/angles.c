@@ -1,6 +1,6 @@
-#include "angles.h"
+#include "logic/angles.h"
 
-#include "saturate.h"
+#include "logic/saturate.h"
 
 /* Wrapping arithmetic on counts: done in uint16, converted back (gcc and
  * avr-gcc convert modulo 2^16). */

@@ -25,7 +25,7 @@
 
 #include <stdint.h>
 
-#include "mul16.h"   /* TICK_INLINE */
+#include "logic/mul16.h"   /* TICK_INLINE */
 
 #define TILT_REF_NONE     0   /* no index yet: no absolute reference */
 #define TILT_REF_INDEX    1   /* referenced at the index */

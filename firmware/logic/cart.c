@@ -1,4 +1,4 @@
-#include "cart.h"
+#include "logic/cart.h"
 
 #include "config.h"   /* THERMAL_DEBOUNCE_TICKS */
 

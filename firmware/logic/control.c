@@ -1,7 +1,7 @@
-#include "control.h"
+#include "logic/control.h"
 
 #include "config.h"
-#include "mul16.h"
+#include "logic/mul16.h"
 
 void control_set_law(struct ctl_config *cfg, const struct ctl_gains *g, int16_t m2,
                      uint16_t duty_max)

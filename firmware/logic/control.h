@@ -27,7 +27,7 @@
 
 #include <stdint.h>
 
-#include "filter.h"
+#include "logic/filter.h"
 
 #define CTL_KPOS_Q   12   /* K_alpha, K_phi */
 #define CTL_KRATE_Q  6    /* C_alpha, K_phidot */

@@ -1,4 +1,4 @@
-#include "filter.h"
+#include "logic/filter.h"
 
 /*
  * a = 1 - exp(-w), w = 2*pi*fc/fs, without float or exp():

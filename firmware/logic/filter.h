@@ -17,7 +17,7 @@
 
 #include <stdint.h>
 
-#include "mul16.h"
+#include "logic/mul16.h"
 
 #define RATE_Q          8       /* rates are counts per tick in Q8 */
 /* |per-tick difference| clamp.  With |x|, |y| <= 256*63 + 1 the error

@@ -1,8 +1,8 @@
-#include "flywheel.h"
+#include "logic/flywheel.h"
 
 #include "config.h"
-#include "mul16.h"
-#include "saturate.h"
+#include "logic/mul16.h"
+#include "logic/saturate.h"
 
 #if FW_NRING != 4 || (FW_PERIOD & (FW_PERIOD - 1)) || FW_PERIOD < 8
 #error "flywheel_tick assumes 4 blocks of a power-of-two period >= 8 ticks"

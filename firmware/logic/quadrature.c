@@ -1,4 +1,4 @@
-#include "quadrature.h"
+#include "logic/quadrature.h"
 
 #define X QUAD_ILLEGAL
 

@@ -1,6 +1,6 @@
-#include "recovery.h"
+#include "logic/recovery.h"
 
-#include "supervisor.h"
+#include "logic/supervisor.h"
 
 static void result(struct recovery_out *out, uint8_t state, uint16_t fault, uint8_t rearms,
                    uint8_t restore, uint8_t rule)

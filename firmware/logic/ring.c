@@ -1,4 +1,4 @@
-#include "ring.h"
+#include "logic/ring.h"
 
 bool ring_init(struct ring *r, volatile uint8_t *buf, uint8_t size)
 {

@@ -1,7 +1,7 @@
-#include "supervisor.h"
+#include "logic/supervisor.h"
 
-#include "mul16.h"   /* TICK_INLINE */
-#include "saturate.h"
+#include "logic/mul16.h"   /* TICK_INLINE */
+#include "logic/saturate.h"
 
 void supervisor_configure(struct sup_config *c, int16_t phi_limit, int16_t alpha_limit,
                           uint16_t enc_err_max, uint16_t wheel_arm)
