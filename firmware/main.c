@@ -37,7 +37,7 @@ int main(void)
     uart_init();
     cycles_init();
     app_init();
-    tick_init();
+    tick_init(app_tick);
     sei();
 
     uint32_t kicked_at = tick_count();

@@ -29,12 +29,20 @@ def test_soft_float_pattern_catches_float_code(tmp_path):
     assert any(SOFT_FLOAT.search(name) for name in symbols(elf))
 
 
+def fw_objects():
+    """The objects the image is linked from (for its indirect calls' targets)."""
+    objs = sorted((ROOT / "firmware" / "build" / "obj").rglob("*.o"))
+    assert objs, "no firmware objects: run the tests through `make test`"
+    return objs
+
+
 def test_control_interrupt_neither_divides_nor_uses_float(fw_elf):
     """Everything the shipped image's control tick (TIMER0_COMP, vector 15) can call."""
-    graph = call_graph(fw_elf)
+    graph = call_graph(fw_elf, fw_objects())
     assert "__vector_15" in graph, "no TIMER0_COMP handler in the image"
     path = reachable(graph, "__vector_15")
-    assert "app_tick" in path or any("cart_tick" in f for f in path) or len(path) > 3, path
+    # the control step (handed to tick_init, called through a pointer) and what it calls
+    assert {"app_tick", "cart_tick"} <= path, sorted(path)
     bad = sorted(f for f in path if FORBIDDEN.search(f))
     assert not bad, "the control interrupt reaches %s" % bad
     # the checker itself: start-up configuration does divide

@@ -17,12 +17,9 @@
 
 static volatile uint32_t ticks;
 static volatile uint8_t tick_busy;
-/* Bits: TICK_MISSED_CALL for tick_deadline_missed(), TICK_MISSED_SNAP for
- * tick_sensors.deadline_missed; set together, cleared by their own reader. */
+/* A tick was late or overran since the last snapshot: set by the tick (and a
+ * dropped one), read and cleared by the snapshot (tick_sensors.deadline_missed). */
 static volatile uint8_t tick_missed;
-#define TICK_MISSED_CALL 0x01u
-#define TICK_MISSED_SNAP 0x02u
-#define TICK_MISSED_BOTH (TICK_MISSED_CALL | TICK_MISSED_SNAP)
 /* Ticks dropped because they were due while one ran (counted by the nested
  * entry, added to timing.overruns by the running tick). */
 static volatile uint8_t tick_dropped;
@@ -35,8 +32,11 @@ static uint8_t tick_started;
 static uint8_t tick_prev_late;  /* the previous tick started late: this interval may be short */
 static struct tick_sensors tick_in;
 
-void tick_init(void)
+static tick_step_fn tick_step;
+
+void tick_init(tick_step_fn step)
 {
+    tick_step = step;
     /* CTC mode (WGM01), clk/64 (CS02:0 = 100 on the mega128's Timer0). */
     TCCR0 = 0;
     TCNT0 = 0;
@@ -56,30 +56,6 @@ uint32_t tick_count(void)
     return t;
 }
 
-void tick_get_timing(struct tick_timing *t)
-{
-    /* field by field: avr-gcc -Os turns a struct assignment into a byte loop
-     * (about twice the cycles) */
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        t->cycles_last = timing.cycles_last;
-        t->cycles_max = timing.cycles_max;
-        t->interval_last = timing.interval_last;
-        t->interval_max = timing.interval_max;
-        t->late = timing.late;
-        t->overruns = timing.overruns;
-    }
-}
-
-bool tick_deadline_missed(void)
-{
-    bool m;
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        m = (tick_missed & TICK_MISSED_CALL) != 0;
-        tick_missed &= (uint8_t)~TICK_MISSED_CALL;
-    }
-    return m;
-}
-
 ISR(TIMER0_COMP_vect)
 {
     /* Entry time, and Timer3's wrap flag (TOV3, polled: no interrupt)
@@ -93,7 +69,7 @@ ISR(TIMER0_COMP_vect)
          * tick re-enables interrupts): drop this one and say so.  The
          * interrupted tick may hold `timing` in registers, so the count is
          * handed over in tick_dropped.  TOV3 is left for the next tick. */
-        tick_missed |= TICK_MISSED_BOTH;
+        tick_missed = 1;
         tick_dropped++;
         return;
     }
@@ -121,11 +97,11 @@ ISR(TIMER0_COMP_vect)
     tick_in.cycles_prev = timing.cycles_last;
     cli();
     uint8_t missed = tick_missed;
-    tick_missed = (uint8_t)(missed & ~TICK_MISSED_SNAP);
+    tick_missed = 0;
     sei();
-    tick_in.deadline_missed = (missed & TICK_MISSED_SNAP) != 0;
+    tick_in.deadline_missed = missed;
 
-    app_tick(&tick_in);
+    tick_step(&tick_in);
 
     cli();
     uint16_t exit_t = TCNT3;
@@ -175,7 +151,7 @@ ISR(TIMER0_COMP_vect)
     tick_prev_entry = entry;
     cli();
     if (miss)
-        tick_missed |= TICK_MISSED_BOTH;
+        tick_missed = 1;
     ticks = n;
     tick_busy = 0;
 }

@@ -13,10 +13,10 @@
  *      tick due while one runs is counted as an overrun and dropped);
  *   4. takes the sensor snapshot (encoders atomically, tach, thermal, the
  *      ADC results of the conversions it started one tick earlier);
- *   5. calls app_tick() - the application's control step - which sets the
- *      next motor commands with gimbal_drive() etc.;
+ *   5. calls the control step handed to tick_init() (the application's
+ *      app_tick()), which sets the next motor commands with gimbal_drive() etc.;
  *   6. records its own duration in cycles and the deadline checks.
- * The driver part of a tick (entry to app_tick and back, snapshot, motor
+ * The driver part of a tick (entry to the step and back, snapshot, motor
  * commit, book-keeping, the nested ADC interrupt) is measured with
  * `make hil-profile`; see docs/hil.md.
  * Interrupts are off for the ISR prologue, the timer reads and the motor
@@ -26,7 +26,6 @@
 #ifndef GYROCART_TICK_H
 #define GYROCART_TICK_H
 
-#include <stdbool.h>
 #include <stdint.h>
 
 #include "drv/encoders.h"
@@ -44,6 +43,7 @@ struct tick_sensors {
     uint8_t deadline_missed;    /* a tick was late or overran since the previous snapshot */
 };
 
+/* The tick's own figures (tick.c's `timing`, read in RAM by the HIL tests). */
 struct tick_timing {
     uint16_t cycles_last;       /* entry to exit of the last completed tick */
     uint16_t cycles_max;
@@ -54,22 +54,15 @@ struct tick_timing {
     uint16_t overruns;          /* ticks that ran longer than a period, or were due while one ran */
 };
 
-/* Provided by the application: the control step, called once per tick with
- * interrupts enabled.  It must return well within TICK_PERIOD_CYCLES. */
-void app_tick(const struct tick_sensors *s);
+/* The control step: called once per tick with interrupts enabled, through
+ * the pointer tick_init() keeps (an indirect call: 3 cycles more than a
+ * direct one).  It must return well within TICK_PERIOD_CYCLES. */
+typedef void (*tick_step_fn)(const struct tick_sensors *s);
 
-void tick_init(void);
+/* Start the tick; every tick calls step (never 0). */
+void tick_init(tick_step_fn step);
 
 /* Ticks since start-up; read atomically. */
 uint32_t tick_count(void);
-
-/* Copy of the timing figures (atomic; about 70 cycles - the tick itself
- * finds cycles_last in tick_sensors.cycles_prev for free). */
-void tick_get_timing(struct tick_timing *t);
-
-/* True if any tick was late or overran since the last call; clears it.
- * Independent of tick_sensors.deadline_missed, which is the same flag latched
- * per snapshot (the cheaper way for app_tick). */
-bool tick_deadline_missed(void);
 
 #endif
