@@ -146,8 +146,14 @@ $(HOST_BUILD)/liblogic.a: $(patsubst firmware/logic/%.c,$(HOST_BUILD)/logic/%.o,
 	@rm -f $@
 	ar rcs $@ $^
 
-$(HOST_BUILD)/test_%: tests/fw/test_%.c tests/fw/check.h $(HOST_BUILD)/liblogic.a
-	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP $< $(HOST_BUILD)/liblogic.a -o $@ -lm
+# hal.h on the host (tests/fw/fake_hal.c), linked into every test program.
+FAKE_HAL     := $(HOST_BUILD)/fake_hal.o
+$(FAKE_HAL): tests/fw/fake_hal.c | $(STAMPS)/apt-host
+	@mkdir -p $(dir $@)
+	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP -c $< -o $@
+
+$(HOST_BUILD)/test_%: tests/fw/test_%.c tests/fw/check.h $(HOST_BUILD)/liblogic.a $(FAKE_HAL)
+	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP $< $(HOST_BUILD)/liblogic.a $(FAKE_HAL) -o $@ -lm
 
 -include $(wildcard $(HOST_BUILD)/logic/*.d $(HOST_BUILD)/*.d)
 

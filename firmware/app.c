@@ -14,6 +14,7 @@
 #include "drv/status.h"
 #include "drv/tick.h"
 #include "drv/uart.h"
+#include "hal.h"
 #include "identity.h"
 #include "logic/cart.h"
 #include "logic/motortest.h"
@@ -160,20 +161,15 @@ void app_tick(const struct tick_sensors *s)
     led_set(out->state == SUP_BALANCING || (out->state != SUP_FAULT && blink));
 }
 
-/* ---- protocol callbacks (logic/proto.h, logic/storage.h) --------------- */
+/* ---- protocol callbacks (logic/proto.h) --------------------------------- */
 
-uint8_t app_rx_byte(uint8_t *byte)
-{
-    int16_t c = uart_getc();
-    if (c < 0)
-        return 0;
-    *byte = (uint8_t)c;
-    return 1;
-}
-
-uint8_t app_tx_space(void) { return uart_tx_space(); }
-
-void app_tx_write(const uint8_t *bytes, uint8_t n) { uart_write(bytes, n); }
+/* Pending: the dispatcher (proto.c) still calls up for the link's bytes and
+ * the EEPROM's readiness; the operations handed to proto_init() replace
+ * these (they are hal.h's functions). */
+uint8_t app_rx_byte(uint8_t *byte) { return hal_rx_byte(byte); }
+uint8_t app_tx_space(void) { return hal_tx_space(); }
+void app_tx_write(const uint8_t *bytes, uint8_t n) { hal_tx_write(bytes, n); }
+uint8_t app_ee_ready(void) { return hal_ee_ready(); }
 
 uint8_t app_state(void)
 {
@@ -264,18 +260,6 @@ void app_identity(struct proto_app_identity *id)
     strcpy_P(id->mcu, PSTR("atmega128"));
 }
 
-uint8_t app_ee_read(uint16_t addr)
-{
-    uint8_t v;
-    while (!ee_read_byte(addr, &v))
-        ;   /* a write in progress: at most one byte time (8.5 ms) */
-    return v;
-}
-
-void app_ee_write(uint16_t addr, uint8_t value) { (void)ee_write_byte(addr, value); }
-
-uint8_t app_ee_ready(void) { return ee_ready(); }
-
 /* ---- start-up and main loop ------------------------------------------- */
 
 static uint16_t resets_check(const uint16_t n[RESETS_N])
@@ -295,7 +279,7 @@ static void resets_boot(void)
     uint8_t kept = !(cause & RESET_PORF) && resets_check(resets_kept.n) == resets_kept.check;
     for (uint8_t k = 0; k < RESETS_N; k++) {
         uint16_t a = (uint16_t)(EE_RESETS + 2u * k);
-        uint16_t ee = (uint16_t)(app_ee_read(a) | ((uint16_t)app_ee_read((uint16_t)(a + 1u)) << 8));
+        uint16_t ee = (uint16_t)(hal_ee_read(a) | ((uint16_t)hal_ee_read((uint16_t)(a + 1u)) << 8));
         if (ee == 0xFFFFu)
             ee = 0;
         uint16_t n = kept ? resets_kept.n[k] : ee;
@@ -311,17 +295,16 @@ static void resets_boot(void)
 
 static void resets_poll(void)
 {
-    if (!resets_dirty || tick_count() < EE_SETTLE_TICKS || storage_saving() || !ee_ready())
+    if (!resets_dirty || hal_ticks() < EE_SETTLE_TICKS || storage_saving() || !hal_ee_ready())
         return;
     uint8_t k = 0;
     while (!((resets_dirty >> k) & 1u))
         k++;
     uint16_t a = (uint16_t)(EE_RESETS + 2u * k + resets_byte);
-    if (ee_write_byte(a, (uint8_t)(resets[k] >> (8u * resets_byte)))) {
-        if (++resets_byte == 2u) {
-            resets_byte = 0;
-            resets_dirty &= (uint8_t)~(1u << k);
-        }
+    hal_ee_write(a, (uint8_t)(resets[k] >> (8u * resets_byte)));   /* ready: it starts */
+    if (++resets_byte == 2u) {
+        resets_byte = 0;
+        resets_dirty &= (uint8_t)~(1u << k);
     }
 }
 
@@ -350,7 +333,7 @@ void app_init(void)
 
 void app_poll(void)
 {
-    proto_poll(tick_count());
+    proto_poll(hal_ticks());
     if (params_pending() && !cfg_next_ready) {
         cart_configure(&cfg[cfg_active ^ 1u], params_staged_values());
         cfg_next_ready = 1;

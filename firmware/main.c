@@ -25,6 +25,7 @@
 #include "drv/tach.h"
 #include "drv/tick.h"
 #include "drv/uart.h"
+#include "hal.h"
 
 int main(void)
 {
@@ -40,10 +41,10 @@ int main(void)
     tick_init(app_tick);
     sei();
 
-    uint32_t kicked_at = tick_count();
+    uint32_t kicked_at = hal_ticks();
     set_sleep_mode(SLEEP_MODE_IDLE);
     for (;;) {
-        uint32_t now = tick_count();
+        uint32_t now = hal_ticks();
         if (now != kicked_at) {
             reset_wdt_kick();
             kicked_at = now;

@@ -11,8 +11,8 @@ TEST_HOST_DEPS := $(STAMPS)/apt-host
 # ---- the stand-in device of the host tool's tests (tests/tool/pty_device.c):
 # the firmware's dispatcher built for the host, behind a pty
 PTY_DEVICE   := $(HOST_BUILD)/tool/pty_device
-PTY_DEVICE_SRCS := tests/tool/pty_device.c $(addprefix firmware/logic/,frame.c proto.c params.c storage.c)
-LOGIC_HDRS   := $(wildcard firmware/logic/*.h) tests/fw/shim/util/crc16.h
+PTY_DEVICE_SRCS := tests/tool/pty_device.c tests/fw/fake_hal.c $(addprefix firmware/logic/,frame.c proto.c params.c storage.c)
+LOGIC_HDRS   := $(wildcard firmware/logic/*.h) firmware/hal.h tests/fw/fake_hal.h tests/fw/shim/util/crc16.h
 $(PTY_DEVICE): $(PTY_DEVICE_SRCS) $(LOGIC_HDRS) | $(TEST_HOST_DEPS)
 	@mkdir -p $(dir $@)
 	$(HOST_CC) $(HOST_CFLAGS) $(PTY_DEVICE_SRCS) -o $@
@@ -71,7 +71,7 @@ FUZZ_BUILD   ?= build/fuzz
 FUZZ_CC      ?= clang
 FUZZ_SAN     := address,undefined
 FUZZ_CFLAGS  := -std=c99 -O1 -g -fno-sanitize-recover=all -fno-omit-frame-pointer $(FW_WARN) \
-                -Ifirmware -Itests/fw/shim -Itests/fuzz
+                -Ifirmware -Itests/fw/shim -Itests/fw -Itests/fuzz
 FUZZ_LOGIC_OBJS = $(patsubst firmware/logic/%.c,$(FUZZ_BUILD)/logic/%.o,$(FW_LOGIC))
 
 fuzz: $(FUZZ_BUILD)/fuzz_deframe $(FUZZ_BUILD)/fuzz_dispatch
@@ -84,7 +84,7 @@ $(FUZZ_BUILD)/liblogic.a: $(FUZZ_LOGIC_OBJS)
 	ar rcs $@ $^
 $(FUZZ_BUILD)/fuzz_deframe: tests/fuzz/fuzz_deframe.c $(FUZZ_BUILD)/liblogic.a $(LOGIC_HDRS)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer,$(FUZZ_SAN) $(filter %.c %.a,$^) -o $@
-$(FUZZ_BUILD)/fuzz_dispatch: tests/fuzz/fuzz_dispatch.c tests/fuzz/fakes.c $(FUZZ_BUILD)/liblogic.a $(LOGIC_HDRS) tests/fuzz/fakes.h
+$(FUZZ_BUILD)/fuzz_dispatch: tests/fuzz/fuzz_dispatch.c tests/fuzz/fakes.c tests/fw/fake_hal.c $(FUZZ_BUILD)/liblogic.a $(LOGIC_HDRS) tests/fuzz/fakes.h
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer,$(FUZZ_SAN) $(filter %.c %.a,$^) -o $@
 
 -include $(wildcard $(FUZZ_BUILD)/logic/*.d)

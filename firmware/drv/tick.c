@@ -9,6 +9,7 @@
 #include "drv/tach.h"
 #include "drv/tick.h"
 #include "drv/encoders.h"
+#include "hal.h"
 #include "logic/saturate.h"
 
 #if BOARD_F_CPU_HZ / CONTROL_HZ != TICK_PERIOD_CYCLES
@@ -49,7 +50,7 @@ void tick_init(tick_step_fn step)
     TIMSK |= (1 << OCIE0);
 }
 
-uint32_t tick_count(void)
+uint32_t hal_ticks(void)
 {
     uint32_t t;
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { t = ticks; }

@@ -62,7 +62,6 @@ typedef void (*tick_step_fn)(const struct tick_sensors *s);
 /* Start the tick; every tick calls step (never 0). */
 void tick_init(tick_step_fn step);
 
-/* Ticks since start-up; read atomically. */
-uint32_t tick_count(void);
+/* Ticks since start-up: hal_ticks() (hal.h). */
 
 #endif

@@ -3,6 +3,7 @@
 #include <util/atomic.h>
 
 #include "board.h"
+#include "hal.h"
 #include "logic/ring.h"
 #include "logic/saturate.h"
 #include "uart.h"
@@ -37,37 +38,29 @@ void uart_init(void)
     UCSR0B = (uint8_t)((1 << RXCIE0) | (1 << RXEN0) | (1 << TXEN0));
 }
 
-int16_t uart_getc(void)
+/* ---- the host link's byte I/O (hal.h) ---- */
+
+uint8_t hal_rx_byte(uint8_t *byte)
 {
-    return ring_get(&uart_rx);
+    int16_t c = ring_get(&uart_rx);
+    if (c < 0)
+        return 0;
+    *byte = (uint8_t)c;
+    return 1;
 }
 
-uint8_t uart_rx_count(void)
-{
-    return ring_count(&uart_rx);
-}
-
-bool uart_putc(uint8_t b)
-{
-    if (!ring_put(&uart_tx, b))
-        return false;
-    UCSR0B |= (1 << UDRIE0);   /* single read-modify-write of an I/O bit: sbi */
-    return true;
-}
-
-uint8_t uart_write(const uint8_t *buf, uint8_t len)
-{
-    uint8_t n = 0;
-    while (n < len && ring_put(&uart_tx, buf[n]))
-        n++;
-    if (n)
-        UCSR0B |= (1 << UDRIE0);
-    return n;
-}
-
-uint8_t uart_tx_space(void)
+uint8_t hal_tx_space(void)
 {
     return ring_space(&uart_tx);
+}
+
+void hal_tx_write(const uint8_t *bytes, uint8_t n)
+{
+    uint8_t i = 0;
+    while (i < n && ring_put(&uart_tx, bytes[i]))
+        i++;
+    if (i)
+        UCSR0B |= (1 << UDRIE0);   /* single read-modify-write of an I/O bit: sbi */
 }
 
 void uart_get_stats(struct uart_stats *s)

@@ -7,7 +7,6 @@
 #ifndef GYROCART_UART_H
 #define GYROCART_UART_H
 
-#include <stdbool.h>
 #include <stdint.h>
 
 #define UART_RX_SIZE 64u
@@ -21,15 +20,8 @@ struct uart_stats {
 
 void uart_init(void);
 
-/* Next received byte, or -1 if none. */
-int16_t uart_getc(void);
-uint8_t uart_rx_count(void);
-
-/* Queue a byte; false if the TX ring is full (nothing queued). */
-bool uart_putc(uint8_t b);
-/* Queue up to len bytes; returns how many were queued (a prefix). */
-uint8_t uart_write(const uint8_t *buf, uint8_t len);
-uint8_t uart_tx_space(void);
+/* Byte I/O through the rings: hal_rx_byte(), hal_tx_space(), hal_tx_write()
+ * (hal.h). */
 
 void uart_get_stats(struct uart_stats *s);
 

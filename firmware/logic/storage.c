@@ -9,6 +9,8 @@
 
 #include <util/crc16.h>
 
+#include "hal.h"
+
 static uint16_t slot_addr(uint8_t slot)
 {
     return (uint16_t)(STORAGE_BASE + (slot ? STORAGE_STRIDE : 0u));
@@ -39,30 +41,30 @@ enum storage_slot_state storage_read_slot(uint8_t slot, struct params *out, uint
     uint16_t a = slot_addr(slot);
     uint8_t blank = 1;
     for (uint8_t i = 0; i < STORAGE_RECORD_LEN; i++)
-        if (app_ee_read((uint16_t)(a + i)) != 0xFFu)
+        if (hal_ee_read((uint16_t)(a + i)) != 0xFFu)
             blank = 0;
     if (blank)
         return SLOT_BLANK;
-    if (app_ee_read(a) != STORAGE_COMMIT)
+    if (hal_ee_read(a) != STORAGE_COMMIT)
         return SLOT_CORRUPT;
 
     uint16_t crc = 0;
     for (uint8_t i = 1; i < STORAGE_RECORD_LEN - 2u; i++)
-        crc = _crc_xmodem_update(crc, app_ee_read((uint16_t)(a + i)));
-    uint16_t stored = (uint16_t)(app_ee_read((uint16_t)(a + STORAGE_RECORD_LEN - 2u)) |
-                                 ((uint16_t)app_ee_read((uint16_t)(a + STORAGE_RECORD_LEN - 1u)) << 8));
+        crc = _crc_xmodem_update(crc, hal_ee_read((uint16_t)(a + i)));
+    uint16_t stored = (uint16_t)(hal_ee_read((uint16_t)(a + STORAGE_RECORD_LEN - 2u)) |
+                                 ((uint16_t)hal_ee_read((uint16_t)(a + STORAGE_RECORD_LEN - 1u)) << 8));
     if (crc != stored)
         return SLOT_CORRUPT;   /* the CRC is checked before anything it covers is trusted */
 
-    uint16_t hash = (uint16_t)(app_ee_read((uint16_t)(a + 3u)) | ((uint16_t)app_ee_read((uint16_t)(a + 4u)) << 8));
-    if (app_ee_read((uint16_t)(a + 1u)) != STORAGE_FORMAT || app_ee_read((uint16_t)(a + 2u)) != PARAM_COUNT ||
+    uint16_t hash = (uint16_t)(hal_ee_read((uint16_t)(a + 3u)) | ((uint16_t)hal_ee_read((uint16_t)(a + 4u)) << 8));
+    if (hal_ee_read((uint16_t)(a + 1u)) != STORAGE_FORMAT || hal_ee_read((uint16_t)(a + 2u)) != PARAM_COUNT ||
         hash != params_table_hash())
         return SLOT_OTHER;
 
     struct params v;
     for (uint8_t id = 0; id < PARAM_COUNT; id++) {
         uint16_t at = (uint16_t)(a + 7u + 2u * id);
-        uint16_t raw = (uint16_t)(app_ee_read(at) | ((uint16_t)app_ee_read((uint16_t)(at + 1u)) << 8));
+        uint16_t raw = (uint16_t)(hal_ee_read(at) | ((uint16_t)hal_ee_read((uint16_t)(at + 1u)) << 8));
         int32_t x = params_from_wire(id, raw);
         if (!params_in_range(id, x))
             return SLOT_CORRUPT;  /* a valid CRC over a value this firmware refuses */
@@ -71,7 +73,7 @@ enum storage_slot_state storage_read_slot(uint8_t slot, struct params *out, uint
     if (out)
         *out = v;
     if (seq)
-        *seq = (uint16_t)(app_ee_read((uint16_t)(a + 5u)) | ((uint16_t)app_ee_read((uint16_t)(a + 6u)) << 8));
+        *seq = (uint16_t)(hal_ee_read((uint16_t)(a + 5u)) | ((uint16_t)hal_ee_read((uint16_t)(a + 6u)) << 8));
     return SLOT_VALID;
 }
 
@@ -172,24 +174,24 @@ enum storage_step storage_save_step(void)
     uint16_t a = slot_addr(save.slot);
     uint8_t i = save.next;
     if (i == 0) {
-        app_ee_write(a, 0xFFu);
+        hal_ee_write(a, 0xFFu);
     } else if (i < STORAGE_RECORD_LEN - 2u) {
         uint8_t b = record_byte(&save.values, save.seq, save.hash, i);
         save.crc = _crc_xmodem_update(save.crc, b);
-        app_ee_write((uint16_t)(a + i), b);
+        hal_ee_write((uint16_t)(a + i), b);
     } else if (i == STORAGE_RECORD_LEN - 2u) {
-        app_ee_write((uint16_t)(a + i), (uint8_t)save.crc);
+        hal_ee_write((uint16_t)(a + i), (uint8_t)save.crc);
     } else if (i == STORAGE_RECORD_LEN - 1u) {
-        app_ee_write((uint16_t)(a + i), (uint8_t)(save.crc >> 8));
+        hal_ee_write((uint16_t)(a + i), (uint8_t)(save.crc >> 8));
     } else if (i == STORAGE_RECORD_LEN) {
-        app_ee_write(a, STORAGE_COMMIT);
+        hal_ee_write(a, STORAGE_COMMIT);
     }
     if (i <= STORAGE_RECORD_LEN) {
         save.next++;
         return STORAGE_BUSY;
     }
     /* A step of its own, once the commit byte's write has finished (the
-     * caller waits for app_ee_ready()): read the whole record back. */
+     * caller waits for hal_ee_ready()): read the whole record back. */
     save.active = 0;
     struct params back;
     uint16_t seq = 0;

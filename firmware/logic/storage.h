@@ -4,8 +4,8 @@
  * CRC (layout in docs/protocol.md), so a reset in the middle of a save leaves
  * the old set or the new one, never a mix.
  *
- * The module reads and writes the EEPROM only through the two callbacks
- * below, one byte at a time, so the save can run incrementally in the main
+ * The module reads and writes the EEPROM only through hal.h, one byte at a
+ * time, so the save can run incrementally in the main
  * loop (one byte per storage_save_step(), ~8.5 ms per byte on the chip)
  * while the control interrupt keeps running, and so the host test can cut
  * the power after any byte.
@@ -23,14 +23,16 @@
 #define STORAGE_COMMIT      0x5Au
 #define STORAGE_RECORD_LEN  (7u + 2u * PARAM_COUNT + 2u)
 
-/* Implemented by the integration (a driver over <avr/eeprom.h>) or a test fake.
- * app_ee_write() starts one byte write (eeprom_update_byte() skips a byte
- * that does not change); the dispatcher calls it only after app_ee_ready()
- * returned 1 (eeprom_is_ready()), so it never waits.  app_ee_read() is called
- * at start-up (proto_boot), for PARAM_LOAD, and for the read-back after a
- * save (again only once app_ee_ready()). */
-uint8_t app_ee_read(uint16_t addr);
-void app_ee_write(uint16_t addr, uint8_t value);
+/* The EEPROM is reached through hal.h: hal_ee_write() starts one byte write
+ * (a byte that does not change is skipped) and is called only after
+ * hal_ee_ready() returned 1, so it never waits (the dispatcher checks before
+ * each storage_save_step()).  hal_ee_read() is called at start-up
+ * (storage_load), for PARAM_LOAD, and for the read-back after a save (again
+ * only once hal_ee_ready()). */
+
+/* Pending: the dispatcher (proto.c) still asks the integration whether the
+ * EEPROM is ready with this upcall; the operations handed to proto_init()
+ * replace it (and this declaration goes with it). */
 uint8_t app_ee_ready(void);
 
 /* What a slot holds. */
@@ -71,7 +73,7 @@ enum storage_step {
     STORAGE_DONE,       /* written and read back valid */
     STORAGE_FAILED,     /* read back invalid */
 };
-/* Write the next byte (call only when app_ee_ready()); after the last byte,
+/* Write the next byte (call only when hal_ee_ready()); after the last byte,
  * read the record back.  slot/seq of the save: storage_save_slot/seq(). */
 enum storage_step storage_save_step(void);
 uint8_t storage_save_slot(void);

@@ -6,71 +6,20 @@
 #include "logic/proto.h"
 #include "logic/storage.h"
 
-uint8_t fake_ee[4096];
-unsigned fake_tx_room = 128;
-int fake_ee_write_ticks;
-
-static uint8_t rxq[1 << 17];
-static size_t rx_head, rx_tail;
-static uint8_t txq[1 << 20];
-static size_t txn;
-static int ee_busy;
 static uint8_t state;
-static uint32_t ticks;
 
 void fakes_reset(void)
 {
-    memset(fake_ee, 0xFF, sizeof fake_ee);
-    rx_head = rx_tail = txn = 0;
-    fake_tx_room = 128;
-    fake_ee_write_ticks = 0;
-    ee_busy = 0;
+    fake_hal_reset();
     state = 0;
-    ticks = 0;
 }
 
-void fakes_rx(const uint8_t *p, size_t n)
-{
-    if (n > sizeof rxq - rx_head)
-        n = sizeof rxq - rx_head;
-    memcpy(rxq + rx_head, p, n);
-    rx_head += n;
-}
-
-size_t fakes_tx_take(uint8_t *out, size_t cap)
-{
-    size_t n = txn < cap ? txn : cap;
-    memcpy(out, txq, n);
-    txn = 0;
-    return n;
-}
-
-void fakes_tick(void)
-{
-    ticks++;
-    if (ee_busy)
-        ee_busy--;
-}
-
-uint8_t app_rx_byte(uint8_t *b)
-{
-    if (rx_tail == rx_head)
-        return 0;
-    *b = rxq[rx_tail++];
-    return 1;
-}
-
-uint8_t app_tx_space(void) { return (uint8_t)(fake_tx_room > 255 ? 255 : fake_tx_room); }
-
-void app_tx_write(const uint8_t *p, uint8_t n)
-{
-    if (n > app_tx_space())
-        abort();                        /* the contract: never more than the free space */
-    if (txn + n <= sizeof txq) {
-        memcpy(txq + txn, p, n);
-        txn += n;
-    }
-}
+/* Pending: the dispatcher still calls up for the link's bytes and the
+ * EEPROM's readiness; fake_hal answers (hal.h). */
+uint8_t app_rx_byte(uint8_t *b) { return hal_rx_byte(b); }
+uint8_t app_tx_space(void) { return hal_tx_space(); }
+void app_tx_write(const uint8_t *p, uint8_t n) { hal_tx_write(p, n); }
+uint8_t app_ee_ready(void) { return hal_ee_ready(); }
 
 /* The control state machine, reduced: INIT -> SPINUP -> READY -> BALANCING. */
 uint8_t app_arm(void) { if (state < 3) state++; return 0; }
@@ -82,7 +31,7 @@ uint8_t app_state(void) { return state; }
 void app_telemetry(struct telemetry *t)
 {
     memset(t, 0, sizeof *t);
-    t->tick = ticks;
+    t->tick = fake_hal.ticks;
     t->state = state;
 }
 
@@ -90,7 +39,7 @@ void app_status(struct proto_app_status *s)
 {
     memset(s, 0, sizeof *s);
     s->state = state;
-    s->uptime = ticks;
+    s->uptime = fake_hal.ticks;
 }
 
 void app_identity(struct proto_app_identity *id)
@@ -101,16 +50,3 @@ void app_identity(struct proto_app_identity *id)
     strcpy(id->mcu, "atmega128");
 }
 
-uint8_t app_ee_read(uint16_t addr) { return addr < sizeof fake_ee ? fake_ee[addr] : 0xFF; }
-
-void app_ee_write(uint16_t addr, uint8_t v)
-{
-    if (!app_ee_ready())
-        abort();                        /* the contract: only when ready */
-    if (addr >= sizeof fake_ee)
-        abort();
-    fake_ee[addr] = v;
-    ee_busy = fake_ee_write_ticks;
-}
-
-uint8_t app_ee_ready(void) { return ee_busy == 0; }

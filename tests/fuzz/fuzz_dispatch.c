@@ -41,7 +41,7 @@ static void fail(const char *why)
 
 static void collect(void)
 {
-    size_t n = fakes_tx_take(txbuf, sizeof txbuf);
+    size_t n = fake_hal_tx_take(txbuf, sizeof txbuf);
     for (size_t i = 0; i < n; i++) {
         uint8_t ready = frame_rx_feed(&out_rx, txbuf[i]);
         while (ready) {
@@ -65,7 +65,7 @@ static void collect(void)
 static void run_tick(void)
 {
     tick++;
-    fakes_tick();
+    fake_hal_tick();
     params_commit_pending();
     proto_poll(tick);
     collect();
@@ -87,11 +87,11 @@ static void request(uint8_t type, uint8_t seq, const uint8_t *payload, uint8_t l
     uint8_t n = frame_finish(f, type, seq, len);
     struct params before = params_live;
 
-    fake_ee_write_ticks = flags & 3;
+    fake_hal.ee_write_ticks = flags & 3;
     want_type = type;
     want_seq = seq;
     replies = 0;
-    fakes_rx(f, n);
+    fake_hal_rx(f, n);
     int expect = type <= MSG_REQUEST_LAST;
     unsigned tight = (flags & 4) ? 20 : 0;
     /* a request: until its reply (a save takes up to ~300 ticks); anything else: a
@@ -99,10 +99,10 @@ static void request(uint8_t type, uint8_t seq, const uint8_t *payload, uint8_t l
     int wait = expect ? WAIT_TICKS : 10;
     int t;
     for (t = 0; t < wait && replies == 0; t++) {
-        fake_tx_room = (unsigned)t < tight ? 8 : 128;
+        fake_hal.tx_room = (unsigned)t < tight ? 8 : 128;
         run_tick();
     }
-    fake_tx_room = 128;
+    fake_hal.tx_room = 128;
     for (int k = 0; k < 1 + ((flags >> 3) & 3) * 4; k++)
         run_tick();                     /* anything else it might still send */
     if (replies != expect)

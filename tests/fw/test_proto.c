@@ -15,6 +15,7 @@
 #include <string.h>
 
 #include "check.h"
+#include "fake_hal.h"
 #include "logic/frame.h"
 #include "logic/motortest.h"
 #include "logic/params.h"
@@ -22,16 +23,7 @@
 #include "logic/storage.h"
 #include "logic/supervisor.h"
 
-/* ---- fakes -------------------------------------------------------------- */
-static uint8_t rxq[1 << 16];
-static size_t rx_head, rx_tail;
-static uint8_t txcap[1 << 20];
-static size_t txn;
-static unsigned tx_room = 128;          /* free bytes the transmit ring reports */
-static uint8_t ee[4096];
-static long ee_writes;
-static int ee_busy;                     /* ticks until the EEPROM is ready again */
-static int ee_write_ticks = 0;          /* 0: always ready */
+/* ---- fakes: the link and the EEPROM are fake_hal's ------------------------- */
 static int arm_calls, disarm_calls, clear_calls;
 static int mt_calls, mt_last_duty, mt_last_ticks;
 static uint8_t mt_reason;                /* what app_motor_test() answers */
@@ -39,29 +31,17 @@ static uint8_t arm_reason;              /* what app_arm() answers */
 static uint8_t state = 3;
 static uint32_t tick;
 
-uint8_t app_rx_byte(uint8_t *b)
-{
-    if (rx_head == rx_tail)
-        return 0;
-    *b = rxq[rx_tail++];
-    return 1;
-}
+/* Pending: the dispatcher still calls up for the link's bytes and the
+ * EEPROM's readiness; fake_hal answers (hal.h). */
+uint8_t app_rx_byte(uint8_t *b) { return hal_rx_byte(b); }
+uint8_t app_tx_space(void) { return hal_tx_space(); }
+void app_tx_write(const uint8_t *p, uint8_t n) { hal_tx_write(p, n); }
+uint8_t app_ee_ready(void) { return hal_ee_ready(); }
 
-uint8_t app_tx_space(void)
+/* A breach of hal.h's contract (e.g. more bytes queued than the free space). */
+static void breach(const char *what, unsigned long value)
 {
-    return (uint8_t)(tx_room > 255 ? 255 : tx_room);
-}
-
-void app_tx_write(const uint8_t *p, uint8_t n)
-{
-    if (n > app_tx_space()) {
-        CHECK(0, "app_tx_write of %u bytes with %u free", n, app_tx_space());
-        return;
-    }
-    if (txn + n <= sizeof txcap) {
-        memcpy(txcap + txn, p, n);
-        txn += n;
-    }
+    CHECK(0, "%s: %lu", what, value);
 }
 
 uint8_t app_arm(void) { arm_calls++; if (!arm_reason) state = 4; return arm_reason; }
@@ -113,21 +93,11 @@ void app_identity(struct proto_app_identity *id)
     strcpy(id->mcu, "atmega128");
 }
 
-uint8_t app_ee_read(uint16_t addr) { return addr < sizeof ee ? ee[addr] : 0xFF; }
-void app_ee_write(uint16_t addr, uint8_t v)
-{
-    if (addr < sizeof ee)
-        ee[addr] = v;
-    ee_writes++;
-    ee_busy = ee_write_ticks;
-}
-uint8_t app_ee_ready(void) { return ee_busy == 0; }
-
 /* ---- helpers -------------------------------------------------------------- */
 static void send_raw(const uint8_t *p, size_t n)
 {
-    memcpy(rxq + rx_head, p, n);
-    rx_head += n;
+    memcpy(fake_hal.rx + fake_hal.rx_head, p, n);
+    fake_hal.rx_head += n;
 }
 
 static void send(uint8_t type, uint8_t seq, const uint8_t *payload, uint8_t len)
@@ -144,8 +114,7 @@ static void run(int ticks)
     while (ticks-- > 0) {
         tick++;
         params_commit_pending();
-        if (ee_busy)
-            ee_busy--;
+        fake_hal_tick();
         proto_poll(tick);
     }
 }
@@ -171,8 +140,8 @@ static int collect(void)
     struct frame_rx rx;
     frame_rx_init(&rx);
     ngot = 0;
-    for (size_t i = 0; i < txn; i++) {
-        frame_rx_feed(&rx, txcap[i]);
+    for (size_t i = 0; i < fake_hal.tx_n; i++) {
+        frame_rx_feed(&rx, fake_hal.tx[i]);
         while (rx.ready) {
             if (ngot < 4096) {
                 got[ngot].type = frame_rx_type(&rx);
@@ -185,7 +154,7 @@ static int collect(void)
         }
     }
     out_errors = rx.crc_errors + rx.frame_errors + rx.total;   /* leftovers = broken output */
-    txn = 0;
+    fake_hal.tx_n = 0;
     return ngot;
 }
 
@@ -210,15 +179,15 @@ static struct reply *transact(uint8_t type, uint8_t seq, const uint8_t *payload,
 
 static void reset_device(int blank)
 {
-    rx_head = rx_tail = 0;
-    txn = 0;
-    tx_room = 128;
+    fake_hal.rx_head = fake_hal.rx_tail = 0;
+    fake_hal.tx_n = 0;
+    fake_hal.tx_room = 128;
     tick = 0;
-    ee_busy = 0;
-    ee_write_ticks = 0;
+    fake_hal.ee_busy = 0;
+    fake_hal.ee_write_ticks = 0;
     arm_reason = 0;
     if (blank)
-        memset(ee, 0xFF, sizeof ee);
+        memset(fake_hal.ee, 0xFF, sizeof fake_hal.ee);
     proto_boot();
     run(1);
     collect();          /* the BOOT frame */
@@ -251,7 +220,7 @@ static int32_t other_value(uint8_t id)
 /* ---- tests ------------------------------------------------------------------ */
 static void test_boot(void)
 {
-    memset(ee, 0xFF, sizeof ee);
+    memset(fake_hal.ee, 0xFF, sizeof fake_hal.ee);
     CHECK_EQ_INT(proto_boot(), BOOT_DEFAULTS | BOOT_EE_BLANK, "blank EEPROM: boots with defaults, says so");
     struct params d;
     params_defaults(&d);
@@ -260,10 +229,10 @@ static void test_boot(void)
 
 static void test_boot_frame(void)
 {
-    memset(ee, 0xFF, sizeof ee);
-    rx_head = rx_tail = 0;
-    txn = 0;
-    tx_room = 128;
+    memset(fake_hal.ee, 0xFF, sizeof fake_hal.ee);
+    fake_hal.rx_head = fake_hal.rx_tail = 0;
+    fake_hal.tx_n = 0;
+    fake_hal.tx_room = 128;
     proto_boot();
     run(2);
     CHECK(collect() == 1 && got[0].type == MSG_BOOT && got[0].seq == 0 && got[0].len == 6 && got[0].p[0] == PROTO_VERSION &&
@@ -596,14 +565,14 @@ static void test_load_defaults_locked(void)
 static void test_defaults_and_storage(void)
 {
     reset_device(1);
-    ee_write_ticks = 2;                       /* the EEPROM needs time per byte */
+    fake_hal.ee_write_ticks = 2;                       /* the EEPROM needs time per byte */
     uint8_t p[6];
     int32_t v0 = other_value(0);
     uint8_t n = set_entry(p, 0, v0);
     transact(MSG_PARAM_SET, 1, p, n);
     struct params saved = params_live;
 
-    long w0 = ee_writes;
+    long w0 = fake_hal.ee_writes;
     send(MSG_PARAM_SAVE, 2, 0, 0);
     run(5);
     CHECK_EQ_INT(collect(), 0, "save reply only when the save is done");
@@ -621,7 +590,7 @@ static void test_defaults_and_storage(void)
     run(3 * (int)STORAGE_RECORD_LEN + 10);
     CHECK(collect() == 1 && got[0].type == (MSG_PARAM_SAVE | MSG_REPLY) && got[0].seq == 2 && got[0].p[0] == ST_OK &&
           got[0].p[1] == 0 && u16(got[0].p + 2) == 1, "save reply: OK, slot A, seq 1");
-    long w1 = ee_writes;
+    long w1 = fake_hal.ee_writes;
     CHECK_EQ_INT(w1 - w0, STORAGE_RECORD_LEN + 1, "one save's writes");
 
     struct params loaded;
@@ -660,12 +629,12 @@ static void test_save_retry(void)
     send(MSG_PARAM_SAVE, 77, 0, 0);           /* host timed out early and resent */
     run((int)STORAGE_RECORD_LEN + 10);
     CHECK(collect() == 1 && got[0].seq == 77 && got[0].p[0] == ST_OK, "retried save while running: one reply");
-    long w = ee_writes;
+    long w = fake_hal.ee_writes;
     struct reply *r = transact(MSG_PARAM_SAVE, 77, 0, 0);   /* reply lost, resent again */
-    CHECK(r->p[0] == ST_OK && r->p[1] == 0 && u16(r->p + 2) == 1 && ee_writes == w, "retried finished save: same reply, no writes");
+    CHECK(r->p[0] == ST_OK && r->p[1] == 0 && u16(r->p + 2) == 1 && fake_hal.ee_writes == w, "retried finished save: same reply, no writes");
     send(MSG_PARAM_SAVE, 78, 0, 0);
     run((int)STORAGE_RECORD_LEN + 10);
-    CHECK(collect() == 1 && got[0].p[0] == ST_OK && got[0].p[1] == 1 && u16(got[0].p + 2) == 2 && ee_writes > w,
+    CHECK(collect() == 1 && got[0].p[0] == ST_OK && got[0].p[1] == 1 && u16(got[0].p + 2) == 2 && fake_hal.ee_writes > w,
           "a new save (new seq) writes slot B, seq 2");
 }
 
@@ -803,9 +772,9 @@ static void test_telemetry(void)
     CHECK(n - 1 >= 199 && n - 1 <= 200 && ok == n - 1, "1000 ticks at 200 Hz: %d frames, %d well-formed and %u ticks apart",
           n - 1, ok, CONTROL_HZ / 200);
     s0 = (uint16_t)(s0 + n - 1);
-    tx_room = 20;                            /* the transmit ring is full */
+    fake_hal.tx_room = 20;                            /* the transmit ring is full */
     run(100);
-    tx_room = 128;
+    fake_hal.tx_room = 128;
     run(5);
     n = collect();
     CHECK(n == 1 && proto_telem_dropped() == 20 && u16(got[0].p) == (uint16_t)(s0 + 20),
@@ -824,9 +793,9 @@ static void test_telemetry(void)
     send(MSG_TELEM_RATE, 4, hz, 2);
     run(3);
     collect();
-    tx_room = 20;
+    fake_hal.tx_room = 20;
     run(65540 * (CONTROL_HZ / 200));
-    tx_room = 128;
+    fake_hal.tx_room = 128;
     hz[0] = 0;
     send(MSG_TELEM_RATE, 5, hz, 2);
     run(3);
@@ -839,13 +808,13 @@ static void test_telemetry(void)
 static void test_backpressure(void)
 {
     reset_device(1);
-    tx_room = 10;                            /* no room for any reply */
+    fake_hal.tx_room = 10;                            /* no room for any reply */
     send(MSG_STATUS, 1, 0, 0);
     send(MSG_STATUS, 2, 0, 0);
     run(10);
     CHECK_EQ_INT(collect(), 0, "no reply written without room");
-    CHECK(rx_tail < rx_head, "input left in the receive ring meanwhile");
-    tx_room = 128;
+    CHECK(fake_hal.rx_tail < fake_hal.rx_head, "input left in the receive ring meanwhile");
+    fake_hal.tx_room = 128;
     run(2);
     CHECK(collect() == 2 && got[0].seq == 1 && got[1].seq == 2, "both replies once there is room, in order");
 }
@@ -902,17 +871,17 @@ static void test_bad_input(void)
 static void test_fuzz(void)
 {
     reset_device(1);
-    ee_write_ticks = 1;
+    fake_hal.ee_write_ticks = 1;
     uint32_t r32 = 7;
     long frames_out = 0;
     unsigned errors = 0;
     for (int round = 0; round < 3000; round++) {
         r32 = r32 * 1664525u + 1013904223u;
-        if (rx_head > sizeof rxq - 200) {
+        if (fake_hal.rx_head > sizeof fake_hal.rx - 200) {
             run(50);
-            if (rx_tail < rx_head)
+            if (fake_hal.rx_tail < fake_hal.rx_head)
                 break;
-            rx_head = rx_tail = 0;
+            fake_hal.rx_head = fake_hal.rx_tail = 0;
         }
         uint8_t payload[FRAME_MAX_PAYLOAD];
         uint8_t len = (uint8_t)((r32 >> 8) % 12u);
@@ -927,12 +896,12 @@ static void test_fuzz(void)
             send(types[(r32 >> 4) % sizeof types], (uint8_t)round, payload, len);
         else
             send_raw(payload, len);
-        tx_room = (r32 >> 12) % 4u ? 128u : 5u;
+        fake_hal.tx_room = (r32 >> 12) % 4u ? 128u : 5u;
         run((int)((r32 >> 16) % 4u));
         frames_out += collect();
         errors += out_errors;
     }
-    tx_room = 128;
+    fake_hal.tx_room = 128;
     run(500);
     frames_out += collect();
     errors += out_errors;
@@ -943,27 +912,26 @@ static void test_fuzz(void)
 /* ---- stand-in device for the cross-language test ------------------------------ */
 static int device(int ticks, const char *eeprom_out)
 {
-    size_t n = fread(rxq, 1, sizeof rxq, stdin);
-    rx_head = 0;
-    memset(ee, 0xFF, sizeof ee);
+    size_t n = fread(fake_hal.rx, 1, sizeof fake_hal.rx, stdin);
+    fake_hal.rx_head = 0;
+    memset(fake_hal.ee, 0xFF, sizeof fake_hal.ee);
     proto_boot();
     /* bytes arrive at the link's pace: 22 per tick at 250 kbaud */
     size_t fed = 0;
     for (int t = 0; t < ticks; t++) {
         fed = fed + 22 < n ? fed + 22 : n;
-        rx_head = fed;
+        fake_hal.rx_head = fed;
         tick++;
         params_commit_pending();
-        if (ee_busy)
-            ee_busy--;
+        fake_hal_tick();
         proto_poll(tick);
-        if (txn > sizeof txcap - 4096)
+        if (fake_hal.tx_n > sizeof fake_hal.tx - 4096)
             break;
     }
-    fwrite(txcap, 1, txn, stdout);
+    fwrite(fake_hal.tx, 1, fake_hal.tx_n, stdout);
     if (eeprom_out) {
         FILE *f = fopen(eeprom_out, "wb");
-        if (!f || fwrite(ee, 1, sizeof ee, f) != sizeof ee)
+        if (!f || fwrite(fake_hal.ee, 1, sizeof fake_hal.ee, f) != sizeof fake_hal.ee)
             return 1;
         fclose(f);
     }
@@ -972,6 +940,8 @@ static int device(int ticks, const char *eeprom_out)
 
 int main(int argc, char **argv)
 {
+    fake_hal_reset();
+    fake_hal_breach = breach;
     if (argc >= 2 && strcmp(argv[1], "--device") == 0)
         return device(argc >= 3 ? atoi(argv[2]) : 2000, argc >= 4 ? argv[3] : 0);
     test_boot();

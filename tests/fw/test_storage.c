@@ -9,19 +9,12 @@
 #include <string.h>
 
 #include "check.h"
+#include "fake_hal.h"
 #include "logic/frame.h"
 #include "logic/params.h"
 #include "logic/storage.h"
 
-/* ---- the fake EEPROM ------------------------------------------------------ */
-#define EE_SIZE 4096
-static uint8_t ee[EE_SIZE];
-static long writes;              /* app_ee_write calls */
-static long power_fails_at = -1; /* write number that is cut (torn) */
-static int tear;                 /* 1: the cut write leaves a random byte; 0: the old one */
-static int powered = 1;
-static long stuck_addr = -1;     /* a cell that ignores writes */
-
+/* ---- the EEPROM: fake_hal's, writes only into the record slots -------------- */
 static uint32_t rng = 99u;
 static uint32_t rnd(void)
 {
@@ -31,43 +24,29 @@ static uint32_t rnd(void)
     return rng;
 }
 
-uint8_t app_ee_read(uint16_t addr)
+/* A torn byte: random, from the test's own sequence. */
+static uint8_t torn_byte(void)
 {
-    if (addr >= EE_SIZE) {
-        CHECK(0, "read outside the EEPROM: %u", addr);
-        return 0xFF;
-    }
-    return ee[addr];
+    return (uint8_t)rnd();
 }
 
-void app_ee_write(uint16_t addr, uint8_t value)
+static void breach(const char *what, unsigned long value)
 {
-    if (addr >= EE_SIZE || addr < STORAGE_BASE || addr >= STORAGE_BASE + 2 * STORAGE_STRIDE) {
-        CHECK(0, "write outside the record slots: %u", addr);
-        return;
-    }
-    if (!powered)
-        return;
-    if (writes == power_fails_at) {
-        if (tear)
-            ee[addr] = (uint8_t)rnd();
-        powered = 0;
-        writes++;
-        return;
-    }
-    writes++;
-    if ((long)addr != stuck_addr)
-        ee[addr] = value;
+    CHECK(0, "%s: %lu", what, value);
 }
 
-uint8_t app_ee_ready(void)
+static void ee_setup(void)
 {
-    return 1;
+    fake_hal_reset();
+    fake_hal_breach = breach;
+    fake_hal.ee_write_lo = STORAGE_BASE;
+    fake_hal.ee_write_hi = STORAGE_BASE + 2 * STORAGE_STRIDE;
+    fake_hal.ee_torn_byte = torn_byte;
 }
 
 static void ee_blank(void)
 {
-    memset(ee, 0xFF, sizeof ee);
+    memset(fake_hal.ee, 0xFF, sizeof fake_hal.ee);
 }
 
 /* ---- helpers ---------------------------------------------------------------- */
@@ -114,7 +93,7 @@ static void test_blank(void)
     CHECK_EQ_INT(seq, 0, "seq 0 without a record");
     CHECK(memcmp(&p, &before, sizeof p) == 0, "values untouched when there is no record");
 
-    memset(ee, 0x00, sizeof ee);   /* never-programmed chips are 0xFF; all zero is corrupt */
+    memset(fake_hal.ee, 0x00, sizeof fake_hal.ee);   /* never-programmed chips are 0xFF; all zero is corrupt */
     CHECK_EQ_INT(storage_load(&p, &flags, &seq), STORAGE_NO_SLOT, "zeroed EEPROM: no record");
     CHECK_EQ_INT(flags, BOOT_EE_CORRUPT, "zeroed EEPROM reported corrupt");
 }
@@ -125,9 +104,9 @@ static void test_layout(void)
     ee_blank();
     struct params p;
     random_values(&p);
-    writes = 0;
+    fake_hal.ee_writes = 0;
     CHECK_EQ_INT(save_all(&p), STORAGE_DONE, "first save done");
-    CHECK_EQ_INT(writes, STORAGE_RECORD_LEN + 1, "one write per record byte plus the commit byte");
+    CHECK_EQ_INT(fake_hal.ee_writes, STORAGE_RECORD_LEN + 1, "one write per record byte plus the commit byte");
     uint8_t want[STORAGE_RECORD_LEN];
     uint16_t hash = params_table_hash();
     want[0] = STORAGE_COMMIT;
@@ -145,11 +124,11 @@ static void test_layout(void)
     uint16_t crc = frame_crc(0, want + 1, (uint8_t)(STORAGE_RECORD_LEN - 3));
     want[STORAGE_RECORD_LEN - 2] = (uint8_t)crc;
     want[STORAGE_RECORD_LEN - 1] = (uint8_t)(crc >> 8);
-    CHECK(memcmp(ee + STORAGE_BASE, want, sizeof want) == 0, "slot A holds exactly the documented record");
+    CHECK(memcmp(fake_hal.ee + STORAGE_BASE, want, sizeof want) == 0, "slot A holds exactly the documented record");
     int rest_blank = 1;
-    for (int a = 0; a < EE_SIZE; a++)
+    for (int a = 0; a < FAKE_EE_SIZE; a++)
         if (a < (int)STORAGE_BASE || a >= (int)(STORAGE_BASE + STORAGE_RECORD_LEN))
-            rest_blank &= ee[a] == 0xFF;
+            rest_blank &= fake_hal.ee[a] == 0xFF;
     CHECK(rest_blank, "nothing else written");
     CHECK_EQ_INT(storage_save_slot(), 0, "first save went to slot A");
     CHECK_EQ_INT(storage_save_seq(), 1, "with seq 1");
@@ -185,29 +164,29 @@ static void test_reset_every_byte(void)
     random_values(&older);
     random_values(&old);
     random_values(&fresh);
-    static uint8_t image[EE_SIZE];
+    static uint8_t image[FAKE_EE_SIZE];
     /* Cases: a blank EEPROM with one record, and one with both slots used. */
     for (int both = 0; both < 2; both++) {
         ee_blank();
         if (both)
             save_all(&older);
         save_all(&old);
-        memcpy(image, ee, sizeof image);
+        memcpy(image, fake_hal.ee, sizeof image);
         uint16_t old_seq;
         storage_load(0, 0, &old_seq);
-        for (tear = 0; tear < 2; tear++) {
+        for (fake_hal.ee_tear = 0; fake_hal.ee_tear < 2; fake_hal.ee_tear++) {
             int old_seen = 0, new_seen = 0, bad = 0;
             long steps = STORAGE_RECORD_LEN + 1;
             for (long cut = 0; cut <= steps; cut++) {
-                memcpy(ee, image, sizeof ee);
-                writes = 0;
-                powered = 1;
-                power_fails_at = cut;        /* cut == steps: the power stays on */
+                memcpy(fake_hal.ee, image, sizeof fake_hal.ee);
+                fake_hal.ee_writes = 0;
+                fake_hal.ee_powered = 1;
+                fake_hal.ee_cut_at = cut;        /* cut == steps: the power stays on */
                 storage_save_begin(&fresh);
-                for (int guard = 0; guard < 1000 && powered && storage_save_step() == STORAGE_BUSY; guard++) {
+                for (int guard = 0; guard < 1000 && fake_hal.ee_powered && storage_save_step() == STORAGE_BUSY; guard++) {
                 }
-                powered = 1;
-                power_fails_at = -1;
+                fake_hal.ee_powered = 1;
+                fake_hal.ee_cut_at = -1;
                 struct params got;
                 uint8_t flags;
                 uint16_t seq;
@@ -219,11 +198,11 @@ static void test_reset_every_byte(void)
                 /* writes 0..steps-1: commit cleared, bytes, commit set.  Cut before
                  * the last: the old set; the last cut clean: old; torn: either;
                  * not cut: the new set. */
-                int want_old = cut < steps - 1 || (cut == steps - 1 && !tear);
+                int want_old = cut < steps - 1 || (cut == steps - 1 && !fake_hal.ee_tear);
                 int want_new = cut == steps;
                 if (!(is_old || is_new) || (want_old && !is_old) || (want_new && !is_new)) {
                     bad++;
-                    printf("# both %d tear %d cut %ld: slot %u seq %u old %d new %d\n", both, tear, cut, slot, seq, is_old, is_new);
+                    printf("# both %d tear %d cut %ld: slot %u seq %u old %d new %d\n", both, fake_hal.ee_tear, cut, slot, seq, is_old, is_new);
                 }
                 /* and the next save after the interrupted one works */
                 if (cut == steps / 2) {
@@ -236,11 +215,11 @@ static void test_reset_every_byte(void)
                 }
             }
             CHECK_EQ_INT(bad, 0, "%s EEPROM, %s: old or new set after a reset at each of %ld writes",
-                         both ? "two-record" : "one-record", tear ? "torn byte" : "clean cut", steps);
+                         both ? "two-record" : "one-record", fake_hal.ee_tear ? "torn byte" : "clean cut", steps);
             CHECK(old_seen > 0 && new_seen > 0, "both outcomes occur (old %d, new %d)", old_seen, new_seen);
         }
     }
-    tear = 0;
+    fake_hal.ee_tear = 0;
 }
 
 static void test_corrupt(void)
@@ -256,7 +235,7 @@ static void test_corrupt(void)
         ee_blank();
         save_all(&a);
         save_all(&b);                       /* slot B, seq 2 */
-        ee[STORAGE_BASE + STORAGE_STRIDE + bit / 8] ^= (uint8_t)(1u << (bit % 8));
+        fake_hal.ee[STORAGE_BASE + STORAGE_STRIDE + bit / 8] ^= (uint8_t)(1u << (bit % 8));
         uint8_t slot = storage_load(&got, &flags, &seq);
         ok += slot == 0 && seq == 1 && same(&got, &a) && (flags & (BOOT_EE_CORRUPT | BOOT_EE_OTHER)) != 0;
         total++;
@@ -267,8 +246,8 @@ static void test_corrupt(void)
     ee_blank();
     save_all(&a);
     save_all(&b);
-    ee[STORAGE_BASE + 9] ^= 1;
-    ee[STORAGE_BASE + STORAGE_STRIDE + 9] ^= 1;
+    fake_hal.ee[STORAGE_BASE + 9] ^= 1;
+    fake_hal.ee[STORAGE_BASE + STORAGE_STRIDE + 9] ^= 1;
     CHECK_EQ_INT(storage_load(&got, &flags, &seq), STORAGE_NO_SLOT, "both slots corrupt: no record");
     CHECK_EQ_INT(flags, BOOT_EE_CORRUPT, "reported corrupt");
 }
@@ -276,7 +255,7 @@ static void test_corrupt(void)
 /* Rewrite slot A's field at offset off (1 byte) and fix the CRC. */
 static void patch(int off, uint8_t v)
 {
-    uint8_t *r = ee + STORAGE_BASE;
+    uint8_t *r = fake_hal.ee + STORAGE_BASE;
     r[off] = v;
     uint16_t crc = frame_crc(0, r + 1, (uint8_t)(STORAGE_RECORD_LEN - 3));
     r[STORAGE_RECORD_LEN - 2] = (uint8_t)crc;
@@ -294,7 +273,7 @@ static void test_other_and_range(void)
     for (int k = 0; k < 4; k++) {
         ee_blank();
         save_all(&a);
-        patch(offs[k], (uint8_t)(ee[STORAGE_BASE + offs[k]] ^ 0x10));
+        patch(offs[k], (uint8_t)(fake_hal.ee[STORAGE_BASE + offs[k]] ^ 0x10));
         ok += storage_read_slot(0, 0, 0) == SLOT_OTHER && storage_load(&got, &flags, &seq) == STORAGE_NO_SLOT &&
               flags == BOOT_EE_OTHER;
     }
@@ -343,15 +322,16 @@ static void test_verify_failure(void)
     struct params a;
     random_values(&a);
     ee_blank();
-    stuck_addr = STORAGE_BASE + 8;   /* a worn cell in slot A */
-    ee[stuck_addr] = 0x00;
+    fake_hal.ee_stuck = STORAGE_BASE + 8;   /* a worn cell in slot A */
+    fake_hal.ee[fake_hal.ee_stuck] = 0x00;
     CHECK_EQ_INT(save_all(&a), STORAGE_FAILED, "a cell that does not take the write fails the read-back");
-    stuck_addr = -1;
+    fake_hal.ee_stuck = -1;
     CHECK_EQ_INT(save_all(&a), STORAGE_DONE, "the next save (other slot) succeeds");
 }
 
 int main(void)
 {
+    ee_setup();
     test_blank();
     test_layout();
     test_save_reboot_read();

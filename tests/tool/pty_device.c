@@ -49,6 +49,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "fake_hal.h"
 #include "logic/frame.h"
 #include "logic/params.h"
 #include "logic/proto.h"
@@ -59,12 +60,7 @@
 #define BYTES_PER_TICK 25u  /* 250000 baud, 10 bits a byte, 1 ms tick */
 
 static int master = -1;
-static uint8_t rxr[RX_RING];
-static unsigned rx_n, rx_t;             /* bytes in ring, tail index */
-static uint8_t txr[TX_RING];
-static unsigned tx_n;
-static uint8_t ee[4096];
-static int ee_busy;
+/* The link's rings (RX_RING, TX_RING), the EEPROM and the tick count: fake_hal's. */
 static uint32_t tick;
 static int opt_tick_us = 1000;   /* wall time of one tick: a cart slower or faster than real time */
 static uint8_t state;                   /* 0 disarmed, 1 armed (fake) */
@@ -79,24 +75,13 @@ static int opt_reset_on = -1, opt_die_on = -1, opt_silent_ms = 150, opt_reset_af
 static int opt_drop_replies, opt_drop_telem, opt_count_resets, opt_drop_type = -1, opt_drop_boot;
 static uint16_t restarts;               /* survives boot(): a counter kept across resets */
 
-/* ---- the app_* interface of proto.h / storage.h ------------------------------ */
-uint8_t app_rx_byte(uint8_t *b)
-{
-    if (!rx_n)
-        return 0;
-    *b = rxr[rx_t];
-    rx_t = (rx_t + 1) % RX_RING;
-    rx_n--;
-    return 1;
-}
-
-uint8_t app_tx_space(void) { return (uint8_t)(TX_RING - tx_n); }
-
-void app_tx_write(const uint8_t *p, uint8_t n)
-{
-    memcpy(txr + tx_n, p, n);
-    tx_n += n;
-}
+/* ---- the app_* interface of proto.h ------------------------------------------ */
+/* Pending: the dispatcher still calls up for the link's bytes and the
+ * EEPROM's readiness; fake_hal answers (hal.h). */
+uint8_t app_rx_byte(uint8_t *b) { return hal_rx_byte(b); }
+uint8_t app_tx_space(void) { return hal_tx_space(); }
+void app_tx_write(const uint8_t *p, uint8_t n) { hal_tx_write(p, n); }
+uint8_t app_ee_ready(void) { return hal_ee_ready(); }
 
 uint8_t app_arm(void) { fprintf(stderr, "arm\n"); state = (uint8_t)opt_arm_state; return 0; }
 uint8_t app_disarm(void) { fprintf(stderr, "disarm\n"); state = 0; return 0; }
@@ -144,15 +129,6 @@ void app_identity(struct proto_app_identity *id)
     snprintf(id->mcu, sizeof id->mcu, "host");
 }
 
-uint8_t app_ee_read(uint16_t addr) { return addr < sizeof ee ? ee[addr] : 0xFF; }
-void app_ee_write(uint16_t addr, uint8_t v)
-{
-    if (addr < sizeof ee)
-        ee[addr] = v;
-    ee_busy = 9;
-}
-uint8_t app_ee_ready(void) { return ee_busy == 0; }
-
 /* ---- the "wire" ---------------------------------------------------------------- */
 static struct frame_rx shadow_in;       /* watches requests for --reset-on/--die-on */
 static struct frame_rx shadow_out;      /* splits our output into frames to drop some */
@@ -160,8 +136,8 @@ static unsigned telem_count;
 
 static void boot(void)
 {
-    rx_n = rx_t = 0;
-    tx_n = 0;
+    fake_hal.rx_head = fake_hal.rx_tail = 0;
+    fake_hal.tx_n = 0;
     tick = 0;
     state = (uint8_t)opt_state;
     frame_rx_init(&shadow_in);
@@ -212,12 +188,8 @@ static int receive(void)
                 return 1;
             }
         }
-        if (rx_n == RX_RING) {
-            overruns++;
-            continue;
-        }
-        rxr[(rx_t + rx_n) % RX_RING] = buf[i];
-        rx_n++;
+        if (!fake_hal_rx(&buf[i], 1))
+            overruns++;             /* the receive ring is full */
     }
     return 0;
 }
@@ -225,10 +197,11 @@ static int receive(void)
 /* Move what the dispatcher queued to the pty, dropping frames on request. */
 static void transmit(void)
 {
-    unsigned n = tx_n < BYTES_PER_TICK ? tx_n : BYTES_PER_TICK;
+    uint8_t txr[BYTES_PER_TICK];
+    size_t n = fake_hal_tx_take(txr, sizeof txr);
     static uint8_t out[FRAME_MAX * 4];
     static unsigned out_n;
-    for (unsigned i = 0; i < n; i++) {
+    for (size_t i = 0; i < n; i++) {
         frame_rx_feed(&shadow_out, txr[i]);
         while (shadow_out.ready) {
             uint8_t len = (uint8_t)(frame_rx_len(&shadow_out) + FRAME_OVERHEAD);
@@ -252,8 +225,6 @@ static void transmit(void)
             frame_rx_release(&shadow_out);
         }
     }
-    memmove(txr, txr + n, tx_n - n);
-    tx_n -= n;
     if (out_n) {
         ssize_t w = write(master, out, out_n);
         /* Nobody reading (full pty buffer): the bytes are lost, as on a wire. */
@@ -297,7 +268,11 @@ int main(int argc, char **argv)
     fcntl(master, F_SETFL, fcntl(master, F_GETFL) | O_NONBLOCK);
     signal(SIGTERM, on_term);
     signal(SIGINT, on_term);
-    memset(ee, 0xFF, sizeof ee);
+    fake_hal_reset();
+    fake_hal.rx_cap = RX_RING;
+    fake_hal.tx_cap = TX_RING;
+    fake_hal.tx_room = 255;          /* the free space is the ring's */
+    fake_hal.ee_write_ticks = 9;     /* ticks a byte write takes (8.5 ms) */
     boot();
     printf("%s\n", ptsname(master));
     fflush(stdout);
@@ -325,8 +300,7 @@ int main(int argc, char **argv)
         }
         tick++;
         params_commit_pending();   /* the control interrupt's first job */
-        if (ee_busy)
-            ee_busy--;
+        fake_hal_tick();
         proto_poll(tick);
         transmit();
         static uint16_t period;

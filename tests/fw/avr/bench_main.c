@@ -1,14 +1,16 @@
 /*
  * bench_main.c - cycle counts of the protocol code as built for the AVR, in
  * simavr (run: .venv/bin/python tests/fw/avr/bench.py).  Timer1 counts CPU
- * cycles (prescaler 1); each result is printed on USART0.  The app_*
- * functions are minimal stand-ins: the figures are the protocol modules' own.
+ * cycles (prescaler 1); each result is printed on USART0.  The app_* and
+ * hal_ee_* functions are minimal stand-ins (tests/fw/fake_hal.c's EEPROM
+ * would not fit the AVR's RAM): the figures are the protocol modules' own.
  */
 #include <avr/interrupt.h>
 #include <avr/io.h>
 #include <avr/sleep.h>
 #include <string.h>
 
+#include "hal.h"
 #include "logic/frame.h"
 #include "logic/params.h"
 #include "logic/proto.h"
@@ -35,8 +37,8 @@ uint8_t app_state(void) { return 1; }
 void app_telemetry(struct telemetry *t) { memset(t, 1, sizeof *t); }
 void app_status(struct proto_app_status *s) { memset(s, 2, sizeof *s); }
 void app_identity(struct proto_app_identity *id) { memset(id, 0, sizeof *id); strcpy(id->mcu, "atmega128"); }
-uint8_t app_ee_read(uint16_t a) { return a >= 0x10 && a < 0x110 ? ee[a - 0x10] : 0xFF; }
-void app_ee_write(uint16_t a, uint8_t v) { if (a >= 0x10 && a < 0x110) ee[a - 0x10] = v; }
+uint8_t hal_ee_read(uint16_t a) { return a >= 0x10 && a < 0x110 ? ee[a - 0x10] : 0xFF; }
+void hal_ee_write(uint16_t a, uint8_t v) { if (a >= 0x10 && a < 0x110) ee[a - 0x10] = v; }
 uint8_t app_ee_ready(void) { return 1; }
 
 static void put(char c)
