@@ -13,10 +13,10 @@
  *      tick due while one runs is counted as an overrun and dropped);
  *   4. takes the sensor snapshot (encoders atomically, tach, thermal, the
  *      ADC results of the conversions it started one tick earlier);
- *   5. calls the control step handed to tick_init() (the application's
- *      app_tick()), which sets the next motor commands with gimbal_drive() etc.;
+ *   5. calls app_tick() - the application's control step - which sets the
+ *      next motor commands with gimbal_drive() etc.;
  *   6. records its own duration in cycles and the deadline checks.
- * The driver part of a tick (entry to the step and back, snapshot, motor
+ * The driver part of a tick (entry to app_tick and back, snapshot, motor
  * commit, book-keeping, the nested ADC interrupt) is measured with
  * `make hil-profile`; see docs/hil.md.
  * Interrupts are off for the ISR prologue, the timer reads and the motor
@@ -54,9 +54,11 @@ struct tick_timing {
     uint16_t overruns;          /* ticks that ran longer than a period, or were due while one ran */
 };
 
-/* The control step: called once per tick with interrupts enabled, through
- * the pointer tick_init() keeps (an indirect call: 3 cycles more than a
- * direct one).  It must return well within TICK_PERIOD_CYCLES. */
+/* The control step (the application's app_tick, handed over by main()):
+ * called once per tick with interrupts enabled, through the pointer
+ * tick_init() keeps, so this driver does not call up into the application
+ * (an indirect call: 3 cycles more than a direct one).  It must return well
+ * within TICK_PERIOD_CYCLES. */
 typedef void (*tick_step_fn)(const struct tick_sensors *s);
 
 /* Start the tick; every tick calls step (never 0). */
