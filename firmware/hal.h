@@ -4,8 +4,8 @@
  *
  * The drivers (firmware/drv) implement it on the ATmega128: byte I/O in
  * drv/uart.c, EEPROM in drv/eeprom_io.c, time in drv/tick.c.  On the host,
- * tests/fw/fake_hal.c implements it for every test program.  The logic
- * includes this header, never <avr/...>, and calls nothing of the
+ * tests/firmware/unit/fake_hal.c implements it for every test program.  The
+ * logic includes this header, never <avr/...>, and calls nothing of the
  * application (app.c): what the logic needs from above is handed to it.
  *
  * Everything here is for the main loop (never an interrupt) and returns
