@@ -57,6 +57,7 @@ AVRDUDE      ?= avrdude
 AVRDUDE_CMD  := $(AVRDUDE) -p m128 -c $(PROGRAMMER) -P $(PORT)
 include firmware/fuses.mk
 include hil/hil.mk
+include hil/plant/plant.mk
 include tests/tests.mk
 include bench/bench.mk
 

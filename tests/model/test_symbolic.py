@@ -1,5 +1,6 @@
-"""Re-derive Lagrange's equations with sympy from the kinetic energies (7)-(11), (18)-(20)
-and check the hand-written accelerations of gyrocart.model.dynamics at random states.
+"""Lagrange's equations derived with sympy from the kinetic energies (7)-(11), (18)-(20)
+(gyrocart.model.symbolic) against the hand-written accelerations of gyrocart.model.dynamics
+at random states.
 
 Coordinates phi, alpha and the wheel angle theta (theta-dot = Omega); psidot and sigma
 are constants.  Prescribed Omega: the phi and alpha rows with theta-ddot given.  Dynamic
@@ -15,63 +16,17 @@ import sympy as sp
 
 from cartdocs import random_cart
 from gyrocart.model.dynamics import make_accel
+from gyrocart.model.symbolic import PARAM_NAMES, symbols
+from gyrocart.model.symbolic import lagrange as symbolic_lagrange
 
-P = sp.symbols("m_B I_B11 I_B22 I_B33 d1 m_C I_C11 I_C22 I_C33 m_G I_G11 I_G33 d2 "
-               "m_L I_L11 I_L22 I_L33 x_l y_l z_l g psidot sigma F_d M_u M_w")
-(m_B, I_B11, I_B22, I_B33, d1, m_C, I_C11, I_C22, I_C33, m_G, I_G11, I_G33, d2,
- m_L, I_L11, I_L22, I_L33, x_l, y_l, z_l, g, pd, sigma, F_d, M_u, M_w) = P
-q = sp.symbols("phi alpha theta")
-qd = sp.symbols("phid alphad Omega")
-qdd = sp.symbols("phidd alphadd Omegad")
-
-
-def energies(double):
-    phi, alpha, _ = q
-    phid, alphad, Om = qd
-    s, c = sp.sin, sp.cos
-    w1, w2, w3 = phid, pd * s(phi), pd * c(phi)
-    w4 = phid * c(alpha) - pd * c(phi) * s(alpha)
-    w5 = pd * s(phi) + alphad
-    w6 = phid * s(alpha) + pd * c(phi) * c(alpha)
-    v1, v2 = sigma + w2 * d1, w1 * d1
-    v3, v4 = sigma + w2 * d2, w1 * d2
-    v5 = sigma + w2 * z_l - w3 * y_l
-    v6 = w3 * x_l - w1 * z_l
-    v7 = w1 * y_l - w2 * x_l
-    h = sp.Rational(1, 2)
-    TB = h * m_B * (v1**2 + v2**2) + h * (w1**2 * I_B11 + w2**2 * I_B22 + w3**2 * I_B33)       # (7)
-    TL = h * m_L * (v5**2 + v6**2 + v7**2) + h * (w1**2 * I_L11 + w2**2 * I_L22 + w3**2 * I_L33)  # (8)
-    TC = h * m_C * (v3**2 + v4**2) + h * (w4**2 * I_C11 + w5**2 * I_C22 + w6**2 * I_C33)       # (9)
-    # (10), axisymmetric wheel: I_G22 = I_G11
-    TG = h * m_G * (v3**2 + v4**2) + h * (w4**2 * I_G11 + w5**2 * I_G11 + (w6 + Om)**2 * I_G33)
-    if not double:
-        return TB + TL + TC + TG                                                            # (11)
-    w7 = phid * c(alpha) + pd * c(phi) * s(alpha)
-    w8 = pd * s(phi) - alphad
-    w9 = -phid * s(alpha) + pd * c(phi) * c(alpha)
-    TC2 = h * (h * m_C * (v3**2 + v4**2) + h * (w7**2 * I_C11 + w8**2 * I_C22 + w9**2 * I_C33))  # (18)
-    TG2 = h * (h * m_G * (v3**2 + v4**2)
-               + h * (w7**2 * I_G11 + w8**2 * I_G11 + (w9 - Om)**2 * I_G33))               # (19)
-    return TB + TL + (TC + TG) / 2 + TC2 + TG2                                             # (20)
+P = symbols()[0] + symbols()[1]        # the physical parameters, then F_d, M_u, M_w
+x_l = P[PARAM_NAMES.index("x_l")]
+q, qd = symbols()[2], symbols()[3]
 
 
 def lagrange(double):
     """Return lambdified mass matrix M(q, qd, params) and vector F so that M qdd = F."""
-    T = energies(double)
-    phi = q[0]
-    # gravity from heights of the mass centres (b3 = cos(phi) s3 - sin(phi) s2), g = g cos(gamma)
-    V = g * (m_B * d1 * sp.cos(phi) + (m_C + m_G) * d2 * sp.cos(phi)
-             + m_L * (z_l * sp.cos(phi) + y_l * sp.sin(phi)))
-    # F_d at b toward -s2: the -s2 component of b's position is d1 sin(phi)
-    Q = [F_d * sp.diff(d1 * sp.sin(phi), phi), M_u, M_w]
-    M = sp.zeros(3, 3)
-    F = sp.zeros(3, 1)
-    for i in range(3):
-        dT = sp.diff(T, qd[i])
-        for j in range(3):
-            M[i, j] = sp.diff(dT, qd[j])
-        ddt_rest = sum(sp.diff(dT, q[j]) * qd[j] for j in range(3))
-        F[i] = Q[i] - sp.diff(V, q[i]) + sp.diff(T, q[i]) - ddt_rest
+    M, F = symbolic_lagrange(double)
     args = list(P) + list(q) + list(qd)
     return (sp.lambdify(args, M.tolist(), "math"), sp.lambdify(args, [F[i] for i in range(3)], "math"))
 
