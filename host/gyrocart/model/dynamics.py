@@ -6,7 +6,7 @@ or dynamic (a third Lagrange coordinate driven by the wheel motor torque M_w).
 
 The equations are solved for the accelerations in closed form with plain float math
 (math.sin/cos, no numpy): at this size that is several times faster than arrays.  A
-symbolic re-derivation in tests/model/test_symbolic.py checks every term.
+symbolic derivation (symbolic.py, compared in tests/model/test_symbolic.py) checks every term.
 
 Sign conventions (docs/model.md): phi > 0 tips b3 toward -s2 (to the right); psidot > 0 is a
 left turn; F_d > 0 pushes toward -s2; Omega > 0 spins the wheel about +c3.
