@@ -3,13 +3,15 @@
 #                                    from gyrocart/model/symbolic.py (committed; regenerated
 #                                    when the generator changes, a test checks it is current)
 #   hil/build/libgyrocart-plant.so   the plant as a shared library (gyrocart.model.cplant, ctypes)
-# PLANT_CFLAGS is the one set of flags for every build of these sources (the harness too):
-# no -ffast-math and no contraction into fused multiply-adds, which would round otherwise
-# than the Python reference does.
+#   $(PLANT_OBJS)                    its objects (position-independent), for any program or
+#                                    library that links the plant (the harness's loop)
+# PLANT_CFLAGS is the one set of flags of these sources: no -ffast-math and no contraction
+# into fused multiply-adds, which would round otherwise than the Python reference does.
 PLANT_DIR    := hil/plant
 PLANT_SRCS   := $(PLANT_DIR)/plant_c.c $(PLANT_DIR)/plant_eom.c
 PLANT_HDRS   := $(PLANT_DIR)/plant_c.h $(PLANT_DIR)/plant_eom.h
 PLANT_CFLAGS := -std=c99 -O2 -g -Wall -Wextra -Werror -ffp-contract=off -fno-fast-math -I$(PLANT_DIR)
+PLANT_OBJS   := $(patsubst $(PLANT_DIR)/%.c,$(HIL_BUILD)/plant/%.o,$(PLANT_SRCS))
 PLANT_LIB    := $(HIL_BUILD)/libgyrocart-plant.so
 PLANT_GEN    := host/gyrocart/model/codegen.py host/gyrocart/model/symbolic.py
 
@@ -21,8 +23,11 @@ plant-eom: $(PLANT_DIR)/plant_eom.c
 $(PLANT_DIR)/plant_eom.c: $(PLANT_GEN) | $(DEPS_HOST)
 	$(VPY) -m gyrocart.model.codegen $@.tmp && mv $@.tmp $@
 
-$(PLANT_LIB): $(PLANT_SRCS) $(PLANT_HDRS) | $(STAMPS)/apt-host
+$(HIL_BUILD)/plant/%.o: $(PLANT_DIR)/%.c $(PLANT_HDRS) | $(STAMPS)/apt-host
 	@mkdir -p $(dir $@)
-	$(HOST_CC) $(PLANT_CFLAGS) -fPIC -shared $(PLANT_SRCS) -o $@ -lm
+	$(HOST_CC) $(PLANT_CFLAGS) -fPIC -c $< -o $@
+
+$(PLANT_LIB): $(PLANT_OBJS)
+	$(HOST_CC) -shared $^ -o $@ -lm
 
 test: $(PLANT_LIB)
