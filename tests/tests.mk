@@ -88,3 +88,10 @@ $(FUZZ_BUILD)/fuzz_dispatch: tests/fuzz/fuzz_dispatch.c tests/fuzz/fakes.c $(FUZ
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer,$(FUZZ_SAN) $(filter %.c %.a,$^) -o $@
 
 -include $(wildcard $(FUZZ_BUILD)/logic/*.d)
+
+# ---- the plant step in C under the sanitizers (tests/hil/test_plant_c.c; its values
+# against the Python plant are tests/model/test_plant_c.py's, through hil/plant/plant.mk's library)
+PLANT_SAN_TEST := $(HOST_BUILD)/hil/test_plant_c
+$(PLANT_SAN_TEST): tests/hil/test_plant_c.c $(PLANT_SRCS) $(PLANT_HDRS) tests/fw/check.h | $(TEST_HOST_DEPS)
+	@mkdir -p $(dir $@)
+	$(HOST_CC) $(HOST_CFLAGS) -ffp-contract=off -I$(PLANT_DIR) $(filter %.c,$^) -o $@ -lm

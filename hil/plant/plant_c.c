@@ -109,7 +109,13 @@ double plant_step_torque(double duty, int brake, double speed, const plant_motor
 
 int64_t plant_count(double angle, int32_t cpr, double offset)
 {
-    return (int64_t)floor((angle + offset) * (double)cpr / TWO_PI);
+    double n = floor((angle + offset) * (double)cpr / TWO_PI);
+    /* Python's count is unbounded (and raises on NaN); a C cast out of range is undefined */
+    if (n >= 9223372036854775808.0)
+        return INT64_MAX;
+    if (!(n >= -9223372036854775808.0))
+        return INT64_MIN;
+    return (int64_t)n;
 }
 
 /* ---- the equations of motion: the generated M qdd = F, solved (M is symmetric
@@ -272,8 +278,8 @@ int plant_edges(const plant_state *s, const plant_params *p, int ch, double *fra
     int64_t n1 = plant_count(s->p1[idx], cpr, off);
     if (n0 == n1)
         return 0;
-    int64_t total = n1 > n0 ? n1 - n0 : n0 - n1;
-    if (total > max)
+    uint64_t total = n1 > n0 ? (uint64_t)n1 - (uint64_t)n0 : (uint64_t)n0 - (uint64_t)n1;
+    if (max < 0 || total > (uint64_t)max)
         return -1;
     double dt = s->dt;
     double p0 = s->p0[idx], v0 = s->v0[idx] * dt, p1 = s->p1[idx], v1 = s->v1[idx] * dt;

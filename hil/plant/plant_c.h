@@ -99,7 +99,8 @@ double plant_output_torque(double duty, int brake, double omega, const plant_mot
 double plant_step_torque(double duty, int brake, double speed, const plant_motor *m,
                          double n_motors, double ratio, const plant_bridge *b);
 
-/* sensors.count: floor((angle + offset) cpr / 2 pi). */
+/* sensors.count: floor((angle + offset) cpr / 2 pi); beyond int64 the nearest end of
+ * it, NaN INT64_MIN (where Python's integers keep growing, or it raises). */
 int64_t plant_count(double angle, int32_t cpr, double offset);
 
 #endif
