@@ -47,7 +47,10 @@ int main(void)
     b = a;
     plant_step(&a, &p, NAN, 0, NAN, 0, 0.0, 1e-3);
     plant_step(&b, &p, 1.0, 0, 1.0, 0, 0.0, 1e-3);
-    CHECK(memcmp(&a, &b, sizeof a) == 0, "NaN duty steps as duty 1");
+    CHECK(a.phi == b.phi && a.alpha == b.alpha && a.phidot == b.phidot && a.alphadot == b.alphadot
+          && a.Omega == b.Omega && a.theta == b.theta && a.tilt == b.tilt && a.M_u == b.M_u
+          && a.M_w == b.M_w && a.i_gimbal == b.i_gimbal && a.i_wheel == b.i_wheel,
+          "NaN duty steps as duty 1");
 
     /* edges: an invalid channel, a buffer too small, and counts beyond int64 */
     double frac[4];
