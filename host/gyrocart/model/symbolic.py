@@ -8,7 +8,7 @@ Coordinates q = (phi, alpha, theta), theta the wheel angle relative to the cage
 disturbance F_d at b (on phi), the gimbal torque M_u (on alpha) and the wheel motor torque
 M_w (on theta).  PARAMS are the symbols of the physical parameters, in the order
 tests and the C generator (codegen.py) pass them; INPUTS the three generalized-force
-inputs.  Two users: tests/model/test_symbolic.py checks dynamics.py's hand-written
+inputs.  Two users: tests/gyrocart/model/test_symbolic.py checks dynamics.py's hand-written
 accelerations against it, and codegen.py prints it as C for the compiled plant step.
 
 Conventions (docs/model.md): `I_C22` stands for the cage's I_C22 with the gimbal rotor's

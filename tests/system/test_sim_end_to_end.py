@@ -1,0 +1,249 @@
+"""Every tuner command end to end against the simulated firmware
+(`gyrocart sim --pty`: the real firmware image in simavr on the plant model,
+its USART on a pseudo-terminal), through pyserial.
+
+One sim process serves the whole module (started once, always terminated,
+also when a test fails), run at SPEED x real time.  The tests run in file
+order and build on each other like a session at the bench: look, change,
+store, design, balance, record, step, stop.  Durations given to the tool
+(log, step) are the cart's own time, so they hold at any --speed.
+
+They SKIP only while `gyrocart sim` does not exist in this installation.
+"""
+
+import json
+import math
+import os
+import re
+import time
+
+import pytest
+
+from gyrocart import cli
+from sim_pty import running_sim
+from gyrocart.model.cart import load_cart
+
+from repo_paths import ROOT
+CART = os.path.join(ROOT, "host", "gyrocart", "data", "scaled-cart.toml")
+SPEED = 4.0               # simulated seconds per wall second: the machine keeps up (2 cores)
+
+
+def sim_available():
+    parser = cli.build_parser()
+    for action in parser._subparsers._group_actions:
+        if "sim" in action.choices:
+            return True
+    return False
+
+
+@pytest.fixture(scope="module")
+def sim_port(tmp_path_factory):
+    if not sim_available():
+        pytest.skip("`gyrocart sim --pty` does not exist in this installation (HIL)")
+    with running_sim(tmp_path_factory.mktemp("sim"), SPEED) as port:
+        yield port
+
+
+@pytest.fixture
+def g(gyrocart, sim_port):
+    """g(*argv) -> (status, stdout, stderr) of `gyrocart --port SIM *argv`."""
+    return lambda *argv: gyrocart("--port", sim_port, *argv)
+
+
+def ok(g, *argv):
+    status, out, err = g(*argv)
+    assert status == 0, (argv, err)
+    return out
+
+
+def js(g, *argv):
+    return json.loads(ok(g, "--json", *argv))
+
+
+def one_line(err):
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gyrocart: "), err
+    return lines[0]
+
+
+def test_info_and_params(g):
+    info = js(g, "info")
+    assert info["identity"]["mcu"] == "atmega128" and info["identity"]["control_hz"] == 1000
+    assert info["status"]["state_name"] in ("INIT", "SPINUP", "READY")
+    text = ok(g, "info")
+    assert re.search(r"^state +(INIT|SPINUP|READY), faults none$", text, re.M), text
+    rows = json.loads(ok(g, "--json", "params"))
+    table = open(os.path.join(ROOT, "firmware", "logic", "param_table.h")).read()
+    names = re.findall(r'X\(\s*\w+\s*,\s*"(\w+)"', table)
+    assert [r["name"] for r in rows] == names
+    tilt = next(r for r in rows if r["name"] == "tilt_cpr")
+    assert tilt["value"] == 7200 and tilt["unit"] == "count/rev"
+    assert "tilt_cpr" in ok(g, "params")
+
+
+def test_get_set_atomic_and_checked(g):
+    assert ok(g, "get", "duty_max") == "duty_max = 600 duty\n"
+    out = ok(g, "set", "duty_max=550", "tilt_trim=3", "k_phidot=0.01")
+    assert "k_phidot = 0.015625" in out and "rounded to the step 2^-6" in out
+    assert js(g, "get", "duty_max", "tilt_trim") == {"duty_max": 550, "tilt_trim": 3}
+    # one value out of range: refused on the host, the other one not applied either
+    status, _, err = g("set", "duty_max=500", "tilt_trim=999")
+    assert status == 18 and "nothing was sent" in one_line(err)
+    status, _, err = g("set", "duty_max=500", "no_such=1")
+    assert status == 18 and "unknown parameter" in one_line(err)
+    assert js(g, "get", "duty_max", "tilt_trim", "k_phidot") == {
+        "duty_max": 550, "tilt_trim": 3, "k_phidot": 0.015625}
+    ok(g, "set", "k_phidot=0")
+
+
+def test_save_load_defaults_backup_restore(g, tmp_path):
+    saved = js(g, "save")
+    ok(g, "defaults")
+    assert js(g, "get", "duty_max", "tilt_trim") == {"duty_max": 600, "tilt_trim": 0}
+    assert js(g, "load")["seq"] == saved["seq"]
+    assert js(g, "get", "duty_max", "tilt_trim") == {"duty_max": 550, "tilt_trim": 3}
+    assert js(g, "info")["status"]["ee_seq"] == saved["seq"]
+    f = tmp_path / "before.toml"
+    ok(g, "backup", f)
+    assert g("backup", f)[0] == 6                      # never overwritten without --force
+    ok(g, "defaults")
+    ok(g, "restore", f)
+    assert js(g, "get", "duty_max", "tilt_trim") == {"duty_max": 550, "tilt_trim": 3}
+    text, n = re.subn(r"^(duty_max\s*=\s*)550\b", r"\g<1>900", f.read_text(), flags=re.M)
+    assert n == 1
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    ok(g, "set", "duty_max=560")
+    status, _, err = g("restore", bad)                  # out of range: nothing applied
+    assert status == 19 and "duty_max" in one_line(err)
+    assert js(g, "get", "duty_max", "tilt_trim") == {"duty_max": 560, "tilt_trim": 3}
+    ok(g, "defaults")
+
+
+def test_design_lqr_push_gives_the_firmware_defaults(g):
+    rows = {r["name"]: r for r in js(g, "params")}
+    ok(g, "set", "k_alpha=-0.1", "c_alpha=10", "k_phi=1")       # something else first
+    d = js(g, "design", "--cart", CART, "--push")
+    assert d["method"].startswith("lqr") and d["stable"] and d["pushed"] and not d["saved"]
+    # The firmware's defaults are the same LQR design for the scaled cart, put into
+    # firmware units by the firmware's authors (firmware/logic/param_table.h)
+    assert d["raw"] == {n: round(rows[n]["default"] * 2 ** rows[n]["q"])
+                        for n in ("k_alpha", "c_alpha", "k_phi", "k_phidot")}
+    assert js(g, "get", *d["firmware"]) == d["firmware"]
+    # the exact test on the held gains: all poles in the left half plane
+    assert all(re < 0 for re, _ in d["poles"])
+
+
+def test_design_refuses_unstable_and_out_of_range_without_sending(g):
+    before = js(g, "get", "k_alpha", "c_alpha", "k_phi", "k_phidot")
+    status, out, err = g("design", "--cart", CART, "--gains", "K_alpha=0.3,C_alpha=0.05,K_phi=1.2",
+                         "--push")
+    assert status == 21 and "UNSTABLE" in out and "not pushed" in one_line(err)
+    status, _, err = g("design", "--cart", CART, "--gains", "K_alpha=-0.2,C_alpha=0.1,K_phi=40",
+                       "--push")
+    assert status == 18 and "k_phi" in one_line(err)
+    status, _, err = g("design", "--cart", CART, "--method", "place", "--push")
+    assert status == 2 and "--poles" in one_line(err)
+    # three gains cannot reach this set: the text says so, and shows both pole sets
+    status, out, _ = g("design", "--cart", CART, "--method", "place", "--poles=-20+25j,-20-25j,-15,-1")
+    assert status == 0 and "requested poles: -20+25j" in out and "reached poles:" in out
+    assert "MISSED" in out
+    assert js(g, "get", "k_alpha", "c_alpha", "k_phi", "k_phidot") == before
+
+
+def test_spinup_timeout_and_single_arm_while_held(g):
+    """Before the first ARM to BALANCING the sim holds the cart upright: the
+    spin-up can be watched without the cart lying beyond phi_limit (a fallen
+    cart's ARM is refused before the flywheel starts: see below)."""
+    assert js(g, "status", "--once")["state_name"] == "INIT"
+    # a flywheel that cannot reach wheel_arm: a bounded wait, one line, status 23
+    ok(g, "set", "wheel_arm=6000")
+    t0 = time.monotonic()
+    status, _, err = g("arm", "--wait", "1.5")
+    assert status == 23 and "did not reach READY within 1.5 s" in one_line(err), err
+    assert time.monotonic() - t0 < 5
+    assert js(g, "status", "--once")["state_name"] == "SPINUP"
+    status, out, err = g("clear-fault")                 # nothing to clear in SPINUP: a no-op
+    assert status == 0 and out.strip() == "clear-fault: SPINUP (unchanged: no fault latched)", err
+    d = js(g, "disarm")
+    assert (d["before"], d["state_name"]) == ("SPINUP", "INIT")
+    d = js(g, "arm", "--no-wait")                      # one ARM: starts the flywheel only
+    assert (d["before"], d["state_name"], d["steps"]) == ("INIT", "SPINUP", ["arm"])
+    ok(g, "disarm")
+    ok(g, "set", "wheel_arm=4000")
+
+
+def test_arm_spins_up_waits_and_balances(g, tmp_path):
+    a = js(g, "arm")
+    assert a["state_name"] == "BALANCING" and a["steps"][-1] == "arm"
+    assert js(g, "arm")["steps"] == []                  # already balancing: nothing sent
+    time.sleep(2.0 / SPEED)                             # 2 s of cart time to settle
+    s = json.loads(ok(g, "status", "--once", "--json"))
+    assert s["state_name"] == "BALANCING" and s["fault_names"] == []
+    assert abs(s["phi_deg"]) < 3 and s["wheel_rpm"] > 4500
+    line = ok(g, "status", "--once")
+    assert line.startswith("BALANCING  phi") and "faults none" in line
+
+
+def test_stream_log_plot(g, tmp_path):
+    out = ok(g, "stream", "--count", "20", "--json")
+    frames = [json.loads(x) for x in out.splitlines()]
+    assert len(frames) == 20 and all(f["state"] == 3 for f in frames)
+    ticks = [f["tick"] for f in frames]
+    assert all(b - a == 50 for a, b in zip(ticks, ticks[1:]))   # 20 Hz default, none lost
+    table = ok(g, "stream", "--count", "3")
+    assert table.splitlines()[0].split()[:3] == ["tick", "phi", "alpha"]
+    log = tmp_path / "run.csv"
+    r = js(g, "log", log, "--duration", "1")
+    # one second of the cart's time at 200 frames/s, whatever --speed the sim runs at
+    assert 199 <= r["received"] <= 201 and r["lost"] == 0
+    text = log.read_text()
+    assert "# param k_alpha=-0.0595703125 duty/count" in text and text.rstrip().endswith("# end received=%d lost=0" % r["received"])
+    png = tmp_path / "run.png"
+    ok(g, "plot", log, "--png", png, "--channels", "phi,alpha,command")
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10000
+
+
+def test_step_against_the_model(g, tmp_path):
+    png = tmp_path / "step.png"
+    log = tmp_path / "step.csv"
+    r = js(g, "step", "--m2", "50", "--pre", "0.5", "--duration", "4", "--cart", CART,
+           "--png", png, "--log", log)
+    assert js(g, "get", "m2") == {"m2": 0} and r["m2_restored"] == 0 and r["m2_step"] == 50
+    assert r["lost"] == 0 and 895 <= r["samples"] <= 905            # 4.5 s of cart time at 200/s
+    assert png.read_bytes()[:4] == b"\x89PNG" and "step_m2" in log.read_text()
+    # Steady state of the step: alpha = M_2/K_alpha (-25 deg here), phi back to 0.
+    # The simulated cart may stop anywhere within the band the gimbal's Coulomb
+    # friction holds (N tau_c / |K_alpha|, ~8 deg; docs/model.md), which the
+    # ideal-torque model lacks: agreement is asked to that band plus 15 %.
+    gm = load_cart(CART).gimbal_motor
+    band = math.degrees(gm.N * gm.tau_c / abs(r["si_gains"]["K_alpha"]))
+    model = r["model_alpha_final_deg"]
+    assert -30 < model < -20
+    assert abs(r["alpha_final_deg"] - model) < band + 0.15 * abs(model), (r, band)
+    # the tilt's response (peak ~1.4 deg) within the +-0.5 deg stick-slip cycle
+    assert 1.0 < r["model_phi_peak_deg"] < 2.0
+    assert r["rms_diff_phi_deg"] < 0.6 * r["model_phi_peak_deg"], r
+    assert js(g, "status", "--once")["state_name"] == "BALANCING"
+
+
+def test_disarm_and_refusals(g):
+    d = js(g, "disarm")
+    assert (d["before"], d["state_name"]) == ("BALANCING", "READY")
+    deadline = time.monotonic() + 20                    # braked, the cart falls over
+    while abs(js(g, "status", "--once")["phi_deg"]) < 15:   # phi_limit 300 counts = 15 deg
+        assert time.monotonic() < deadline, "the disarmed cart did not fall"
+    # READY, fallen: ARM is refused, by name, and the still running flywheel is named
+    status, _, err = g("arm")
+    assert status == 16 and "TILT" in one_line(err) and "state READY" in err
+    assert "flywheel is still turning" in err and "kept running in READY" in err
+    # nothing to clear in READY: a no-op, like disarm in INIT
+    status, out, err = g("clear-fault")
+    assert status == 0 and out.strip() == "clear-fault: READY (unchanged: no fault latched)", err
+    d = js(g, "disarm")
+    assert (d["before"], d["state_name"]) == ("READY", "INIT")
+    # INIT, fallen: refused before the flywheel spins up again
+    status, _, err = g("arm", "--no-wait")
+    assert status == 16 and "TILT" in one_line(err) and "state INIT" in err
+    assert js(g, "status", "--once")["state_name"] == "INIT"
+    ok(g, "defaults")
