@@ -31,6 +31,7 @@ channel and counts either way, so it has nothing to swap.
 
 import math
 
+from ..model.motor import winding_current
 from . import board as _board
 from . import harness as H
 
@@ -139,6 +140,10 @@ THERMAL_TAU_S = 20.0            # ASSUMED: junction + case + heat sink, one time
 TEMP_RES = 0.5                  # deg C: the highest junction temperature is reported to this
 
 
+def _winding(duty, brake, emf, motor, bridge):
+    return winding_current(max(-1.0, min(1.0, duty)), brake, emf, motor, bridge)
+
+
 class BridgeMonitor:
     """Both LMD18201s as the chip protects itself, for the runner (one call per step).
 
@@ -187,12 +192,15 @@ class BridgeMonitor:
         temp = self.temp
         g_off, w_off = temp[0] >= T_SHUTDOWN, temp[1] >= T_SHUTDOWN
         ad, om = plant.alphadot, plant.Omega
-        # the plant's own winding law (Plant._current: model/motor.py winding_current)
-        if abs(ad) * self._kg > self._emf_g and abs(plant._current(
-                bridge.gimbal_duty, bridge.gimbal_brake, self.cart.gimbal_motor, self._kg * ad)) >= I_LIMIT:
+        # the winding law of the shipped plant (model/motor.py winding_current), from the
+        # plant's speeds only: any plant (plantapi.PlantModel) gets the same protection
+        if abs(ad) * self._kg > self._emf_g and abs(_winding(
+                bridge.gimbal_duty, bridge.gimbal_brake, self._kg * ad, self.cart.gimbal_motor,
+                self.cart.bridge)) >= I_LIMIT:
             g_off = self._tripped[0] = True
-        if abs(om) * self._kw > self._emf_w and abs(plant._current(
-                bridge.wheel_duty, bridge.wheel_brake, self.cart.wheel_motor, self._kw * om)) >= I_LIMIT:
+        if abs(om) * self._kw > self._emf_w and abs(_winding(
+                bridge.wheel_duty, bridge.wheel_brake, self._kw * om, self.cart.wheel_motor,
+                self.cart.bridge)) >= I_LIMIT:
             w_off = self._tripped[1] = True
         return g_off, w_off
 

@@ -11,20 +11,18 @@ import math
 
 import numpy as np
 
-from .runner import COLUMNS
-
-UNITS = {"t": "s", "phi": "rad", "tilt": "rad", "alpha": "rad", "phidot": "rad/s", "alphadot": "rad/s",
-         "omega_rpm": "rpm", "gimbal_cmd": "duty", "wheel_cmd": "duty", "F_d": "N"}
-
+from .recorder import COLUMNS, csv_header, csv_row
 
 def write_csv(run, path):
+    """Every row the run kept, in the format the recorder streams (recorder.csv_row)."""
     R = run.rows
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["%s[%s]" % (c, UNITS[c]) if c in UNITS else c for c in COLUMNS])
+        w.writerow(csv_header())
         cols = [R[c] for c in COLUMNS]
-        for i in range(len(R["t"])):
-            w.writerow([repr(float(c[i])) if c.dtype.kind == "f" else int(c[i]) for c in cols])
+        floats = tuple(c.dtype.kind == "f" for c in cols)
+        for row in zip(*cols):
+            w.writerow(csv_row(row, floats))
 
 
 def state_changes(run):

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 from ..errors import InputFileError
 from ..tomlfile import read_toml
+from .faults import INJECTORS
 
 # key -> (kind, default); default REQUIRED means the key must be given.
 REQUIRED = object()
@@ -135,13 +136,9 @@ ARRAYS = {
 CART_KEYS = {"load.mass_kg": "load.m_L", "load.y_m": "load.y_l", "load.z_m": "load.z_l",
              "track.speed_mps": "track.speed", "track.turn_radius_m": "track.r",
              "track.wheelbase_m": "track.d_w", "initial.flywheel_rpm": "wheel.Omega_rpm"}
-FAULT_KINDS = ("thermal_gimbal", "thermal_wheel", "tilt_encoder_jump", "gimbal_encoder_jump",
-               "tilt_encoder_stuck", "stop_tick",
-               # noise on a line: the thermal flag low for one 1 ms step, or a 1 us pulse on
-               # the tilt index (runner.GLITCHES), once or every period_s
-               "thermal_gimbal_glitch", "thermal_wheel_glitch", "index_glitch",
-               # the MCU's supply dips below the brown-out level (the motors' does not)
-               "brownout")
+# the kinds the fault injectors registered (faults.INJECTORS: one class per kind, as a
+# simulator's fault parameters); a scenario names one of them
+FAULT_KINDS = tuple(INJECTORS)
 SENDS = ("arm", "disarm", "clear_fault", "params", "get", "save", "load", "defaults", "status", "hello")
 FINAL_STATES = ("balancing", "fallen", "any")
 
