@@ -20,7 +20,7 @@ def main():
     per_step = int(sys.argv[3]) if len(sys.argv) > 3 else 1
     tick = 16000
     steps = int(seconds * 1000)
-    with hilclient.Hil(elf) as h:
+    with hilclient.Harness(elf, pin=False) as h:
         t0 = time.perf_counter()
         for k in range(steps):
             samples = []

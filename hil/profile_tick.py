@@ -21,7 +21,7 @@ from fwstate import TICK  # noqa: E402
 
 def run(elf, syms, path, n):
     names = [v for v in ("last_out", "timing") if v in syms]
-    with link.Cart(elf, syms, names, extra_args=["--profile", path]) as c:
+    with link.Cart(elf, syms, names, extra=["--profile", path]) as c:
         c.boot()
         link.balancing(c)
         c.step(10 * TICK)

@@ -63,7 +63,7 @@ class Watched:
 
     def decode(self, result):
         out = {}
-        for n, raw in zip(self.names, result.watch):
+        for n, raw in zip(self.names, hilclient.split_watch(result.watch, self.spec)):
             fmt, fields = LAYOUTS[n]
             vals = struct.unpack(fmt, raw)
             names = fields.split()
@@ -77,7 +77,8 @@ def start(elf, syms, names, **kw):
     if "ticks" not in names:
         names.append("ticks")
     w = Watched(syms, names)
-    h = hilclient.Hil(elf, watch=w.spec, **kw)
+    kw.setdefault("pin", False)
+    h = hilclient.Harness(elf, watch=w.spec, **kw)
     return h, w
 
 
@@ -85,7 +86,7 @@ def boot(h, w, chunk=TICK // 4, **first):
     """Step until the firmware has (re)started and run its first control tick: `ticks`
     seen at 0 (power-on RAM, or .bss cleared by the C start-up after a reset), then
     above 0.  `first` goes with the first step (e.g. initial encoder positions at
-    offset 0).  Returns the last StepResult."""
+    offset 0).  Returns the last StepOut."""
     done, cleared = 0, False
     while done < BOOT_MAX:
         r = h.step(chunk, **first)

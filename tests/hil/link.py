@@ -33,7 +33,7 @@ class Cart:
         self.out = []             # (cycle, byte) of everything the firmware sent
         self.cycle = 0            # nominal end of the last step
         self.state = None         # decoded watch after the last step
-        self.last = None          # StepResult of the last step
+        self.last = None          # StepOut of the last step
         self.tilt = None          # positions sent with each step (None: not driven yet)
         self.gimbal = None
         self.wheel = 0.0
@@ -142,7 +142,7 @@ class Cart:
 
     # ---- harness -------------------------------------------------------------
     def close(self):
-        return self.h.close()
+        return self.h.close(check=True)
 
     def __enter__(self):
         return self

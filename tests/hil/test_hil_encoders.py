@@ -87,7 +87,7 @@ def test_an_index_edge_in_another_ab_state_is_not_latched(fw_elf, syms, index_st
     (INT0 is sensed asynchronously: a spike is an edge): never latched, counted in
     enc_index_rejected."""
     h, w = fwstate.start(fw_elf, syms, NAMES + ["enc_index_rejected"],
-                         extra_args=["--index-state", str(index_state)])
+                         extra=["--index-state", str(index_state)])
     with h:
         s = w.decode(fwstate.boot(h, w, tilt=[(0, -10.5)]))
         s = ramp(h, w, "tilt", -10.5, 30.5, 500)

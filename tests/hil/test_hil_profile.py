@@ -14,7 +14,7 @@ import profile_report  # noqa: E402
 
 def test_profile_counts_every_tick_and_nests_the_calls(fw_elf, syms, tmp_path):
     path = tmp_path / "p.txt"
-    with link.Cart(fw_elf, syms, ["timing"], extra_args=["--profile", str(path)]) as c:
+    with link.Cart(fw_elf, syms, ["timing"], extra=["--profile", str(path)]) as c:
         c.boot()
         c.step(20 * TICK + TICK // 2)        # ends between ticks
         ticks = c.state["ticks"]
@@ -43,7 +43,7 @@ def test_motor_commit_instant_does_not_move(fw_elf, syms, tmp_path):
     from gyrocart.protocol import messages
 
     path = tmp_path / "p.txt"
-    with link.Cart(fw_elf, syms, ["last_out"], extra_args=["--profile", str(path)]) as c:
+    with link.Cart(fw_elf, syms, ["last_out"], extra=["--profile", str(path)]) as c:
         c.boot()
         tab = link.balancing(c, gains_zero=True, m2=300)
         g, k = 0.5, 0

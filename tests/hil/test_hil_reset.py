@@ -140,11 +140,11 @@ def test_bad_eeprom_image_is_refused(fw_elf, hil_bin, tmp_path):
 
 def test_stack_is_painted_and_high_water_is_plausible(fw_elf, syms):
     end, _ = syms["_end"]
-    h = hc.Hil(fw_elf, watch=[(end, RAMEND + 1 - end)])
+    h = hc.Harness(fw_elf, watch=[(end, RAMEND + 1 - end)], pin=False)
     with h:
         r = h.step(BOOT)
         r = h.step(20 * TICK, tilt=[(20 * TICK, 50.0)], uart=[(0, 0x55)])
-    ram = r.watch[0]
+    ram = r.watch
     used = len(ram) - next(i for i, b in enumerate(ram) if b != 0xC5)
     assert ram[0] == 0xC5 and ram[len(ram) // 2] == 0xC5     # painted, far from the stack
     assert 30 < used < 400                                   # main + tick + a nested ISR

@@ -103,7 +103,7 @@ def test_rxd0_has_its_pull_up(fw_elf, syms):
     it, so the firmware keeps its pull-up on (PORTE0 = 1, DDRE0 = 0: the receiver overrides
     the direction, the pull-up stays under PORTE0's control)."""
     porte, ddre = hc.io_register("PORTE"), hc.io_register("DDRE")
-    h = hc.Hil(fw_elf, watch=[(porte, 1), (ddre, 1)])
+    h = hc.Harness(fw_elf, watch=[(porte, 1), (ddre, 1)], pin=False)
     with h:
         r = h.step(fwstate.BOOT)
-    assert r.watch[0][0] & 0x01 and not r.watch[1][0] & 0x01
+    assert r.watch[0] & 0x01 and not r.watch[1] & 0x01

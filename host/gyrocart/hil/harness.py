@@ -17,6 +17,7 @@ processes share one CPU (docs/sim.md, "Speed"); waking the other vCPU costs
 import os
 import struct
 import subprocess
+import tempfile
 from collections import namedtuple
 
 from ..errors import GyrocartError, InputFileError
@@ -44,10 +45,29 @@ PIN_GIMBAL_PWM = 0x20        # in StepOut.undriven / floating only
 PIN_WHEEL_PWM = 0x40
 MAX_SAMPLES = 255        # per channel per step (u8 counts in the header)
 
-StepOut = namedtuple("StepOut", "dead cycle resets flags pins pwm_top gimbal_high wheel_high "
-                                "gimbal_high_sum wheel_high_sum n_duty_samples uart watch "
-                                "undriven floating reset_offset hold_left gimbal_min_gap gimbal_edges "
-                                "illegal_tilt illegal_gimbal", defaults=(0, 0, 0, 0, 0xFFFFFFFF, 0, 0, 0))
+_StepOut = namedtuple("StepOut", "dead cycle resets flags pins pwm_top gimbal_high wheel_high "
+                                 "gimbal_high_sum wheel_high_sum n_duty_samples uart watch "
+                                 "undriven floating reset_offset hold_left gimbal_min_gap gimbal_edges "
+                                 "illegal_tilt illegal_gimbal", defaults=(0, 0, 0, 0, 0xFFFFFFFF, 0, 0, 0))
+
+
+class StepOut(_StepOut):
+    """One step's reply.  watch: the watched bytes, in the order asked (split_watch)."""
+    __slots__ = ()
+
+    @property
+    def alive(self):
+        """The MCU still runs (the reply's magic is DONE, not DEAD)."""
+        return not self.dead
+
+
+def split_watch(watch_bytes, watch):
+    """The watched bytes of a reply, one bytes object per (address, length) of `watch`."""
+    out, pos = [], 0
+    for _, n in watch:
+        out.append(watch_bytes[pos:pos + n])
+        pos += n
+    return out
 
 
 
@@ -112,6 +132,10 @@ class Harness:
     pin       True: run this process and the harness on one CPU (see module doc); an int: that CPU
     binary    path of gyrocart-hil (default: hil/build/gyrocart-hil or $GYROCART_HIL)
     extra     further command-line options for the harness (e.g. ["--duty-sample", "0"])
+
+    The harness's stderr goes to a temporary file, not a pipe: a chatty harness (simavr's
+    messages, --log) never blocks on a pipe nobody reads while this side waits for its
+    reply; stderr() reads it.
     """
 
     def __init__(self, elf, eeprom=None, watch=(), pin=True, binary=None, extra=(), log=None):
@@ -121,6 +145,7 @@ class Harness:
         if not os.path.isfile(elf):
             raise InputFileError("%s: no firmware ELF (build it with `make firmware`)" % elf)
         argv = harness_argv(binary, elf, eeprom, watch, log, extra)
+        self.watch = list(watch)
         self.watch_len = sum(length for _, length in watch)
         self.cpu = None
         if pin is not False and pin is not None:
@@ -130,11 +155,13 @@ class Harness:
         # The harness inherits the affinity at fork; stdin/stdout carry the protocol.  Its
         # own session keeps a terminal's Ctrl-C away from it: this process ends it with QUIT
         # (saving the EEPROM), and if this process dies the harness reads EOF and ends too.
+        self._err = tempfile.TemporaryFile()
         self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, bufsize=0, start_new_session=True)
+                                     stderr=self._err, bufsize=0, start_new_session=True)
         self._in = self.proc.stdin
         self._out = self.proc.stdout
         self._closed = False
+        self._err_text = ""
         hello = self._read(HELLO.size, "hello")
         magic, version, self.f_cpu, wlen, _ = HELLO.unpack(hello)
         if magic != b"GCH1" or version != PROTO_VERSION:
@@ -165,13 +192,19 @@ class Harness:
         return buf
 
     def _stderr(self):
+        """The last line the harness wrote to stderr (it has ended or is killed)."""
         try:
             self.proc.wait(timeout=2)
         except subprocess.TimeoutExpired:
             self.proc.kill()
             self.proc.wait()
-        err = self.proc.stderr.read().decode(errors="replace").strip()
+        err = self.stderr().strip()
         return err.splitlines()[-1] if err else "exit status %s" % self.proc.returncode
+
+    def stderr(self):
+        """Everything the harness wrote to stderr so far."""
+        self._err.seek(0)
+        return self._err.read().decode(errors="replace")
 
     # ---- one step ----
     def step(self, cycles, tilt=(), gimbal=(), wheel=(), uart=(), pokes=(), levels=0x03, adc_mv=(0, 0)):
@@ -219,10 +252,11 @@ class Harness:
                        und, flo, roff, hold, gap, gedges, ill_t, ill_g)
 
     # ---- ending ----
-    def close(self):
-        """Ask the harness to save its EEPROM and end; wait for it (never leaves it behind)."""
+    def close(self, check=False):
+        """Ask the harness to save its EEPROM and end; wait for it (never leaves it behind).
+        Returns what it wrote to stderr; check: HarnessError if its exit status is not 0."""
         if self._closed:
-            return
+            return self._err_text
         self._closed = True
         try:
             self._in.write(STEP_HDR.pack(b"QUIT", 1, 0, 0, 0, 0, 0, 0, 0, 0))
@@ -235,12 +269,16 @@ class Harness:
             self.proc.kill()
             self.proc.wait()
         self.proc.stdout.close()
-        self.proc.stderr.close()
+        self._err_text = self.stderr()
+        self._err.close()
         if self.cpu is not None:
             try:
                 os.sched_setaffinity(0, self._saved_affinity)
             except OSError:
                 pass
+        if check and self.proc.returncode != 0:
+            raise HarnessError("harness exit status %d: %s" % (self.proc.returncode, self._err_text.strip()))
+        return self._err_text
 
     def __enter__(self):
         return self
