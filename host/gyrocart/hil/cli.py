@@ -143,13 +143,18 @@ def run_sim(args):
               "the cart is held until the firmware drives the gimbal (ARM it); Ctrl-C ends the run"
               % (path, args.speed), file=sys.stderr, flush=True)
     duration = args.duration if args.duration is not None else (None if args.pty else scn.duration)
+    csv_path = args.csv or (os.path.join(out_dir, "run.csv") if out_dir else None)
+    png_path = args.png or (os.path.join(out_dir, "run.png") if out_dir else None)
+    # a paced session may last hours: its rows go to the CSV as it runs, and only the
+    # latest stay in memory (runner.PTY_KEEP_S)
+    stream = csv_path if args.pty else None
     progress = None
     if not args.pty and sys.stderr.isatty() and (duration or 0) >= 2.0:
         progress = _progress_bar(sys.stderr)
     try:
         run = Runner(scn, elf, eeprom=eeprom, pty=pty, speed=args.speed, duration=duration,
                      pin=not args.no_pin, progress=progress, hand=hand,
-                     inprocess=False if args.pipes else None).run()
+                     inprocess=False if args.pipes else None, stream_csv=stream).run()
     finally:
         if pty is not None:
             os.close(pty[0])
@@ -161,9 +166,7 @@ def run_sim(args):
     lim = results.phi_limit_rad(scn, table, cart)
     summary = results.summarize(run, lim)
     crit = results.check_criteria(run, summary, lim) if not args.pty else []
-    csv_path = args.csv or (os.path.join(out_dir, "run.csv") if out_dir else None)
-    png_path = args.png or (os.path.join(out_dir, "run.png") if out_dir else None)
-    if csv_path:
+    if csv_path and not stream:
         outputs.write_csv(run, csv_path)
     if png_path:
         outputs.write_plot(run, png_path)

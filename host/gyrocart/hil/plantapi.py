@@ -1,4 +1,4 @@
-"""The plant interface: what the runner asks of the simulated cart (docs/hil.md, "Your own plant").
+"""The plant interface: what the runner asks of the simulated cart (docs/sim.md, "Your own plant").
 
 The runner drives the unmodified firmware against any object with this interface.
 The default is gyrocart.model.plant.Plant; Runner(plant=factory) takes another.
