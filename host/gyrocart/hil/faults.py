@@ -2,7 +2,7 @@
 
 As a simulator's fault parameters (ArduPilot SITL's SIM_*), each kind names one
 injector class in INJECTORS; the scenario loader accepts exactly these kinds
-(scenario.FAULT_KINDS), and a new kind is one class here with @injector("name").
+(scenario.parse_scenario), and a new kind is one class with @injector("name").
 
 An injector is built from its scenario entry (a dict: t, duration, kind and the
 kind's own keys) and, each step its time window covers, applies itself to the

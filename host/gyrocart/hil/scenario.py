@@ -121,7 +121,7 @@ ARRAYS = {
     "fault": {
         "t": (_NONNEG, REQUIRED),
         "duration": (_NONNEG, 0.0),     # 0 = until the end
-        "kind": (_STR, REQUIRED),       # FAULT_KINDS
+        "kind": (_STR, REQUIRED),       # a kind in faults.INJECTORS
         "counts": (_WHOLE, 0),          # encoder_jump: size of the jump, whole counts
         "period_s": (_NONNEG, 0.0),     # glitch kinds: one glitch every period_s (0: a single one)
     },
@@ -136,9 +136,6 @@ ARRAYS = {
 CART_KEYS = {"load.mass_kg": "load.m_L", "load.y_m": "load.y_l", "load.z_m": "load.z_l",
              "track.speed_mps": "track.speed", "track.turn_radius_m": "track.r",
              "track.wheelbase_m": "track.d_w", "initial.flywheel_rpm": "wheel.Omega_rpm"}
-# the kinds the fault injectors registered (faults.INJECTORS: one class per kind, as a
-# simulator's fault parameters); a scenario names one of them
-FAULT_KINDS = tuple(INJECTORS)
 SENDS = ("arm", "disarm", "clear_fault", "params", "get", "save", "load", "defaults", "status", "hello")
 FINAL_STATES = ("balancing", "fallen", "any")
 
@@ -305,7 +302,9 @@ def parse_scenario(doc, path, param_table):
     if not 0 <= sec["firmware"]["telemetry_hz"] <= 200:
         _fail(path, "firmware.telemetry_hz", "must be 0..200, got %d" % sec["firmware"]["telemetry_hz"])
     for i, f in enumerate(arrays["fault"]):
-        _choice(path, "fault[%d].kind" % i, f["kind"], FAULT_KINDS)
+        # the kinds the fault injectors registered (one class per kind, as a simulator's
+        # fault parameters), asked at load time: a kind registered later is one too
+        _choice(path, "fault[%d].kind" % i, f["kind"], tuple(INJECTORS))
     for i, s in enumerate(arrays["serial"]):
         _choice(path, "serial[%d].send" % i, s["send"], SENDS)
         if s["send"] in ("params", "get"):
