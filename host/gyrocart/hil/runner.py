@@ -56,7 +56,7 @@ SPIN_DELAY_S = 0.1            # the spin request goes out this long into the hol
                               # firmware's first flywheel speed measurement, a 64-tick window)
 PTY_KEEP_S = 60.0             # rows kept in memory of a --pty session (the last minute; all
                               # of them go to the CSV file it streams to)
-PTY_KEEP_FRAMES = 10_000      # telemetry frames and replies kept of a --pty session
+PTY_KEEP_FRAMES = 10_000      # events, telemetry frames and replies kept of a --pty session
 PTY_KEEP_UART = 1 << 20       # bytes of the MCU's output kept of a --pty session
 FINAL_QUERY_TICKS = 200       # the longest wait for the firmware's STATUS at the end of a --pty session
 N_SUB = 2                     # encoder points per step (docs/sim.md: error < 0.05 count)
@@ -74,8 +74,9 @@ class Run:
         self.scenario = scenario
         self.rows = {}
         self.rows_total = 0       # rows recorded (more than rows holds when a ring kept the latest)
-        self.events = []          # (t, text): state changes, replies, faults
-        # (t, frames.Telemetry), (t, frames.Frame) replies to requests: all, or the latest keep_frames
+        # (t, text): state changes, replies, faults; (t, frames.Telemetry); (t, frames.Frame)
+        # replies to requests: all, or the latest keep_frames of each
+        self.events = [] if keep_frames is None else collections.deque(maxlen=keep_frames)
         self.telemetry = [] if keep_frames is None else collections.deque(maxlen=keep_frames)
         self.replies = [] if keep_frames is None else collections.deque(maxlen=keep_frames)
         self.uart_out = bytearray()
