@@ -27,7 +27,7 @@ Timeline of a run (t = scenario time, 0 at release):
   run    from t = 0 the plant is free: phi0, alpha0 and the given rates; ARM at arm_at.
 
 The parts, each in its own module: phaselock (step lengths), faults (injectors by
-kind), recorder (rows: all or a ring, streamed to disk), pacer (the wall clock of a
+kind), pushes (the scenario's pushes and encoder noise), recorder (rows: all or a ring, streamed to disk), pacer (the wall clock of a
 --pty session).  Runner.run() sets them up; _step() is one step as a sequence of
 part calls, in the order that defines the run.
 """
@@ -37,15 +37,14 @@ import math
 import signal
 import time
 
-import numpy as np
-
 from ..model.plant import Plant
 from . import frames
 from . import harness as H
 from .coupling import Encoders, Wiring, bridge_from, sense_mv, BridgeMonitor, wheel_supply_scale
 from .faults import Faults
+from .pushes import Disturbances, Noise
 from .pacer import Pacer
-from .phaselock import PhaseLock, Watched, watch_layout, F_CPU, TICK, BOOT_STEP
+from .phaselock import PhaseLock, Watched, watch_layout, F_CPU, TICK
 from .recorder import COLUMNS, Recorder  # noqa: F401  (COLUMNS: the rows' columns, for outputs)
 from .symbols import data_symbols
 
@@ -95,38 +94,6 @@ class Run:
         self.bridges = {}         # coupling.BridgeMonitor.summary(): currents, flag, floating
         self.resumes = []         # per MCU reset: {"t", "first_tick_s", "driving_s"} (s after it)
         self.gimbal_encoder = {}  # edge rate (harness) and illegal transitions (firmware, harness)
-
-
-class Disturbances:
-    """The scenario's pushes: the force (N) at a time, the sum of those active."""
-
-    def __init__(self, disturbances):
-        self.dist = [(d["t"], d["t"] + d["duration"], d["force_n"]) for d in disturbances]
-
-    def force(self, tm):
-        F_d = 0.0
-        dist = self.dist
-        for a, b, F in (dist if dist and dist[0][0] <= tm else ()):
-            if a <= tm < b:
-                F_d += F
-        return F_d
-
-
-class Noise:
-    """Gaussian noise on the encoder positions (counts), from the scenario's seed."""
-
-    def __init__(self, seed, tilt_counts, gimbal_counts):
-        self.rng = np.random.default_rng(seed)
-        self.n_tilt, self.n_gim = tilt_counts, gimbal_counts
-
-    def apply(self, tilt_pts, gim_pts):
-        if self.n_tilt and tilt_pts:
-            z = self.rng.standard_normal(len(tilt_pts)) * self.n_tilt
-            tilt_pts = [(o, p + dz) for (o, p), dz in zip(tilt_pts, z)]
-        if self.n_gim and gim_pts:
-            z = self.rng.standard_normal(len(gim_pts)) * self.n_gim
-            gim_pts = [(o, p + dz) for (o, p), dz in zip(gim_pts, z)]
-        return tilt_pts, gim_pts
 
 
 class Runner:
