@@ -24,6 +24,8 @@ DTYPES.update(dict.fromkeys(("t", "phi", "tilt", "alpha", "phidot", "alphadot", 
 DTYPES.update(dict.fromkeys(("gimbal_brake", "wheel_brake", "led"), np.bool_))
 FLOAT = tuple(DTYPES[c] is np.float64 for c in COLUMNS)
 
+CHUNK = 1024                  # rows converted at a time into a ring
+
 UNITS = {"t": "s", "phi": "rad", "tilt": "rad", "alpha": "rad", "phidot": "rad/s", "alphadot": "rad/s",
          "omega_rpm": "rpm", "gimbal_cmd": "duty", "wheel_cmd": "duty", "F_d": "N"}
 
@@ -50,6 +52,10 @@ class Recorder:
             if keep < 1:
                 raise ValueError("keep must be at least 1 row")
             self._ring = [np.zeros(keep, DTYPES[c]) for c in COLUMNS]
+            # rows go into the arrays a chunk at a time (one conversion per column: a
+            # row's 19 scalar stores cost ten times a list append)
+            self._pending = []
+            self._chunk = min(CHUNK, keep)
         self._file = None
         if stream is not None:
             self._file = open(stream, "w", newline="")
@@ -61,12 +67,21 @@ class Recorder:
         if self.keep is None:
             self._rows.append(row)
         else:
-            i = self.n % self.keep
-            for col, v in zip(self._ring, row):
-                col[i] = v
+            self._pending.append(row)
+            if len(self._pending) >= self._chunk:
+                self._flush(self.n + 1)
         if self._file is not None:
             self._csv.writerow(csv_row(row))
         self.n += 1
+
+    def _flush(self, n):
+        """The pending rows, the last of which is row n - 1, into the ring."""
+        p, self._pending = self._pending, []
+        if not p:
+            return
+        idx = (np.arange(n - len(p), n)) % self.keep
+        for col, vals in zip(self._ring, zip(*p)):
+            col[idx] = np.asarray(vals, col.dtype)
 
     def close(self):
         if self._file is not None:
@@ -78,6 +93,7 @@ class Recorder:
         if self.keep is None:
             cols = list(zip(*self._rows)) if self._rows else [()] * len(COLUMNS)
             return {c: np.asarray(v) for c, v in zip(COLUMNS, cols)}
+        self._flush(self.n)
         k = min(self.n, self.keep)
         start = (self.n - k) % self.keep
         order = (np.arange(k) + start) % self.keep

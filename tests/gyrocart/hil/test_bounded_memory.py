@@ -39,32 +39,34 @@ def growth(rec, first, more):
 
 
 def test_a_ring_of_rows_does_not_grow_while_the_session_goes_on(tmp_path):
-    # 20 simulated seconds of rows after the ring has filled: an hour is the same
+    # 40 simulated seconds of rows after the ring has filled: an hour is the same.  What
+    # it holds besides the ring is one chunk of rows waiting for conversion (< 1 MB).
     ring = Recorder(keep=2000, stream=str(tmp_path / "rows.csv"))
-    grown = growth(ring, 2000, 20_000)
+    grown = growth(ring, 2000, 40_000)
     ring.close()
-    assert grown < 20_000, grown
+    assert grown < 1_000_000, grown
     # the measurement sees growth where there is some: keeping every row (as a session
-    # did before) grows by hundreds of bytes a row
-    assert growth(Recorder(), 2000, 20_000) > 200 * 20_000
+    # did before) grows by hundreds of bytes a row (22 MB here)
+    assert growth(Recorder(), 2000, 40_000) > 300 * 40_000
     # and every row is on disk
     with open(tmp_path / "rows.csv") as f:
-        assert sum(1 for _ in f) == 1 + 22_000
+        assert sum(1 for _ in f) == 1 + 42_000
 
 
 def test_the_ring_keeps_the_latest_rows_in_order():
-    rec = Recorder(keep=5)
-    for i in range(12):
-        rec.add(row(i))
-    R = rec.rows()
-    assert list(R["fw_tick"]) == [7, 8, 9, 10, 11]
     full = Recorder()
-    for i in range(12):
+    for i in range(5000):
         full.add(row(i))
     F = full.rows()
-    for c in COLUMNS:
-        assert R[c].dtype == F[c].dtype, c
-        assert R[c].tobytes() == F[c][-5:].tobytes(), c
+    for keep, n in ((5, 12), (3000, 2500), (3000, 5000), (1500, 5000)):
+        rec = Recorder(keep=keep)
+        for i in range(n):
+            rec.add(row(i))
+        R = rec.rows()
+        assert list(R["fw_tick"]) == list(range(max(0, n - keep), n))
+        for c in COLUMNS:
+            assert R[c].dtype == F[c].dtype, c
+            assert R[c].tobytes() == F[c][max(0, n - keep):n].tobytes(), c
     with pytest.raises(ValueError):
         Recorder(keep=0)
 
