@@ -40,10 +40,11 @@ class Watched:
 
     def raw(self, result, name):
         """The bytes of watched `name` in a step result."""
-        return bytes(result.watch[self.names.index(name)])
+        return bytes(hilclient.split_watch(result.watch, self.spec)[self.names.index(name)])
 
     def decode(self, result):
-        return {n: layouts.decode(t, raw) for n, t, raw in zip(self.names, self.types, result.watch)}
+        raws = hilclient.split_watch(result.watch, self.spec)
+        return {n: layouts.decode(t, raw) for n, t, raw in zip(self.names, self.types, raws)}
 
 
 def start(elf, syms, names, **kw):
@@ -52,7 +53,8 @@ def start(elf, syms, names, **kw):
     if "ticks" not in names:
         names.append("ticks")
     w = Watched(syms, names, elf)
-    h = hilclient.Hil(elf, watch=w.spec, **kw)
+    kw.setdefault("pin", False)
+    h = hilclient.Harness(elf, watch=w.spec, **kw)
     return h, w
 
 
@@ -60,7 +62,7 @@ def boot(h, w, chunk=TICK // 4, **first):
     """Step until the firmware has (re)started and run its first control tick: `ticks`
     seen at 0 (power-on RAM, or .bss cleared by the C start-up after a reset), then
     above 0.  `first` goes with the first step (e.g. initial encoder positions at
-    offset 0).  Returns the last StepResult."""
+    offset 0).  Returns the last StepOut."""
     done, cleared = 0, False
     while done < BOOT_MAX:
         r = h.step(chunk, **first)

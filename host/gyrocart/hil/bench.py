@@ -52,13 +52,13 @@ class _StubHarness:
 
     def __init__(self, elf, watch=(), **kw):
         from . import harness as H
-        from .runner import _phase_watch
+        from .phaselock import watch_layout
         from .symbols import data_symbols
         self.H = H
         self.watch_len = sum(n for _, n in watch)
         # the runner's watch, as the firmware's layouts make it: ticks, the tick's duration,
         # tick_in.tick, then the encoder counts and errors
-        self.fmt = _phase_watch(data_symbols(elf), elf)[2]
+        self.fmt = watch_layout(data_symbols(elf), elf)[2]
         self.n_fields = len(self.fmt.unpack(bytes(self.fmt.size)))
         self.cycle = self.ideal = 0
         self.cpu = None
