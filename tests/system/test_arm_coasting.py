@@ -26,7 +26,7 @@ SECOND_ARM_S = 0.004         # s after the first: as `gyrocart arm` does once it
 
 @pytest.mark.parametrize("rpm_at_arm", [4005, 4015, 4030, 4050])
 def test_arm_right_after_ready_on_a_coasting_wheel_balances(rpm_at_arm, root, protocol_elf,
-                                                             hil_binary, plant_model):
+                                                             hil_binary):
     table = load_table(protocol_elf)
     base = load_scenario("balance", str(root), table)
     t_spin = 0.2             # the first speed measurement (a 64-tick window) is valid by then

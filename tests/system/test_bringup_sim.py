@@ -32,8 +32,14 @@ HIL = os.path.join(B.ROOT, "hil", "build", "gyrocart-hil")
 TILT_OFFSET = -0.01        # rad: the index sits at +0.57 deg (the hold's move crosses it)
 TILT_CPR = 7200
 
-pytestmark = pytest.mark.skipif(not (os.path.exists(ELF) and os.path.exists(HIL)),
-                                reason="needs the firmware and the HIL harness (make firmware hil)")
+
+
+@pytest.fixture(autouse=True)
+def built():
+    """The firmware and the harness are there (`make test` builds both first)."""
+    missing = [p for p in (ELF, HIL) if not os.path.exists(p)]
+    if missing:
+        pytest.fail("%s missing: run the tests through `make test`" % ", ".join(missing))
 
 # reversal -> the parameter bringup must change, and to what
 EXPECTED = {

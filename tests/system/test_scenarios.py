@@ -1,7 +1,7 @@
 """Every shipped scenario meets its pass criteria, at its full duration (no shortening).
 
 Needs a firmware that speaks the protocol (it is armed, and reports its state, over
-the serial line); skipped with that reason otherwise.
+the serial line); fails with that reason otherwise.
 """
 
 import pytest

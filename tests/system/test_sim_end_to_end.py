@@ -19,7 +19,6 @@ import time
 
 import pytest
 
-from gyrocart import cli
 from sim_pty import running_sim
 from gyrocart.model.cart import load_cart
 
@@ -28,18 +27,8 @@ CART = os.path.join(ROOT, "host", "gyrocart", "data", "scaled-cart.toml")
 SPEED = 4.0               # simulated seconds per wall second: the machine keeps up (2 cores)
 
 
-def sim_available():
-    parser = cli.build_parser()
-    for action in parser._subparsers._group_actions:
-        if "sim" in action.choices:
-            return True
-    return False
-
-
 @pytest.fixture(scope="module")
 def sim_port(tmp_path_factory):
-    if not sim_available():
-        pytest.skip("`gyrocart sim --pty` does not exist in this installation (HIL)")
     with running_sim(tmp_path_factory.mktemp("sim"), SPEED) as port:
         yield port
 

@@ -13,7 +13,7 @@ from hilsim_fixtures import *  # noqa: F401,F403  (fixtures)
 @pytest.fixture(scope="module")
 def lib(hil_binary):
     if not inproc.available(hil_binary):
-        pytest.skip("hil/build/libgyrocart-hil.so not built (make hil)")
+        pytest.fail("hil/build/libgyrocart-hil.so is missing: run the tests through `make test`")
     return inproc.library_path(hil_binary)
 
 

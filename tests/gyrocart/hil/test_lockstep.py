@@ -17,7 +17,7 @@ DURATION = 1.0      # s after release (plus the 0.2 s hold): about 0.2 s of CPU 
 
 
 @pytest.fixture(scope="module")
-def scn(root, plant_model):
+def scn(root):
     return load_scenario("balance", str(root)).with_(duration=DURATION)
 
 
@@ -72,7 +72,7 @@ def test_pinning_changes_nothing(scn, baseline, hil_elf, hil_binary):
 def test_in_process_and_over_pipes_the_same_run(scn, baseline, hil_elf, hil_binary):
     from gyrocart.hil import inproc
     if not inproc.available(hil_binary):
-        pytest.skip("the in-process harness (hil/build/libgyrocart-hil.so) is not built")
+        pytest.fail("the in-process harness (hil/build/libgyrocart-hil.so) is missing: run the tests through `make test`")
     assert baseline.inprocess                          # the default where it is built
     piped = run(scn, hil_elf, hil_binary, inprocess=False)
     assert not piped.inprocess

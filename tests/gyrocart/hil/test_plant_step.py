@@ -27,7 +27,7 @@ def trajectory(cart, substeps, duty):
 
 
 @pytest.mark.parametrize("duty", [0.0, 0.2])
-def test_one_ms_rk4_is_within_a_twentieth_of_a_count(plant_model, duty):
+def test_one_ms_rk4_is_within_a_twentieth_of_a_count(duty):
     from gyrocart.model.cart import load_cart
     cart = load_cart()
     enc = Encoders(cart)

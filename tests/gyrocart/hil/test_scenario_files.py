@@ -31,7 +31,7 @@ def load(tmp_path, text, table, name="s.toml"):
 REQUIRED_NAMES = {"balance", "push", "turn", "incline", "offset_load", "double_gyro", "spinup", "unstable"}
 
 
-def test_the_required_scenarios_exist_and_load(root, table, plant_model):
+def test_the_required_scenarios_exist_and_load(root, table):
     names = set(S.list_scenarios(str(root)))
     assert REQUIRED_NAMES <= names
     for n in names:
@@ -39,7 +39,7 @@ def test_the_required_scenarios_exist_and_load(root, table, plant_model):
         s.make_cart()           # the cart file and the track/load changes are valid too
 
 
-def test_defaults_and_units(tmp_path, table, plant_model):
+def test_defaults_and_units(tmp_path, table):
     s = load(tmp_path, GOOD, table)
     assert s.initial["phi"] == pytest.approx(0.0349065850)
     assert s.initial["flywheel"] == "at_speed"
@@ -97,7 +97,7 @@ def test_whole_fault_counts_written_as_floats_still_load(tmp_path, table):
     assert s.faults[0]["counts"] == -2 and isinstance(s.faults[0]["counts"], int)
 
 
-def test_si_gains_become_firmware_units(tmp_path, table, plant_model):
+def test_si_gains_become_firmware_units(tmp_path, table):
     """The LQR gains of the shipped scenarios, by hand: k = K g / tau * 2^Q with g = 2 pi /
     11800 rad per gimbal count, t = 2 pi / 7200 per tilt count, tau = 1.28393e-3 N m per duty
     step, C_m = 0.0106988 N m s/rad, 1000 ticks/s; Q12, Q6, Q12."""

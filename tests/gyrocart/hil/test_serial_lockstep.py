@@ -28,7 +28,7 @@ def table(protocol_elf):
 
 
 @pytest.fixture(scope="module")
-def balance(root, table, plant_model):
+def balance(root, table):
     return load_scenario("balance", str(root), table).with_(duration=3.0)
 
 
