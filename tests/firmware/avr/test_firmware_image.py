@@ -61,13 +61,54 @@ def test_identity_record(fw_elf, tmp_path):
         assert version == described[:23]
 
 
-def test_size_within_limits(fw_elf):
-    out = subprocess.run(["avr-size", "-A", str(fw_elf)], capture_output=True, text=True, check=True).stdout
-    sec = {p[0]: int(p[1]) for p in (l.split() for l in out.splitlines()) if len(p) >= 2 and p[0].startswith(".") and p[1].isdigit()}
-    flash = sec.get(".text", 0) + sec.get(".data", 0)
-    ram = sec.get(".data", 0) + sec.get(".bss", 0) + sec.get(".noinit", 0)
-    assert flash <= 65536
-    assert ram <= 3072
+def _hex_bytes(path):
+    """{address: byte} of an Intel HEX file (data, extended segment and linear address records)."""
+    image, base = {}, 0
+    for n, line in enumerate(path.read_text().split(), 1):
+        rec = bytes.fromhex(line[1:])
+        assert line[0] == ":" and sum(rec) & 0xFF == 0, "%s:%d: not a valid record" % (path, n)
+        count, addr, kind, data = rec[0], int.from_bytes(rec[1:3], "big"), rec[3], rec[4:-1]
+        assert len(data) == count, "%s:%d: wrong length" % (path, n)
+        if kind == 0:
+            image.update((base + addr + i, b) for i, b in enumerate(data))
+        elif kind == 2:
+            base = int.from_bytes(data, "big") << 4
+        elif kind == 4:
+            base = int.from_bytes(data, "big") << 16
+        elif kind == 1:
+            break
+    return image
+
+
+def _elf_flash_bytes(elf):
+    """{address: byte} the ELF puts in flash: every loaded segment's file bytes at its load
+    (physical) address below avr-gcc's data space (0x800000): .text, and .data's initial
+    values.  The program headers as binutils reads them, the bytes from the file."""
+    out = subprocess.run(["avr-readelf", "-lW", str(elf)], capture_output=True, text=True, check=True).stdout
+    data, image = elf.read_bytes(), {}
+    for m in re.finditer(r"^\s*LOAD\s+(0x[0-9a-f]+)\s+0x[0-9a-f]+\s+(0x[0-9a-f]+)\s+(0x[0-9a-f]+)", out, re.M):
+        offset, paddr, filesz = (int(g, 16) for g in m.groups())
+        if filesz and paddr < 0x800000:
+            image.update((paddr + i, b) for i, b in enumerate(data[offset:offset + filesz]))
+    return image
+
+
+def test_hex_is_the_elfs_flash_image_and_fits(fw_elf):
+    """What `make flash` writes (gyrocart.hex) is byte for byte what the ELF loads into
+    flash - .text and the initial values of .data, nothing else (no EEPROM, fuse or
+    signature bytes) - and every byte lies below the build's flash limit.  The build's size
+    check reads section sizes off the ELF; it does not look at the file that is flashed
+    (an objcopy that keeps only .text, or a stale hex, boots with wrong initial data)."""
+    limit = int(re.search(r"^FLASH_LIMIT\s*:=\s*(\d+)", (ROOT / "Makefile").read_text(), re.M).group(1))
+    hex_image = _hex_bytes(fw_elf.with_suffix(".hex"))
+    elf_image = _elf_flash_bytes(fw_elf)
+    assert elf_image and max(elf_image) < limit
+    missing = sorted(set(elf_image) - set(hex_image))
+    extra = sorted(set(hex_image) - set(elf_image))
+    assert not missing, "%d flash bytes of the ELF are not in the hex, from %#x" % (len(missing), missing[0])
+    assert not extra, "%d bytes in the hex that the ELF does not put in flash, from %#x" % (len(extra), extra[0])
+    differ = [a for a in elf_image if hex_image[a] != elf_image[a]]
+    assert not differ, "the hex differs from the ELF at %d addresses, from %#x (stale?)" % (len(differ), differ[0])
 
 
 def test_make_flash_command():
