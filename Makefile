@@ -166,15 +166,15 @@ sim: deps firmware $(HIL_BIN)
 	@mkdir -p $(SIM_OUT)
 	$(VPY) -m gyrocart sim $(SIM_SCENARIO) --out $(SIM_OUT)
 
-# ---- benchmark (not a test: bench/run.py, writes bench/results.json) -------
+# ---- benchmark (not a test: gyrocart.bench.run, writes bench/results.json) --
 bench: deps firmware $(HIL_BIN)
-	$(VPY) -m bench.run
+	$(VPY) -m gyrocart.bench.run
 
 # ---- reliability: fuzzing, serial garbage, power loss, faults, bad input
 # Full-size runs (10^6 fuzz inputs, 10^4 frames, a cut every 1000 cycles of a save);
 # writes docs/reliability.md from the results, exit 1 if a check failed.
 reliability: deps firmware $(HIL_BIN)
-	$(VPY) -m reliability.run
+	PYTHONPATH=tests/system $(VPY) -m reliability.run
 
 # ---- generated documentation -----------------------------------------------
 docs: docs/pins.md | $(STAMPS)/apt-host

@@ -1,5 +1,5 @@
 # bench.mk - the benchmark's own programs, under bench/build/ (included by the top
-# Makefile; bench/build.py asks make for them).  Never part of the firmware.
+# Makefile; host/gyrocart/bench/build.py asks make for them).  Never part of the firmware.
 BENCH_BUILD  := bench/build
 
 .PHONY: bench-programs

@@ -39,12 +39,12 @@ $(HIL_BIN): $(HIL_SRCS) $(HIL_HDRS) | $(HIL_DEPS) $(HIL_LIB)
 hil-bench: $(HIL_BIN) $(FW_ELF) | $(DEPS_HOST)
 	$(HIL_BIN) --free-run 20 $(FW_ELF)
 	$(HIL_BIN) --free-run 20 --duty-sample 0 $(FW_ELF)
-	$(VPY) hil/bench_lockstep.py $(FW_ELF) 10 1
-	$(VPY) hil/bench_lockstep.py $(FW_ELF) 10 4
+	$(VPY) -m gyrocart.bench.lockstep $(FW_ELF) 10 1
+	$(VPY) -m gyrocart.bench.lockstep $(FW_ELF) 10 4
 
 # Cycles of the control tick by function, 1000 ticks in BALANCING (hil/profile.h).
 hil-profile: $(HIL_BIN) $(FW_ELF) | $(DEPS_HOST)
-	$(VPY) hil/profile_tick.py $(FW_ELF) 1000
+	$(VPY) tests/harness/profile_tick.py $(FW_ELF) 1000
 
 # The harness built against another board.h (tests/harness/test_hil_harness.py: a pin map that
 # does not match the chip must stop it at start-up):

@@ -22,6 +22,8 @@ from gyrocart.hil.harness import (  # noqa: E402,F401
     PIN_GIMBAL_DIR, PIN_STATUS_LED, PIN_WHEEL_BRAKE, PIN_WHEEL_DIR, POKE, SAMPLE, STEP_HDR,
     STEP_OUT, PROTO_VERSION)
 from gyrocart.hil.harness import UART_BYTE as UBYTE  # noqa: E402
+# avr-libc's register header and the I/O register addresses read from it: the package's.
+from gyrocart.hil.avrlibc import io_register, m128_header  # noqa: E402,F401
 # The ELF's RAM symbols, {name: (data_address, size)}: read once, by the package.
 from gyrocart.hil.symbols import data_symbols as symbols  # noqa: E402,F401
 
@@ -35,30 +37,6 @@ class HilError(RuntimeError):
     pass
 
 
-def m128_header(_found=[]):
-    """avr-libc's ATmega128 register header (avr/iom128.h), where the AVR compiler finds it
-    on this machine: the header <avr/io.h> includes for -mmcu=atmega128."""
-    import re
-    if not _found:
-        dep = subprocess.run(["avr-gcc", "-mmcu=atmega128", "-M", "-x", "c", "-"],
-                             input="#include <avr/io.h>\n", capture_output=True, text=True)
-        paths = [p for p in re.split(r"[\s\\]+", dep.stdout) if p.endswith("/avr/iom128.h")]
-        if dep.returncode or not paths:
-            raise HilError("avr-gcc finds no avr/iom128.h (avr-libc; make deps): %s" % dep.stderr.strip())
-        _found.append(paths[0])
-    return _found[0]
-
-
-def io_register(name):
-    """Data-space address of an ATmega128 I/O register, from avr-libc's iom128.h."""
-    import re
-    with open(m128_header()) as f:
-        text = f.read()
-    m = re.search(r"^#define\s+%s\s+_SFR_(IO|MEM)8\((0x[0-9A-Fa-f]+)\)" % re.escape(name), text, re.M)
-    if not m:
-        raise KeyError(name)
-    addr = int(m.group(2), 16)
-    return addr + 0x20 if m.group(1) == "IO" else addr
 
 
 class Hil:

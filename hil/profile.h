@@ -10,7 +10,7 @@
  * At exit FILE gets "ticks N", "tccr1a OFFSET COUNT" lines (cycles from the
  * tick's vector entry to each instruction writing TCCR1A - the motor commit -
  * with how often each offset occurred), then "self ADDR CYCLES" and
- * "incl ADDR CYCLES" lines (byte addresses); hil/profile_report.py names
+ * "incl ADDR CYCLES" lines (byte addresses); gyrocart.bench.profile_report names
  * them from the ELF.
  * Exact simulated cycles, no sampling; simulation is ~3x slower meanwhile.
  */

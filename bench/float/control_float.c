@@ -1,7 +1,7 @@
 /*
  * control_float.c - BENCHMARK ONLY, never linked into the shipped firmware:
  * firmware/logic/control.c with the balance law in avr-libc float, for the
- * fixed/float comparison of `make bench`.  bench/run.py links it into an
+ * fixed/float comparison of `make bench`.  host/gyrocart/bench/run.py links it into an
  * otherwise identical firmware (it replaces firmware/logic/control.c) and
  * measures it the same way as the shipped ELF.
  *

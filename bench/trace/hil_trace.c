@@ -10,7 +10,7 @@
  *     func ADDR           byte address of a function to time (control_tick)
  *     law START END       byte-address range [START, END) of instructions that
  *                         belong to the control law (repeatable; from the
- *                         ELF's inline info, bench/elfinfo.py)
+ *                         ELF's inline info, host/gyrocart/bench/elfinfo.py)
  * Without it the binary behaves exactly like hil/build/gyrocart-hil.
  *
  * How cycles are attributed.  simavr's avr->run executes one instruction (or
@@ -25,7 +25,7 @@
  * Per tick (one line "T ..." each, see write_records):
  *   match   cycle at which Timer0's compare match raised the tick interrupt
  *   entry   cycle at which the core vectored to it (simavr: 0 response cycles;
- *           the chip takes 4, added by the reader, bench/cycles.py)
+ *           the chip takes 4, added by the reader, host/gyrocart/bench/cycles.py)
  *   exit    cycle after its RETI
  *   own     cycles of the tick's own instructions, vector JMP to RETI included
  *   func    own cycles of the timed function (its CALL and RET included)

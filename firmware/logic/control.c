@@ -62,7 +62,7 @@ TICK_INLINE int16_t law(const struct ctl_config *c, const struct ctl_gains *g, i
 }
 
 /* The law and the control tick at -O2 (the rest of the image is -Os): the
- * tick's version takes 481 cycles instead of 525 (bench/run.py, whole tick
+ * tick's version takes 481 cycles instead of 525 (host/gyrocart/bench/run.py, whole tick
  * ISR median -44), and the image is even 32 bytes smaller.  Same arithmetic: the
  * results are bit-identical (tests/firmware/avr/test_control_avr.py). */
 #if defined(__AVR__)

@@ -1,15 +1,9 @@
 """The harness's --profile (hil/profile.c): what it counts must agree with the firmware.
 No speed is asserted here (the figures are reported by `make hil-profile`)."""
 
-import os
-import sys
-
-import hilclient as hc
 import link
 from fwstate import TICK
-
-sys.path.insert(0, os.path.dirname(hc.__file__))
-import profile_report  # noqa: E402
+from gyrocart.bench import profile_report
 
 
 def test_profile_counts_every_tick_and_nests_the_calls(fw_elf, syms, tmp_path):

@@ -1,5 +1,5 @@
-"""The benchmark's own honesty (bench/): the cycle tracer counts exactly, and a
-measurement that cannot be made makes `bench.run` exit non-zero.
+"""The benchmark's own honesty (gyrocart.bench, bench/): the cycle tracer counts exactly,
+and a measurement that cannot be made makes `gyrocart.bench.run` exit non-zero.
 
 The tracer (bench/trace/hil_trace.c, linked into the unmodified HIL harness) runs a
 probe program (tick_probe.c) built with two delays inside its timed function: the
@@ -14,10 +14,8 @@ import sys
 
 import pytest
 
+from gyrocart.bench import build, cycles, elfinfo
 from repo_paths import ROOT, make
-
-sys.path.insert(0, str(ROOT))
-from bench import build, cycles, elfinfo  # noqa: E402
 
 
 def probe(delay):
@@ -68,7 +66,7 @@ def test_ticks_follow_the_compare_match_without_jitter(traces):
 
 def test_a_measurement_that_cannot_be_made_exits_nonzero(tmp_path):
     # the footprint needs the stack high-water mark of the cycle run, which is not run here
-    p = subprocess.run([sys.executable, "-m", "bench.run", "--only", "footprint",
+    p = subprocess.run([sys.executable, "-m", "gyrocart.bench.run", "--only", "footprint",
                         "--json", str(tmp_path / "r.json")], cwd=str(ROOT), capture_output=True,
                        text=True, timeout=120)
     assert p.returncode == 1

@@ -1,17 +1,11 @@
-"""Fixtures for the reliability checks: the repository on sys.path (the `reliability`
-package), the harness binary present."""
+"""Fixtures for the reliability checks: the harness binary present.  (This directory is
+the package `reliability`, the checks themselves; pytest imports it from tests/system.)"""
 
 import os
-import sys
 
 import pytest
 
-from repo_paths import ROOT
-
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from reliability import paths  # noqa: E402,F401  (hil/ and tests/harness on sys.path)
+from reliability import paths  # noqa: F401  (hil/ and tests/harness on sys.path)
 import hilclient  # noqa: E402
 
 

@@ -1,5 +1,5 @@
 """Fault injection while balancing - each fault's expected reaction (written
-in reliability/faults.py and reliability/cartfaults.py, with the scenario files in
+in tests/system/reliability/faults.py and tests/system/reliability/cartfaults.py, with the scenario files in
 hil/scenarios/faults/) checked on the real firmware in the HIL."""
 
 import pytest

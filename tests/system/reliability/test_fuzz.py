@@ -3,15 +3,11 @@ frames around fuzzed payloads into the dispatcher) under ASan and UBSan for a bo
 time, from the kept corpus.  Any crash, hang (> 10 s for one input), sanitizer report
 or oracle failure (tests/firmware/fuzz/*.c) fails the test; `make reliability` runs 10^6 inputs."""
 
-import sys
 import threading
 
 import pytest
 
-from repo_paths import ROOT
-
-sys.path.insert(0, str(ROOT))
-from reliability import fuzz  # noqa: E402
+from reliability import fuzz
 
 SECONDS = 25                    # per target; both targets run at once (2 cores)
 

@@ -1,7 +1,7 @@
 """Power loss during a save (CI size): power cut during a PARAM_SAVE over the older of two records, at
 cut points every 2 ticks from the request to past the reply, each also with the byte in
 flight torn; after each power-up the parameters are exactly the old set or exactly the
-new one.  `make reliability` cuts every 1000 cycles (reliability/powerloss.py)."""
+new one.  `make reliability` cuts every 1000 cycles (tests/system/reliability/powerloss.py)."""
 
 from reliability import powerloss
 

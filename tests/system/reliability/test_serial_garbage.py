@@ -1,5 +1,5 @@
 """Serial garbage (CI size): corrupted and random frames on the serial line while the real
-firmware balances the simulated cart (reliability/garbage.py says what is sent and
+firmware balances the simulated cart (tests/system/reliability/garbage.py says what is sent and
 checked).  `make reliability` sends 10^4 items.
 
 Found by this check and fixed: garbage that keeps long candidates open (a wrong LEN, a

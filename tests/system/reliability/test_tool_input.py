@@ -1,4 +1,4 @@
-"""Bad input to the host tool (reliability/toolinput.py): every case gives its
+"""Bad input to the host tool (tests/system/reliability/toolinput.py): every case gives its
 documented non-zero exit status and one `gyrocart: ...` line, and the device cases
 (real firmware on the simulated cart, over a pty) change no parameter."""
 

@@ -1,7 +1,7 @@
 """`make bench`: performance figures of the real firmware ELF; prints a table and writes
 bench/results.json.
 
-    python -m bench.run [--elf F] [--json F] [--quick]
+    python -m gyrocart.bench.run [--elf F] [--json F] [--quick]
 
 Each measurement is made here, in this run (nothing is copied from elsewhere).  A missed
 target is printed, marked MISSED, and the exit status stays 0; a measurement that could
@@ -216,7 +216,7 @@ def report(b):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="bench.run", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="gyrocart.bench.run", description=__doc__.split("\n\n")[0])
     ap.add_argument("--elf", default=os.path.join(ROOT, "firmware", "build", "gyrocart.elf"))
     ap.add_argument("--json", default=os.path.join(ROOT, "bench", "results.json"))
     ap.add_argument("--duration", type=float, default=None,

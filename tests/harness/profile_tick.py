@@ -3,20 +3,22 @@ the harness with --profile, driven through the protocol by tests/harness/link.py
 BALANCING (index seen, flywheel at speed, default parameters), then N ticks there.
 Only the BALANCING ticks are counted: the profile is restarted once balancing.
 
-    python3 hil/profile_tick.py firmware/build/gyrocart.elf [TICKS]
+    .venv/bin/python tests/harness/profile_tick.py firmware/build/gyrocart.elf [TICKS]
 """
 
 import os
 import sys
 import tempfile
 
+# run as a script: its own directory (link.py, fwstate.py) is on sys.path; the harness's
+# client is hil/hilclient.py
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path[:0] = [HERE, os.path.join(HERE, "..", "tests", "harness")]
+sys.path.insert(0, os.path.join(HERE, "..", "..", "hil"))
 
 import hilclient  # noqa: E402
 import link  # noqa: E402
-import profile_report  # noqa: E402
 from fwstate import TICK  # noqa: E402
+from gyrocart.bench import profile_report  # noqa: E402
 
 
 def run(elf, syms, path, n):

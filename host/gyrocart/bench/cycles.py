@@ -71,22 +71,14 @@ def parse_trace(path):
     return {k: arr[:, i] for i, k in enumerate(FIELDS)}, tail
 
 
-def _hilclient():
-    """hil/hilclient.py (the harness's client, which knows where avr-libc's headers are)."""
-    import sys
-    hil = os.path.join(build.ROOT, "hil")
-    if hil not in sys.path:
-        sys.path.insert(0, hil)
-    import hilclient
-    return hilclient
-
-
 def _vector_names(header=None):
-    """{vector number: name} from avr-libc's ATmega128 header (hil/hilclient.py finds it)."""
+    """{vector number: name} from avr-libc's ATmega128 header (gyrocart.hil.avrlibc finds it)."""
     import re
+    from gyrocart.hil.avrlibc import m128_header
+    from gyrocart.hil.harness import HarnessError
     try:
-        text = open(header or _hilclient().m128_header()).read()
-    except (OSError, RuntimeError):
+        text = open(header or m128_header()).read()
+    except (OSError, HarnessError):
         return {}
     return {int(n): name for name, n in re.findall(r"#define\s+(\w+)_vect_num\s+(\d+)", text)}
 

@@ -1,7 +1,7 @@
 """The libFuzzer targets of tests/firmware/fuzz: build them (`make fuzz`, tests/tests.mk) and run them
 bounded by a number of inputs or by time, several processes in parallel, with the
 kept corpus (tests/firmware/fuzz/corpus/TARGET) as the start.  Used by the CI pass
-(tests/system/reliability/test_fuzz.py) and by `make reliability` (reliability/run.py)."""
+(tests/system/reliability/test_fuzz.py) and by `make reliability` (tests/system/reliability/run.py)."""
 
 import os
 import re
@@ -10,7 +10,9 @@ import subprocess
 import tempfile
 from dataclasses import dataclass, field
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from reliability import paths
+
+ROOT = paths.ROOT
 TARGETS = ("deframe", "dispatch")
 HANG_S = 10                     # one input running this long is a hang
 # Longest input per target: deframe 1024 bytes (~10 maximal frames of line bytes),

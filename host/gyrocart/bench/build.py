@@ -10,7 +10,9 @@ done by make (bench/bench.mk) with the Makefile's flags:
 import os
 import subprocess
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+from gyrocart.hil.harness import repo_root
+
+ROOT = repo_root()          # the checkout: the benchmark builds and runs its firmware
 OUT = os.path.join(ROOT, "bench", "build")
 
 

@@ -1,7 +1,7 @@
 """Name the addresses of a `gyrocart-hil --profile` file from the ELF: cycles per control
 tick by function, self and inclusive (profile.h says what is counted).
 
-    .venv/bin/python hil/profile_report.py firmware/build/gyrocart.elf profile.txt [N]
+    .venv/bin/python -m gyrocart.bench.profile_report firmware/build/gyrocart.elf profile.txt [N]
 """
 
 import bisect

@@ -2,16 +2,14 @@
 control tick, with a trivial "plant" (both encoders moving, tach pulses, one sample per
 step).  Prints simulated seconds per wall second.  Not a test: `make hil-bench`.
 
-    python3 hil/bench_lockstep.py firmware/build/gyrocart.elf [SECONDS] [SAMPLES_PER_STEP]
+    python -m gyrocart.bench.lockstep firmware/build/gyrocart.elf [SECONDS] [SAMPLES_PER_STEP]
 """
 
 import math
-import os
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import hilclient  # noqa: E402
+from gyrocart.hil.harness import Harness
 
 
 def main():
@@ -20,7 +18,7 @@ def main():
     per_step = int(sys.argv[3]) if len(sys.argv) > 3 else 1
     tick = 16000
     steps = int(seconds * 1000)
-    with hilclient.Hil(elf) as h:
+    with Harness(elf, pin=False) as h:         # not pinned to a core, as before
         t0 = time.perf_counter()
         for k in range(steps):
             samples = []
