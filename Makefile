@@ -155,8 +155,11 @@ $(HOST_UNIT)/test_%: tests/firmware/unit/test_%.c tests/firmware/unit/check.h $(
 -include $(wildcard $(HOST_BUILD)/logic/*.d $(HOST_UNIT)/*.d)
 
 # ---- test ------------------------------------------------------------------
-test: deps firmware host-tests
-	$(VPY) -m pytest tests -q
+# On every core (pytest-xdist).  Whatever a test runs is built first, here, so workers never
+# build the same output at once; --dist loadfile keeps a module's tests on one worker, in
+# order (several share one simulated cart per module).
+test: deps firmware host-tests test-programs
+	$(VPY) -m pytest tests -q -n auto --dist loadfile
 
 # The main job: the firmware balancing the simulated cart (default scenario),
 # outputs in sim-output/ (CSV, PNG, summary).

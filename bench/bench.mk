@@ -3,6 +3,9 @@
 BENCH_BUILD  := bench/build
 
 .PHONY: bench-programs
+
+# the traced harness, for the benchmark's own tests (tests/system/bench)
+test-programs: $(BENCH_BUILD)/gyrocart-hil-trace
 bench-programs: $(BENCH_BUILD)/gyrocart-hil-trace $(BENCH_BUILD)/float/gyrocart-float.elf
 
 # The HIL harness, unmodified, plus the cycle tracer (bench/trace/hil_trace.c), linked

@@ -57,6 +57,11 @@ $(FW_AVR_BENCH)/%.o: firmware/logic/%.c | $(TEST_AVR_DEPS)
 	@mkdir -p $(dir $@)
 	avr-gcc $(FW_CFLAGS) -Ifirmware -fno-common -c $< -o $@
 
+# ---- every program above that the tests run (make test builds them before pytest starts
+# its workers; bench.mk adds the traced harness)
+test-programs: $(PTY_DEVICE) $(EDGES_TEST) $(addprefix $(CTRL_BENCH)/,bench_control.elf vectors_host simavr_cycles) \
+               $(TEST_BUILD)/system/bench/tick_probe_100.elf $(TEST_BUILD)/system/bench/tick_probe_400.elf fuzz
+
 # ---- an AVR program a test writes itself (a probe for a checker, the protocol vectors):
 #   make avr-probe ELF=DIR/x.elf SRCS="DIR/x.c ..." [INC=DIR]
 # built with the firmware's flags (FW_CFLAGS, -Ifirmware).
