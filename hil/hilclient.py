@@ -22,8 +22,8 @@ from gyrocart.hil.harness import (  # noqa: E402,F401
     PIN_GIMBAL_DIR, PIN_STATUS_LED, PIN_WHEEL_BRAKE, PIN_WHEEL_DIR, POKE, SAMPLE, STEP_HDR,
     STEP_OUT, PROTO_VERSION)
 from gyrocart.hil.harness import UART_BYTE as UBYTE  # noqa: E402
-# avr-libc's register header and the I/O register addresses read from it: the package's.
-from gyrocart.hil.avrlibc import io_register, m128_header  # noqa: E402,F401
+# avr-libc's register header, where the AVR compiler finds it: the package's.
+from gyrocart.hil.avrlibc import m128_header  # noqa: E402,F401
 # The ELF's RAM symbols, {name: (data_address, size)}: read once, by the package.
 from gyrocart.hil.symbols import data_symbols as symbols  # noqa: E402,F401
 
@@ -37,6 +37,11 @@ class HilError(RuntimeError):
     pass
 
 
+def io_register(elf, name):
+    """Data-space address of an ATmega128 I/O register, as the ELF's debug information
+    gives it (avr-libc's device start-up file describes the registers)."""
+    from gyrocart.hil.layouts import load
+    return load(elf).address(name)
 
 
 class Hil:
@@ -47,6 +52,7 @@ class Hil:
         for addr, n in watch:
             args += ["--watch", "%d:%d" % (addr, n)]
         args += list(extra_args) + [str(elf)]
+        self.elf = str(elf)
         self.watch = list(watch)
         # stderr to a file, not a pipe: a chatty simavr must not fill a pipe nobody reads
         # while the lockstep waits on stdout.

@@ -9,6 +9,7 @@ import math
 import sys
 import time
 
+from gyrocart.hil import board
 from gyrocart.hil.harness import Harness
 
 
@@ -16,7 +17,7 @@ def main():
     elf = sys.argv[1]
     seconds = float(sys.argv[2]) if len(sys.argv) > 2 else 5.0
     per_step = int(sys.argv[3]) if len(sys.argv) > 3 else 1
-    tick = 16000
+    tick = board.clock().tick
     steps = int(seconds * 1000)
     with Harness(elf, pin=False) as h:         # not pinned to a core, as before
         t0 = time.perf_counter()

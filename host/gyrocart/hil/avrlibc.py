@@ -1,6 +1,6 @@
-"""The ATmega128 as avr-libc describes it: its register header, where the AVR compiler
-finds it on this machine, and the data-space address of an I/O register read from it
-(for pokes by the harness's clients, and vector names in the benchmark's reports)."""
+"""avr-libc's ATmega128 register header, where the AVR compiler finds it on this machine
+(the benchmark names interrupt vectors from it).  Register addresses come from the ELF's
+debug information instead (gyrocart.hil.layouts)."""
 
 import re
 import subprocess
@@ -23,13 +23,3 @@ def m128_header(_found=[]):
         _found.append(paths[0])
     return _found[0]
 
-
-def io_register(name):
-    """Data-space address of an ATmega128 I/O register, from avr-libc's iom128.h."""
-    with open(m128_header()) as f:
-        text = f.read()
-    m = re.search(r"^#define\s+%s\s+_SFR_(IO|MEM)8\((0x[0-9A-Fa-f]+)\)" % re.escape(name), text, re.M)
-    if not m:
-        raise KeyError(name)
-    addr = int(m.group(2), 16)
-    return addr + 0x20 if m.group(1) == "IO" else addr

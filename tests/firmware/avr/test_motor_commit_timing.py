@@ -11,9 +11,10 @@ never changes DIR/BRAKE), which test_hil_outputs.py checks through the pins.
 import re
 import subprocess
 
+from gyrocart.hil import board
 from repo_paths import FW_ELF, ROOT
 
-F_CPU = 16_000_000
+F_CPU = board.clock().f_cpu   # firmware/board.h
 GAP = F_CPU // 1_000_000
 PORTB, PORTC, TCCR1A = 0x18, 0x15, 0x2F     # I/O addresses (ATmega128, iom128.h)
 PWM_PORTS = {PORTB, TCCR1A}

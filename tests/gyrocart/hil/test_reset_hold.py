@@ -4,10 +4,10 @@ after a watchdog reset, with the bridge inputs undriven meanwhile."""
 import pytest
 
 from gyrocart.hil import harness as H
+from gyrocart.hil import layouts
 
 from hilsim_fixtures import *  # noqa: F401,F403  (fixtures)
 
-TCCR0 = 0x53
 BRIDGE = (H.PIN_GIMBAL_DIR | H.PIN_GIMBAL_BRAKE | H.PIN_WHEEL_DIR | H.PIN_WHEEL_BRAKE
           | H.PIN_GIMBAL_PWM | H.PIN_WHEEL_PWM)
 def boots(elf, binary, hold, stop_tick_at=None, total=1_400_000, step=2000):
@@ -19,7 +19,7 @@ def boots(elf, binary, hold, stop_tick_at=None, total=1_400_000, step=2000):
         waiting = True
         while h.ideal < total:
             start = h.ideal
-            pokes = [(TCCR0, 0)] if stop_tick_at is not None and start <= stop_tick_at < start + step else []
+            pokes = [(layouts.load(elf).address("TCCR0"), 0)] if stop_tick_at is not None and start <= stop_tick_at < start + step else []
             out = h.step(step, pokes=pokes)
             outs.append((start, out))
             if out.flags & H.OUT_RESET:
@@ -62,8 +62,10 @@ def test_illegal_transitions_the_firmware_counts_match_the_harness_truth(hil_elf
     addr, size = data_symbols(hil_elf)["enc_gimbal"]
     assert size in (4, 5), "enc_gimbal is a struct quad: count, state, errors (u8 or u16)"
 
+    errors_at = layouts.load(hil_elf).member("enc_gimbal.errors")[0]
+
     def fw_errors(out):
-        return int.from_bytes(out.watch[3:size], "little")
+        return int.from_bytes(out.watch[errors_at:size], "little")
 
     with H.Harness(hil_elf, pin=False, binary=hil_binary, extra=["--duty-sample", "0"],
                    watch=[(addr, size)]) as h:
