@@ -165,8 +165,11 @@ $(HOST_UNIT)/test_%: tests/firmware/unit/test_%.c tests/firmware/unit/check.h $(
 -include $(wildcard $(HOST_BUILD)/logic/*.d $(HOST_UNIT)/*.d)
 
 # ---- test ------------------------------------------------------------------
-test: deps firmware host-tests
-	$(VPY) -m pytest tests -q
+# On every core (pytest-xdist).  Whatever a test runs is built first, here, so workers never
+# build the same output at once; --dist loadfile keeps a module's tests on one worker, in
+# order (several share one simulated cart per module).
+test: deps firmware host-tests test-programs
+	$(VPY) -m pytest tests -q -n auto --dist loadfile
 
 # The main job: the firmware balancing the simulated cart (default scenario),
 # outputs in sim-output/ (CSV, PNG, summary).
@@ -176,15 +179,15 @@ sim: deps firmware $(HIL_BIN)
 	@mkdir -p $(SIM_OUT)
 	$(VPY) -m gyrocart sim $(SIM_SCENARIO) --out $(SIM_OUT)
 
-# ---- benchmark (not a test: bench/run.py, writes bench/results.json) -------
+# ---- benchmark (not a test: gyrocart.bench.run, writes bench/results.json) --
 bench: deps firmware $(HIL_BIN)
-	$(VPY) -m bench.run
+	$(VPY) -m gyrocart.bench.run
 
 # ---- reliability: fuzzing, serial garbage, power loss, faults, bad input
 # Full-size runs (10^6 fuzz inputs, 10^4 frames, a cut every 1000 cycles of a save);
 # writes docs/reliability.md from the results, exit 1 if a check failed.
 reliability: deps firmware $(HIL_BIN)
-	$(VPY) -m reliability.run
+	PYTHONPATH=tests/system $(VPY) -m reliability.run
 
 # ---- generated documentation -----------------------------------------------
 docs: docs/pins.md | $(STAMPS)/apt-host

@@ -24,22 +24,10 @@ from gyrocart.hil.harness import (  # noqa: E402,F401
     PIN_GIMBAL_DIR, PIN_STATUS_LED, PIN_WHEEL_BRAKE, PIN_WHEEL_DIR, POKE, SAMPLE, STEP_HDR,
     STEP_OUT, PROTO_VERSION)
 from gyrocart.hil.harness import UART_BYTE as UBYTE  # noqa: E402
+# avr-libc's register header, where the AVR compiler finds it: the package's.
+from gyrocart.hil.avrlibc import m128_header  # noqa: E402,F401
 # The ELF's RAM symbols, {name: (data_address, size)}: read once, by the package.
 from gyrocart.hil.symbols import data_symbols as symbols  # noqa: E402,F401
-
-
-def m128_header(_found=[]):
-    """avr-libc's ATmega128 register header (avr/iom128.h), where the AVR compiler finds it
-    on this machine: the header <avr/io.h> includes for -mmcu=atmega128."""
-    import re
-    if not _found:
-        dep = subprocess.run(["avr-gcc", "-mmcu=atmega128", "-M", "-x", "c", "-"],
-                             input="#include <avr/io.h>\n", capture_output=True, text=True)
-        paths = [p for p in re.split(r"[\s\\]+", dep.stdout) if p.endswith("/avr/iom128.h")]
-        if dep.returncode or not paths:
-            raise HarnessError("avr-gcc finds no avr/iom128.h (avr-libc; make deps): %s" % dep.stderr.strip())
-        _found.append(paths[0])
-    return _found[0]
 
 
 def io_register(elf, name):

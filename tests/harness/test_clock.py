@@ -10,7 +10,7 @@ from gyrocart.protocol import messages
 def test_clock_is_what_harness_and_firmware_report(fw_elf, syms):
     clk = board.clock()
     assert clk.tick * clk.control_hz == clk.f_cpu
-    with hc.Hil(fw_elf) as h:
+    with hc.Harness(fw_elf, pin=False) as h:
         assert h.f_cpu == clk.f_cpu
     with link.Cart(fw_elf, syms) as c:
         c.boot()
