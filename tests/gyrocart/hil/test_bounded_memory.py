@@ -72,7 +72,7 @@ def test_the_ring_keeps_the_latest_rows_in_order():
 
 
 @pytest.fixture(scope="module")
-def short(root, plant_model):
+def short(root):
     return load_scenario("balance", str(root)).with_(duration=0.3)
 
 

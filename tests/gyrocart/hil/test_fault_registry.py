@@ -34,7 +34,7 @@ def scenario(tmp_path, root, kind):
     return load_scenario(str(p), str(root))
 
 
-def test_an_unknown_kind_is_refused_with_the_registered_ones(tmp_path, root, plant_model):
+def test_an_unknown_kind_is_refused_with_the_registered_ones(tmp_path, root):
     with pytest.raises(InputFileError) as e:
         scenario(tmp_path, root, "thermal_gimbol")
     msg = str(e.value)
