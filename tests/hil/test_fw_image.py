@@ -5,7 +5,15 @@ interrupt handlers the drivers rely on are in the vector table, the stack paint 
 import re
 import subprocess
 
-from gyrocart.hil.symbols import names
+from gyrocart.hil.symbols import names, read_symbols
+
+
+def handlers(elf):
+    """Vector names with a handler of their own: avr-libc makes every vector a weak alias
+    of __bad_interrupt, which a handler (a strong __vector_N) replaces."""
+    syms = list(read_symbols(elf))
+    bad = {s.address for s in syms if s.name == "__bad_interrupt"}
+    return {s.name for s in syms if s.name.startswith("__vector_") and s.address not in bad}
 
 
 def test_no_soft_float(fw_elf):
@@ -17,11 +25,16 @@ def test_no_soft_float(fw_elf):
 
 
 def test_interrupt_handlers_present(fw_elf):
-    syms = names(fw_elf)
+    syms = handlers(fw_elf)
     # ATmega128 vector numbers (avr-libc iom128.h): INT0 1, INT4..7 5..8, TIMER0_COMP 15,
-    # USART0_RX 18, USART0_UDRE 19, ADC 21
-    for n in (1, 5, 6, 7, 8, 15, 18, 19, 21):
+    # USART0_RX 18, USART0_UDRE 19
+    for n in (1, 5, 6, 7, 8, 15, 18, 19):
         assert "__vector_%d" % n in syms, "no handler for vector %d" % n
+
+
+def test_adc_is_polled_not_interrupt_driven(fw_elf):
+    # the tick reads the ADC (drv/adc.h): no ADC interrupt (vector 21) to preempt it
+    assert "__vector_21" not in handlers(fw_elf)
 
 
 def test_stack_paint_runs_in_init3(fw_elf):
