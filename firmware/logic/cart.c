@@ -98,6 +98,15 @@ void cart_record(const struct cart *c, struct recovery_record *rec)
     rec->wheel_duty = c->fw.u;
 }
 
+/* Out of line: one tick in 16 at most, and inline its interpolation took
+ * every call-saved register, whose saves every tick paid. */
+static __attribute__((noinline)) void update_gains(struct cart *c, const struct cart_config *cfg)
+{
+    sched_gains(&cfg->sched, c->fw.rpm, &c->gains);
+    c->gains_rpm = c->fw.rpm;
+    c->gains_gen = cfg->sched.gen;
+}
+
 void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_in *in)
 {
     struct cart_out *out = &c->last;
@@ -117,11 +126,8 @@ void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_
     /* gains for the flywheel speed measured so far (updated every 16 ticks) */
     /* (kept in struct cart, not on the tick's stack; recomputed only when the
      * speed measurement or the configuration changes) */
-    if (c->fw.rpm != c->gains_rpm || cfg->sched.gen != c->gains_gen) {
-        sched_gains(&cfg->sched, c->fw.rpm, &c->gains);
-        c->gains_rpm = c->fw.rpm;
-        c->gains_gen = cfg->sched.gen;
-    }
+    if (c->fw.rpm != c->gains_rpm || cfg->sched.gen != c->gains_gen)
+        update_gains(c, cfg);
     static struct ctl_output co;
     control_tick_gains(&cfg->ctl, &c->gains, &c->ctl, &a, &co);
 
