@@ -30,6 +30,7 @@
 #define GYROCART_SCHEDULE_H
 
 #include <stdint.h>
+#include <string.h>
 
 #include "logic/control.h"
 #include "logic/mul16.h"
@@ -107,6 +108,7 @@ TICK_INLINE int16_t sched_step(int16_t a, int16_t dg, uint16_t f)
 }
 
 /* The gains at a measured speed (tick: no division). */
+_Static_assert(sizeof(struct ctl_gains) == 4u * sizeof(int16_t), "struct ctl_gains is not four int16_t");
 TICK_INLINE void sched_gains(const struct sched *s, int16_t rpm, struct ctl_gains *out)
 {
     uint8_t i = (uint8_t)(s->n - 1u);
@@ -119,11 +121,15 @@ TICK_INLINE void sched_gains(const struct sched *s, int16_t rpm, struct ctl_gain
     }
     uint16_t d = (uint16_t)(rpm - s->rpm[i]);           /* 1 .. span-1 < 2^15 */
     uint16_t f = (uint16_t)((uint32_t)mul_su16((int16_t)d, s->recip[i]) >> 8);
-    const struct ctl_gains *a = &s->g[i], *dg = &s->dg[i];
-    out->k_alpha = sched_step(a->k_alpha, dg->k_alpha, f);
-    out->c_alpha = sched_step(a->c_alpha, dg->c_alpha, f);
-    out->k_phi = sched_step(a->k_phi, dg->k_phi, f);
-    out->k_phidot = sched_step(a->k_phidot, dg->k_phidot, f);
+    /* the four gains in a loop (as arrays: struct ctl_gains is four int16_t,
+     * copied, not aliased): a quarter of the code of four inline steps, and
+     * this runs at most one tick in 16 */
+    int16_t a[4], dg[4], g[4];
+    memcpy(a, &s->g[i], sizeof a);
+    memcpy(dg, &s->dg[i], sizeof dg);
+    for (uint8_t k = 0; k < 4u; k++)
+        g[k] = sched_step(a[k], dg[k], f);
+    memcpy(out, g, sizeof g);
 }
 
 #endif
