@@ -147,9 +147,13 @@ void app_tick(const struct tick_sensors *s)
      * 8th: one without a flywheel block step (the longest ticks otherwise
      * had both; the first store after boot is at tick 5). */
     if (flywheel_idle_tick(&cart.fw)) {
-        static struct recovery_record rec;
-        cart_record(&cart, &rec);
-        reset_keep_store((const uint8_t *)&rec);
+        /* all RESET_KEEP_SIZE bytes are stored: the record and zeros after it */
+        static union {
+            struct recovery_record r;
+            uint8_t b[RESET_KEEP_SIZE];
+        } rec;
+        cart_record(&cart, &rec.r);
+        reset_keep_store(rec.b);
     }
 
     last_cycles = s->cycles_prev;

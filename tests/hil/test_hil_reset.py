@@ -59,6 +59,38 @@ def test_watchdog_reset_and_cause(fw_elf, syms):
         assert st.reset_cause == WDRF and (st.resets["por"], st.resets["wdt"]) == (1, 1)
 
 
+def keep_crc_ok(keep):
+    return keep["crc"] == crc_ccitt(struct.pack("<HHB18s", keep["magic"], keep["resets"],
+                                                keep["valid"], keep["data"]))
+
+
+def test_noinit_record_crc_right_after_every_store(fw_elf, syms):
+    """The tick stores the record every 8th tick, copy and CRC in one pass from a cached
+    CRC state of the header (drv/reset.c): after every tick the kept CRC is the CRC of the
+    whole record - while the angles change every store, while nothing changes, and across
+    state changes (DISARM, ARM)."""
+    with link.Cart(fw_elf, syms, ["reset_keep", "last_out"]) as c:
+        c.boot()
+        link.balancing(c)
+        seen = set()
+        for k in range(120):
+            # tilt and gimbal moving for 40 ticks, then held still, then moving again
+            moving = k < 40 or k >= 80
+            s = c.step(TICK, tilt=0.5 + (k % 7) * 0.4 if moving else None,
+                       gimbal=(k % 11) * 2.0 if moving else None)
+            assert keep_crc_ok(s["reset_keep"]), k
+            seen.add(s["reset_keep"]["data"])
+        assert len(seen) > 5                               # the record did change
+        for req, state in ((messages.disarm, 2), (messages.arm, 3)):
+            r = c.ask(req)
+            assert r.state == state, r
+            for k in range(20):
+                s = c.step(TICK)
+                assert keep_crc_ok(s["reset_keep"]), (state, k)
+                seen.add(s["reset_keep"]["data"])
+        assert len(seen) > 7                               # and with the state
+
+
 def test_noinit_record_survives_a_watchdog_reset(fw_elf, syms):
     """The firmware keeps its recovery record (recovery.h) in the .noinit struct of
     reset.c.  Stop the tick (no more stores), reset: the record is loaded as valid,
