@@ -124,11 +124,18 @@ uint16_t supervisor_encoder_errors(const struct supervisor *s)
     return sat_add16(s->tilt_err_total, s->gimbal_err_total);
 }
 
+#if defined(__AVR__)
+#define SUP_FAST __attribute__((optimize("O2")))
+#else
+#define SUP_FAST    /* host builds: clang (the fuzzers) has no such attribute */
+#endif
+
 /* Every case: the rules in order.  Out of line, so that the fast path in
  * supervisor_step() does not pay this one's register saves. */
 static __attribute__((noinline)) void step_full(struct supervisor *s, const struct sup_config *c,
                                                 const struct sup_input *in, struct sup_output *out);
 
+SUP_FAST
 void supervisor_step(struct supervisor *s, const struct sup_config *c,
                      const struct sup_input *in, struct sup_output *out)
 {
