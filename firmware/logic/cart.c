@@ -157,7 +157,8 @@ void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_
     si.wheel_stalled = c->fw.stalled;
     si.cmd = in->cmd;
     static struct sup_output so;
-    supervisor_step(&c->sup, &cfg->sup, &si, &so);
+    if (!supervisor_quiet(&c->sup, &cfg->sup, &si, &so))
+        supervisor_step(&c->sup, &cfg->sup, &si, &so);
 
     const uint8_t drive = so.gimbal == GIMBAL_DRIVE;
     out->gimbal_mode = so.gimbal;

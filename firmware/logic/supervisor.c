@@ -59,10 +59,7 @@ uint8_t supervisor_wheel_mode(uint8_t state)
     return wheel_mode(state);
 }
 
-TICK_INLINE uint16_t abs16(int16_t v)
-{
-    return v < 0 ? (uint16_t)(-(int32_t)v) : (uint16_t)v;
-}
+#define abs16 sup_abs16
 
 /* Count new illegal transitions from a counter read as-is (quadrature.h:
  * since start-up, wrapping modulo 2^16: the difference is exact for fewer
@@ -124,52 +121,10 @@ uint16_t supervisor_encoder_errors(const struct supervisor *s)
     return sat_add16(s->tilt_err_total, s->gimbal_err_total);
 }
 
-#if defined(__AVR__)
-#define SUP_FAST __attribute__((optimize("O2")))
-#else
-#define SUP_FAST    /* host builds: clang (the fuzzers) has no such attribute */
-#endif
-
-/* Every case: the rules in order.  Out of line, so that the fast path in
- * supervisor_step() does not pay this one's register saves. */
-static __attribute__((noinline)) void step_full(struct supervisor *s, const struct sup_config *c,
-                                                const struct sup_input *in, struct sup_output *out);
-
-SUP_FAST
+/* The rules in order, for every case (supervisor_quiet() is a shortcut to
+ * the outcome of one of them). */
 void supervisor_step(struct supervisor *s, const struct sup_config *c,
                      const struct sup_input *in, struct sup_output *out)
-{
-    /* The all-clear tick while balancing (nine ticks in ten of a run): no
-     * command, no fault input, no new encoder error, within every limit.
-     * The full path below would find nothing to do but count the balanced
-     * tick; this is that outcome, decided by the same conditions. */
-    if (s->state == SUP_BALANCING && !(in->cmd | in->thermal | in->deadline_missed | in->wheel_stalled) &&
-        in->tilt_errors == s->tilt_err_last && in->gimbal_errors == s->gimbal_err_last &&
-        s->tilt_err_total <= c->enc_err_max && s->gimbal_err_total <= c->enc_err_max &&
-        abs16(in->alpha) <= (uint16_t)c->alpha_limit && abs16(in->phi) < (uint16_t)c->phi_limit) {
-        uint16_t fault = s->fault;
-        if (in->wheel_valid && in->wheel_rpm < c->wheel_arm) {
-            if (in->wheel_rpm < c->wheel_floor) {
-                step_full(s, c, in, out);   /* WHEEL_SLOW: a fault */
-                return;
-            }
-            fault |= SUP_F_WHEEL_LOW;
-        }
-        SAT_INC16(s->balanced_ticks);
-        if (s->balanced_ticks >= SUP_STABLE_TICKS)
-            s->rearms = 0;
-        out->state = SUP_BALANCING;
-        out->fault = fault;
-        out->gimbal = GIMBAL_DRIVE;
-        out->wheel = WHEEL_RUN;
-        out->result = SUP_R_NONE;
-        return;
-    }
-    step_full(s, c, in, out);
-}
-
-static void step_full(struct supervisor *s, const struct sup_config *c,
-                      const struct sup_input *in, struct sup_output *out)
 {
     uint8_t cmd = in->cmd;
     uint8_t res = cmd == SUP_CMD_NONE ? SUP_R_NONE : cmd >= SUP_NCMDS ? SUP_R_BAD_CMD : SUP_R_OK;

@@ -17,6 +17,9 @@
 
 #include <stdint.h>
 
+#include "logic/mul16.h"      /* TICK_INLINE */
+#include "logic/saturate.h"
+
 enum sup_state {
     SUP_INIT = 0,
     SUP_SPINUP = 1,
@@ -155,5 +158,41 @@ uint8_t supervisor_gimbal_mode(uint8_t state);
  * (STATUS encoder_errors), saturating at 65535 like each of the two. */
 uint16_t supervisor_encoder_errors(const struct supervisor *s);
 uint8_t supervisor_wheel_mode(uint8_t state);
+
+TICK_INLINE uint16_t sup_abs16(int16_t v)
+{
+    return v < 0 ? (uint16_t)(-(int32_t)v) : (uint16_t)v;
+}
+
+/* The all-clear tick while balancing - nine ticks in ten of a run: no
+ * command, no fault input, no new encoder error, within every limit.  If
+ * this is such a tick, do what supervisor_step() would do (count the
+ * balanced tick; the outputs of BALANCING, with the sag warning) and return
+ * 1; else change nothing and return 0 (then call supervisor_step()).
+ * Inline, for the control tick: no call, no copy of the rules' registers. */
+TICK_INLINE uint8_t supervisor_quiet(struct supervisor *s, const struct sup_config *c,
+                                     const struct sup_input *in, struct sup_output *out)
+{
+    if (!(s->state == SUP_BALANCING && !(in->cmd | in->thermal | in->deadline_missed | in->wheel_stalled) &&
+          in->tilt_errors == s->tilt_err_last && in->gimbal_errors == s->gimbal_err_last &&
+          s->tilt_err_total <= c->enc_err_max && s->gimbal_err_total <= c->enc_err_max &&
+          sup_abs16(in->alpha) <= (uint16_t)c->alpha_limit && sup_abs16(in->phi) < (uint16_t)c->phi_limit))
+        return 0;
+    uint16_t fault = s->fault;
+    if (in->wheel_valid && in->wheel_rpm < c->wheel_arm) {
+        if (in->wheel_rpm < c->wheel_floor)
+            return 0;                           /* WHEEL_SLOW: a fault */
+        fault |= SUP_F_WHEEL_LOW;               /* the sag warning */
+    }
+    SAT_INC16(s->balanced_ticks);
+    if (s->balanced_ticks >= SUP_STABLE_TICKS)
+        s->rearms = 0;
+    out->state = SUP_BALANCING;
+    out->fault = fault;
+    out->gimbal = GIMBAL_DRIVE;
+    out->wheel = WHEEL_RUN;
+    out->result = SUP_R_NONE;
+    return 1;
+}
 
 #endif

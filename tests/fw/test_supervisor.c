@@ -496,6 +496,76 @@ static void test_recovery(void)
     expect_rec(&r, SUP_FAULT, SUP_F_RESET, 0, 0, 6, "corrupt last state");
 }
 
+/* supervisor_quiet() is a shortcut for the tick: whenever it takes a tick
+ * (returns 1), the supervisor and the outputs are exactly what
+ * supervisor_step() makes of the same tick; when it declines, it has
+ * changed nothing.  Random ticks near every one of its conditions' edges,
+ * from random supervisor states (BALANCING mostly). */
+static uint32_t rnd_state = 12345u;
+static uint32_t rnd(void)
+{
+    rnd_state = rnd_state * 1103515245u + 12345u;
+    return rnd_state >> 8;
+}
+
+static int16_t near(int16_t edge)
+{
+    return (int16_t)(edge + (int16_t)(rnd() % 7u) - 3);
+}
+
+static void test_quiet_is_the_step(void)
+{
+    struct sup_config c;
+    supervisor_configure(&c, 300, 1000, 10, 4000);
+    supervisor_set_sag(&c, 500);
+    unsigned taken = 0, declined = 0, bad = 0;
+    for (unsigned n = 0; n < 200000u; n++) {
+        struct supervisor s;
+        supervisor_boot(&s, rnd() % 8u ? SUP_BALANCING : (uint8_t)(rnd() % SUP_NSTATES),
+                        (uint16_t)(rnd() % 4u ? 0u : rnd() & 0x3FFu), (uint8_t)(rnd() % 3u));
+        s.tilt_err_last = (uint16_t)(rnd() % 3u);
+        s.gimbal_err_last = (uint16_t)(rnd() % 3u);
+        s.tilt_err_total = (uint16_t)(rnd() % 8u ? 10u : 11u);  /* at enc_err_max 10, or over */
+        s.gimbal_err_total = (uint16_t)(rnd() % 8u ? 10u - rnd() % 3u : 11u);
+        s.balanced_ticks = rnd() % 4u ? (uint16_t)(rnd() % 3000u) : (uint16_t)(0xFFFDu + rnd() % 3u);
+        struct sup_input in = healthy();
+        uint8_t r = (uint8_t)rnd();
+        in.cmd = (r & 3u) ? SUP_CMD_NONE : (uint8_t)(1u + rnd() % SUP_NCMDS);
+        in.thermal = (r & 0x0Cu) ? 0u : (uint8_t)(rnd() % 4u);
+        in.deadline_missed = (r & 0x30u) ? 0u : 1u;
+        in.wheel_stalled = (r & 0xC0u) ? 0u : 1u;
+        in.tilt_errors = rnd() % 4u ? s.tilt_err_last : (uint16_t)(rnd() % 3u);
+        in.gimbal_errors = rnd() % 4u ? s.gimbal_err_last : (uint16_t)(rnd() % 3u);
+        in.phi = (int16_t)(rnd() % 2u ? near(300) : -near(300));
+        in.alpha = (int16_t)(rnd() % 2u ? near(1000) : -near(1000));
+        if (rnd() % 2u) {
+            in.phi = (int16_t)(rnd() % 200u);
+            in.alpha = (int16_t)(rnd() % 800u);
+        }
+        in.wheel_valid = (uint8_t)(rnd() % 5u != 0u);
+        in.wheel_rpm = rnd() % 2u ? near(4000) : rnd() % 2u ? near(c.wheel_floor) : 5000;
+        in.index_seen = (uint8_t)(rnd() % 2u);
+
+        struct supervisor sq = s, sf = s;
+        struct sup_output oq, of;
+        memset(&oq, 0x5A, sizeof oq);
+        memset(&of, 0xA5, sizeof of);
+        if (supervisor_quiet(&sq, &c, &in, &oq)) {
+            taken++;
+            supervisor_step(&sf, &c, &in, &of);
+            if (memcmp(&sq, &sf, sizeof sq) != 0 || oq.state != of.state || oq.fault != of.fault ||
+                oq.gimbal != of.gimbal || oq.wheel != of.wheel || oq.result != of.result)
+                bad++;
+        } else {
+            declined++;
+            if (memcmp(&sq, &s, sizeof sq) != 0)
+                bad++;
+        }
+    }
+    CHECK(bad == 0, "supervisor_quiet agrees with supervisor_step (%u of %u ticks differ)", bad, taken + declined);
+    CHECK(taken > 10000u && declined > 10000u, "both ways exercised (taken %u, declined %u)", taken, declined);
+}
+
 int main(void)
 {
     supervisor_configure(&cfg, 300, 1000, 10, 4000);
@@ -505,5 +575,6 @@ int main(void)
     test_error_totals_saturate();
     test_counters_and_rearm();
     test_recovery();
+    test_quiet_is_the_step();
     return check_done();
 }
