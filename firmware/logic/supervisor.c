@@ -59,10 +59,7 @@ uint8_t supervisor_wheel_mode(uint8_t state)
     return wheel_mode(state);
 }
 
-TICK_INLINE uint16_t abs16(int16_t v)
-{
-    return v < 0 ? (uint16_t)(-(int32_t)v) : (uint16_t)v;
-}
+#define abs16 sup_abs16
 
 /* Count new illegal transitions from a counter read as-is (quadrature.h:
  * since start-up, wrapping modulo 2^16: the difference is exact for fewer
@@ -124,6 +121,8 @@ uint16_t supervisor_encoder_errors(const struct supervisor *s)
     return sat_add16(s->tilt_err_total, s->gimbal_err_total);
 }
 
+/* The rules in order, for every case (supervisor_quiet() is a shortcut to
+ * the outcome of one of them). */
 void supervisor_step(struct supervisor *s, const struct sup_config *c,
                      const struct sup_input *in, struct sup_output *out)
 {

@@ -5,7 +5,15 @@ interrupt handlers the drivers rely on are in the vector table, the stack paint 
 import re
 import subprocess
 
-from gyrocart.hil.symbols import names
+from gyrocart.hil.symbols import names, read_symbols
+
+
+def handlers(elf):
+    """Vector names with a handler of their own: avr-libc makes every vector a weak alias
+    of __bad_interrupt, which a handler (a strong __vector_N) replaces."""
+    syms = list(read_symbols(elf))
+    bad = {s.address for s in syms if s.name == "__bad_interrupt"}
+    return {s.name for s in syms if s.name.startswith("__vector_") and s.address not in bad}
 
 
 def test_no_soft_float(fw_elf):
@@ -17,7 +25,7 @@ def test_no_soft_float(fw_elf):
 
 
 def test_interrupt_handlers_present(fw_elf):
-    syms = names(fw_elf)
+    syms = handlers(fw_elf)
     # ATmega128 vector numbers (avr-libc iom128.h): INT0 1, INT4..7 5..8, TIMER0_COMP 15,
     # USART0_RX 18, USART0_UDRE 19, ADC 21
     for n in (1, 5, 6, 7, 8, 15, 18, 19, 21):
