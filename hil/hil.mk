@@ -3,7 +3,12 @@
 #   make hil-bench    free-run speed of the real firmware (simulated s per wall s)
 HIL_BUILD   := hil/build
 HIL_BIN     := $(HIL_BUILD)/gyrocart-hil
-HIL_SRCS    := hil/hil.c hil/edges.c hil/m128_regs.c hil/profile.c
+# the harness's parts (hil/hil_parts.h), the program (hil_main.c) and the library (hil_lib.h)
+HIL_PARTS   := hil/hil_core.c hil/hil_pins.c hil/hil_encoders.c hil/hil_uart.c hil/hil_pwm.c \
+               hil/hil_eeprom.c hil/hil_lockstep.c hil/hil_proto.c hil/hil_setup.c \
+               hil/edges.c hil/m128_regs.c hil/profile.c
+HIL_SRCS    := $(HIL_PARTS) hil/hil_main.c
+HIL_LIB_SRCS := $(HIL_PARTS) hil/hil_lib.c
 # simavr's flags come from pkg-config and avr-libc's headers (the harness reads the
 # chip's register names) from the AVR compiler: both recursive, so they are asked when
 # the harness is built, after deps has installed them - never while make reads this file.
@@ -16,7 +21,7 @@ HIL_LIBS     = -Wl,-Bstatic $(filter-out -lelf -lz,$(shell pkg-config --libs-onl
                -Wl,-Bdynamic -lelf -lz -lm
 # The shared libsimavr, for the harness as a shared library and small test programs.
 SIMAVR_LIBS  = -lsimavr -lelf -lz -lm
-HIL_HDRS    := hil/edges.h hil/hil_proto.h hil/m128_regs.h hil/profile.h firmware/board.h
+HIL_HDRS    := hil/edges.h hil/hil_parts.h hil/hil_lib.h hil/hil_proto.h hil/m128_regs.h hil/profile.h firmware/board.h
 HIL_DEPS    := $(STAMPS)/apt-fw $(STAMPS)/apt-host
 
 .PHONY: hil hil-bench hil-profile hil-variant
@@ -27,9 +32,9 @@ hil: $(HIL_BIN)
 # no pipe, no process switch per exchange.  libsimavr.a is not position-independent:
 # the shared libsimavr.so.2 here.
 HIL_LIB := $(HIL_BUILD)/libgyrocart-hil.so
-$(HIL_LIB): $(HIL_SRCS) $(HIL_HDRS) | $(HIL_DEPS)
+$(HIL_LIB): $(HIL_LIB_SRCS) $(HIL_HDRS) | $(HIL_DEPS)
 	@mkdir -p $(HIL_BUILD)
-	$(HOST_CC) $(HIL_CFLAGS) -fPIC -shared $(HIL_SRCS) -o $@ $(SIMAVR_LIBS)
+	$(HOST_CC) $(HIL_CFLAGS) -fPIC -fvisibility=hidden -shared $(HIL_LIB_SRCS) -o $@ $(SIMAVR_LIBS)
 
 $(HIL_BIN): $(HIL_SRCS) $(HIL_HDRS) | $(HIL_DEPS) $(HIL_LIB)
 	@mkdir -p $(HIL_BUILD)

@@ -2,7 +2,7 @@
  * hil_proto.h - the lockstep protocol between the HIL harness (gyrocart-hil)
  * and its controlling process, as packed little-endian structs on the
  * harness's stdin (requests) and stdout (replies).  docs/hil.md explains the
- * meaning of every field; hil/hilclient.py is the Python side.
+ * meaning of every field; gyrocart.hil.harness is the Python side.
  */
 #ifndef GYROCART_HIL_PROTO_H
 #define GYROCART_HIL_PROTO_H
@@ -103,7 +103,7 @@ struct __attribute__((packed)) hil_step_out {
 #define HIL_PIN_GIMBAL_PWM   0x20u    /* in `undriven` and `floating` only */
 #define HIL_PIN_WHEEL_PWM    0x40u
 
-/* The wire sizes docs/hil.md and hil/hilclient.py rely on. */
+/* The wire sizes docs/hil.md and gyrocart.hil.harness rely on. */
 _Static_assert(sizeof(struct hil_hello) == 16, "hello size");
 _Static_assert(sizeof(struct hil_step_hdr) == 20, "request header size");
 _Static_assert(sizeof(struct hil_sample) == 12, "sample size");

@@ -1,6 +1,6 @@
 /*
  * hil_trace.c - cycle tracer linked into an unmodified copy of the HIL
- * harness (hil/hil.c is compiled as is; the link wraps avr_load_firmware
+ * harness (hil/hil_*.c are compiled as they are; the link wraps avr_load_firmware
  * with -Wl,--wrap so the tracer can hook the core right after the ELF is
  * loaded).  The firmware ELF is the shipped one: nothing is added to it, the
  * measurement is made from outside, instruction by instruction.

@@ -190,7 +190,7 @@ def test_a_request_during_the_restart_after_a_watchdog_reset_is_answered(fw_elf,
     first main-loop kick came after the start-up (12 ms) and the request's stack scans
     (2 x 2 ms), so the watchdog reset the MCU a second time: request lost, the count of that
     reset lost.  The harness now turns the watchdog off after every reset, as the chip does
-    (hil.c wdt_off_cb), so the firmware's wdt_enable() takes effect at once, here with no
+    (hil_lockstep.c wdt_off_cb), so the firmware's wdt_enable() takes effect at once, here with no
     start-up hold.  Also: the counts are right at once, though the EEPROM gets them only
     after EE_SETTLE_TICKS."""
     ee = tmp_path / "eeprom.bin"

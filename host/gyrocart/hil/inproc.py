@@ -3,8 +3,8 @@
     h = InProcessHarness(elf, eeprom=..., watch=[...], binary=...)   # as harness.Harness
     out = h.step(16000, tilt=[...], ...)
 
-The library is the same harness code as the gyrocart-hil program (hil/hil.c, built a
-second time as a shared library), speaking the same wire format (docs/hil.md): each
+The library is the same harness code as the gyrocart-hil program (hil/hil_*.c, built a
+second time as a shared library, its API in hil/hil_lib.h), speaking the same wire format (docs/hil.md): each
 request goes to hil_lib_step() as bytes and its reply comes back as bytes, so the
 packing and parsing are harness.Harness's own.  What it saves is the exchange between
 two processes: a pipe write and read each way and two process switches per step,
