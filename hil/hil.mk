@@ -8,12 +8,13 @@ HIL_PARTS   := hil/hil_core.c hil/hil_pins.c hil/hil_encoders.c hil/hil_uart.c h
                hil/hil_eeprom.c hil/hil_lockstep.c hil/hil_proto.c hil/hil_setup.c \
                hil/edges.c hil/m128_regs.c hil/profile.c
 HIL_SRCS    := $(HIL_PARTS) hil/hil_main.c
-HIL_LIB_SRCS := $(HIL_PARTS) hil/hil_lib.c
+HIL_LIB_SRCS := $(HIL_PARTS) hil/hil_lib.c hil/hil_loop.c
 # simavr's flags come from pkg-config and avr-libc's headers (the harness reads the
 # chip's register names) from the AVR compiler: both recursive, so they are asked when
 # the harness is built, after deps has installed them - never while make reads this file.
 SIMAVR_CFLAGS = $(shell pkg-config --cflags simavr)
-HIL_CFLAGS   = -std=c11 -O2 -g -Wall -Wextra -Werror -Ifirmware -Ihil \
+# -ffp-contract=off: the loop in C (hil_loop.c) does Python's operations, no fused ones
+HIL_CFLAGS   = -std=c11 -O2 -g -ffp-contract=off -Wall -Wextra -Werror -Ifirmware -Ihil \
                $(SIMAVR_CFLAGS) -idirafter $(AVR_LIBC_INC)
 # libsimavr.a, not the .so that -lsimavr picks: calls inside simavr then skip the PLT
 # (about 10 % of the harness's time, measured with the core's fast path on)
