@@ -8,7 +8,10 @@ HIL_PARTS   := hil/hil_core.c hil/hil_pins.c hil/hil_encoders.c hil/hil_uart.c h
                hil/hil_eeprom.c hil/hil_lockstep.c hil/hil_proto.c hil/hil_setup.c \
                hil/edges.c hil/m128_regs.c hil/profile.c
 HIL_SRCS    := $(HIL_PARTS) hil/hil_main.c
-HIL_LIB_SRCS := $(HIL_PARTS) hil/hil_lib.c hil/hil_loop.c
+HIL_LIB_SRCS := $(HIL_PARTS) hil/hil_lib.c hil/hil_loop.c hil/hil_plant_c.c
+# the C plant in the library, built with its own flags (hil/plant/plant.mk, PLANT_CFLAGS)
+# (plant.mk is read after this file: its names are spelled out here)
+HIL_PLANT_OBJS := $(HIL_BUILD)/plant/plant_c.o $(HIL_BUILD)/plant/plant_eom.o
 # simavr's flags come from pkg-config and avr-libc's headers (the harness reads the
 # chip's register names) from the AVR compiler: both recursive, so they are asked when
 # the harness is built, after deps has installed them - never while make reads this file.
@@ -22,20 +25,25 @@ HIL_LIBS     = -Wl,-Bstatic $(filter-out -lelf -lz,$(shell pkg-config --libs-onl
                -Wl,-Bdynamic -lelf -lz -lm
 # The shared libsimavr, for the harness as a shared library and small test programs.
 SIMAVR_LIBS  = -lsimavr -lelf -lz -lm
-HIL_HDRS    := hil/edges.h hil/hil_parts.h hil/hil_lib.h hil/hil_proto.h hil/m128_regs.h hil/profile.h firmware/board.h
+HIL_HDRS    := hil/edges.h hil/hil_parts.h hil/plant/plant_c.h hil/hil_lib.h hil/hil_proto.h hil/m128_regs.h hil/profile.h firmware/board.h
 HIL_DEPS    := $(STAMPS)/apt-fw $(STAMPS)/apt-host
 
 .PHONY: hil hil-bench hil-profile hil-variant
 
-hil: $(HIL_BIN)
+hil: $(HIL_BIN) $(HIL_BUILD)/libgyrocart-plant.so   # (the C plant for the runner: plant.mk)
 
 # The same harness as a shared library, loaded in-process by gyrocart.hil.inproc (ctypes):
 # no pipe, no process switch per exchange.  libsimavr.a is not position-independent:
 # the shared libsimavr.so.2 here.
 HIL_LIB := $(HIL_BUILD)/libgyrocart-hil.so
-$(HIL_LIB): $(HIL_LIB_SRCS) $(HIL_HDRS) | $(HIL_DEPS)
+$(HIL_BUILD)/plant/%.o: hil/plant/%.c hil/plant/plant_c.h hil/plant/plant_eom.h | $(HIL_DEPS)
+	@mkdir -p $(dir $@)
+	$(HOST_CC) $(PLANT_CFLAGS) -fPIC -fvisibility=hidden -c $< -o $@
+
+$(HIL_LIB): $(HIL_LIB_SRCS) $(HIL_HDRS) $(HIL_PLANT_OBJS) | $(HIL_DEPS)
 	@mkdir -p $(HIL_BUILD)
-	$(HOST_CC) $(HIL_CFLAGS) -fPIC -fvisibility=hidden -shared $(HIL_LIB_SRCS) -o $@ $(SIMAVR_LIBS)
+	$(HOST_CC) $(HIL_CFLAGS) -Ihil/plant -fPIC -fvisibility=hidden -shared $(HIL_LIB_SRCS) \
+	    $(HIL_PLANT_OBJS) -o $@ $(SIMAVR_LIBS)
 
 $(HIL_BIN): $(HIL_SRCS) $(HIL_HDRS) | $(HIL_DEPS) $(HIL_LIB)
 	@mkdir -p $(HIL_BUILD)

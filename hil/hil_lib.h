@@ -61,7 +61,13 @@ struct hil_plant {
     double (*current)(void *ctx, int motor, double duty, int brake);
     void (*save)(void *ctx);       /* keep the state ...                    */
     void (*restore)(void *ctx);    /* ... and go back to it (a step undone) */
+    /* the cart held (set up by hand before the release): the pose after a step */
+    void (*hold)(void *ctx, double phi, double tilt, double alpha, double phidot, double alphadot);
 };
+
+/* The generated C plant (hil/plant/plant_c.h: its plant_state and plant_params,
+ * which stay the caller's) as a struct hil_plant. */
+HIL_API void hil_plant_c(struct hil_plant *table, void *plant_state, const void *plant_params);
 
 /* The coupling (gyrocart.hil.coupling), fixed for a run. */
 struct hil_loop_cfg {
@@ -75,6 +81,10 @@ struct hil_loop_cfg {
     double noise_tilt, noise_gimbal;    /* standard deviations in states (0: none) */
     int32_t rev_gimbal_motor, rev_wheel_motor;
     double ground;               /* |phi| at which the cart lies on the ground, rad */
+    /* the hold before the release: the pose moves from (tilt_start, 0) to (phi0, alpha0)
+     * between the cycles move_start and move_end */
+    uint64_t move_start, move_end;
+    double tilt_start, phi0, alpha0;
     double sense_mv_per_a;       /* the current-sense pins */
     double supply_at, supply_to, supply_ramp;   /* the flywheel's supply (s, fraction, s) */
     /* the bridges' protection (coupling.BridgeMonitor) */
@@ -90,6 +100,8 @@ struct hil_loop_state {
     double quiet[4];                  /* BridgeMonitor's: below these a step records nothing */
     double jump_tilt, jump_gimbal;    /* injected count errors (faults) */
     double F_d;                       /* the push, held for the chunk (N) */
+    int32_t held;                     /* the cart is held (one encoder point per step) */
+    int32_t stop_on_uart;             /* stop after a step in which the MCU sent bytes */
     uint8_t levels;                   /* HIL_LVL_* thermal flags for the next step */
 };
 
@@ -100,9 +112,10 @@ struct hil_loop_rec {
     double *gimbal_duty, *wheel_duty;     /* the inputs the bridges held over the step */
     uint8_t *gimbal_brake, *wheel_brake;
     double *tilt_pos, *gimbal_pos;        /* the last encoder point (states, noise included) */
-    uint8_t *pins, *flags, *floating, *illegal_gimbal;
+    /* the reply's fields (struct hil_step_out) */
+    uint8_t *pins, *flags, *undriven, *floating, *illegal_tilt, *illegal_gimbal;
     uint32_t *resets, *hold_left, *gimbal_min_gap, *reset_offset;
-    uint16_t *gimbal_edges, *n_uart;
+    uint16_t *pwm_top, *gimbal_high, *wheel_high, *gimbal_edges, *n_uart;
     uint8_t *watch;              /* watch_len bytes per step */
     uint8_t *uart;               /* the bytes the MCU sent, step after step */
     size_t uart_cap;             /* capacity of `uart`; the loop stops before it could overflow */
@@ -116,6 +129,8 @@ enum hil_loop_stop {
     HIL_LOOP_MONITOR = 3,        /* before a step the bridges' monitor records (limit, flag, a
                                   * new largest current or temperature) */
     HIL_LOOP_FULL = 4,           /* before a step whose UART bytes might not fit */
+    HIL_LOOP_UART = 5,           /* after a step with UART bytes (stop_on_uart: a reply the
+                                  * caller answers at the next step may be in them) */
 };
 
 /* Run up to max_steps steps; z: the noise draws, per step n_sub for the tilt (if

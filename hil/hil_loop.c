@@ -94,8 +94,16 @@ static int loop_step(const struct hil_loop_cfg *c, struct hil_loop_state *st, co
     int gb = st->gimbal_brake, wb = st->wheel_brake;
     pl->save(pl->ctx);
     pl->step(pl->ctx, gd, gb, wd, wb, st->F_d, dt);
+    if (st->held) {
+        /* the runner's held pose at the step's end */
+        double x = (double)(int64_t)(c0 + n_cyc - c->move_start) / (double)(int64_t)(c->move_end - c->move_start);
+        double y = x > 0.0 ? x : 0.0;
+        double s_end = y < 1.0 ? y : 1.0;
+        double phi_h = c->tilt_start + (c->phi0 - c->tilt_start) * s_end;
+        pl->hold(pl->ctx, phi_h, phi_h, c->alpha0 * s_end, 0.0, 0.0);
+    }
     pl->view(pl->ctx, &v);
-    if (fabs(v.phi) >= c->ground) {
+    if (!st->held && fabs(v.phi) >= c->ground) {
         pl->restore(pl->ctx);
         return HIL_LOOP_GROUND;
     }
@@ -114,7 +122,7 @@ static int loop_step(const struct hil_loop_cfg *c, struct hil_loop_state *st, co
     st->levels = HIL_LVL_GIMBAL_THERMAL | HIL_LVL_WHEEL_THERMAL;
 
     /* the encoder path: n_sub points, the last one the plant's state itself */
-    unsigned n = c->n_sub ? c->n_sub : 1;
+    unsigned n = st->held || !c->n_sub ? 1 : c->n_sub;
     struct hil_sample smp[3 * 256];
     if (n > 256)
         die("at most 256 encoder points per step");
@@ -165,8 +173,13 @@ static int loop_step(const struct hil_loop_cfg *c, struct hil_loop_state *st, co
     rec->gimbal_pos[k] = gs[n - 1].pos;
     rec->pins[k] = o.pins;
     rec->flags[k] = o.flags;
+    rec->undriven[k] = o.undriven;
     rec->floating[k] = o.floating;
+    rec->illegal_tilt[k] = o.illegal_tilt;
     rec->illegal_gimbal[k] = o.illegal_gimbal;
+    rec->pwm_top[k] = o.pwm_top;
+    rec->gimbal_high[k] = o.gimbal_high;
+    rec->wheel_high[k] = o.wheel_high;
     rec->resets[k] = o.resets;
     rec->hold_left[k] = o.hold_left;
     rec->gimbal_min_gap[k] = o.gimbal_min_gap;
@@ -189,6 +202,8 @@ static int loop_step(const struct hil_loop_cfg *c, struct hil_loop_state *st, co
     rec->wheel_brake[k] = (uint8_t)st->wheel_brake;
     if ((o.flags & (HIL_OUT_RESET | HIL_OUT_STOPPED)) || o.hold_left || o.floating)
         return HIL_LOOP_EVENT;
+    if (st->stop_on_uart && o.n_uart)
+        return HIL_LOOP_UART;
     return HIL_LOOP_DONE;
 }
 
@@ -205,7 +220,8 @@ int hil_lib_loop(const struct hil_loop_cfg *cfg, struct hil_loop_state *st,
         lib_mark_broken();
         return -1;
     }
-    size_t per_step = (size_t)(cfg->noise_tilt != 0.0) * cfg->n_sub + (size_t)(cfg->noise_gimbal != 0.0) * cfg->n_sub;
+    size_t n = st->held || !cfg->n_sub ? 1 : cfg->n_sub;
+    size_t per_step = (size_t)(cfg->noise_tilt != 0.0) * n + (size_t)(cfg->noise_gimbal != 0.0) * n;
     while (k < max_steps) {
         int ran;
         int why = loop_step(cfg, st, plant, z ? z + (size_t)k * per_step : NULL, rec, k, uart_used, &ran);

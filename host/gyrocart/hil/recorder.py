@@ -68,6 +68,21 @@ class Recorder:
             self._csv.writerow(csv_row(row))
         self.n += 1
 
+    def add_columns(self, cols):
+        """Record many rows at once: cols, one sequence per column in COLUMNS order, all of
+        one length (the C loop's chunk of steps)."""
+        k = len(cols[0])
+        if self.keep is None:
+            self._rows.extend(zip(*cols))
+        else:
+            idx = (self.n + np.arange(k)) % self.keep
+            for ring, col in zip(self._ring, cols):
+                ring[idx] = col
+        if self._file is not None:
+            for row in zip(*cols):
+                self._csv.writerow(csv_row(row))
+        self.n += k
+
     def close(self):
         if self._file is not None:
             self._file.close()

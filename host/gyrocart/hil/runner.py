@@ -30,6 +30,12 @@ The parts, each in its own module: phaselock (step lengths), faults (injectors b
 kind), recorder (rows: all or a ring, streamed to disk), pacer (the wall clock of a
 --pty session).  Runner.run() sets them up; _step() is one step as a sequence of
 part calls, in the order that defines the run.
+
+The plant: "c" (default where it is built: the generated C plant, hil/plant) or
+"python" (gyrocart.model.plant.Plant, the reference), or any factory.  With the C plant
+and the harness in-process, the steps of a free-running cart run in chunks in C
+(cloop.LoopEngine, hil_lib_loop: the same steps, bit for bit, without a return to
+Python per step); the two plants agree to 1e-9 on every scenario.
 """
 
 import collections
@@ -146,8 +152,12 @@ class Runner:
               pipe, no process switch per step); False: the gyrocart-hil program over pipes
               (harness.Harness); None (default): in-process when hil/build has the library.
               Both give the same run bit for bit.
-    plant     the plant factory (plantapi.PlantModel: called with the cart and the initial
-              state); None: gyrocart.model.plant.Plant
+    plant     "c" (the generated C plant), "python" (gyrocart.model.plant.Plant), or a plant
+              factory (plantapi.PlantModel: called with the cart and the initial state);
+              None: "c" where hil/build has it, else "python"
+    loop      the steps of a free cart in chunks in C (cloop.LoopEngine): None (default) with
+              the C plant in-process, False never, True required, "callbacks" with any plant
+              called back from C (slow: for the tests that compare it with the runner's steps)
     keep_rows  rows kept in memory (Run.rows): None all of them (default without a pty),
               else a ring of the latest (default with a pty: PTY_KEEP_S seconds of them)
     stream_csv  None, or a path that receives every row as CSV during the run
@@ -158,7 +168,7 @@ class Runner:
                  binary=None, progress=None, pause_hook=None, n_sub=N_SUB, substeps=1,
                  harness_extra=("--duty-sample", "0"), reply_hook=None, hand=None,
                  release_on_drive=None, inprocess=None, reset_hold=None, plant=None,
-                 keep_rows=None, stream_csv=None):
+                 keep_rows=None, stream_csv=None, loop=None):
         self.scn = scenario
         self.elf = str(elf)
         self.eeprom = eeprom
@@ -182,7 +192,18 @@ class Runner:
             from .fuses import default_fuses_path, reset_hold_cycles
             reset_hold = reset_hold_cycles(default_fuses_path(), F_CPU)
         self.reset_hold = int(reset_hold)
-        self.plant_factory = Plant if plant is None else plant
+        if plant is None:
+            plant = "c" if c_plant_available(binary) else "python"
+        if plant == "c":
+            from .cloop import LoopCPlant
+            plant = LoopCPlant
+        elif plant == "python":
+            plant = Plant
+        elif isinstance(plant, str):
+            raise ValueError("plant: 'c', 'python' or a factory, not %r" % plant)
+        self.plant_factory = plant
+        self.loop = loop
+        self.engine = None          # the LoopEngine of the run, if the loop runs
         if keep_rows is None and pty is not None:
             keep_rows = int(PTY_KEEP_S / DT)
         self.keep_rows = keep_rows
@@ -348,7 +369,14 @@ class Runner:
             self.bridge = bridge_from(out, self.wiring)
             self.step_i = 0
             self.last_progress = wall0
+            self.engine = engine = self._engine()
             while True:
+                if engine is not None:
+                    out, ran = engine.run(out)
+                    if ran:
+                        if out is None:
+                            break
+                        continue
                 out = self._step(out)
                 if out is None:
                     break
@@ -375,6 +403,24 @@ class Runner:
         res.rows_total = self.recorder.n
         res.stopped = res.stopped or bool(stopping)
         return res
+
+    def _engine(self):
+        """The loop in C for this run, or None (the runner makes every step)."""
+        from .cloop import LoopCPlant, LoopEngine
+        from .inproc import InProcessHarness
+        loop, inproc = self.loop, isinstance(self.h, InProcessHarness)
+        c_plant = self.plant_factory is LoopCPlant
+        if loop is False or (loop is None and not (inproc and c_plant and self.unpack_watch)):
+            return None
+        if self.unpack_watch is None:
+            raise ValueError("loop: the loop in C needs the firmware's watched variables")
+        if not inproc:
+            raise ValueError("loop: the loop in C needs the harness in-process")
+        if loop == "callbacks":
+            return LoopEngine(self, callbacks=True)
+        if not c_plant:
+            raise ValueError("loop: the loop in C steps the C plant (plant='c'), or loop='callbacks'")
+        return LoopEngine(self)
 
     # ---- boot: find the tick phase ----
     def _boot(self, h):
@@ -612,8 +658,9 @@ class Runner:
             self.res.events.append((t1, "state " + name))
             self.state = st
 
-    def _record(self, out, n_cyc, t1, F_d, tilt_pts, gim_pts):
-        """The step's row, the encoder checks, late ticks."""
+    def _record(self, out, n_cyc, t1, F_d, tilt_pts, gim_pts, plant=None):
+        """The step's row, the encoder checks, late ticks (plant: the state at the step's
+        end, if not self.plant's: the loop's recording)."""
         res, lock = self.res, self.lock
         if tilt_pts:
             self.last_tc = math.floor(tilt_pts[-1][1])
@@ -644,11 +691,19 @@ class Runner:
         if tk >= 0 and n_cyc == TICK and tk == self.last_tk and not lock.relock:
             res.late_ticks += 1
         self.last_tk = tk
-        plant, bridge = self.plant, self.bridge
+        plant, bridge = self.plant if plant is None else plant, self.bridge
         self.recorder.add((t1, plant.phi, plant.tilt, plant.alpha, plant.phidot, plant.alphadot,
                            plant.Omega * RPM, bridge.gimbal_duty, bridge.gimbal_brake,
                            bridge.wheel_duty, bridge.wheel_brake, F_d, self.state, self.last_tc,
                            math.floor(gim_pts[-1][1]), ft, fg, tk, bool(out.pins & H.PIN_STATUS_LED)))
+
+
+def c_plant_available(binary=None):
+    """The C plant is built: its library (model.cplant) and the harness library with it."""
+    import os
+    from ..model.cplant import library_path
+    from .inproc import library_path as harness_library
+    return os.path.isfile(library_path()) and os.path.isfile(harness_library(binary))
 
 
 def open_pty():
