@@ -165,7 +165,7 @@ sim: deps firmware $(HIL_BIN)
 	$(VPY) -m gyrocart sim $(SIM_SCENARIO) --out $(SIM_OUT)
 
 # ---- benchmark (not a test: bench/run.py, writes bench/results.json) -------
-bench: deps firmware $(HIL_BIN)
+bench: deps firmware hil
 	$(VPY) -m bench.run
 
 # ---- reliability: fuzzing, serial garbage, power loss, faults, bad input

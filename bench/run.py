@@ -183,8 +183,12 @@ def report(b):
     out.append("4. HIL speed (simulated s per wall s)")
     if not failed("speed"):
         s = r["speed"]
-        out.append(fmt_row("default scenario, lockstep with plant%s" % (", in-process" if s.get("inprocess") else ""),
+        out.append(fmt_row("default scenario, lockstep with plant %s%s" % (
+            s.get("plant", "python"), " (loop in C), in-process" if s.get("inprocess") else ""),
                            (s["hil_x"], "%.1fx" % s["hil_x"]), "hil_x"))
+        if s.get("hil_python_plant_x") is not None:
+            out.append(fmt_row("  the same with plant python (a return to Python per ms)",
+                               "%.1fx" % s["hil_python_plant_x"]))
         if s.get("inprocess"):
             out.append(fmt_row("  the same over pipes (two processes, one CPU)", "%.1fx" % s["hil_pipes_x"]))
         out.append(fmt_row("harness alone, same firmware and options", "%.1fx" % s["harness_alone_x"]))

@@ -1,7 +1,8 @@
 """HIL speed: simulated seconds per wall second of the default scenario in lockstep with
-the Python plant (gyrocart.hil.Runner as `gyrocart sim` runs it: the harness in-process,
-gyrocart.hil.inproc, where hil/build has the library; also over pipes with both processes
-pinned to one CPU, for comparison), and of the harness alone on the same firmware for the same simulated time
+the plant (gyrocart.hil.Runner as `gyrocart sim` runs it: the harness in-process,
+gyrocart.hil.inproc, and the C plant with the per-millisecond loop in C, where hil/build
+has them; also with the Python plant, the runner making every step, and over pipes with
+both processes pinned to one CPU, for comparison), and of the harness alone on the same firmware for the same simulated time
 (gyrocart-hil --free-run: inputs held, no plant), measured in one bench run, best of
 `repeat` (other load on the machine only ever slows a run down).  The harness alone runs
 with the options the Runner gives it (--duty-sample 0: gyrocart.hil.runner starts the
@@ -14,7 +15,7 @@ import resource
 import subprocess
 
 from gyrocart.hil.harness import default_harness_path, repo_root
-from gyrocart.hil.runner import Runner
+from gyrocart.hil.runner import Runner, c_plant_available
 from gyrocart.hil.scenario import load_scenario
 
 
@@ -27,13 +28,13 @@ def free_run(elf, seconds, options=()):
     return float(m.group(1))
 
 
-def _lockstep(elf, scn, repeat, inprocess):
+def _lockstep(elf, scn, repeat, inprocess, plant=None):
     hil = []
     sim_s = None
     cpu = None
     for _ in range(repeat):
         c0, s0 = resource.getrusage(resource.RUSAGE_CHILDREN), resource.getrusage(resource.RUSAGE_SELF)
-        run = Runner(scn, str(elf), pin=True, inprocess=inprocess).run()
+        run = Runner(scn, str(elf), pin=True, inprocess=inprocess, plant=plant).run()
         c1, s1 = resource.getrusage(resource.RUSAGE_CHILDREN), resource.getrusage(resource.RUSAGE_SELF)
         if run.dead or run.wall_s <= 0:
             raise RuntimeError("the HIL run did not complete")
@@ -53,10 +54,13 @@ def measure(elf, scenario="balance", repeat=3):
     scn = load_scenario(scenario, repo_root())
     hil, sim_s, cpu, inproc = _lockstep(elf, scn, repeat, None)       # as gyrocart sim runs
     pipes, _, cpu_pipes, _ = _lockstep(elf, scn, repeat, False) if inproc else (hil, sim_s, cpu, False)
+    # the Python plant: the runner makes every step (the path the loop in C replaces)
+    py, _, cpu_py, _ = _lockstep(elf, scn, repeat, None, plant="python")
     alone = max(free_run(elf, sim_s, RUNNER_HARNESS_OPTIONS) for _ in range(repeat))
     alone_sampling = max(free_run(elf, sim_s) for _ in range(repeat))
     best = max(hil)
     return {"scenario": scenario, "sim_s": sim_s, "hil_x": best, "harness_alone_x": alone,
             "harness_alone_duty_sampling_x": alone_sampling, "harness_options": RUNNER_HARNESS_OPTIONS,
             "ratio_hil_to_harness": best / alone, "runs_x": hil, "cpu": cpu, "inprocess": inproc,
-            "hil_pipes_x": max(pipes), "cpu_pipes": cpu_pipes}
+            "hil_pipes_x": max(pipes), "cpu_pipes": cpu_pipes, "hil_python_plant_x": max(py),
+            "cpu_python_plant": cpu_py, "plant": "c" if c_plant_available() else "python"}

@@ -55,6 +55,10 @@ def register(sub):
     p.add_argument("--pipes", action="store_true",
                    help="run the harness as its own process over pipes (default: in this process, "
                         "hil/build/libgyrocart-hil.so, where it is built; the same run either way)")
+    p.add_argument("--plant", choices=("c", "python"), default=None,
+                   help="the plant: c, the C step generated from the symbolic model, with the "
+                        "per-millisecond loop in C (default where built: fast); python, the "
+                        "reference gyrocart.model.plant.Plant (the same trajectory within 1e-9)")
     p.set_defaults(func=run_sim)
 
 
@@ -149,7 +153,7 @@ def run_sim(args):
     try:
         run = Runner(scn, elf, eeprom=eeprom, pty=pty, speed=args.speed, duration=duration,
                      pin=not args.no_pin, progress=progress, hand=hand,
-                     inprocess=False if args.pipes else None).run()
+                     inprocess=False if args.pipes else None, plant=args.plant).run()
     finally:
         if pty is not None:
             os.close(pty[0])

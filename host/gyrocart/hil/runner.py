@@ -195,6 +195,9 @@ class Runner:
         if plant is None:
             plant = "c" if c_plant_available(binary) else "python"
         if plant == "c":
+            if not c_plant_available(binary):
+                from ..errors import InputFileError
+                raise InputFileError("hil/build: no C plant and harness library (build them with `make hil`)")
             from .cloop import LoopCPlant
             plant = LoopCPlant
         elif plant == "python":
