@@ -13,7 +13,8 @@
  *   hil_eeprom.c    the EEPROM image file, written through
  *   hil_lockstep.c  one step of exact cycles, the MCU's resets and start-up time
  *   hil_proto.c     the wire protocol (hil_proto.h) on stdin/stdout or in memory
- *   hil_loop.c      the per-millisecond loop with a plant in C (hil_lib.h)
+ *   hil_loop.c      the per-millisecond loop with a plant in C (hil_lib.h);
+ *   hil_plant_c.c   the generated C plant (hil/plant) as the loop's plant
  *   hil_lib.c       the library API (hil_lib.h)
  *   hil_setup.c     options and start-up;  hil_main.c  the program
  */
