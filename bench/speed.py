@@ -19,12 +19,17 @@ from gyrocart.hil.runner import Runner, c_plant_available
 from gyrocart.hil.scenario import load_scenario
 
 
-def free_run(elf, seconds, options=()):
+def free_run(elf, seconds, options=(), cpu=None):
+    """Simulated s per wall s; cpu: a list that gets the run's CPU us per simulated ms."""
+    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     p = subprocess.run([default_harness_path(), "--free-run", "%g" % seconds] + list(options) + [str(elf)],
                        capture_output=True, text=True, timeout=300)
     m = re.search(r"= ([\d.]+)x real time", p.stderr)
     if p.returncode != 0 or not m:
         raise RuntimeError("free-run failed: %s" % p.stderr.strip())
+    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if cpu is not None:
+        cpu.append((c1.ru_utime + c1.ru_stime - c0.ru_utime - c0.ru_stime) / (seconds * 1e3) * 1e6)
     return float(m.group(1))
 
 
@@ -56,11 +61,15 @@ def measure(elf, scenario="balance", repeat=3):
     pipes, _, cpu_pipes, _ = _lockstep(elf, scn, repeat, False) if inproc else (hil, sim_s, cpu, False)
     # the Python plant: the runner makes every step (the path the loop in C replaces)
     py, _, cpu_py, _ = _lockstep(elf, scn, repeat, None, plant="python")
-    alone = max(free_run(elf, sim_s, RUNNER_HARNESS_OPTIONS) for _ in range(repeat))
+    alone_cpu = []
+    alone = max(free_run(elf, sim_s, RUNNER_HARNESS_OPTIONS, alone_cpu) for _ in range(repeat))
     alone_sampling = max(free_run(elf, sim_s) for _ in range(repeat))
     best = max(hil)
     return {"scenario": scenario, "sim_s": sim_s, "hil_x": best, "harness_alone_x": alone,
             "harness_alone_duty_sampling_x": alone_sampling, "harness_options": RUNNER_HARNESS_OPTIONS,
             "ratio_hil_to_harness": best / alone, "runs_x": hil, "cpu": cpu, "inprocess": inproc,
             "hil_pipes_x": max(pipes), "cpu_pipes": cpu_pipes, "hil_python_plant_x": max(py),
-            "cpu_python_plant": cpu_py, "plant": "c" if c_plant_available() else "python"}
+            "cpu_python_plant": cpu_py, "harness_alone_cpu_us_per_ms": min(alone_cpu),
+            # CPU time per simulated ms depends far less on the machine's other load than wall time
+            "ratio_cpu_hil_to_harness": min(alone_cpu) / (cpu["harness_us_per_ms"] + cpu["python_us_per_ms"]),
+            "plant": "c" if c_plant_available() else "python"}

@@ -207,6 +207,14 @@ class LoopCPlant:
         return t
 
 
+class _Sent:
+    """A step's UART bytes, as Runner._uart_out reads them from a reply."""
+    __slots__ = ("uart",)
+
+    def __init__(self, data):
+        self.uart = [(0, b) for b in data]
+
+
 class _StateView:
     """A recorded step's plant state, for Runner._record."""
     __slots__ = ("phi", "tilt", "alpha", "phidot", "alphadot", "Omega")
@@ -329,8 +337,6 @@ class LoopEngine:
         n, tm0 = self._max_steps(c0)
         if n == 0:
             return out, False
-        from .coupling import Bridge
-        from . import harness as H
         cfg, st = self.cfg, self.st
         cfg.theta_base = r.theta_base
         cfg.phi0, cfg.alpha0 = r.phi0, r.alpha0
@@ -444,7 +450,7 @@ class LoopEngine:
         for i in sent.tolist():
             state[prev:i] = r.state
             h.ideal = int(ideal[i])
-            r._uart_out(self._out(rec, i, uart[upos[i]:upos[i + 1]]), t1l[i])
+            r._uart_out(_Sent(uart[upos[i]:upos[i + 1]]), t1l[i])
             if r._tx and i < m - 1:
                 # a reply that makes the runner send a request (BOOT: only after a reset,
                 # which ends a chunk): the loop must not have run past it
