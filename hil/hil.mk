@@ -9,8 +9,9 @@ HIL_PARTS   := hil/hil_core.c hil/hil_pins.c hil/hil_encoders.c hil/hil_uart.c h
                hil/edges.c hil/m128_regs.c hil/profile.c
 HIL_SRCS    := $(HIL_PARTS) hil/hil_main.c
 HIL_LIB_SRCS := $(HIL_PARTS) hil/hil_lib.c hil/hil_loop.c hil/hil_plant_c.c
-# the C plant in the library, built with its own flags (hil/plant/plant.mk, PLANT_CFLAGS)
-# (plant.mk is read after this file: its names are spelled out here)
+# the C plant in the library: plant.mk's objects, built with the plant's own flags
+# (plant.mk is read after this file: the names are spelled out here, where make reads
+# the library's prerequisites)
 HIL_PLANT_OBJS := $(HIL_BUILD)/plant/plant_c.o $(HIL_BUILD)/plant/plant_eom.o
 # simavr's flags come from pkg-config and avr-libc's headers (the harness reads the
 # chip's register names) from the AVR compiler: both recursive, so they are asked when
@@ -36,10 +37,6 @@ hil: $(HIL_BIN) $(HIL_BUILD)/libgyrocart-plant.so   # (the C plant for the runne
 # no pipe, no process switch per exchange.  libsimavr.a is not position-independent:
 # the shared libsimavr.so.2 here.
 HIL_LIB := $(HIL_BUILD)/libgyrocart-hil.so
-$(HIL_BUILD)/plant/%.o: hil/plant/%.c hil/plant/plant_c.h hil/plant/plant_eom.h | $(HIL_DEPS)
-	@mkdir -p $(dir $@)
-	$(HOST_CC) $(PLANT_CFLAGS) -fPIC -fvisibility=hidden -c $< -o $@
-
 $(HIL_LIB): $(HIL_LIB_SRCS) $(HIL_HDRS) $(HIL_PLANT_OBJS) | $(HIL_DEPS)
 	@mkdir -p $(HIL_BUILD)
 	$(HOST_CC) $(HIL_CFLAGS) -Ihil/plant -fPIC -fvisibility=hidden -shared $(HIL_LIB_SRCS) \

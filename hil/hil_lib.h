@@ -15,7 +15,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
-/* The library is built with -fvisibility=hidden: these are all it exports. */
+/* The library is built with -fvisibility=hidden: it exports these, and the C plant's
+ * functions (hil/plant/plant_c.h) it links. */
 #define HIL_API __attribute__((visibility("default")))
 
 /* Start the harness with the program's options (argv[0] is ignored); *hello
