@@ -160,7 +160,7 @@ test: deps firmware host-tests
 # outputs in sim-output/ (CSV, PNG, summary).
 SIM_OUT      := sim-output
 SIM_SCENARIO ?= balance
-sim: deps firmware $(HIL_BIN)
+sim: deps firmware hil
 	@mkdir -p $(SIM_OUT)
 	$(VPY) -m gyrocart sim $(SIM_SCENARIO) --out $(SIM_OUT)
 
