@@ -29,7 +29,8 @@ ANGLES = ("phi", "tilt", "alpha", "phidot", "alphadot", "omega_rpm")
 
 @pytest.fixture(scope="module")
 def c_plant(hil_binary):
-    if not c_plant_available(hil_binary):
+    from gyrocart.hil import inproc
+    if not (c_plant_available() and inproc.available(hil_binary)):
         pytest.fail("the C plant or the harness library is not built: run the tests through `make test`")
 
 

@@ -194,11 +194,11 @@ class Runner:
             reset_hold = reset_hold_cycles(default_fuses_path(), F_CPU)
         self.reset_hold = int(reset_hold)
         if plant is None:
-            plant = "c" if c_plant_available(binary) else "python"
+            plant = "c" if c_plant_available() else "python"
         if plant == "c":
-            if not c_plant_available(binary):
+            if not c_plant_available():
                 from ..errors import InputFileError
-                raise InputFileError("hil/build: no C plant and harness library (build them with `make hil`)")
+                raise InputFileError("hil/build: no C plant (build it with `make hil`)")
             from .cloop import LoopCPlant
             plant = LoopCPlant
         elif plant == "python":
@@ -702,12 +702,12 @@ class Runner:
                            math.floor(gim_pts[-1][1]), ft, fg, tk, bool(out.pins & H.PIN_STATUS_LED)))
 
 
-def c_plant_available(binary=None):
-    """The C plant is built: its library (model.cplant) and the harness library with it."""
+def c_plant_available():
+    """The C plant is built (model.cplant's library).  The loop in C needs the harness
+    library besides (the harness in-process); without it the runner steps the C plant."""
     import os
     from ..model.cplant import library_path
-    from .inproc import library_path as harness_library
-    return os.path.isfile(library_path()) and os.path.isfile(harness_library(binary))
+    return os.path.isfile(library_path())
 
 
 def open_pty():
