@@ -40,7 +40,8 @@ HIL_API int hil_lib_close(void);
  * the loop in chunks up to its next event (a request on the serial line, a
  * fault, a push, the hand, the end), and does every other step itself over
  * hil_lib_step(): the loop stops, leaving the step to the caller, wherever a
- * step would need more than a free-running cart (see enum hil_loop_stop).
+ * step would need more than a cart running free or held by the scenario (see
+ * enum hil_loop_stop).
  * Each step does exactly what gyrocart.hil.runner does for such a step; both
  * give the same run bit for bit with the same plant. */
 

@@ -1,13 +1,13 @@
 /*
  * hil_loop.c - the per-millisecond loop in C (hil_lib.h, hil_lib_loop): for
- * each control tick of a free-running cart the step gyrocart.hil.runner makes,
- * operation for operation in the same order, so that both give the same
- * numbers to the last bit:
+ * each control tick of a cart running free, or held by the scenario before
+ * its release, the step gyrocart.hil.runner makes, operation for operation in
+ * the same order, so that both give the same numbers to the last bit:
  *   the bridges' inputs from the last step's pins (coupling.bridge_from), their
  *   current limit (BridgeMonitor.limit), the flywheel's supply, the plant step,
- *   the ground, the junction temperatures (BridgeMonitor.after), the encoder
- *   path (n_sub points on the plant's Hermite curve, Encoders, noise), the
- *   current-sense voltages, the MCU's step, the record.
+ *   the held pose or the ground, the junction temperatures (BridgeMonitor.after),
+ *   the encoder path (n_sub points on the plant's Hermite curve - one, held -,
+ *   Encoders, noise), the current-sense voltages, the MCU's step, the record.
  * Anything else (a step the bridges' monitor records, the ground, a reset) is
  * left to the caller: the loop stops before such a step, undoing the plant's
  * step if it had made it, or right after a step the caller must look at.

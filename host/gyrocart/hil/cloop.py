@@ -225,7 +225,7 @@ class _StateView:
 
 
 class LoopEngine:
-    """The runner's steps in chunks in C, where a step is a free-running cart's: the
+    """The runner's steps in chunks in C, where the cart runs free or the scenario holds it: the
     runner hands a chunk of them to hil_lib_loop, up to its next event (a request, a
     fault, a change of the push, the end; at most `chunk` steps, fewer on a paced
     pseudo-terminal), and gives each recorded step to its own bookkeeping (_after_reply,

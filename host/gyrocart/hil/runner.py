@@ -33,9 +33,10 @@ part calls, in the order that defines the run.
 
 The plant: "c" (default where it is built: the generated C plant, hil/plant) or
 "python" (gyrocart.model.plant.Plant, the reference), or any factory.  With the C plant
-and the harness in-process, the steps of a free-running cart run in chunks in C
+and the harness in-process, the steps of a cart running free (or held by the
+scenario before its release) run in chunks in C
 (cloop.LoopEngine, hil_lib_loop: the same steps, bit for bit, without a return to
-Python per step); the two plants agree to 1e-9 on every scenario.
+Python per step); the two plants agree to 1e-9 on every scenario tested.
 """
 
 import collections
@@ -123,7 +124,7 @@ class Runner:
     plant     "c" (the generated C plant), "python" (gyrocart.model.plant.Plant), or a plant
               factory (plantapi.PlantModel: called with the cart and the initial state);
               None: "c" where hil/build has it, else "python"
-    loop      the steps of a free cart in chunks in C (cloop.LoopEngine): None (default) with
+    loop      the steps of a free (or held) cart in chunks in C (cloop.LoopEngine): None (default) with
               the C plant in-process, False never, True required, "callbacks" with any plant
               called back from C (slow: for the tests that compare it with the runner's steps)
     keep_rows  rows kept in memory (Run.rows): None all of them (default without a pty),
