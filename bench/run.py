@@ -195,7 +195,7 @@ def report(b):
         out.append(fmt_row("  with the harness's default duty sampling", "%.1fx" % s["harness_alone_duty_sampling_x"]))
         out.append(fmt_row("ratio HIL / harness alone", "%.2f" % s["ratio_hil_to_harness"]))
         if s.get("ratio_cpu_hil_to_harness") is not None:
-            out.append(fmt_row("  by CPU per sim. ms (%.0f us alone), load-independent" % s["harness_alone_cpu_us_per_ms"],
+            out.append(fmt_row("  by CPU per sim. ms (%.0f us alone; less load-dependent)" % s["harness_alone_cpu_us_per_ms"],
                                "%.2f" % s["ratio_cpu_hil_to_harness"]))
         if s.get("cpu"):
             if s.get("inprocess"):
