@@ -107,3 +107,23 @@ def test_each_path_repeatable(protocol_elf, hil_binary, c_plant, plant):
 def test_bad_plant_name(protocol_elf):
     with pytest.raises(ValueError, match="plant"):
         Runner(scenario("balance"), protocol_elf, plant="fortran")
+
+
+@pytest.mark.parametrize("keep", [None, 4, 7, 1000])
+def test_recorder_columns_as_rows(keep):
+    # the loop's chunks go into the recorder as columns: the same rows, ring or not
+    from gyrocart.hil.recorder import COLUMNS, Recorder
+    rows = [tuple(float(i * 100 + j) if j < 12 else i * 100 + j for j in range(len(COLUMNS)))
+            for i in range(13)]
+    one, many = Recorder(keep), Recorder(keep)
+    for r in rows:
+        one.add(r)
+    for r in rows[:3]:
+        many.add(r)
+    many.add_columns([list(c) for c in zip(*rows[3:11])])
+    many.add(rows[11])
+    many.add_columns([list(c) for c in zip(*rows[12:])])
+    a, b = one.rows(), many.rows()
+    assert one.n == many.n == 13
+    for c in COLUMNS:
+        assert np.array_equal(a[c], b[c]), c
