@@ -42,13 +42,8 @@ def m128_header(_found=[]):
     return _found[0]
 
 
-def io_register(name):
-    """Data-space address of an ATmega128 I/O register, from avr-libc's iom128.h."""
-    import re
-    with open(m128_header()) as f:
-        text = f.read()
-    m = re.search(r"^#define\s+%s\s+_SFR_(IO|MEM)8\((0x[0-9A-Fa-f]+)\)" % re.escape(name), text, re.M)
-    if not m:
-        raise KeyError(name)
-    addr = int(m.group(2), 16)
-    return addr + 0x20 if m.group(1) == "IO" else addr
+def io_register(elf, name):
+    """Data-space address of an ATmega128 I/O register, as the ELF's debug information
+    gives it (avr-libc's device start-up file describes the registers)."""
+    from gyrocart.hil.layouts import load
+    return load(elf).address(name)

@@ -14,7 +14,7 @@ import ctypes as C
 
 import numpy as np
 
-F_CPU = 16_000_000
+from .phaselock import F_CPU
 
 STOP_DONE, STOP_EVENT, STOP_GROUND, STOP_MONITOR, STOP_FULL, STOP_UART = range(6)
 STOP_NAMES = ("done", "event", "ground", "monitor", "full", "uart")
@@ -267,6 +267,10 @@ class LoopEngine:
         c.emf_g, c.emf_w, c.kg, c.kw = mon._emf_g, mon._emf_w, mon._kg, mon._kw
         self.noise_on = (1 if r.noise.n_tilt else 0) + (1 if r.noise.n_gim else 0)
         self.st = LoopState()
+        # the watched bytes of a step as numpy fields f0, f1, ... (the runner's unpack's struct:
+        # phaselock.watch_layout, from the ELF's layouts; little-endian standard sizes)
+        fmt = r.unpack_watch.__self__.format
+        self.watch_dtype = np.dtype([("f%d" % i, "<" + c) for i, c in enumerate(fmt.lstrip("<"))])
         self._j = np.arange(1, self.chunk + 1, dtype=np.int64)
         self.steps = 0            # steps the loop made (for the tests and the bench)
         self.chunks = 0
@@ -466,8 +470,9 @@ class LoopEngine:
         r.bridge = Bridge(float(cols["gimbal_duty"][last]), bool(cols["gimbal_brake"][last]),
                           float(cols["wheel_duty"][last]), bool(cols["wheel_brake"][last]))
         # _record: the watched variables, the illegal transitions, the edge rate, late ticks
-        w = np.frombuffer(rec.watch, dtype=WATCH_DTYPE, count=m)
-        tk, ft, fg, err = w["tick"].astype(np.int64), w["enc_tilt"], w["enc_gimbal"], w["errors"]
+        w = np.frombuffer(rec.watch, dtype=self.watch_dtype, count=m)
+        # the fields of Runner.unpack_watch: ticks, timing, tick, enc_tilt, enc_gimbal, state, errors
+        tk, ft, fg, err = w["f2"].astype(np.int64), w["f3"], w["f4"], w["f6"]
         ill = cols["illegal_gimbal"]
         if r.last_err is None:
             r.last_err, r.last_ill = int(err[0]), int(ill[0])
@@ -492,11 +497,6 @@ class LoopEngine:
             cols["wheel_brake"].astype(bool).tolist(), [F_d] * m, state.tolist(), tc.tolist(),
             np.floor(cols["gimbal_pos"]).astype(np.int64).tolist(), ft.tolist(), fg.tolist(), tk.tolist(),
             (cols["pins"] & H.PIN_STATUS_LED).astype(bool).tolist()))
-
-
-# the watched variables' layout (phaselock.watch_layout, all of WATCHED there: "<IHIhhBH")
-WATCH_DTYPE = np.dtype([("ticks", "<u4"), ("timing", "<u2"), ("tick", "<u4"), ("enc_tilt", "<i2"),
-                        ("enc_gimbal", "<i2"), ("state", "u1"), ("errors", "<u2")])
 
 
 def _inert(inj):

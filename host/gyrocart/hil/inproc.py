@@ -57,6 +57,8 @@ class InProcessHarness(Harness):
         if not os.path.isfile(elf):
             raise InputFileError("%s: no firmware ELF (build it with `make firmware`)" % elf)
         argv = harness_argv("gyrocart-hil", elf, eeprom, watch, log, extra)
+        self.elf = str(elf)
+        self.watch = list(watch)
         self.watch_len = sum(length for _, length in watch)
         self.cpu = None              # same process: nothing to pin
         self._closed = True

@@ -13,32 +13,42 @@ step to the new boundary.  PhaseLock holds that state and picks each step's leng
 
 import struct
 
-F_CPU = 16_000_000
-TICK = 16_000                 # cycles per control tick (firmware/config.h CONTROL_HZ = 1000)
+from . import board, layouts
+
+F_CPU = board.clock().f_cpu   # firmware/board.h
+TICK = board.clock().tick     # cycles per control tick (firmware/config.h CONTROL_HZ)
 BOOT_STEP = 100               # cycles per step while looking for the first tick (its resolution)
 COMMIT_MARGIN = 400           # cycles after the tick ISR's entry: motors_commit() is done by then
 
-# the firmware variables the runner watches, (name, bytes) in the order of the reply:
-# the tick count, timing.cycles_last, tick_in.tick, the encoders' counts; enc_gimbal is a
-# struct quad (firmware/logic/quadrature.h): count (2 bytes), state, errors (2 bytes) - the
-# firmware's illegal-transition counter, compared with the harness's truth
-WATCHED = (("ticks", 4), ("timing", 2), ("tick_in", 4), ("enc_tilt", 2), ("enc_gimbal", 5))
+# the firmware variables the runner watches, in the order of the reply, each its leading
+# members through this one (None: all of it): the tick count, timing.cycles_last,
+# tick_in.tick, the encoders' counts; enc_gimbal (struct quad) through `errors`, the
+# firmware's illegal-transition counter, compared with the harness's truth.  Their
+# layouts come from the ELF (layouts.py).
+WATCHED = (("ticks", None), ("timing", "cycles_last"), ("tick_in", "tick"), ("enc_tilt", "count"),
+           ("enc_gimbal", "errors"))
 
 
-def watch_layout(syms):
+def watch_layout(syms, elf):
     """(watch, where, unpack) for the ELF's data symbols {name: (address, size)}:
     watch [(address, length)] for the harness, where {name: (offset, length)} in the
     reply's watched bytes, and unpack(bytes) -> (ticks, timing, tick, enc_tilt,
-    enc_gimbal count, state, errors) when all of WATCHED are there (else None).
-    The one place that knows the watched variables' layout."""
-    watch, where = [], {}
+    enc_gimbal count, state, errors) when all of WATCHED are there (else None; its
+    struct.Struct is unpack.__self__).  The one place that knows the watched variables."""
+    watch, where, fmt = [], {}, "<"
     off = 0
-    for name, length in WATCHED:
-        if name in syms and syms[name][1] >= length:
+    lay = layouts.load(elf)
+    for name, through in WATCHED:
+        if name not in syms or name not in lay:
+            continue
+        f, _ = layouts.struct_format(lay.variable(name), through)
+        length = struct.calcsize(f)
+        if syms[name][1] >= length:
             watch.append((syms[name][0], length))
             where[name] = (off, length)
             off += length
-    unpack = struct.Struct("<IHIhhBH").unpack_from if len(where) == len(WATCHED) else None
+            fmt += f[1:]
+    unpack = struct.Struct(fmt).unpack_from if len(where) == len(WATCHED) else None
     return watch, where, unpack
 
 

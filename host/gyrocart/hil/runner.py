@@ -45,6 +45,7 @@ import signal
 import time
 
 from ..model.plant import Plant
+from ..protocol.messages import MAX_IDS
 from . import frames
 from . import harness as H
 from .coupling import Encoders, Wiring, bridge_from, sense_mv, BridgeMonitor, wheel_supply_scale
@@ -208,8 +209,8 @@ class Runner:
     def _send_params(self, params):
         table = self._param_table()
         items = [(table[n], v) for n, v in params.items()]
-        for i in range(0, len(items), 31):      # PROTO_MAX_IDS per PARAM_SET
-            self.request(frames.PARAM_SET, frames.param_set_payload(items[i:i + 31]))
+        for i in range(0, len(items), MAX_IDS):     # entries per PARAM_SET
+            self.request(frames.PARAM_SET, frames.param_set_payload(items[i:i + MAX_IDS]))
 
     def _do_serial(self, ev):
         if ev["send"] == "params":
@@ -267,7 +268,7 @@ class Runner:
         self._seq = 0
         self.rx = frames.Receiver()
 
-        watch, where, self.unpack_watch = watch_layout(data_symbols(self.elf))
+        watch, where, self.unpack_watch = watch_layout(data_symbols(self.elf), self.elf)
         self.watched = Watched(where)
         res.watched = tuple(where)
         self.lock = PhaseLock(self.watched)
@@ -284,7 +285,7 @@ class Runner:
         hold_cycles = int(round(ini["hold_s"] * 1000)) * TICK
 
         self.dist = Disturbances(scn.disturbances)
-        self.faults = Faults(scn.faults, enc, res.events)
+        self.faults = Faults(scn.faults, enc, res.events, self.elf)
         self.noise = Noise(scn.seed, scn.noise["tilt_counts"], scn.noise["gimbal_counts"])
         self.serial, self.si = self._serial_schedule(), 0
         self.end_t = self.duration   # None: until stopped (pty)
