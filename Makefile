@@ -175,12 +175,12 @@ test: deps firmware host-tests test-programs
 # outputs in sim-output/ (CSV, PNG, summary).
 SIM_OUT      := sim-output
 SIM_SCENARIO ?= balance
-sim: deps firmware $(HIL_BIN)
+sim: deps firmware hil
 	@mkdir -p $(SIM_OUT)
 	$(VPY) -m gyrocart sim $(SIM_SCENARIO) --out $(SIM_OUT)
 
 # ---- benchmark (not a test: gyrocart.bench.run, writes bench/results.json) --
-bench: deps firmware $(HIL_BIN)
+bench: deps firmware hil
 	$(VPY) -m gyrocart.bench.run
 
 # ---- reliability: fuzzing, serial garbage, power loss, faults, bad input

@@ -3,12 +3,22 @@
 #   make hil-bench    free-run speed of the real firmware (simulated s per wall s)
 HIL_BUILD   := hil/build
 HIL_BIN     := $(HIL_BUILD)/gyrocart-hil
-HIL_SRCS    := hil/hil.c hil/edges.c hil/m128_regs.c hil/profile.c
+# the harness's parts (hil/hil_parts.h), the program (hil_main.c) and the library (hil_lib.h)
+HIL_PARTS   := hil/hil_core.c hil/hil_pins.c hil/hil_encoders.c hil/hil_uart.c hil/hil_pwm.c \
+               hil/hil_eeprom.c hil/hil_lockstep.c hil/hil_proto.c hil/hil_setup.c \
+               hil/edges.c hil/m128_regs.c hil/profile.c
+HIL_SRCS    := $(HIL_PARTS) hil/hil_main.c
+HIL_LIB_SRCS := $(HIL_PARTS) hil/hil_lib.c hil/hil_loop.c hil/hil_plant_c.c
+# the C plant in the library: plant.mk's objects, built with the plant's own flags
+# (plant.mk is read after this file: the names are spelled out here, where make reads
+# the library's prerequisites)
+HIL_PLANT_OBJS := $(HIL_BUILD)/plant/plant_c.o $(HIL_BUILD)/plant/plant_eom.o
 # simavr's flags come from pkg-config and avr-libc's headers (the harness reads the
 # chip's register names) from the AVR compiler: both recursive, so they are asked when
 # the harness is built, after deps has installed them - never while make reads this file.
 SIMAVR_CFLAGS = $(shell pkg-config --cflags simavr)
-HIL_CFLAGS   = -std=c11 -O2 -g -Wall -Wextra -Werror -Ifirmware -Ihil \
+# -ffp-contract=off: the loop in C (hil_loop.c) does Python's operations, no fused ones
+HIL_CFLAGS   = -std=c11 -O2 -g -ffp-contract=off -Wall -Wextra -Werror -Ifirmware -Ihil \
                $(SIMAVR_CFLAGS) -idirafter $(AVR_LIBC_INC)
 # libsimavr.a, not the .so that -lsimavr picks: calls inside simavr then skip the PLT
 # (about 10 % of the harness's time, measured with the core's fast path on)
@@ -16,20 +26,21 @@ HIL_LIBS     = -Wl,-Bstatic $(filter-out -lelf -lz,$(shell pkg-config --libs-onl
                -Wl,-Bdynamic -lelf -lz -lm
 # The shared libsimavr, for the harness as a shared library and small test programs.
 SIMAVR_LIBS  = -lsimavr -lelf -lz -lm
-HIL_HDRS    := hil/edges.h hil/hil_proto.h hil/m128_regs.h hil/profile.h firmware/board.h
+HIL_HDRS    := hil/edges.h hil/hil_parts.h hil/plant/plant_c.h hil/hil_lib.h hil/hil_proto.h hil/m128_regs.h hil/profile.h firmware/board.h
 HIL_DEPS    := $(STAMPS)/apt-fw $(STAMPS)/apt-host
 
 .PHONY: hil hil-bench hil-profile hil-variant
 
-hil: $(HIL_BIN)
+hil: $(HIL_BIN) $(HIL_BUILD)/libgyrocart-plant.so   # (the C plant for the runner: plant.mk)
 
 # The same harness as a shared library, loaded in-process by gyrocart.hil.inproc (ctypes):
 # no pipe, no process switch per exchange.  libsimavr.a is not position-independent:
 # the shared libsimavr.so.2 here.
 HIL_LIB := $(HIL_BUILD)/libgyrocart-hil.so
-$(HIL_LIB): $(HIL_SRCS) $(HIL_HDRS) | $(HIL_DEPS)
+$(HIL_LIB): $(HIL_LIB_SRCS) $(HIL_HDRS) $(HIL_PLANT_OBJS) | $(HIL_DEPS)
 	@mkdir -p $(HIL_BUILD)
-	$(HOST_CC) $(HIL_CFLAGS) -fPIC -shared $(HIL_SRCS) -o $@ $(SIMAVR_LIBS)
+	$(HOST_CC) $(HIL_CFLAGS) -Ihil/plant -fPIC -fvisibility=hidden -shared $(HIL_LIB_SRCS) \
+	    $(HIL_PLANT_OBJS) -o $@ $(SIMAVR_LIBS)
 
 $(HIL_BIN): $(HIL_SRCS) $(HIL_HDRS) | $(HIL_DEPS) $(HIL_LIB)
 	@mkdir -p $(HIL_BUILD)

@@ -3,7 +3,7 @@
  * sensor pieces, the 3 x 3 solve of the generated equations of motion (plant_eom.c) and
  * the RK4 step.  Each piece is a line-for-line transcription of its Python reference
  * (gyrocart/model/motor.py, plant.py, sensors.py), operation for operation in the same
- * order, so that it gives the same doubles: tests/hilsim/test_plant_c.py compares them on
+ * order, so that it gives the same doubles: tests/gyrocart/model/test_plant_c.py compares them on
  * random inputs.  Build without -ffast-math and with -ffp-contract=off (hil/plant/plant.mk):
  * a fused multiply-add rounds differently from Python's two operations.
  */

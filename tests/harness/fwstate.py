@@ -43,8 +43,8 @@ class Watched:
         return bytes(hilclient.split_watch(result.watch, self.spec)[self.names.index(name)])
 
     def decode(self, result):
-        raws = hilclient.split_watch(result.watch, self.spec)
-        return {n: layouts.decode(t, raw) for n, t, raw in zip(self.names, self.types, raws)}
+        return {n: layouts.decode(t, raw) for n, t, raw in
+                zip(self.names, self.types, hilclient.split_watch(result.watch, self.spec))}
 
 
 def start(elf, syms, names, **kw):

@@ -183,13 +183,20 @@ def report(b):
     out.append("4. HIL speed (simulated s per wall s)")
     if not failed("speed"):
         s = r["speed"]
-        out.append(fmt_row("default scenario, lockstep with plant%s" % (", in-process" if s.get("inprocess") else ""),
+        out.append(fmt_row("default scenario, lockstep with plant %s%s" % (
+            s.get("plant", "python"), " (loop in C), in-process" if s.get("inprocess") else ""),
                            (s["hil_x"], "%.1fx" % s["hil_x"]), "hil_x"))
+        if s.get("hil_python_plant_x") is not None:
+            out.append(fmt_row("  the same with plant python (a return to Python per ms)",
+                               "%.1fx" % s["hil_python_plant_x"]))
         if s.get("inprocess"):
             out.append(fmt_row("  the same over pipes (two processes, one CPU)", "%.1fx" % s["hil_pipes_x"]))
         out.append(fmt_row("harness alone, same firmware and options", "%.1fx" % s["harness_alone_x"]))
         out.append(fmt_row("  with the harness's default duty sampling", "%.1fx" % s["harness_alone_duty_sampling_x"]))
         out.append(fmt_row("ratio HIL / harness alone", "%.2f" % s["ratio_hil_to_harness"]))
+        if s.get("ratio_cpu_hil_to_harness") is not None:
+            out.append(fmt_row("  by CPU per sim. ms (%.0f us alone; less load-dependent)" % s["harness_alone_cpu_us_per_ms"],
+                               "%.2f" % s["ratio_cpu_hil_to_harness"]))
         if s.get("cpu"):
             if s.get("inprocess"):
                 out.append(fmt_row("  per sim. ms: CPU (harness + Python), wall",

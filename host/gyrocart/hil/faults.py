@@ -12,6 +12,8 @@ a Faults (all injectors of a run, in scenario order).
 """
 
 from . import harness as H
+from . import layouts
+
 
 INJECTORS = {}                # kind -> injector class, in registration order
 
@@ -41,14 +43,14 @@ class Injector:
     """One fault of a scenario.  `apply(tm, sf)` is called for each step whose middle `tm`
     (scenario time, s) lies in [t, t + duration) (duration 0: from t on)."""
 
-    def __init__(self, fault, encoders, events, io_address):
+    def __init__(self, fault, encoders, events, elf=None):
         self.f = fault
         self.kind = fault["kind"]
         self.t = fault["t"]
         self.duration = fault["duration"]
         self.enc = encoders
         self.events = events      # the run's (t, text) list
-        self.io_address = io_address  # register name -> data-space address (the ELF's)
+        self.elf = elf            # the firmware (its registers' addresses, layouts.py)
 
     def active(self, tm):
         return self.t <= tm and (self.duration == 0 or tm < self.t + self.duration)
@@ -99,7 +101,8 @@ class StopTick(Injector):
         if self.done:
             return
         self.done = True
-        sf.pokes = ((self.io_address("TCCR0"), 0),)
+        # TCCR0's data-space address from the ELF's debug information (layouts.py)
+        sf.pokes = ((layouts.load(self.elf).address("TCCR0"), 0),)
         self.events.append((self.t, "fault stop_tick (TCCR0 = 0)"))
 
 
@@ -140,8 +143,8 @@ class Brownout(Injector):
 class Faults:
     """All faults of a run (scenario order: by t), applied step by step."""
 
-    def __init__(self, faults, encoders, events, io_address):
-        self.injectors = [INJECTORS[f["kind"]](f, encoders, events, io_address) for f in faults]
+    def __init__(self, faults, encoders, events, elf=None):
+        self.injectors = [INJECTORS[f["kind"]](f, encoders, events, elf) for f in faults]
 
     def for_step(self, tm, levels):
         """The StepFaults of the step whose middle is tm, starting from the bridges' own

@@ -145,7 +145,7 @@ class Harness:
         if not os.path.isfile(elf):
             raise InputFileError("%s: no firmware ELF (build it with `make firmware`)" % elf)
         argv = harness_argv(binary, elf, eeprom, watch, log, extra)
-        self.elf = str(elf)     # the firmware it runs (its ELF gives register addresses)
+        self.elf = str(elf)       # the firmware it runs (its registers' addresses: layouts.py)
         self.watch = list(watch)
         self.watch_len = sum(length for _, length in watch)
         self.cpu = None

@@ -3,8 +3,8 @@
     h = InProcessHarness(elf, eeprom=..., watch=[...], binary=...)   # as harness.Harness
     out = h.step(16000, tilt=[...], ...)
 
-The library is the same harness code as the gyrocart-hil program (hil/hil.c, built a
-second time as a shared library), speaking the same wire format (docs/hil.md): each
+The library is the same harness code as the gyrocart-hil program (hil/hil_*.c, built a
+second time as a shared library, its API in hil/hil_lib.h), speaking the same wire format (docs/hil.md): each
 request goes to hil_lib_step() as bytes and its reply comes back as bytes, so the
 packing and parsing are harness.Harness's own.  What it saves is the exchange between
 two processes: a pipe write and read each way and two process switches per step,
@@ -57,6 +57,8 @@ class InProcessHarness(Harness):
         if not os.path.isfile(elf):
             raise InputFileError("%s: no firmware ELF (build it with `make firmware`)" % elf)
         argv = harness_argv("gyrocart-hil", elf, eeprom, watch, log, extra)
+        self.elf = str(elf)
+        self.watch = list(watch)
         self.watch_len = sum(length for _, length in watch)
         self.cpu = None              # same process: nothing to pin
         self._closed = True

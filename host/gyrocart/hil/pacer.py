@@ -9,7 +9,9 @@ import os
 import select
 import time
 
-F_CPU = 16_000_000
+from .board import clock
+
+F_CPU = clock().f_cpu         # firmware/board.h
 
 
 class Pacer:

@@ -13,19 +13,18 @@ step to the new boundary.  PhaseLock holds that state and picks each step's leng
 
 import struct
 
-from . import board
-from . import layouts
+from . import board, layouts
 
 F_CPU = board.clock().f_cpu   # firmware/board.h
 TICK = board.clock().tick     # cycles per control tick (firmware/config.h CONTROL_HZ)
 BOOT_STEP = 100               # cycles per step while looking for the first tick (its resolution)
 COMMIT_MARGIN = 400           # cycles after the tick ISR's entry: motors_commit() is done by then
 
-# What the runner watches of each variable, in the order of the reply: its leading
-# members through this one (None: all of it).  The tick count, timing.cycles_last,
+# the firmware variables the runner watches, in the order of the reply, each its leading
+# members through this one (None: all of it): the tick count, timing.cycles_last,
 # tick_in.tick, the encoders' counts; enc_gimbal (struct quad) through `errors`, the
-# firmware's illegal-transition counter, compared with the harness's truth.  The
-# layouts come from the ELF's DWARF (layouts.py).
+# firmware's illegal-transition counter, compared with the harness's truth.  Their
+# layouts come from the ELF (layouts.py).
 WATCHED = (("ticks", None), ("timing", "cycles_last"), ("tick_in", "tick"), ("enc_tilt", "count"),
            ("enc_gimbal", "errors"))
 
@@ -34,8 +33,8 @@ def watch_layout(syms, elf):
     """(watch, where, unpack) for the ELF's data symbols {name: (address, size)}:
     watch [(address, length)] for the harness, where {name: (offset, length)} in the
     reply's watched bytes, and unpack(bytes) -> (ticks, timing, tick, enc_tilt,
-    enc_gimbal count, state, errors) when all of WATCHED are there (else None).
-    The one place that knows which variables are watched; their layout is the ELF's."""
+    enc_gimbal count, state, errors) when all of WATCHED are there (else None; its
+    struct.Struct is unpack.__self__).  The one place that knows the watched variables."""
     watch, where, fmt = [], {}, "<"
     off = 0
     lay = layouts.load(elf)

@@ -74,6 +74,23 @@ class Recorder:
             self._csv.writerow(csv_row(row))
         self.n += 1
 
+    def add_columns(self, cols):
+        """Record many rows at once: cols, one sequence per column in COLUMNS order, all of
+        one length (the C loop's chunk of steps)."""
+        k = len(cols[0])
+        if self.keep is None:
+            self._rows.extend(zip(*cols))
+        else:
+            self._flush(self.n)          # the single rows before these, in order
+            m = min(k, self.keep)        # a ring keeps the latest `keep` of them
+            idx = np.arange(self.n + k - m, self.n + k) % self.keep
+            for ring, col in zip(self._ring, cols):
+                ring[idx] = np.asarray(col[k - m:], ring.dtype)
+        if self._file is not None:
+            for row in zip(*cols):
+                self._csv.writerow(csv_row(row))
+        self.n += k
+
     def _flush(self, n):
         """The pending rows, the last of which is row n - 1, into the ring."""
         p, self._pending = self._pending, []

@@ -8,7 +8,7 @@ interface: the parameters filled from a cart, the state read back.
 `params_of(cart, ...)` is the plant_params struct for a cart (what a C caller of
 plant_step needs, e.g. the harness's per-millisecond loop); `library()` the loaded
 library, whose functions are declared here with the header's (hil/plant/plant_c.h) types.
-The Python Plant (plant.py) stays the reference: tests/hilsim/test_plant_c.py compares the
+The Python Plant (plant.py) stays the reference: tests/gyrocart/model/test_plant_c.py compares the
 two.
 """
 
