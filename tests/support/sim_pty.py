@@ -11,6 +11,14 @@ import sys
 
 import pytest
 
+# The connection options a test's tool commands give the sim.  The tool's default reply
+# timeout (0.1 s, four attempts) is for a cart on a cable, which answers within a
+# millisecond; the sim shares this machine with the suite's other workers and can be
+# starved of the CPU for longer than that.  A test of timeouts gives its own --timeout
+# after these (the last one given is the one in force).
+def port_args(port):
+    return ["--port", port, "--timeout", "1"]
+
 
 @contextlib.contextmanager
 def running_sim(tmp, speed):

@@ -9,7 +9,7 @@ import os
 import pytest
 
 from gyrocart import cli
-from sim_pty import running_sim
+from sim_pty import port_args, running_sim
 
 from repo_paths import ROOT
 CART = os.path.join(ROOT, "host", "gyrocart", "data", "scaled-cart.toml")
@@ -27,7 +27,7 @@ def g(sim_port, capsys, monkeypatch):
 
     def run(*argv):
         capsys.readouterr()
-        status = cli.main(["--port", sim_port] + [str(a) for a in argv])
+        status = cli.main(port_args(sim_port) + [str(a) for a in argv])
         out, err = capsys.readouterr()
         return status, out, err
     return run

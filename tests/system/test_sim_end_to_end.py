@@ -19,7 +19,7 @@ import time
 
 import pytest
 
-from sim_pty import running_sim
+from sim_pty import port_args, running_sim
 from gyrocart.model.cart import load_cart
 
 from repo_paths import ROOT
@@ -36,7 +36,7 @@ def sim_port(tmp_path_factory):
 @pytest.fixture
 def g(gyrocart, sim_port):
     """g(*argv) -> (status, stdout, stderr) of `gyrocart --port SIM *argv`."""
-    return lambda *argv: gyrocart("--port", sim_port, *argv)
+    return lambda *argv: gyrocart(*port_args(sim_port), *argv)
 
 
 def ok(g, *argv):

@@ -16,7 +16,7 @@ import time
 
 import pytest
 
-from sim_pty import running_sim
+from sim_pty import port_args, running_sim
 
 SPEED = 4.0
 
@@ -29,7 +29,7 @@ def sim_port(tmp_path_factory):
 
 @pytest.fixture
 def g(gyrocart, sim_port):
-    return lambda *argv: gyrocart("--port", sim_port, *argv)
+    return lambda *argv: gyrocart(*port_args(sim_port), *argv)
 
 
 def ok(g, *argv):
