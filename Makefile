@@ -76,7 +76,7 @@ help:
 	@echo "make flash         write the firmware with avrdude (PROGRAMMER=$(PROGRAMMER) PORT=$(PORT))"
 	@echo "make fuses         write the Robostix fuse bytes (see firmware/fuses.mk)"
 	@echo "make eeprom-dump   read the EEPROM into $(FW_BUILD)/eeprom-dump.hex"
-	@echo "make docs          regenerate generated documentation (docs/pins.md, docs/hardware.md)"
+	@echo "make docs          regenerate generated documentation (docs/pins.md, docs/hardware.md, docs/protocol.md)"
 	@echo "make fresh-check   README's make sim + make test in a pristine Debian 12 (root, slow)"
 	@echo "make clean         remove build outputs (keeps .venv)"
 
@@ -174,8 +174,9 @@ reliability: deps firmware $(HIL_BIN)
 	$(VPY) -m reliability.run
 
 # ---- generated documentation -----------------------------------------------
-docs: docs/pins.md | $(STAMPS)/apt-host
+docs: docs/pins.md $(FW_ELF) | $(DEPS_HOST)
 	$(PYTHON) firmware/tools/hardware_doc.py docs/hardware.md
+	$(VPY) firmware/tools/protocol_doc.py --elf $(FW_ELF)
 
 docs/pins.md: firmware/board.h firmware/tools/board_table.py | $(STAMPS)/apt-host
 	$(PYTHON) firmware/tools/board_table.py > $@

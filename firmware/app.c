@@ -160,9 +160,9 @@ void app_tick(const struct tick_sensors *s)
     led_set(out->state == SUP_BALANCING || (out->state != SUP_FAULT && blink));
 }
 
-/* ---- protocol callbacks (logic/proto.h, logic/storage.h) --------------- */
+/* ---- the protocol's operations (logic/proto.h: struct proto_ops) ------- */
 
-uint8_t app_rx_byte(uint8_t *byte)
+static uint8_t op_rx_byte(uint8_t *byte)
 {
     int16_t c = uart_getc();
     if (c < 0)
@@ -171,11 +171,13 @@ uint8_t app_rx_byte(uint8_t *byte)
     return 1;
 }
 
-uint8_t app_tx_space(void) { return uart_tx_space(); }
+static uint8_t op_tx_space(void) { return uart_tx_space(); }
 
-void app_tx_write(const uint8_t *bytes, uint8_t n) { uart_write(bytes, n); }
+static void op_tx_write(const uint8_t *bytes, uint8_t n) { uart_write(bytes, n); }
 
-uint8_t app_state(void)
+static uint8_t op_ee_ready(void) { return ee_ready(); }
+
+static uint8_t op_state(void)
 {
     uint8_t st;
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { st = cart.last.state; }
@@ -196,19 +198,19 @@ static uint8_t request(uint8_t cmd)
 /* ARM starts the flywheel from INIT (SPINUP), and balances from READY.
  * DISARM stops balancing (READY, flywheel kept running) and, from any
  * other state, stops the flywheel (INIT). */
-uint8_t app_arm(void)
+static uint8_t op_arm(void)
 {
-    return request(app_state() == SUP_INIT ? SUP_CMD_SPIN : SUP_CMD_ARM);
+    return request(op_state() == SUP_INIT ? SUP_CMD_SPIN : SUP_CMD_ARM);
 }
 
-uint8_t app_disarm(void)
+static uint8_t op_disarm(void)
 {
-    return request(app_state() == SUP_BALANCING ? SUP_CMD_DISARM : SUP_CMD_STOP);
+    return request(op_state() == SUP_BALANCING ? SUP_CMD_DISARM : SUP_CMD_STOP);
 }
 
-uint8_t app_clear_fault(void) { return request(SUP_CMD_CLEAR); }
+static uint8_t op_clear_fault(void) { return request(SUP_CMD_CLEAR); }
 
-uint8_t app_motor_test(int16_t duty, uint16_t ticks)
+static uint8_t op_motor_test(int16_t duty, uint16_t ticks)
 {
     mt_duty = duty;
     mt_ticks = ticks;
@@ -219,14 +221,14 @@ uint8_t app_motor_test(int16_t duty, uint16_t ticks)
     return mt_result == SUP_R_OK ? 0u : mt_result;
 }
 
-void app_telemetry(struct telemetry *t)
+static void op_telemetry(struct msg_telemetry *t)
 {
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
         t->tick = last_tick;
         t->phi = cart.last.phi;
         t->alpha = cart.last.alpha;
-        t->phi_rate = cart.last.phi_rate;
-        t->alpha_rate = cart.last.alpha_rate;
+        t->phi_rate_q8 = cart.last.phi_rate;
+        t->alpha_rate_q8 = cart.last.alpha_rate;
         t->command = cart.last.gimbal_duty;
         t->wheel_rpm = cart.last.wheel_rpm;
         t->state = cart.last.state;
@@ -235,7 +237,7 @@ void app_telemetry(struct telemetry *t)
     }
 }
 
-void app_status(struct proto_app_status *s)
+static void op_status(struct msg_status *s)
 {
     struct uart_stats u;
     uart_get_stats(&u);
@@ -256,13 +258,30 @@ void app_status(struct proto_app_status *s)
     s->stack_free = room > used ? (uint16_t)(room - used) : 0u;
 }
 
-void app_identity(struct proto_app_identity *id)
+static void op_identity(struct proto_identity *id)
 {
     id->build_id = pgm_read_dword(&fw_identity.build_id);
     memcpy_P(id->version, fw_identity.version, sizeof id->version);
     id->version[sizeof id->version - 1] = '\0';
     strcpy_P(id->mcu, PSTR("atmega128"));
 }
+
+static const struct proto_ops proto_ops = {
+    .rx_byte = op_rx_byte,
+    .tx_space = op_tx_space,
+    .tx_write = op_tx_write,
+    .ee_ready = op_ee_ready,
+    .arm = op_arm,
+    .disarm = op_disarm,
+    .clear_fault = op_clear_fault,
+    .motor_test = op_motor_test,
+    .state = op_state,
+    .telemetry = op_telemetry,
+    .status = op_status,
+    .identity = op_identity,
+};
+
+/* ---- the EEPROM callbacks of logic/storage.h ------------------------------ */
 
 uint8_t app_ee_read(uint16_t addr)
 {
@@ -327,6 +346,7 @@ static void resets_poll(void)
 
 void app_init(void)
 {
+    proto_init(&proto_ops);
     proto_boot();
     cart_configure(&cfg[0], &params_live);
     cfg_active = 0;

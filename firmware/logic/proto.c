@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "logic/frame.h"
+#include "logic/msg.h"
 #include "logic/motortest.h"
 #include "logic/params.h"
 #include "logic/saturate.h"
@@ -23,10 +24,30 @@
 
 enum wait { W_NONE, W_SET, W_LOAD, W_DEFAULTS };
 
+static const struct proto_ops *ops;
 static struct frame_rx rx;
-static uint8_t tx[FRAME_MAX];
+/* The reply being built: its payload as the layout's struct (msg.h). */
+static struct __attribute__((packed)) {
+    uint8_t head[FRAME_HEADER];
+    union {
+        uint8_t bytes[FRAME_MAX_PAYLOAD + FRAME_OVERHEAD - FRAME_HEADER];
+        struct msg_identity identity;
+        struct msg_status status;
+        struct msg_param_desc param_desc;
+        struct msg_values values;
+        struct msg_storage storage;
+        struct msg_arm_result arm_result;
+        struct msg_telem_rate telem_rate;
+        struct msg_boot boot;
+    } p;
+} tx;
+typedef char proto_tx_size_check[sizeof tx == FRAME_MAX ? 1 : -1];
 static uint8_t tx_len;                  /* reply waiting for transmit space */
-static uint8_t tel[TELEMETRY_PAYLOAD + FRAME_OVERHEAD];
+static struct __attribute__((packed)) {
+    uint8_t head[FRAME_HEADER];
+    struct msg_telemetry t;
+    uint8_t crc[FRAME_OVERHEAD - FRAME_HEADER];
+} tel;
 
 static uint32_t now;
 static uint32_t last_rx;                /* tick of the last byte received */
@@ -52,17 +73,12 @@ static uint16_t ee_seq;
 static uint16_t telem_period, telem_seq, telem_dropped;
 static uint32_t telem_due;
 
-static void put16(uint8_t *p, uint16_t v)
-{
-    p[0] = (uint8_t)v;
-    p[1] = (uint8_t)(v >> 8);
-}
-
-static void put32(uint8_t *p, uint32_t v)
-{
-    put16(p, (uint16_t)v);
-    put16(p + 2, (uint16_t)(v >> 16));
-}
+/* The request being handled (dispatch() -> its handler). */
+struct request {
+    uint8_t type, seq, len, retry;
+    const uint8_t *p;
+    uint8_t status, reason;             /* remembered for a retry */
+};
 
 static uint16_t get16(const uint8_t *p)
 {
@@ -80,135 +96,126 @@ static uint8_t put_str(uint8_t *p, const char *s, uint8_t max)
     return (uint8_t)(n + 1u);
 }
 
-/* The reply payload is built at r = tx + FRAME_HEADER. */
-#define R (tx + FRAME_HEADER)
-
 static void reply(uint8_t type, uint8_t seq, uint8_t len)
 {
-    tx_len = frame_finish(tx, (uint8_t)(type | MSG_REPLY), seq, len);
+    tx_len = frame_finish((uint8_t *)&tx, (uint8_t)(type | MSG_REPLY), seq, len);
 }
 
 static void reply_status(uint8_t type, uint8_t seq, uint8_t status)
 {
-    R[0] = status;
+    tx.p.bytes[0] = status;
     reply(type, seq, 1);
 }
 
 /* status, bad_index, then (id, value in force) per requested id. */
 static uint8_t values_reply(uint8_t status, uint8_t bad, const uint8_t *ids, uint8_t n, uint8_t stride)
 {
-    R[0] = status;
-    R[1] = bad;
-    uint8_t *p = R + 2;
-    for (uint8_t k = 0; k < n; k++, ids += stride) {
+    tx.p.values.status = status;
+    tx.p.values.bad_index = bad;
+    struct msg_values_entry *e = (struct msg_values_entry *)(tx.p.bytes + MSG_SIZE_values);
+    for (uint8_t k = 0; k < n; k++, ids += stride, e++) {
         uint8_t id = *ids;
-        p[0] = id;
-        put16(p + 1, id < PARAM_COUNT ? (uint16_t)params_get(&params_live, id) : 0u);
-        p += 3;
+        e->id = id;
+        e->value = id < PARAM_COUNT ? (uint16_t)params_get(&params_live, id) : 0u;
     }
-    return (uint8_t)(2u + 3u * n);
+    return (uint8_t)(MSG_SIZE_values + MSG_ENTRY_values * n);
 }
 
 static void storage_reply(uint8_t type, uint8_t seq, uint8_t status, uint8_t slot, uint16_t rseq)
 {
-    R[0] = status;
-    R[1] = slot;
-    put16(R + 2, rseq);
-    reply(type, seq, 4);
+    tx.p.storage.status = status;
+    tx.p.storage.slot = slot;
+    tx.p.storage.seq = rseq;
+    reply(type, seq, MSG_SIZE_storage);
 }
 
 static void arm_reply(uint8_t type, uint8_t seq, uint8_t status, uint8_t reason)
 {
-    R[0] = status;
-    R[1] = reason;
-    R[2] = app_state();
-    reply(type, seq, 3);
+    tx.p.arm_result.status = status;
+    tx.p.arm_result.reason = reason;
+    tx.p.arm_result.state = ops->state();
+    reply(type, seq, MSG_SIZE_arm_result);
 }
 
-static void do_hello(uint8_t seq)
+static uint8_t do_hello(struct request *q)
 {
-    struct proto_app_identity id;
+    struct proto_identity id;
     memset(&id, 0, sizeof id);
-    app_identity(&id);
+    ops->identity(&id);
     id.version[sizeof id.version - 1u] = 0;
     id.mcu[sizeof id.mcu - 1u] = 0;
-    R[0] = ST_OK;
-    R[1] = PROTO_VERSION;
-    put32(R + 2, id.build_id);
-    put32(R + 6, BOARD_F_CPU_HZ);
-    put16(R + 10, CONTROL_HZ);
-    R[12] = PARAM_COUNT;
-    put16(R + 13, params_table_hash());
-    R[15] = FRAME_MAX_PAYLOAD;
-    R[16] = PROTO_TELEM_MAX_HZ;
-    uint8_t n = 17;
-    n = (uint8_t)(n + put_str(R + n, id.version, sizeof id.version));
-    n = (uint8_t)(n + put_str(R + n, id.mcu, sizeof id.mcu));
-    reply(MSG_HELLO, seq, n);
+    struct msg_identity *r = &tx.p.identity;
+    r->status = ST_OK;
+    r->proto_version = PROTO_VERSION;
+    r->build_id = id.build_id;
+    r->f_cpu = BOARD_F_CPU_HZ;
+    r->control_hz = CONTROL_HZ;
+    r->param_count = PARAM_COUNT;
+    r->table_hash = params_table_hash();
+    r->max_payload = FRAME_MAX_PAYLOAD;
+    r->telem_max_hz = PROTO_TELEM_MAX_HZ;
+    uint8_t n = MSG_SIZE_identity;
+    n = (uint8_t)(n + put_str(tx.p.bytes + n, id.version, sizeof id.version));
+    n = (uint8_t)(n + put_str(tx.p.bytes + n, id.mcu, sizeof id.mcu));
+    reply(MSG_HELLO, q->seq, n);
+    return W_NONE;
 }
 
-static void do_status(uint8_t seq)
+static uint8_t do_status(struct request *q)
 {
-    struct proto_app_status s;
-    memset(&s, 0, sizeof s);
-    app_status(&s);
-    R[0] = ST_OK;
-    R[1] = s.state;
+    struct msg_status *r = &tx.p.status;
+    memset(r, 0, sizeof *r);
+    ops->status(r);
+    r->status = ST_OK;
     /* fault: the lowest latched flag as a code (bit number + 1, 0 = none);
-     * every flag is in faults at offset 38 */
-    R[2] = 0;
+     * every flag is in faults */
     for (uint8_t b = 0; b < 16u; b++)
-        if ((s.faults >> b) & 1u) {
-            R[2] = (uint8_t)(b + 1u);
+        if ((r->faults >> b) & 1u) {
+            r->fault = (uint8_t)(b + 1u);
             break;
         }
-    R[3] = s.reset_cause;
-    R[4] = boot_flags;
-    put32(R + 5, s.uptime);
-    put16(R + 9, rx.crc_errors);
-    put16(R + 11, rx.frame_errors);
-    put16(R + 13, s.uart_frame_errors);
-    put16(R + 15, s.uart_overruns);
-    put16(R + 17, s.encoder_errors);
-    put16(R + 19, s.deadline_misses);
-    put16(R + 21, telem_dropped);
-    for (uint8_t k = 0; k < 5u; k++)
-        put16(R + 23 + 2 * k, s.resets[k]);
-    put16(R + 33, s.stack_free);
-    put16(R + 35, ee_seq);
-    R[37] = ee_slot;
-    put16(R + 38, s.faults);
-    R[40] = s.tilt_ref;
-    reply(MSG_STATUS, seq, 41);
+    r->boot_flags = boot_flags;
+    r->crc_errors = rx.crc_errors;
+    r->frame_errors = rx.frame_errors;
+    r->telem_dropped = telem_dropped;
+    r->ee_seq = ee_seq;
+    r->ee_slot = ee_slot;
+    reply(MSG_STATUS, q->seq, MSG_SIZE_status);
+    return W_NONE;
 }
 
-static void do_desc(uint8_t seq, uint8_t id)
+static uint8_t do_desc(struct request *q)
 {
-    memset(R, 0, 14);
-    R[1] = id;
-    R[2] = PARAM_COUNT;
+    uint8_t id = q->p[0];
+    struct msg_param_desc *r = &tx.p.param_desc;
+    memset(r, 0, MSG_SIZE_param_desc + 2u);
+    r->id = id;
+    r->count = PARAM_COUNT;
     if (id >= PARAM_COUNT) {
-        R[0] = ST_E_UNKNOWN_ID;
-        reply(MSG_PARAM_DESC, seq, 14);  /* empty name and unit */
-        return;
+        r->status = ST_E_UNKNOWN_ID;
+        reply(MSG_PARAM_DESC, q->seq, MSG_SIZE_param_desc + 2u);  /* empty name and unit */
+        return W_NONE;
     }
     struct param_desc d;
     params_desc(id, &d);
-    R[0] = ST_OK;
-    R[3] = d.type;
-    R[4] = d.q;
-    put16(R + 5, (uint16_t)d.min);
-    put16(R + 7, (uint16_t)d.max);
-    put16(R + 9, (uint16_t)d.def);
-    R[11] = d.cls;
-    uint8_t n = 12;
-    n = (uint8_t)(n + put_str(R + n, d.name, sizeof d.name));
-    n = (uint8_t)(n + put_str(R + n, d.unit, sizeof d.unit));
-    reply(MSG_PARAM_DESC, seq, n);
+    r->status = ST_OK;
+    r->type = d.type;
+    r->q = d.q;
+    r->min = (uint16_t)d.min;
+    r->max = (uint16_t)d.max;
+    r->def = (uint16_t)d.def;
+    r->cls = d.cls;
+    uint8_t n = MSG_SIZE_param_desc;
+    n = (uint8_t)(n + put_str(tx.p.bytes + n, d.name, sizeof d.name));
+    n = (uint8_t)(n + put_str(tx.p.bytes + n, d.unit, sizeof d.unit));
+    reply(MSG_PARAM_DESC, q->seq, n);
+    return W_NONE;
 }
 
-static void do_get(uint8_t seq, const uint8_t *ids, uint8_t n)
+static uint8_t do_get(struct request *q)
 {
+    const uint8_t *ids = q->p;
+    uint8_t n = q->len;
     uint8_t status = ST_OK, bad = 0xFF;
     for (uint8_t k = 0; k < n; k++)
         if (ids[k] >= PARAM_COUNT) {
@@ -216,7 +223,8 @@ static void do_get(uint8_t seq, const uint8_t *ids, uint8_t n)
             bad = k;
             break;
         }
-    reply(MSG_PARAM_GET, seq, values_reply(status, bad, ids, n, 1));
+    reply(MSG_PARAM_GET, q->seq, values_reply(status, bad, ids, n, 1));
+    return W_NONE;
 }
 
 /* Hand the staged set to the control interrupt, or refuse it (nothing is
@@ -233,7 +241,7 @@ static uint8_t locked_id;
 
 static __attribute__((noinline)) uint8_t submit_staged(uint8_t check_schedule)
 {
-    if (app_state() == SUP_BALANCING) {
+    if (ops->state() == SUP_BALANCING) {
         locked_id = params_staged_idle_change();
         if (locked_id < PARAM_COUNT)
             return ST_E_LOCKED;
@@ -244,13 +252,15 @@ static __attribute__((noinline)) uint8_t submit_staged(uint8_t check_schedule)
     return ST_OK;
 }
 
-/* Validate the whole set; stage it if all entries pass. Returns 1 if staged.
+/* Validate the whole set; stage it if all entries pass (W_SET), else reply.
  * Kept out of proto_poll(): inlined there (with the class check) it slowed the
  * loop that takes received bytes - under garbage at near the line rate the
  * receive ring then lost 139 bytes instead of 109, a request right after it
  * among them (tests/reliability/test_serial_garbage.py). */
-static __attribute__((noinline)) uint8_t do_set(uint8_t seq, const uint8_t *p, uint8_t n)
+static __attribute__((noinline)) uint8_t do_set(struct request *q)
 {
+    const uint8_t *p = q->p;
+    uint8_t n = (uint8_t)(q->len / MSG_ENTRY_param_sets);
     uint8_t status = ST_OK, bad = 0xFF;
     /* Each entry is staged as it passes; a set refused midway is simply not
      * submitted (the staged copy is free: no set is pending here). */
@@ -281,14 +291,14 @@ static __attribute__((noinline)) uint8_t do_set(uint8_t seq, const uint8_t *p, u
                 ;
     }
     if (status != ST_OK) {
-        reply(MSG_PARAM_SET, seq, values_reply(status, bad, p, n, 3));
-        return 0;
+        reply(MSG_PARAM_SET, q->seq, values_reply(status, bad, p, n, MSG_ENTRY_param_sets));
+        return W_NONE;
     }
-    return 1;
+    return W_SET;
 }
 
 /* Stage the newest valid record (the staged copy is free: no set is pending). */
-static uint8_t do_load(uint8_t seq)
+static uint8_t do_load(struct request *q)
 {
     uint8_t status = ST_E_BUSY;
     if (!storage_saving()) {
@@ -297,44 +307,50 @@ static uint8_t do_load(uint8_t seq)
         status = load_slot == STORAGE_NO_SLOT ? ST_E_NO_RECORD : submit_staged(0);
     }
     if (status != ST_OK) {
-        storage_reply(MSG_PARAM_LOAD, seq, status, STORAGE_NO_SLOT, 0);
-        return 0;
+        storage_reply(MSG_PARAM_LOAD, q->seq, status, STORAGE_NO_SLOT, 0);
+        return W_NONE;
     }
-    return 1;
+    return W_LOAD;
 }
 
-static uint8_t do_defaults(uint8_t seq)
+static uint8_t do_defaults(struct request *q)
 {
     params_defaults(params_stage_begin());
     uint8_t status = submit_staged(0);
     if (status != ST_OK) {
-        reply_status(MSG_PARAM_DEFAULTS, seq, status);
-        return 0;
+        reply_status(MSG_PARAM_DEFAULTS, q->seq, status);
+        return W_NONE;
     }
-    return 1;
+    return W_DEFAULTS;
 }
 
-/* Returns the status to remember for a retry of this request. */
-static uint8_t do_save(uint8_t seq, uint8_t retry)
+/* q->status: the status to remember for a retry of this request. */
+static uint8_t do_save(struct request *q)
 {
-    if (retry && seq == save_seq && (storage_saving() || save_done))
-        return last.status;     /* the save it started still runs: its reply will come */
-    if (retry) {                /* repeat the reply of the finished request */
+    uint8_t seq = q->seq;
+    if (q->retry && seq == save_seq && (storage_saving() || save_done)) {
+        q->status = last.status;    /* the save it started still runs: its reply will come */
+        return W_NONE;
+    }
+    if (q->retry) {                 /* repeat the reply of the finished request */
         uint8_t ok = last.status == ST_OK;
         storage_reply(MSG_PARAM_SAVE, seq, last.status, ok ? ee_slot : STORAGE_NO_SLOT, ok ? ee_seq : 0u);
-        return last.status;
+        q->status = last.status;
+        return W_NONE;
     }
     if (storage_saving()) {
         storage_reply(MSG_PARAM_SAVE, seq, ST_E_BUSY, STORAGE_NO_SLOT, 0);
-        return ST_E_BUSY;
+        q->status = ST_E_BUSY;
+        return W_NONE;
     }
     storage_save_begin(&params_live);   /* no set pending here: params_live is stable */
     save_seq = seq;
-    return ST_OK;                       /* replaced by the outcome when the save ends */
+    return W_NONE;                      /* ST_OK, replaced by the outcome when the save ends */
 }
 
-static void do_telem_rate(uint8_t seq, uint16_t hz)
+static uint8_t do_telem_rate(struct request *q)
 {
+    uint16_t hz = get16(q->p);
     uint8_t status = ST_OK;
     if (hz > PROTO_TELEM_MAX_HZ) {
         status = ST_E_BAD_VALUE;
@@ -342,141 +358,113 @@ static void do_telem_rate(uint8_t seq, uint16_t hz)
         telem_period = hz ? (uint16_t)(CONTROL_HZ / hz) : 0u;
         telem_due = now + telem_period;
     }
-    R[0] = status;
-    put16(R + 1, telem_period);
-    reply(MSG_TELEM_RATE, seq, 3);
+    tx.p.telem_rate.status = status;
+    tx.p.telem_rate.period = telem_period;
+    reply(MSG_TELEM_RATE, q->seq, MSG_SIZE_telem_rate);
+    return W_NONE;
 }
 
-/* duty i16 (law sense), ms u16: bounds here, state in the tick (app_motor_test). */
-static uint8_t do_motor_test(int16_t duty, uint16_t ms, uint8_t *reason)
+/* ARM, DISARM, CLEAR_FAULT: a retry is answered from the first reply. */
+static uint8_t do_arm(struct request *q)
 {
-    *reason = 0;
+    if (q->retry) {
+        arm_reply(q->type, q->seq, last.status, last.reason);
+        return W_NONE;
+    }
+    q->reason = q->type == MSG_ARM ? ops->arm() : q->type == MSG_DISARM ? ops->disarm() : ops->clear_fault();
+    q->status = q->reason ? ST_E_REFUSED : ST_OK;
+    arm_reply(q->type, q->seq, q->status, q->reason);
+    return W_NONE;
+}
+
+/* duty i16 (law sense), ms u16: bounds here, state in the tick (ops->motor_test). */
+static uint8_t do_motor_test(struct request *q)
+{
+    if (q->retry) {                     /* never start a second pulse for one request */
+        arm_reply(q->type, q->seq, last.status, last.reason);
+        return W_NONE;
+    }
+    int16_t duty = (int16_t)get16(q->p);
+    uint16_t ms = get16(q->p + 2);
     if (duty != 0 && (duty > (int16_t)MT_DUTY_MAX || duty < -(int16_t)MT_DUTY_MAX ||
-                      ms == 0 || ms > (uint32_t)MT_TICKS_MAX * 1000u / CONTROL_HZ))
-        return ST_E_BAD_VALUE;
-    uint16_t ticks = (uint16_t)((uint32_t)ms * CONTROL_HZ / 1000u);
-    if (duty != 0 && ticks == 0)
-        ticks = 1;
-    *reason = app_motor_test(duty, ticks);
-    return *reason ? ST_E_REFUSED : ST_OK;
+                      ms == 0 || ms > (uint32_t)MT_TICKS_MAX * 1000u / CONTROL_HZ)) {
+        q->status = ST_E_BAD_VALUE;
+    } else {
+        uint16_t ticks = (uint16_t)((uint32_t)ms * CONTROL_HZ / 1000u);
+        if (duty != 0 && ticks == 0)
+            ticks = 1;
+        q->reason = ops->motor_test(duty, ticks);
+        q->status = q->reason ? ST_E_REFUSED : ST_OK;
+    }
+    arm_reply(q->type, q->seq, q->status, q->reason);
+    return W_NONE;
+}
+
+/* The request's payload: n entries of `entry` bytes after `fixed`, NMIN <= n <= NMAX,
+ * or (no entries) exactly `fixed` bytes. */
+static uint8_t length_ok(uint8_t len, uint8_t fixed, uint8_t entry, uint8_t nmin, uint8_t nmax)
+{
+    if (!entry)
+        return len == fixed;
+    return len >= fixed + entry * nmin && len <= fixed + entry * nmax && (uint8_t)(len - fixed) % entry == 0;
+}
+
+/* The ready frame's handler (msg_table.h), after its length rule:
+ * W_* of the handled request, or its length refused (ST_E_BAD_LENGTH) or type
+ * unknown (ST_E_UNKNOWN_TYPE) in q->status. */
+#define W_REFUSED 0xFFu
+static uint8_t handle(struct request *q)
+{
+    switch (q->type) {
+#define PROTO_CASE_(NAME, TYPE, REQ, NMIN, NMAX, REP, HANDLER)                     \
+    case MSG_##NAME:                                                               \
+        if (!length_ok(q->len, MSG_SIZE_##REQ, MSG_ENTRY_##REQ, NMIN, NMAX))       \
+            break;                                                                 \
+        return HANDLER(q);
+    MSG_REQUESTS(PROTO_CASE_)
+#undef PROTO_CASE_
+    default:
+        q->status = ST_E_UNKNOWN_TYPE;
+        return W_REFUSED;
+    }
+    q->status = ST_E_BAD_LENGTH;
+    return W_REFUSED;
 }
 
 /* Handle the ready frame; release it unless its reply waits for a commit. */
 static void dispatch(void)
 {
-    uint8_t type = frame_rx_type(&rx), seq = frame_rx_seq(&rx), len = frame_rx_len(&rx);
-    const uint8_t *p = frame_rx_payload(&rx);
+    struct request q;
+    q.type = frame_rx_type(&rx);
+    q.seq = frame_rx_seq(&rx);
+    q.len = frame_rx_len(&rx);
+    q.p = frame_rx_payload(&rx);
     uint16_t crc = frame_rx_crc(&rx);
-    if (type > MSG_REQUEST_LAST) {      /* not a request: never answer it */
+    if (q.type > MSG_REQUEST_LAST) {    /* not a request: never answer it */
         frame_rx_release(&rx);
         return;
     }
-    uint8_t retry = last.valid && last.seq == seq && last.type == type && last.crc == crc;
-    uint8_t status = ST_OK, reason = 0;
-    switch (type) {
-    case MSG_HELLO:
-    case MSG_STATUS:
-    case MSG_PARAM_SAVE:
-    case MSG_PARAM_LOAD:
-    case MSG_PARAM_DEFAULTS:
-    case MSG_ARM:
-    case MSG_DISARM:
-    case MSG_CLEAR_FAULT:
-        if (len != 0)
-            status = ST_E_BAD_LENGTH;
-        break;
-    case MSG_PARAM_DESC:
-        if (len != 1)
-            status = ST_E_BAD_LENGTH;
-        break;
-    case MSG_PARAM_GET:
-        if (len < 1 || len > PROTO_MAX_IDS)
-            status = ST_E_BAD_LENGTH;
-        break;
-    case MSG_PARAM_SET:
-        if (len < 3 || len > 3u * PROTO_MAX_IDS || len % 3u)
-            status = ST_E_BAD_LENGTH;
-        break;
-    case MSG_TELEM_RATE:
-        if (len != 2)
-            status = ST_E_BAD_LENGTH;
-        break;
-    case MSG_MOTOR_TEST:
-        if (len != 4)
-            status = ST_E_BAD_LENGTH;
-        break;
-    default:
-        status = ST_E_UNKNOWN_TYPE;
-        break;
-    }
-    if (status != ST_OK) {
-        reply_status(type, seq, status);
+    q.retry = last.valid && last.seq == q.seq && last.type == q.type && last.crc == crc;
+    q.status = ST_OK;
+    q.reason = 0;
+    uint8_t w = handle(&q);
+    if (w == W_REFUSED) {
+        reply_status(q.type, q.seq, q.status);
         last.valid = 0;
         frame_rx_release(&rx);
         return;
     }
+    waiting = w;
 
-    switch (type) {
-    case MSG_HELLO:
-        do_hello(seq);
-        break;
-    case MSG_STATUS:
-        do_status(seq);
-        break;
-    case MSG_PARAM_DESC:
-        do_desc(seq, p[0]);
-        break;
-    case MSG_PARAM_GET:
-        do_get(seq, p, len);
-        break;
-    case MSG_PARAM_SET:
-        if (do_set(seq, p, (uint8_t)(len / 3u)))
-            waiting = W_SET;
-        break;
-    case MSG_PARAM_SAVE:
-        status = do_save(seq, retry);
-        break;
-    case MSG_PARAM_LOAD:
-        if (do_load(seq))
-            waiting = W_LOAD;
-        break;
-    case MSG_PARAM_DEFAULTS:
-        if (do_defaults(seq))
-            waiting = W_DEFAULTS;
-        break;
-    case MSG_ARM:
-    case MSG_DISARM:
-    case MSG_CLEAR_FAULT:
-        if (retry) {
-            arm_reply(type, seq, last.status, last.reason);
-            break;
-        }
-        reason = type == MSG_ARM ? app_arm() : type == MSG_DISARM ? app_disarm() : app_clear_fault();
-        status = reason ? ST_E_REFUSED : ST_OK;
-        arm_reply(type, seq, status, reason);
-        break;
-    case MSG_TELEM_RATE:
-        do_telem_rate(seq, get16(p));
-        break;
-    case MSG_MOTOR_TEST:
-        if (retry) {                    /* never start a second pulse for one request */
-            arm_reply(type, seq, last.status, last.reason);
-            break;
-        }
-        status = do_motor_test((int16_t)get16(p), get16(p + 2), &reason);
-        arm_reply(type, seq, status, reason);
-        break;
-    }
-
-    if (type == MSG_HELLO) {
+    if (q.type == MSG_HELLO) {
         last.valid = 0;          /* a new session: forget the last request */
-    } else if (!retry) {
+    } else if (!q.retry) {
         last.valid = 1;
-        last.seq = seq;
-        last.type = type;
+        last.seq = q.seq;
+        last.type = q.type;
         last.crc = crc;
-        last.status = status;
-        last.reason = reason;
+        last.status = q.status;
+        last.reason = q.reason;
     }
     if (waiting == W_NONE)
         frame_rx_release(&rx);
@@ -487,7 +475,8 @@ static void acknowledge_commit(void)
 {
     uint8_t type = frame_rx_type(&rx), seq = frame_rx_seq(&rx);
     if (waiting == W_SET)
-        reply(type, seq, values_reply(ST_OK, 0xFF, frame_rx_payload(&rx), (uint8_t)(frame_rx_len(&rx) / 3u), 3));
+        reply(type, seq, values_reply(ST_OK, 0xFF, frame_rx_payload(&rx),
+                                      (uint8_t)(frame_rx_len(&rx) / MSG_ENTRY_param_sets), MSG_ENTRY_param_sets));
     else if (waiting == W_LOAD) {
         ee_slot = load_slot;
         ee_seq = load_seq;
@@ -500,15 +489,15 @@ static void acknowledge_commit(void)
 
 static void flush(void)
 {
-    if (tx_len && app_tx_space() >= tx_len) {
-        app_tx_write(tx, tx_len);
+    if (tx_len && ops->tx_space() >= tx_len) {
+        ops->tx_write((const uint8_t *)&tx, tx_len);
         tx_len = 0;
     }
 }
 
 static void advance_save(void)
 {
-    if (storage_saving() && app_ee_ready()) {
+    if (storage_saving() && ops->ee_ready()) {
         enum storage_step r = storage_save_step();
         if (r != STORAGE_BUSY) {
             uint8_t ok = r == STORAGE_DONE;
@@ -537,28 +526,16 @@ static void send_telemetry(void)
     telem_due += telem_period;
     if ((int32_t)(now - telem_due) >= 0)    /* fell behind: keep the rate, not the backlog */
         telem_due = now + telem_period;
-    uint8_t n = TELEMETRY_PAYLOAD + FRAME_OVERHEAD;
-    if (tx_len || app_tx_space() < n) {
+    if (tx_len || ops->tx_space() < sizeof tel) {
         SAT_INC16(telem_dropped);
         telem_seq++;
         return;
     }
-    struct telemetry t;
-    memset(&t, 0, sizeof t);
-    app_telemetry(&t);
-    uint8_t *p = tel + FRAME_HEADER;
-    put16(p, telem_seq);
-    put32(p + 2, t.tick);
-    put16(p + 6, (uint16_t)t.phi);
-    put16(p + 8, (uint16_t)t.alpha);
-    put16(p + 10, (uint16_t)t.phi_rate);
-    put16(p + 12, (uint16_t)t.alpha_rate);
-    put16(p + 14, (uint16_t)t.command);
-    put16(p + 16, (uint16_t)t.wheel_rpm);
-    p[18] = t.state;
-    put16(p + 19, t.faults);
-    put16(p + 21, t.cycles);
-    app_tx_write(tel, frame_finish(tel, MSG_TELEMETRY, (uint8_t)telem_seq, TELEMETRY_PAYLOAD));
+    memset(&tel.t, 0, sizeof tel.t);
+    ops->telemetry(&tel.t);
+    tel.t.seq = telem_seq;
+    ops->tx_write((const uint8_t *)&tel, frame_finish((uint8_t *)&tel, MSG_TELEMETRY, (uint8_t)telem_seq,
+                                                      MSG_SIZE_telemetry));
     telem_seq++;
 }
 
@@ -567,15 +544,16 @@ static void announce_boot(void)
 {
     if (!boot_announce || tx_len)
         return;
-    struct proto_app_status s;
-    memset(&s, 0, sizeof s);
-    app_status(&s);
-    R[0] = PROTO_VERSION;
-    R[1] = boot_flags;
-    R[2] = s.reset_cause;
-    R[3] = ee_slot;
-    put16(R + 4, ee_seq);
-    tx_len = frame_finish(tx, MSG_BOOT, 0, 6);
+    memset(&tx.p.status, 0, sizeof tx.p.status);
+    ops->status(&tx.p.status);          /* for its reset_cause: the reply buffer is free */
+    uint8_t cause = tx.p.status.reset_cause;
+    struct msg_boot *r = &tx.p.boot;
+    r->proto_version = PROTO_VERSION;
+    r->boot_flags = boot_flags;
+    r->reset_cause = cause;
+    r->ee_slot = ee_slot;
+    r->ee_seq = ee_seq;
+    tx_len = frame_finish((uint8_t *)&tx, MSG_BOOT, 0, MSG_SIZE_boot);
     boot_announce = 0;
 }
 
@@ -590,6 +568,8 @@ void proto_poll(uint32_t tick_now)
     advance_save();
     flush();
     send_telemetry();
+    /* the receive loop's one operation, loaded once: the loop runs per byte */
+    uint8_t (*rx_byte)(uint8_t *) = ops->rx_byte;
     for (uint8_t budget = PROTO_RX_BUDGET; budget; ) {
         flush();
         if (tx_len || waiting != W_NONE)
@@ -599,7 +579,7 @@ void proto_poll(uint32_t tick_now)
             continue;
         }
         uint8_t b;
-        if (!app_rx_byte(&b)) {
+        if (!rx_byte(&b)) {
             if (rx.total && (uint32_t)(now - last_rx) >= PROTO_RX_IDLE_TICKS) {
                 frame_rx_idle(&rx);
                 continue;
@@ -610,6 +590,11 @@ void proto_poll(uint32_t tick_now)
         frame_rx_feed(&rx, b);
         budget--;
     }
+}
+
+void proto_init(const struct proto_ops *o)
+{
+    ops = o;
 }
 
 uint8_t proto_boot(void)
@@ -633,11 +618,6 @@ uint8_t proto_boot(void)
     boot_flags = flags;
     boot_announce = 1;
     return flags;
-}
-
-uint8_t proto_boot_flags(void)
-{
-    return boot_flags;
 }
 
 uint16_t proto_telem_period(void)

@@ -52,7 +52,9 @@ void fakes_tick(void)
         ee_busy--;
 }
 
-uint8_t app_rx_byte(uint8_t *b)
+static uint8_t fake_ee_ready(void);
+
+static uint8_t fake_rx_byte(uint8_t *b)
 {
     if (rx_tail == rx_head)
         return 0;
@@ -60,11 +62,11 @@ uint8_t app_rx_byte(uint8_t *b)
     return 1;
 }
 
-uint8_t app_tx_space(void) { return (uint8_t)(fake_tx_room > 255 ? 255 : fake_tx_room); }
+static uint8_t fake_tx_space(void) { return (uint8_t)(fake_tx_room > 255 ? 255 : fake_tx_room); }
 
-void app_tx_write(const uint8_t *p, uint8_t n)
+static void fake_tx_write(const uint8_t *p, uint8_t n)
 {
-    if (n > app_tx_space())
+    if (n > fake_tx_space())
         abort();                        /* the contract: never more than the free space */
     if (txn + n <= sizeof txq) {
         memcpy(txq + txn, p, n);
@@ -73,27 +75,27 @@ void app_tx_write(const uint8_t *p, uint8_t n)
 }
 
 /* The control state machine, reduced: INIT -> SPINUP -> READY -> BALANCING. */
-uint8_t app_arm(void) { if (state < 3) state++; return 0; }
-uint8_t app_disarm(void) { state = 0; return 0; }
-uint8_t app_clear_fault(void) { return 0; }
-uint8_t app_motor_test(int16_t duty, uint16_t ticks) { (void)duty; (void)ticks; return 0; }
-uint8_t app_state(void) { return state; }
+static uint8_t fake_arm(void) { if (state < 3) state++; return 0; }
+static uint8_t fake_disarm(void) { state = 0; return 0; }
+static uint8_t fake_clear_fault(void) { return 0; }
+static uint8_t fake_motor_test(int16_t duty, uint16_t ticks) { (void)duty; (void)ticks; return 0; }
+static uint8_t fake_state(void) { return state; }
 
-void app_telemetry(struct telemetry *t)
+static void fake_telemetry(struct msg_telemetry *t)
 {
     memset(t, 0, sizeof *t);
     t->tick = ticks;
     t->state = state;
 }
 
-void app_status(struct proto_app_status *s)
+static void fake_status(struct msg_status *s)
 {
     memset(s, 0, sizeof *s);
     s->state = state;
     s->uptime = ticks;
 }
 
-void app_identity(struct proto_app_identity *id)
+static void fake_identity(struct proto_identity *id)
 {
     memset(id, 0, sizeof *id);
     id->build_id = 1;
@@ -101,11 +103,12 @@ void app_identity(struct proto_app_identity *id)
     strcpy(id->mcu, "atmega128");
 }
 
+
 uint8_t app_ee_read(uint16_t addr) { return addr < sizeof fake_ee ? fake_ee[addr] : 0xFF; }
 
 void app_ee_write(uint16_t addr, uint8_t v)
 {
-    if (!app_ee_ready())
+    if (!fake_ee_ready())
         abort();                        /* the contract: only when ready */
     if (addr >= sizeof fake_ee)
         abort();
@@ -113,4 +116,19 @@ void app_ee_write(uint16_t addr, uint8_t v)
     ee_busy = fake_ee_write_ticks;
 }
 
-uint8_t app_ee_ready(void) { return ee_busy == 0; }
+static uint8_t fake_ee_ready(void) { return ee_busy == 0; }
+
+const struct proto_ops fake_ops = {
+    .rx_byte = fake_rx_byte,
+    .tx_space = fake_tx_space,
+    .tx_write = fake_tx_write,
+    .ee_ready = fake_ee_ready,
+    .arm = fake_arm,
+    .disarm = fake_disarm,
+    .clear_fault = fake_clear_fault,
+    .motor_test = fake_motor_test,
+    .state = fake_state,
+    .telemetry = fake_telemetry,
+    .status = fake_status,
+    .identity = fake_identity,
+};

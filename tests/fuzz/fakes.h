@@ -22,4 +22,8 @@ size_t fakes_tx_take(uint8_t *out, size_t cap);
 /* One control tick: the EEPROM timer advances (the commit and poll are the caller's). */
 void fakes_tick(void);
 
+/* The dispatcher's operations on these fakes (proto_init). */
+struct proto_ops;
+extern const struct proto_ops fake_ops;
+
 #endif

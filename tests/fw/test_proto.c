@@ -34,12 +34,12 @@ static int ee_busy;                     /* ticks until the EEPROM is ready again
 static int ee_write_ticks = 0;          /* 0: always ready */
 static int arm_calls, disarm_calls, clear_calls;
 static int mt_calls, mt_last_duty, mt_last_ticks;
-static uint8_t mt_reason;                /* what app_motor_test() answers */
-static uint8_t arm_reason;              /* what app_arm() answers */
+static uint8_t mt_reason;                /* what fake_motor_test() answers */
+static uint8_t arm_reason;              /* what fake_arm() answers */
 static uint8_t state = 3;
 static uint32_t tick;
 
-uint8_t app_rx_byte(uint8_t *b)
+static uint8_t fake_rx_byte(uint8_t *b)
 {
     if (rx_head == rx_tail)
         return 0;
@@ -47,15 +47,15 @@ uint8_t app_rx_byte(uint8_t *b)
     return 1;
 }
 
-uint8_t app_tx_space(void)
+static uint8_t fake_tx_space(void)
 {
     return (uint8_t)(tx_room > 255 ? 255 : tx_room);
 }
 
-void app_tx_write(const uint8_t *p, uint8_t n)
+static void fake_tx_write(const uint8_t *p, uint8_t n)
 {
-    if (n > app_tx_space()) {
-        CHECK(0, "app_tx_write of %u bytes with %u free", n, app_tx_space());
+    if (n > fake_tx_space()) {
+        CHECK(0, "app_tx_write of %u bytes with %u free", n, fake_tx_space());
         return;
     }
     if (txn + n <= sizeof txcap) {
@@ -64,25 +64,25 @@ void app_tx_write(const uint8_t *p, uint8_t n)
     }
 }
 
-uint8_t app_arm(void) { arm_calls++; if (!arm_reason) state = 4; return arm_reason; }
-uint8_t app_disarm(void) { disarm_calls++; state = 3; return 0; }
-uint8_t app_clear_fault(void) { clear_calls++; return 0; }
-uint8_t app_motor_test(int16_t duty, uint16_t ticks)
+static uint8_t fake_arm(void) { arm_calls++; if (!arm_reason) state = 4; return arm_reason; }
+static uint8_t fake_disarm(void) { disarm_calls++; state = 3; return 0; }
+static uint8_t fake_clear_fault(void) { clear_calls++; return 0; }
+static uint8_t fake_motor_test(int16_t duty, uint16_t ticks)
 {
     mt_calls++;
     mt_last_duty = duty;
     mt_last_ticks = ticks;
     return mt_reason;
 }
-uint8_t app_state(void) { return state; }
+static uint8_t fake_state(void) { return state; }
 
-void app_telemetry(struct telemetry *t)
+static void fake_telemetry(struct msg_telemetry *t)
 {
     t->tick = tick;
     t->phi = (int16_t)(tick * 3u - 500u);
     t->alpha = (int16_t)-(int32_t)tick;
-    t->phi_rate = 256;
-    t->alpha_rate = -256;
+    t->phi_rate_q8 = 256;
+    t->alpha_rate_q8 = -256;
     t->command = -799;
     t->wheel_rpm = 5000;
     t->state = state;
@@ -90,7 +90,7 @@ void app_telemetry(struct telemetry *t)
     t->cycles = 1234;
 }
 
-void app_status(struct proto_app_status *s)
+static void fake_status(struct msg_status *s)
 {
     s->state = state;
     s->faults = 0x0140;   /* bits 6 and 8: the code reported is 7 */
@@ -106,12 +106,13 @@ void app_status(struct proto_app_status *s)
     s->stack_free = 1500;
 }
 
-void app_identity(struct proto_app_identity *id)
+static void fake_identity(struct proto_identity *id)
 {
     id->build_id = 0xDEADBEEFu;
     strcpy(id->version, "v1.2-3-gabcdef0-dirty");
     strcpy(id->mcu, "atmega128");
 }
+
 
 uint8_t app_ee_read(uint16_t addr) { return addr < sizeof ee ? ee[addr] : 0xFF; }
 void app_ee_write(uint16_t addr, uint8_t v)
@@ -121,7 +122,22 @@ void app_ee_write(uint16_t addr, uint8_t v)
     ee_writes++;
     ee_busy = ee_write_ticks;
 }
-uint8_t app_ee_ready(void) { return ee_busy == 0; }
+static uint8_t fake_ee_ready(void) { return ee_busy == 0; }
+
+static const struct proto_ops ops = {
+    .rx_byte = fake_rx_byte,
+    .tx_space = fake_tx_space,
+    .tx_write = fake_tx_write,
+    .ee_ready = fake_ee_ready,
+    .arm = fake_arm,
+    .disarm = fake_disarm,
+    .clear_fault = fake_clear_fault,
+    .motor_test = fake_motor_test,
+    .state = fake_state,
+    .telemetry = fake_telemetry,
+    .status = fake_status,
+    .identity = fake_identity,
+};
 
 /* ---- helpers -------------------------------------------------------------- */
 static void send_raw(const uint8_t *p, size_t n)
@@ -793,7 +809,7 @@ static void test_telemetry(void)
     for (int k = 1; k < n; k++) {
         struct reply *t = &got[k];
         uint32_t tk = u32(t->p + 2);
-        ok += t->type == MSG_TELEMETRY && t->len == TELEMETRY_PAYLOAD && u16(t->p) == (uint16_t)(s0 + k - 1) &&
+        ok += t->type == MSG_TELEMETRY && t->len == MSG_SIZE_telemetry && u16(t->p) == (uint16_t)(s0 + k - 1) &&
               t->seq == (uint8_t)(s0 + k - 1) && (int16_t)u16(t->p + 6) == (int16_t)(tk * 3u - 500u) &&
               (int16_t)u16(t->p + 8) == (int16_t)-(int32_t)tk && (int16_t)u16(t->p + 10) == 256 &&
               (int16_t)u16(t->p + 12) == -256 && (int16_t)u16(t->p + 14) == -799 && u16(t->p + 16) == 5000 &&
@@ -972,6 +988,7 @@ static int device(int ticks, const char *eeprom_out)
 
 int main(int argc, char **argv)
 {
+    proto_init(&ops);
     if (argc >= 2 && strcmp(argv[1], "--device") == 0)
         return device(argc >= 3 ? atoi(argv[2]) : 2000, argc >= 4 ? argv[3] : 0);
     test_boot();

@@ -80,7 +80,7 @@ static int opt_drop_replies, opt_drop_telem, opt_count_resets, opt_drop_type = -
 static uint16_t restarts;               /* survives boot(): a counter kept across resets */
 
 /* ---- the app_* interface of proto.h / storage.h ------------------------------ */
-uint8_t app_rx_byte(uint8_t *b)
+static uint8_t fake_rx_byte(uint8_t *b)
 {
     if (!rx_n)
         return 0;
@@ -90,25 +90,25 @@ uint8_t app_rx_byte(uint8_t *b)
     return 1;
 }
 
-uint8_t app_tx_space(void) { return (uint8_t)(TX_RING - tx_n); }
+static uint8_t fake_tx_space(void) { return (uint8_t)(TX_RING - tx_n); }
 
-void app_tx_write(const uint8_t *p, uint8_t n)
+static void fake_tx_write(const uint8_t *p, uint8_t n)
 {
     memcpy(txr + tx_n, p, n);
     tx_n += n;
 }
 
-uint8_t app_arm(void) { fprintf(stderr, "arm\n"); state = (uint8_t)opt_arm_state; return 0; }
-uint8_t app_disarm(void) { fprintf(stderr, "disarm\n"); state = 0; return 0; }
-uint8_t app_clear_fault(void) { fprintf(stderr, "clear_fault\n"); return 0; }
-uint8_t app_motor_test(int16_t duty, uint16_t ticks)
+static uint8_t fake_arm(void) { fprintf(stderr, "arm\n"); state = (uint8_t)opt_arm_state; return 0; }
+static uint8_t fake_disarm(void) { fprintf(stderr, "disarm\n"); state = 0; return 0; }
+static uint8_t fake_clear_fault(void) { fprintf(stderr, "clear_fault\n"); return 0; }
+static uint8_t fake_motor_test(int16_t duty, uint16_t ticks)
 {
     fprintf(stderr, "motor_test %d %u\n", duty, ticks);
     return 0;
 }
-uint8_t app_state(void) { return state; }
+static uint8_t fake_state(void) { return state; }
 
-void app_telemetry(struct telemetry *t)
+static void fake_telemetry(struct msg_telemetry *t)
 {
     /* Synthetic, deterministic channels: a slow triangle, nothing physical. */
     int32_t tri = (int32_t)(tick % 2000u);
@@ -116,8 +116,8 @@ void app_telemetry(struct telemetry *t)
     t->tick = tick;
     t->phi = (int16_t)(tri / 10 - 50);
     t->alpha = (int16_t)(tri - 500);
-    t->phi_rate = 0;
-    t->alpha_rate = 0;
+    t->phi_rate_q8 = 0;
+    t->alpha_rate_q8 = 0;
     t->command = (int16_t)(state ? tri / 4 : 0);
     t->wheel_rpm = (int16_t)(state ? 5000 : 0);
     t->state = state;
@@ -125,7 +125,7 @@ void app_telemetry(struct telemetry *t)
     t->cycles = 1000;
 }
 
-void app_status(struct proto_app_status *s)
+static void fake_status(struct msg_status *s)
 {
     memset(s, 0, sizeof *s);
     s->state = state;
@@ -137,12 +137,13 @@ void app_status(struct proto_app_status *s)
     s->stack_free = 1234;
 }
 
-void app_identity(struct proto_app_identity *id)
+static void fake_identity(struct proto_identity *id)
 {
     id->build_id = opt_build;
     snprintf(id->version, sizeof id->version, "%s", opt_version);
     snprintf(id->mcu, sizeof id->mcu, "host");
 }
+
 
 uint8_t app_ee_read(uint16_t addr) { return addr < sizeof ee ? ee[addr] : 0xFF; }
 void app_ee_write(uint16_t addr, uint8_t v)
@@ -151,7 +152,22 @@ void app_ee_write(uint16_t addr, uint8_t v)
         ee[addr] = v;
     ee_busy = 9;
 }
-uint8_t app_ee_ready(void) { return ee_busy == 0; }
+static uint8_t fake_ee_ready(void) { return ee_busy == 0; }
+
+static const struct proto_ops ops = {
+    .rx_byte = fake_rx_byte,
+    .tx_space = fake_tx_space,
+    .tx_write = fake_tx_write,
+    .ee_ready = fake_ee_ready,
+    .arm = fake_arm,
+    .disarm = fake_disarm,
+    .clear_fault = fake_clear_fault,
+    .motor_test = fake_motor_test,
+    .state = fake_state,
+    .telemetry = fake_telemetry,
+    .status = fake_status,
+    .identity = fake_identity,
+};
 
 /* ---- the "wire" ---------------------------------------------------------------- */
 static struct frame_rx shadow_in;       /* watches requests for --reset-on/--die-on */
@@ -166,6 +182,7 @@ static void boot(void)
     state = (uint8_t)opt_state;
     frame_rx_init(&shadow_in);
     frame_rx_init(&shadow_out);
+    proto_init(&ops);
     proto_boot();
 }
 

@@ -7,15 +7,11 @@ frame f byte for byte (tests/host/test_protocol_cross.py checks it on frames the
 C dispatcher sent).
 """
 
-import struct
 from dataclasses import dataclass, field
-from typing import List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 from .frame import encode_frame
 from . import messages as m
-
-_NO_PAYLOAD = (m.MsgType.HELLO, m.MsgType.STATUS, m.MsgType.PARAM_SAVE, m.MsgType.PARAM_LOAD,
-               m.MsgType.PARAM_DEFAULTS, m.MsgType.ARM, m.MsgType.DISARM, m.MsgType.CLEAR_FAULT)
 
 
 @dataclass
@@ -23,99 +19,64 @@ class Request:
     type: int
     seq: int
     status: int                                   # OK, E_UNKNOWN_TYPE or E_BAD_LENGTH
-    ids: List[int] = field(default_factory=list)  # PARAM_DESC (one), PARAM_GET
-    entries: List[Tuple[int, int]] = field(default_factory=list)   # PARAM_SET: (id, wire value)
-    rate_hz: Optional[int] = None                 # TELEM_RATE
-    motor: Optional[Tuple[int, int]] = None       # MOTOR_TEST: (duty, ms)
+    fields: Dict[str, int] = field(default_factory=dict)    # the request layout's fixed fields
+    entries: List[Tuple[int, ...]] = field(default_factory=list)    # its entries (PARAM_SET: (id, wire value))
+
+    @property
+    def ids(self):
+        """PARAM_DESC's id or PARAM_GET's ids."""
+        return [e[0] for e in self.entries] if self.entries else [self.fields["id"]] if "id" in self.fields else []
+
+    @property
+    def rate_hz(self):
+        return self.fields.get("rate_hz")
+
+    @property
+    def motor(self):
+        """MOTOR_TEST: (duty, ms)."""
+        return (self.fields["duty"], self.fields["ms"]) if "duty" in self.fields else None
 
 
 def parse_request(frame) -> Optional[Request]:
-    """A request as the firmware sees it, or None for a frame it ignores (TYPE >= 0x40)."""
+    """A request as the firmware sees it, or None for a frame it ignores (TYPE >= 0x40):
+    its type and length rule from the firmware's description."""
     t, p = frame.type, frame.payload
     if t > m.REQUEST_LAST:
         return None
     req = Request(t, frame.seq, m.Status.OK)
-    n = len(p)
-    if t in _NO_PAYLOAD:
-        ok = n == 0
-    elif t == m.MsgType.PARAM_DESC:
-        ok = n == 1
-        req.ids = list(p)
-    elif t == m.MsgType.PARAM_GET:
-        ok = 1 <= n <= m.MAX_IDS
-        req.ids = list(p)
-    elif t == m.MsgType.PARAM_SET:
-        ok = n and n % 3 == 0 and n // 3 <= m.MAX_IDS
-        if ok:
-            req.entries = [struct.unpack_from("<BH", p, 3 * k) for k in range(n // 3)]
-    elif t == m.MsgType.TELEM_RATE:
-        ok = n == 2
-        if ok:
-            (req.rate_hz,) = struct.unpack("<H", p)
-    elif t == m.MsgType.MOTOR_TEST:
-        ok = n == 4
-        if ok:
-            req.motor = struct.unpack("<hH", p)
-    else:
+    msg = m.DESC.by_type.get(t)
+    if msg is None or msg.request is None:
         req.status = m.Status.E_UNKNOWN_TYPE
-        return req
-    if not ok:
+    elif not msg.length_ok(len(p)):
         req.status = m.Status.E_BAD_LENGTH
+    else:
+        v = msg.request.unpack(p, msg.name)
+        req.entries = v.pop("entries", [])
+        req.fields = v
     return req
-
-
-def _cstr(s):
-    return s.encode("ascii") + b"\0"
-
-
-def _slot(slot):
-    return m.NO_SLOT if slot is None else slot
 
 
 def encode_reply(msg, seq):
     """The frame for a reply dataclass (from messages), Telemetry or Boot."""
-    if isinstance(msg, m.Telemetry):
-        return encode_frame(m.MsgType.TELEMETRY, msg.seq & 0xFF, m._TELEMETRY.pack(
-            msg.seq, msg.tick, msg.phi, msg.alpha, msg.phi_rate_q8, msg.alpha_rate_q8, msg.command,
-            msg.wheel_rpm, msg.state, msg.faults, msg.cycles))
-    if isinstance(msg, m.Boot):
-        return encode_frame(m.MsgType.BOOT, seq, m._BOOT.pack(msg.proto_version, msg.boot_flags,
-                                                               msg.reset_cause, _slot(msg.ee_slot), msg.ee_seq))
     if isinstance(msg, m.ErrorReply):
         return encode_frame(msg.request | m.REPLY, seq, bytes((msg.status,)))
-    if isinstance(msg, m.Identity):
-        req = m.MsgType.HELLO
-        payload = m._IDENTITY.pack(msg.status, msg.proto_version, msg.build_id, msg.f_cpu, msg.control_hz,
-                                   msg.param_count, msg.table_hash, msg.max_payload, msg.telem_max_hz) + \
-            _cstr(msg.fw_version) + _cstr(msg.mcu)
-    elif isinstance(msg, m.StatusReport):
-        req = m.MsgType.STATUS
-        payload = m._STATUS.pack(msg.status, msg.state, msg.fault, msg.reset_cause, msg.boot_flags, msg.uptime,
-                                 msg.crc_errors, msg.frame_errors, msg.uart_frame_errors, msg.uart_overruns,
-                                 msg.encoder_errors, msg.deadline_misses, msg.telem_dropped,
-                                 *(msg.resets[c] for c in m.RESET_CAUSES), msg.stack_free, msg.ee_seq,
-                                 _slot(msg.ee_slot), msg.faults, msg.tilt_ref)
-    elif isinstance(msg, m.ParamDesc):
-        req = m.MsgType.PARAM_DESC
-        payload = m._DESC.pack(msg.status, msg.id, msg.count, msg.type, msg.q, m.raw_to_wire(msg.min),
-                               m.raw_to_wire(msg.max), m.raw_to_wire(msg.default), int(msg.cls)) + \
-            _cstr(msg.name) + _cstr(msg.unit)
+    if isinstance(msg, m.ParamDesc):
+        req, layout = m.MsgType.PARAM_DESC, m.DESC["PARAM_DESC"].reply
+        values = dict(status=msg.status, id=msg.id, count=msg.count, type=msg.type, q=msg.q,
+                      min=m.raw_to_wire(msg.min), max=m.raw_to_wire(msg.max), name=msg.name, unit=msg.unit,
+                      cls=int(msg.cls), **{"def": m.raw_to_wire(msg.default)})
     elif isinstance(msg, m.ParamValues):
-        req = msg.request
-        payload = bytes((msg.status, m.NO_INDEX if msg.bad_index is None else msg.bad_index)) + \
-            b"".join(struct.pack("<BH", i, w) for i, w in msg.values)
-    elif isinstance(msg, m.StorageResult):
-        req = msg.request
-        payload = m._STORAGE.pack(msg.status, _slot(msg.slot), msg.seq)
-    elif isinstance(msg, m.Ack):
-        req = msg.request
-        payload = bytes((msg.status,))
-    elif isinstance(msg, m.ArmResult):
-        req = msg.request
-        payload = m._ARM.pack(msg.status, msg.reason, msg.state)
-    elif isinstance(msg, m.TelemRate):
-        req = m.MsgType.TELEM_RATE
-        payload = m._RATE.pack(msg.status, msg.period)
+        req, layout = msg.request, m.DESC["PARAM_GET"].reply
+        values = dict(status=msg.status, bad_index=m.NO_INDEX if msg.bad_index is None else msg.bad_index,
+                      entries=msg.values)
+    elif isinstance(msg, tuple(m.RECORDS.values())):
+        layout = msg.layout
+        values = m.record_values(msg)
+        first = next(x for x in m.DESC.messages.values() if x.reply is layout)
+        if first.request is None:               # unsolicited; telemetry numbers its frames itself
+            return encode_frame(first.type, msg.seq & 0xFF if isinstance(msg, m.Telemetry) else seq,
+                                layout.pack(values))
+        req = getattr(msg, "request", first.type)
     else:
         raise TypeError("not a message: %r" % (msg,))
-    return encode_frame(req | m.REPLY, seq, payload)
+    return encode_frame(req | m.REPLY, seq, layout.pack(values))

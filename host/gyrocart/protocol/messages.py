@@ -2,11 +2,15 @@
 telemetry parsers, and the parameter descriptions the firmware sends about itself.
 
 Builders return complete frames (bytes).  Parsers take a Frame (from FrameDecoder)
-and return a dataclass, or raise ProtocolError when the payload does not have the
-documented layout.  Values of parameters are "raw" integers (the firmware's
-storage); ParamDesc converts them to and from physical values (raw / 2**q).
+and return a dataclass, or raise ProtocolError when the payload does not have its
+layout.  The type codes, the layouts and the length rules are the firmware's own
+description (msgdesc, from firmware/logic/msg_table.h); the reply records are made
+from those layouts, so a field added to a message there appears here by itself.
+Values of parameters are "raw" integers (the firmware's storage); ParamDesc converts
+them to and from physical values (raw / 2**q).
 """
 
+import dataclasses
 import enum
 import struct
 from dataclasses import dataclass, field
@@ -14,11 +18,14 @@ from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 from .. import exits
 from ..errors import GyrocartError
+from . import msgdesc
 from .frame import Frame, encode_frame
 
-PROTO_VERSION = 2       # firmware/logic/proto.h: HELLO must say the same (Cart._handshake)
+DESC = msgdesc.packaged()
+
+PROTO_VERSION = DESC.version    # firmware/logic/msg_table.h: HELLO must say the same (Cart._handshake)
 REPLY = 0x80
-MAX_IDS = 31            # entries in one PARAM_GET / PARAM_SET
+MAX_IDS = DESC["PARAM_SET"].nmax    # entries in one PARAM_GET / PARAM_SET
 TELEM_MAX_HZ = 200
 NO_INDEX = 0xFF
 NO_SLOT = 0xFF
@@ -32,22 +39,8 @@ class ProtocolError(GyrocartError):
     exit_status = exits.PROTOCOL
 
 
-class MsgType(enum.IntEnum):
-    HELLO = 0x01
-    STATUS = 0x02
-    PARAM_DESC = 0x10
-    PARAM_GET = 0x11
-    PARAM_SET = 0x12
-    PARAM_SAVE = 0x13
-    PARAM_LOAD = 0x14
-    PARAM_DEFAULTS = 0x15
-    ARM = 0x20
-    DISARM = 0x21
-    CLEAR_FAULT = 0x22
-    MOTOR_TEST = 0x23
-    TELEM_RATE = 0x30
-    TELEMETRY = 0xC0
-    BOOT = 0xC1
+# The type codes, as the firmware's table names them (HELLO, STATUS, ..., TELEMETRY, BOOT).
+MsgType = enum.IntEnum("MsgType", [(m.name, m.type) for m in DESC.messages.values()])
 
 
 class Status(enum.IntEnum):
@@ -118,6 +111,11 @@ def request(type_, seq, payload=b""):
     return encode_frame(int(type_), seq, payload)
 
 
+def _payload(name, **fields):
+    """A request's payload, built from its layout in the firmware's description."""
+    return DESC[name].request.pack(fields)
+
+
 def hello(seq):
     return request(MsgType.HELLO, seq)
 
@@ -127,22 +125,22 @@ def status(seq):
 
 
 def param_desc(seq, pid):
-    return request(MsgType.PARAM_DESC, seq, bytes((_check_id(pid),)))
+    return request(MsgType.PARAM_DESC, seq, _payload("PARAM_DESC", id=_check_id(pid)))
 
 
 def param_get(seq, ids: Sequence[int]):
     ids = [_check_id(i) for i in ids]
     if not 1 <= len(ids) <= MAX_IDS:
         raise ValueError("PARAM_GET takes 1 to %d ids, got %d" % (MAX_IDS, len(ids)))
-    return request(MsgType.PARAM_GET, seq, bytes(ids))
+    return request(MsgType.PARAM_GET, seq, _payload("PARAM_GET", entries=[(i,) for i in ids]))
 
 
 def param_set(seq, entries: Iterable[Tuple[int, int]]):
     """entries: (id, raw value) pairs, applied together or not at all."""
-    payload = b"".join(struct.pack("<BH", _check_id(i), raw_to_wire(v)) for i, v in entries)
-    if not 1 <= len(payload) // 3 <= MAX_IDS:
-        raise ValueError("PARAM_SET takes 1 to %d entries, got %d" % (MAX_IDS, len(payload) // 3))
-    return request(MsgType.PARAM_SET, seq, payload)
+    entries = [(_check_id(i), raw_to_wire(v)) for i, v in entries]
+    if not 1 <= len(entries) <= MAX_IDS:
+        raise ValueError("PARAM_SET takes 1 to %d entries, got %d" % (MAX_IDS, len(entries)))
+    return request(MsgType.PARAM_SET, seq, _payload("PARAM_SET", entries=entries))
 
 
 def param_save(seq):
@@ -183,7 +181,7 @@ def motor_test(seq, duty, ms):
     Any i16/u16 is encoded so that a test can see the firmware refuse a bad one."""
     if not -0x8000 <= duty <= 0x7FFF or not 0 <= ms <= 0xFFFF:
         raise ValueError("motor test duty %r / ms %r do not fit 16 bits" % (duty, ms))
-    return request(MsgType.MOTOR_TEST, seq, struct.pack("<hH", duty, ms))
+    return request(MsgType.MOTOR_TEST, seq, _payload("MOTOR_TEST", duty=duty, ms=ms))
 
 
 def telem_rate(seq, hz):
@@ -191,7 +189,7 @@ def telem_rate(seq, hz):
     can see the firmware refuse a rate over 200."""
     if not 0 <= hz <= 0xFFFF:
         raise ValueError("telemetry rate %r does not fit 16 bits" % (hz,))
-    return request(MsgType.TELEM_RATE, seq, struct.pack("<H", hz))
+    return request(MsgType.TELEM_RATE, seq, _payload("TELEM_RATE", rate_hz=hz))
 
 
 def _check_id(pid):
@@ -207,48 +205,6 @@ class ErrorReply:
     """A status-only reply: the request itself was not understood."""
     request: int
     status: int
-
-
-@dataclass
-class Identity:
-    status: int
-    proto_version: int
-    build_id: int
-    f_cpu: int
-    control_hz: int
-    param_count: int
-    table_hash: int
-    max_payload: int
-    telem_max_hz: int
-    fw_version: str
-    mcu: str
-
-
-@dataclass
-class StatusReport:
-    status: int
-    state: int
-    fault: int
-    reset_cause: int
-    boot_flags: int
-    uptime: int
-    crc_errors: int
-    frame_errors: int
-    uart_frame_errors: int
-    uart_overruns: int
-    encoder_errors: int
-    deadline_misses: int
-    telem_dropped: int
-    resets: Dict[str, int]
-    stack_free: int
-    ee_seq: int
-    ee_slot: Optional[int]
-    faults: int = 0         # every latched fault flag (fault is the lowest one as a code)
-    tilt_ref: int = 0       # tilt reference: 0 none (index not seen), 1 index, 2 restored after a reset
-
-    @property
-    def booted_with_defaults(self):
-        return bool(self.boot_flags & BOOT_DEFAULTS)
 
 
 @dataclass
@@ -293,48 +249,21 @@ class ParamValues:
         return {i: wire_to_raw(w, descs[i].type) for i, w in self.values if i < len(descs)}
 
 
-@dataclass
-class StorageResult:
-    request: int
-    status: int
-    slot: Optional[int]
-    seq: int
+# ---- records made from the reply layouts --------------------------------------------
+# What the host adds to a layout: which fields say "none" with 0xFF, which arrays are
+# keyed, which records carry the request they answer (a layout several requests share,
+# and PARAM_DEFAULTS's ack), and the properties below.
+_NONE_IF_FF = ("ee_slot", "slot", "bad_index")
+_KEYED = {"resets": RESET_CAUSES}
 
 
-@dataclass
-class Ack:
-    request: int
-    status: int
+class _BootFlags:
+    @property
+    def booted_with_defaults(self):
+        return bool(self.boot_flags & BOOT_DEFAULTS)
 
 
-@dataclass
-class ArmResult:
-    request: int
-    status: int
-    reason: int
-    state: int
-
-
-@dataclass
-class TelemRate:
-    status: int
-    period: int
-
-
-@dataclass
-class Telemetry:
-    seq: int
-    tick: int
-    phi: int
-    alpha: int
-    phi_rate_q8: int
-    alpha_rate_q8: int
-    command: int
-    wheel_rpm: int
-    state: int
-    faults: int
-    cycles: int
-
+class _Rates:
     @property
     def phi_rate(self):
         """counts per tick"""
@@ -345,55 +274,69 @@ class Telemetry:
         return self.alpha_rate_q8 / 256.0
 
 
-@dataclass
-class Boot:
-    """Sent once after each start-up of the firmware."""
-    proto_version: int
-    boot_flags: int
-    reset_cause: int
-    ee_slot: Optional[int]
-    ee_seq: int
-
-    @property
-    def booted_with_defaults(self):
-        return bool(self.boot_flags & BOOT_DEFAULTS)
-
-
-_IDENTITY = struct.Struct("<BBIIHBHBB")
-_STATUS = struct.Struct("<BBBBBI" + "H" * 7 + "H" * 5 + "HHBHB")
-_DESC = struct.Struct("<BBBBBHHHB")
-_STORAGE = struct.Struct("<BBH")
-_ARM = struct.Struct("<BBB")
-_RATE = struct.Struct("<BH")
-_TELEMETRY = struct.Struct("<HIhhhhhhBHH")
-_BOOT = struct.Struct("<BBBBH")
+def _record(cls_name, layout, doc, with_request=False, bases=()):
+    """A dataclass with a field per field of the layout, in wire order."""
+    lay = DESC.layouts[layout]
+    fields = [("request", int)] if with_request else []
+    for f in lay.fields + lay.strings:
+        ftype = str if f.type == "STR" else Dict[str, int] if f.name in _KEYED else \
+            Optional[int] if f.name in _NONE_IF_FF else int
+        fields.append((f.name, ftype))
+    cls = dataclasses.make_dataclass(cls_name, fields, bases=bases,
+                                     namespace={"__doc__": doc, "__module__": __name__})
+    cls.layout = lay
+    return cls
 
 
-def _strings(data, n, what):
-    """Exactly n NUL-terminated ASCII strings filling data."""
-    parts = bytes(data).split(b"\0")
-    if len(parts) != n + 1 or parts[n] != b"":
-        raise ProtocolError("%s: expected %d NUL-terminated strings in %r" % (what, n, bytes(data)))
+Identity = _record("Identity", "identity", "HELLO reply: what the firmware image is.")
+StatusReport = _record("StatusReport", "status", "STATUS reply: state and counters.", bases=(_BootFlags,))
+StorageResult = _record("StorageResult", "storage", "PARAM_SAVE / PARAM_LOAD reply.", with_request=True)
+Ack = _record("Ack", "ack", "A status-only reply (PARAM_DEFAULTS).", with_request=True)
+ArmResult = _record("ArmResult", "arm_result", "ARM, DISARM, CLEAR_FAULT, MOTOR_TEST reply.", with_request=True)
+TelemRate = _record("TelemRate", "telem_rate", "TELEM_RATE reply.")
+Telemetry = _record("Telemetry", "telemetry", "One control tick's snapshot, unsolicited.", bases=(_Rates,))
+Boot = _record("Boot", "boot", "Sent once after each start-up of the firmware.", bases=(_BootFlags,))
+RECORDS = {c.layout.name: c for c in (Identity, StatusReport, StorageResult, Ack, ArmResult, TelemRate,
+                                       Telemetry, Boot)}
+
+
+def _decode(cls, values, req):
+    kw = {"request": req} if "request" in cls.__dataclass_fields__ else {}
+    for name, v in values.items():
+        if name in _NONE_IF_FF:
+            v = None if v == NO_SLOT else v
+        elif name in _KEYED:
+            v = dict(zip(_KEYED[name], v))
+        kw[name] = v
+    return cls(**kw)
+
+
+def record_values(msg):
+    """{field: wire value} of a record (the inverse of its decoding), for encoders."""
+    out = {}
+    for f in msg.layout.fields + msg.layout.strings:
+        v = getattr(msg, f.name)
+        if f.name in _NONE_IF_FF:
+            v = NO_SLOT if v is None else v
+        elif f.name in _KEYED:
+            v = tuple(v[k] for k in _KEYED[f.name])
+        out[f.name] = v
+    return out
+
+
+def _unpack(layout, payload, what):
     try:
-        return [p.decode("ascii") for p in parts[:n]]
-    except UnicodeDecodeError:
-        raise ProtocolError("%s: strings are not ASCII: %r" % (what, bytes(data))) from None
-
-
-def _fixed(st, payload, what):
-    if len(payload) != st.size:
-        raise ProtocolError("%s: payload of %d bytes, expected %d" % (what, len(payload), st.size))
-    return st.unpack(payload)
+        return layout.unpack(payload, what)
+    except msgdesc.PayloadError as exc:
+        raise ProtocolError(str(exc)) from None
 
 
 def parse_frame(frame: Frame):
     """Any frame from the device: a reply dataclass, Telemetry or Boot."""
     t, p = frame.type, frame.payload
-    if t == MsgType.TELEMETRY:
-        return Telemetry(*_fixed(_TELEMETRY, p, "TELEMETRY"))
-    if t == MsgType.BOOT:
-        ver, flags, cause, slot, seq = _fixed(_BOOT, p, "BOOT")
-        return Boot(ver, flags, cause, None if slot == NO_SLOT else slot, seq)
+    m = DESC.by_type.get(t) if t >= UNSOLICITED else None
+    if m is not None and m.request is None:
+        return _decode(RECORDS[m.reply.name], _unpack(m.reply, p, m.name), None)
     if t >= UNSOLICITED:
         raise ProtocolError("unknown unsolicited frame type 0x%02x" % t)
     return parse_reply(frame)
@@ -402,10 +345,8 @@ def parse_frame(frame: Frame):
 def parse_reply(frame: Frame):
     t, p = frame.type, frame.payload
     req = t & ~REPLY
-    try:
-        name = MsgType(req).name
-    except ValueError:
-        name = "0x%02x" % req
+    m = DESC.by_type.get(req)
+    name = m.name if m is not None else "0x%02x" % req
     if not REPLY <= t < UNSOLICITED:
         raise ProtocolError("frame type 0x%02x is not a reply" % t)
     if not p:
@@ -414,49 +355,30 @@ def parse_reply(frame: Frame):
         if len(p) != 1:
             raise ProtocolError("%s reply with %s carries %d extra bytes" % (name, status_name(p[0]), len(p) - 1))
         return ErrorReply(req, p[0])
-    if req == MsgType.HELLO:
-        if len(p) < _IDENTITY.size:
-            raise ProtocolError("identity reply of %d bytes is too short" % len(p))
-        fields = _IDENTITY.unpack_from(p)
-        version, mcu = _strings(p[_IDENTITY.size:], 2, "identity")
-        return Identity(*fields, fw_version=version, mcu=mcu)
-    if req == MsgType.STATUS:
-        f = _fixed(_STATUS, p, "STATUS")
-        return StatusReport(*f[:13], resets=dict(zip(RESET_CAUSES, f[13:18])), stack_free=f[18],
-                            ee_seq=f[19], ee_slot=None if f[20] == NO_SLOT else f[20],
-                            faults=f[21], tilt_ref=f[22])
-    if req == MsgType.PARAM_DESC:
-        if len(p) < _DESC.size:
-            raise ProtocolError("PARAM_DESC reply of %d bytes is too short" % len(p))
-        st, pid, count, ptype, q, mn, mx, df, cls = _DESC.unpack_from(p)
-        pname, unit = _strings(p[_DESC.size:], 2, "PARAM_DESC")
-        if st == Status.OK:
-            try:
-                ptype = ParamType(ptype)
-            except ValueError:
-                raise ProtocolError("parameter %d has unknown type %d" % (pid, ptype)) from None
-            try:
-                cls = ParamClass(cls)
-            except ValueError:
-                raise ProtocolError("parameter %d has unknown class %d" % (pid, cls)) from None
-            mn, mx, df = (wire_to_raw(v, ptype) for v in (mn, mx, df))
-        return ParamDesc(st, pid, count, ptype, q, mn, mx, df, pname, unit, cls)
-    if req in (MsgType.PARAM_GET, MsgType.PARAM_SET):
-        if len(p) < 2 or (len(p) - 2) % 3:
-            raise ProtocolError("%s reply of %d bytes is not 2 + 3n" % (name, len(p)))
-        vals = [struct.unpack_from("<BH", p, 2 + 3 * k) for k in range((len(p) - 2) // 3)]
-        return ParamValues(req, p[0], None if p[1] == NO_INDEX else p[1], vals)
-    if req in (MsgType.PARAM_SAVE, MsgType.PARAM_LOAD):
-        st, slot, seq = _fixed(_STORAGE, p, name)
-        return StorageResult(req, st, None if slot == NO_SLOT else slot, seq)
-    if req == MsgType.PARAM_DEFAULTS:
-        _fixed(struct.Struct("<B"), p, name)
-        return Ack(req, p[0])
-    if req in (MsgType.ARM, MsgType.DISARM, MsgType.CLEAR_FAULT, MsgType.MOTOR_TEST):
-        return ArmResult(req, *_fixed(_ARM, p, name))
-    if req == MsgType.TELEM_RATE:
-        return TelemRate(*_fixed(_RATE, p, name))
-    raise ProtocolError("reply to unknown request %s" % name)
+    if m is None or m.request is None:
+        raise ProtocolError("reply to unknown request %s" % name)
+    v = _unpack(m.reply, p, "%s reply" % name)
+    if m.reply.name == "param_desc":
+        return _param_desc(v)
+    if m.reply.name == "values":
+        return ParamValues(req, v["status"], None if v["bad_index"] == NO_INDEX else v["bad_index"], v["entries"])
+    return _decode(RECORDS[m.reply.name], v, req)
+
+
+def _param_desc(v):
+    st, pid, ptype, cls = v["status"], v["id"], v["type"], v["cls"]
+    mn, mx, df = v["min"], v["max"], v["def"]
+    if st == Status.OK:
+        try:
+            ptype = ParamType(ptype)
+        except ValueError:
+            raise ProtocolError("parameter %d has unknown type %d" % (pid, ptype)) from None
+        try:
+            cls = ParamClass(cls)
+        except ValueError:
+            raise ProtocolError("parameter %d has unknown class %d" % (pid, cls)) from None
+        mn, mx, df = (wire_to_raw(x, ptype) for x in (mn, mx, df))
+    return ParamDesc(st, pid, v["count"], ptype, v["q"], mn, mx, df, v["name"], v["unit"], cls)
 
 
 # ---- the parameter table, as discovered ----------------------------------------------

@@ -18,26 +18,42 @@ static uint8_t rxq[160];
 static uint8_t rx_head, rx_tail;
 static uint8_t ee[4096 / 16];           /* only the slots are used: 0x010..0x10F */
 
-uint8_t app_rx_byte(uint8_t *b)
+static uint8_t fake_rx_byte(uint8_t *b)
 {
     if (rx_tail == rx_head)
         return 0;
     *b = rxq[rx_tail++];
     return 1;
 }
-uint8_t app_tx_space(void) { return 255; }
-void app_tx_write(const uint8_t *p, uint8_t n) { (void)p; (void)n; }
-uint8_t app_arm(void) { return 0; }
-uint8_t app_disarm(void) { return 0; }
-uint8_t app_clear_fault(void) { return 0; }
-uint8_t app_motor_test(int16_t duty, uint16_t ticks) { (void)duty; (void)ticks; return 0; }
-uint8_t app_state(void) { return 1; }
-void app_telemetry(struct telemetry *t) { memset(t, 1, sizeof *t); }
-void app_status(struct proto_app_status *s) { memset(s, 2, sizeof *s); }
-void app_identity(struct proto_app_identity *id) { memset(id, 0, sizeof *id); strcpy(id->mcu, "atmega128"); }
+static uint8_t fake_tx_space(void) { return 255; }
+static void fake_tx_write(const uint8_t *p, uint8_t n) { (void)p; (void)n; }
+static uint8_t fake_arm(void) { return 0; }
+static uint8_t fake_disarm(void) { return 0; }
+static uint8_t fake_clear_fault(void) { return 0; }
+static uint8_t fake_motor_test(int16_t duty, uint16_t ticks) { (void)duty; (void)ticks; return 0; }
+static uint8_t fake_state(void) { return 1; }
+static void fake_telemetry(struct msg_telemetry *t) { memset(t, 1, sizeof *t); }
+static void fake_status(struct msg_status *s) { memset(s, 2, sizeof *s); }
+static void fake_identity(struct proto_identity *id) { memset(id, 0, sizeof *id); strcpy(id->mcu, "atmega128"); }
+
 uint8_t app_ee_read(uint16_t a) { return a >= 0x10 && a < 0x110 ? ee[a - 0x10] : 0xFF; }
 void app_ee_write(uint16_t a, uint8_t v) { if (a >= 0x10 && a < 0x110) ee[a - 0x10] = v; }
-uint8_t app_ee_ready(void) { return 1; }
+static uint8_t fake_ee_ready(void) { return 1; }
+
+static const struct proto_ops ops = {
+    .rx_byte = fake_rx_byte,
+    .tx_space = fake_tx_space,
+    .tx_write = fake_tx_write,
+    .ee_ready = fake_ee_ready,
+    .arm = fake_arm,
+    .disarm = fake_disarm,
+    .clear_fault = fake_clear_fault,
+    .motor_test = fake_motor_test,
+    .state = fake_state,
+    .telemetry = fake_telemetry,
+    .status = fake_status,
+    .identity = fake_identity,
+};
 
 static void put(char c)
 {
@@ -118,6 +134,7 @@ int main(void)
     UCSR0B = (1 << TXEN0);
     memset(ee, 0xFF, sizeof ee);
 
+    proto_init(&ops);
     paint();
     start(0);
     proto_boot();
@@ -129,6 +146,7 @@ int main(void)
     report("commit_nothing_pending", stop());
     params_stage_begin();
     params_stage_submit();
+    proto_init(&ops);
     paint();
     start(0);
     params_commit_pending();
@@ -143,6 +161,7 @@ int main(void)
     report("poll_idle", stop());
 
     queue(MSG_STATUS, 1, 0, 0);
+    proto_init(&ops);
     paint();
     start(0);
     proto_poll(2);
@@ -159,6 +178,7 @@ int main(void)
         p[n++] = (uint8_t)((uint16_t)v >> 8);
     }
     queue(MSG_PARAM_SET, 2, p, n);
+    proto_init(&ops);
     paint();
     start(0);
     proto_poll(3);
@@ -197,6 +217,7 @@ int main(void)
     report("stack_save_step_bytes", deepest);
 
     queue(MSG_PARAM_LOAD, 6, 0, 0);
+    proto_init(&ops);
     paint();
     start(1);
     proto_poll(200);
