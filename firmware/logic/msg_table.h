@@ -28,7 +28,9 @@
  *   DOC                its meaning, for docs/protocol.md (no quotes, no |;
  *                      {version} is replaced by PROTO_VERSION).
  * A field's name is the member of struct msg_<layout> (msg.h) and the name
- * the host gives it; a new field goes where it is to be on the wire.
+ * the host gives it; a new field goes where it is to be on the wire.  Every
+ * list ends in a line "end" after the last entry's backslash, so that an entry
+ * is added or removed by one line.
  */
 #ifndef GYROCART_MSG_TABLE_H
 #define GYROCART_MSG_TABLE_H
@@ -52,11 +54,13 @@
     X(DISARM,         0x21, none,       1, 1,  arm_result, do_arm) \
     X(CLEAR_FAULT,    0x22, none,       1, 1,  arm_result, do_arm) \
     X(MOTOR_TEST,     0x23, motor_test, 1, 1,  arm_result, do_motor_test) \
-    X(TELEM_RATE,     0x30, rate,       1, 1,  telem_rate, do_telem_rate)
+    X(TELEM_RATE,     0x30, rate,       1, 1,  telem_rate, do_telem_rate) \
+    /* end */
 
 #define MSG_UNSOLICITED(X) \
     X(TELEMETRY,      0xC0, telemetry) \
-    X(BOOT,           0xC1, boot)
+    X(BOOT,           0xC1, boot) \
+    /* end */
 
 #define MSG_LAYOUTS(L) \
     L(none) L(identity) L(status) L(param_id) L(param_desc) L(param_ids) \
@@ -77,7 +81,8 @@
     F(max_payload,   U8,  1, "96 (FRAME_MAX_PAYLOAD)") \
     F(telem_max_hz,  U8,  1, "200 (PROTO_TELEM_MAX_HZ)") \
     F(fw_version,    STR, 24, "`git describe` of the image") \
-    F(mcu,           STR, 16, "e.g. `atmega128`")
+    F(mcu,           STR, 16, "e.g. `atmega128`") \
+    /* end */
 
 /* STATUS reply: state and counters */
 #define MSG_LAYOUT_status(F, E) \
@@ -99,10 +104,12 @@
     F(ee_seq,            U16, 1, "sequence counter of the EEPROM record in use (0 if none)") \
     F(ee_slot,           U8,  1, "slot of that record: 0 = A, 1 = B, 0xFF none") \
     F(faults,            U16, 1, "every latched fault flag (`SUP_F_*` in `firmware/logic/supervisor.h`)") \
-    F(tilt_ref,          U8,  1, "tilt reference: 0 none (index not seen yet: no absolute upright), 1 index, 2 estimated after a reset")
+    F(tilt_ref,          U8,  1, "tilt reference: 0 none (index not seen yet: no absolute upright), 1 index, 2 estimated after a reset") \
+    /* end */
 
 #define MSG_LAYOUT_param_id(F, E) \
-    F(id, U8, 1, "the parameter")
+    F(id, U8, 1, "the parameter") \
+    /* end */
 
 /* PARAM_DESC reply: one parameter's description (min, max, def: raw, 16 bits
  * in the parameter's type) */
@@ -117,47 +124,57 @@
     F(def,    U16, 1, "the default, raw") \
     F(cls,    U8,  1, "class: 0 live, may change while BALANCING; 1 idle, a change while BALANCING is refused") \
     F(name,   STR, 16, "the parameter's name") \
-    F(unit,   STR, 12, "unit of the scaled value")
+    F(unit,   STR, 12, "unit of the scaled value") \
+    /* end */
 
 #define MSG_LAYOUT_param_ids(F, E) \
-    E(id, U8, "a parameter id")
+    E(id, U8, "a parameter id") \
+    /* end */
 
 #define MSG_LAYOUT_param_sets(F, E) \
     E(id,    U8, "a parameter id") \
-    E(value, U16, "its new raw value, in the parameter's type")
+    E(value, U16, "its new raw value, in the parameter's type") \
+    /* end */
 
 /* PARAM_GET / PARAM_SET reply: the values in force of the requested ids */
 #define MSG_LAYOUT_values(F, E) \
     F(status,    U8, 1, "0, or the error") \
     F(bad_index, U8, 1, "position in the request of the first bad entry, 0xFF if none") \
     E(id,        U8, "the k-th requested id") \
-    E(value,     U16, "its raw value in force (0 for an unknown id)")
+    E(value,     U16, "its raw value in force (0 for an unknown id)") \
+    /* end */
 
 /* PARAM_SAVE / PARAM_LOAD reply */
 #define MSG_LAYOUT_storage(F, E) \
     F(status, U8,  1, "0, or the error") \
     F(slot,   U8,  1, "0 = A, 1 = B (the record's slot), 0xFF if none") \
-    F(seq,    U16, 1, "sequence counter of the record, 0 if none")
+    F(seq,    U16, 1, "sequence counter of the record, 0 if none") \
+    /* end */
 
 #define MSG_LAYOUT_ack(F, E) \
-    F(status, U8, 1, "0, or the error")
+    F(status, U8, 1, "0, or the error") \
+    /* end */
 
 /* ARM, DISARM, CLEAR_FAULT, MOTOR_TEST reply */
 #define MSG_LAYOUT_arm_result(F, E) \
     F(status, U8, 1, "0 accepted, or the error") \
     F(reason, U8, 1, "0, or why it was refused (code defined by the control code)") \
-    F(state,  U8, 1, "controller state after the request")
+    F(state,  U8, 1, "controller state after the request") \
+    /* end */
 
 #define MSG_LAYOUT_motor_test(F, E) \
     F(duty, I16, 1, "duty steps in the control law's sense; 0 stops a running pulse") \
-    F(ms,   U16, 1, "how long: 1..1000 ms (ignored when duty is 0)")
+    F(ms,   U16, 1, "how long: 1..1000 ms (ignored when duty is 0)") \
+    /* end */
 
 #define MSG_LAYOUT_rate(F, E) \
-    F(rate_hz, U16, 1, "0 stops the stream, 1..200 starts it")
+    F(rate_hz, U16, 1, "0 stops the stream, 1..200 starts it") \
+    /* end */
 
 #define MSG_LAYOUT_telem_rate(F, E) \
     F(status, U8,  1, "0, or `E_BAD_VALUE` (rate > 200; stream unchanged)") \
-    F(period, U16, 1, "ticks between frames in force, 0 = stopped")
+    F(period, U16, 1, "ticks between frames in force, 0 = stopped") \
+    /* end */
 
 /* TELEMETRY: one control tick's snapshot */
 #define MSG_LAYOUT_telemetry(F, E) \
@@ -171,7 +188,8 @@
     F(wheel_rpm,     I16, 1, "flywheel speed, rpm") \
     F(state,         U8,  1, "controller state") \
     F(faults,        U16, 1, "fault flags (bits defined by the control code)") \
-    F(cycles,        U16, 1, "CPU cycles the control interrupt took")
+    F(cycles,        U16, 1, "CPU cycles the control interrupt took") \
+    /* end */
 
 /* BOOT: sent once after every start-up */
 #define MSG_LAYOUT_boot(F, E) \
@@ -179,6 +197,7 @@
     F(boot_flags,    U8,  1, "as in `STATUS`") \
     F(reset_cause,   U8,  1, "as in `STATUS`") \
     F(ee_slot,       U8,  1, "as in `STATUS`") \
-    F(ee_seq,        U16, 1, "as in `STATUS`")
+    F(ee_seq,        U16, 1, "as in `STATUS`") \
+    /* end */
 
 #endif
