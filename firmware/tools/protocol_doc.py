@@ -12,7 +12,7 @@ From it this script writes
 
     protocol_doc.py [--elf ELF]            rewrite both (`make docs`)
     protocol_doc.py [--elf ELF] --check    exit 1 if either differs from what it would write
-A test (tests/host/test_msg_table.py) checks the committed files are current.
+A test (tests/gyrocart/protocol/test_msg_table.py) checks the committed files are current.
 Run with the package's environment (.venv: gyrocart, pyelftools).
 """
 
