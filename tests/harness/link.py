@@ -15,6 +15,7 @@ the wheel by its rate, so the firmware always sees a consistent tachometer.
 import fwstate
 import hilclient as hc
 from fwstate import TICK
+from gyrocart.hil import board
 from gyrocart.protocol import FrameDecoder, messages, parse_frame
 
 BOOT_MAX = 40 * TICK       # start-up takes ~70k cycles; give up well after that
@@ -69,9 +70,13 @@ class Cart:
         self.state = self.w.decode(r)
         return self.state
 
+    def raw(self, name):
+        """The bytes of a watched variable after the last step."""
+        return self.w.raw(self.last, name)
+
     def wheel_rpm(self, rpm, cpr=100):
         """Tach pulses from now on at rpm (cpr pulses per revolution: param wheel_cpr)."""
-        self.wheel_per_cycle = rpm * cpr / 60.0 / 16e6
+        self.wheel_per_cycle = rpm * cpr / 60.0 / board.clock().f_cpu
 
     def boot(self, chunk=TICK // 4):
         """Step until the firmware has (re)started and run its first control tick: ticks
@@ -98,7 +103,7 @@ class Cart:
         the watchdog; step until the reset.  `then`: pokes applied one tick after the
         stop (a tick that was running has finished by then).  Returns ms from the stop
         to the reset."""
-        self.step(TICK, pokes=[(hc.io_register("TCCR0"), 0)])
+        self.step(TICK, pokes=[(hc.io_register(self.h.elf, "TCCR0"), 0)])
         for ms in range(1, max_ms):
             self.step(TICK, pokes=then if ms == 1 else ())
             if self.last.flags & hc.OUT_RESET:
