@@ -30,11 +30,6 @@
  * (storage_load), for PARAM_LOAD, and for the read-back after a save (again
  * only once hal_ee_ready()). */
 
-/* Pending: the dispatcher (proto.c) still asks the integration whether the
- * EEPROM is ready with this upcall; the operations handed to proto_init()
- * replace it (and this declaration goes with it). */
-uint8_t app_ee_ready(void);
-
 /* What a slot holds. */
 enum storage_slot_state {
     SLOT_VALID,

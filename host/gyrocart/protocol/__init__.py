@@ -1,6 +1,8 @@
 """The host side of the gyrocart serial protocol (docs/protocol.md).
 
     frame      CRC-16/XMODEM, frame encoding, a streaming decoder that resynchronizes
+    msgdesc    the firmware's description of its messages (msg_table.h, from the ELF or the
+               packaged copy) and the codecs built from it
     messages   message types, status codes, request builders, reply and telemetry parsers
     params     the parameters as the firmware describes them: the host's one model (Param,
                ParamTable), its exact scaling, the type and class codes

@@ -11,12 +11,6 @@ from repo_paths import ROOT
 
 OBJ = ROOT / "firmware" / "build" / "obj"
 
-# Objects of firmware/logic that still call up into app.c, because their conversion is
-# on another branch: the dispatcher (proto.c), whose app_* calls become the operations
-# handed to proto_init().  Pending only; emptied when that conversion is merged.
-PENDING_LOGIC = {"proto.o"}
-
-
 def undefined(obj):
     """The symbols obj references but does not define."""
     out = subprocess.run(["avr-nm", "-u", str(obj)], capture_output=True, text=True,
@@ -39,18 +33,9 @@ def objects(part):
 
 
 def test_no_logic_object_references_app(fw_elf):
-    bad = {o.name: app_refs(o) for o in objects("logic") if o.name not in PENDING_LOGIC}
+    bad = {o.name: app_refs(o) for o in objects("logic")}
     bad = {name: refs for name, refs in bad.items() if refs}
     assert not bad, "firmware/logic calls up into app.c: %s" % bad
-
-
-def test_pending_logic_exceptions_are_still_needed(fw_elf):
-    """An exception above that no longer calls app_* must leave the list (so the whole of
-    firmware/logic is checked again), and each names a real object."""
-    logic = {o.name: o for o in objects("logic")}
-    for name in sorted(PENDING_LOGIC):
-        assert name in logic, "%s in PENDING_LOGIC is no object of firmware/logic" % name
-        assert app_refs(logic[name]), "%s no longer calls app_*: remove it from PENDING_LOGIC" % name
 
 
 def test_no_driver_object_references_app(fw_elf):

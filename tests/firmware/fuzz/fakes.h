@@ -14,4 +14,8 @@
  * the caller's). */
 void fakes_reset(void);
 
+/* The dispatcher's operations on these fakes (proto_init). */
+struct proto_ops;
+extern const struct proto_ops fake_ops;
+
 #endif

@@ -26,17 +26,10 @@
 /* ---- fakes: the link and the EEPROM are fake_hal's ------------------------- */
 static int arm_calls, disarm_calls, clear_calls;
 static int mt_calls, mt_last_duty, mt_last_ticks;
-static uint8_t mt_reason;                /* what app_motor_test() answers */
-static uint8_t arm_reason;              /* what app_arm() answers */
+static uint8_t mt_reason;                /* what fake_motor_test() answers */
+static uint8_t arm_reason;              /* what fake_arm() answers */
 static uint8_t state = 3;
 static uint32_t tick;
-
-/* Pending: the dispatcher still calls up for the link's bytes and the
- * EEPROM's readiness; fake_hal answers (hal.h). */
-uint8_t app_rx_byte(uint8_t *b) { return hal_rx_byte(b); }
-uint8_t app_tx_space(void) { return hal_tx_space(); }
-void app_tx_write(const uint8_t *p, uint8_t n) { hal_tx_write(p, n); }
-uint8_t app_ee_ready(void) { return hal_ee_ready(); }
 
 /* A breach of hal.h's contract (e.g. more bytes queued than the free space). */
 static void breach(const char *what, unsigned long value)
@@ -44,25 +37,25 @@ static void breach(const char *what, unsigned long value)
     CHECK(0, "%s: %lu", what, value);
 }
 
-uint8_t app_arm(void) { arm_calls++; if (!arm_reason) state = 4; return arm_reason; }
-uint8_t app_disarm(void) { disarm_calls++; state = 3; return 0; }
-uint8_t app_clear_fault(void) { clear_calls++; return 0; }
-uint8_t app_motor_test(int16_t duty, uint16_t ticks)
+static uint8_t fake_arm(void) { arm_calls++; if (!arm_reason) state = 4; return arm_reason; }
+static uint8_t fake_disarm(void) { disarm_calls++; state = 3; return 0; }
+static uint8_t fake_clear_fault(void) { clear_calls++; return 0; }
+static uint8_t fake_motor_test(int16_t duty, uint16_t ticks)
 {
     mt_calls++;
     mt_last_duty = duty;
     mt_last_ticks = ticks;
     return mt_reason;
 }
-uint8_t app_state(void) { return state; }
+static uint8_t fake_state(void) { return state; }
 
-void app_telemetry(struct telemetry *t)
+static void fake_telemetry(struct msg_telemetry *t)
 {
     t->tick = tick;
     t->phi = (int16_t)(tick * 3u - 500u);
     t->alpha = (int16_t)-(int32_t)tick;
-    t->phi_rate = 256;
-    t->alpha_rate = -256;
+    t->phi_rate_q8 = 256;
+    t->alpha_rate_q8 = -256;
     t->command = -799;
     t->wheel_rpm = 5000;
     t->state = state;
@@ -70,7 +63,7 @@ void app_telemetry(struct telemetry *t)
     t->cycles = 1234;
 }
 
-void app_status(struct proto_app_status *s)
+static void fake_status(struct msg_status *s)
 {
     s->state = state;
     s->faults = 0x0140;   /* bits 6 and 8: the code reported is 7 */
@@ -86,12 +79,28 @@ void app_status(struct proto_app_status *s)
     s->stack_free = 1500;
 }
 
-void app_identity(struct proto_app_identity *id)
+static void fake_identity(struct proto_identity *id)
 {
     id->build_id = 0xDEADBEEFu;
     strcpy(id->version, "v1.2-3-gabcdef0-dirty");
     strcpy(id->mcu, "atmega128");
 }
+
+/* The link and the EEPROM are fake_hal's own (hal.h). */
+static const struct proto_ops ops = {
+    .rx_byte = hal_rx_byte,
+    .tx_space = hal_tx_space,
+    .tx_write = hal_tx_write,
+    .ee_ready = hal_ee_ready,
+    .arm = fake_arm,
+    .disarm = fake_disarm,
+    .clear_fault = fake_clear_fault,
+    .motor_test = fake_motor_test,
+    .state = fake_state,
+    .telemetry = fake_telemetry,
+    .status = fake_status,
+    .identity = fake_identity,
+};
 
 /* ---- helpers -------------------------------------------------------------- */
 static void send_raw(const uint8_t *p, size_t n)
@@ -762,7 +771,7 @@ static void test_telemetry(void)
     for (int k = 1; k < n; k++) {
         struct reply *t = &got[k];
         uint32_t tk = u32(t->p + 2);
-        ok += t->type == MSG_TELEMETRY && t->len == TELEMETRY_PAYLOAD && u16(t->p) == (uint16_t)(s0 + k - 1) &&
+        ok += t->type == MSG_TELEMETRY && t->len == MSG_SIZE_telemetry && u16(t->p) == (uint16_t)(s0 + k - 1) &&
               t->seq == (uint8_t)(s0 + k - 1) && (int16_t)u16(t->p + 6) == (int16_t)(tk * 3u - 500u) &&
               (int16_t)u16(t->p + 8) == (int16_t)-(int32_t)tk && (int16_t)u16(t->p + 10) == 256 &&
               (int16_t)u16(t->p + 12) == -256 && (int16_t)u16(t->p + 14) == -799 && u16(t->p + 16) == 5000 &&
@@ -942,6 +951,7 @@ int main(int argc, char **argv)
 {
     fake_hal_reset();
     fake_hal_breach = breach;
+    proto_init(&ops);
     if (argc >= 2 && strcmp(argv[1], "--device") == 0)
         return device(argc >= 3 ? atoi(argv[2]) : 2000, argc >= 4 ? argv[3] : 0);
     test_boot();

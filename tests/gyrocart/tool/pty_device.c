@@ -75,25 +75,19 @@ static int opt_reset_on = -1, opt_die_on = -1, opt_silent_ms = 150, opt_reset_af
 static int opt_drop_replies, opt_drop_telem, opt_count_resets, opt_drop_type = -1, opt_drop_boot;
 static uint16_t restarts;               /* survives boot(): a counter kept across resets */
 
-/* ---- the app_* interface of proto.h ------------------------------------------ */
-/* Pending: the dispatcher still calls up for the link's bytes and the
- * EEPROM's readiness; fake_hal answers (hal.h). */
-uint8_t app_rx_byte(uint8_t *b) { return hal_rx_byte(b); }
-uint8_t app_tx_space(void) { return hal_tx_space(); }
-void app_tx_write(const uint8_t *p, uint8_t n) { hal_tx_write(p, n); }
-uint8_t app_ee_ready(void) { return hal_ee_ready(); }
+/* ---- the dispatcher's operations (proto.h): the link and the EEPROM are fake_hal's */
 
-uint8_t app_arm(void) { fprintf(stderr, "arm\n"); state = (uint8_t)opt_arm_state; return 0; }
-uint8_t app_disarm(void) { fprintf(stderr, "disarm\n"); state = 0; return 0; }
-uint8_t app_clear_fault(void) { fprintf(stderr, "clear_fault\n"); return 0; }
-uint8_t app_motor_test(int16_t duty, uint16_t ticks)
+static uint8_t fake_arm(void) { fprintf(stderr, "arm\n"); state = (uint8_t)opt_arm_state; return 0; }
+static uint8_t fake_disarm(void) { fprintf(stderr, "disarm\n"); state = 0; return 0; }
+static uint8_t fake_clear_fault(void) { fprintf(stderr, "clear_fault\n"); return 0; }
+static uint8_t fake_motor_test(int16_t duty, uint16_t ticks)
 {
     fprintf(stderr, "motor_test %d %u\n", duty, ticks);
     return 0;
 }
-uint8_t app_state(void) { return state; }
+static uint8_t fake_state(void) { return state; }
 
-void app_telemetry(struct telemetry *t)
+static void fake_telemetry(struct msg_telemetry *t)
 {
     /* Synthetic, deterministic channels: a slow triangle, nothing physical. */
     int32_t tri = (int32_t)(tick % 2000u);
@@ -101,8 +95,8 @@ void app_telemetry(struct telemetry *t)
     t->tick = tick;
     t->phi = (int16_t)(tri / 10 - 50);
     t->alpha = (int16_t)(tri - 500);
-    t->phi_rate = 0;
-    t->alpha_rate = 0;
+    t->phi_rate_q8 = 0;
+    t->alpha_rate_q8 = 0;
     t->command = (int16_t)(state ? tri / 4 : 0);
     t->wheel_rpm = (int16_t)(state ? 5000 : 0);
     t->state = state;
@@ -110,7 +104,7 @@ void app_telemetry(struct telemetry *t)
     t->cycles = 1000;
 }
 
-void app_status(struct proto_app_status *s)
+static void fake_status(struct msg_status *s)
 {
     memset(s, 0, sizeof *s);
     s->state = state;
@@ -122,12 +116,28 @@ void app_status(struct proto_app_status *s)
     s->stack_free = 1234;
 }
 
-void app_identity(struct proto_app_identity *id)
+static void fake_identity(struct proto_identity *id)
 {
     id->build_id = opt_build;
     snprintf(id->version, sizeof id->version, "%s", opt_version);
     snprintf(id->mcu, sizeof id->mcu, "host");
 }
+
+
+static const struct proto_ops ops = {
+    .rx_byte = hal_rx_byte,
+    .tx_space = hal_tx_space,
+    .tx_write = hal_tx_write,
+    .ee_ready = hal_ee_ready,
+    .arm = fake_arm,
+    .disarm = fake_disarm,
+    .clear_fault = fake_clear_fault,
+    .motor_test = fake_motor_test,
+    .state = fake_state,
+    .telemetry = fake_telemetry,
+    .status = fake_status,
+    .identity = fake_identity,
+};
 
 /* ---- the "wire" ---------------------------------------------------------------- */
 static struct frame_rx shadow_in;       /* watches requests for --reset-on/--die-on */
@@ -142,6 +152,7 @@ static void boot(void)
     state = (uint8_t)opt_state;
     frame_rx_init(&shadow_in);
     frame_rx_init(&shadow_out);
+    proto_init(&ops);
     proto_boot();
 }
 
