@@ -152,15 +152,16 @@ $(HOST_BUILD)/liblogic.a: $(patsubst firmware/logic/%.c,$(HOST_BUILD)/logic/%.o,
 	@rm -f $@
 	ar rcs $@ $^
 
-# hal.h on the host (tests/firmware/unit/fake_hal.c), linked into every test program.
-FAKE_HAL     := $(HOST_UNIT)/fake_hal.o
-$(FAKE_HAL): tests/firmware/unit/fake_hal.c | $(STAMPS)/apt-host
+# hal.h and the dispatcher's operations on the host (tests/firmware/unit/fake_hal.c,
+# fake_proto_ops.c), linked into every test program.
+FAKE_HAL     := $(HOST_UNIT)/fake_hal.o $(HOST_UNIT)/fake_proto_ops.o
+$(HOST_UNIT)/fake_%.o: tests/firmware/unit/fake_%.c | $(STAMPS)/apt-host
 	@mkdir -p $(dir $@)
 	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP -c $< -o $@
 
 $(HOST_UNIT)/test_%: tests/firmware/unit/test_%.c tests/firmware/unit/check.h $(HOST_BUILD)/liblogic.a $(FAKE_HAL)
 	@mkdir -p $(dir $@)
-	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP $< $(HOST_BUILD)/liblogic.a $(FAKE_HAL) -o $@ -lm
+	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP $< $(FAKE_HAL) $(HOST_BUILD)/liblogic.a -o $@ -lm
 
 -include $(wildcard $(HOST_BUILD)/logic/*.d $(HOST_UNIT)/*.d)
 

@@ -322,8 +322,10 @@ static void resets_poll(void)
 
 void app_init(void)
 {
+    /* the parameter boot: the newest valid EEPROM record, else the defaults;
+     * the dispatcher reports what was found (BOOT frame, STATUS) */
     proto_init(&proto_ops);
-    proto_boot();
+    proto_boot(storage_boot(&params_live));
     cart_configure(&cfg[0], &params_live);
     cfg_active = 0;
 

@@ -11,8 +11,8 @@ TEST_HOST_DEPS := $(STAMPS)/apt-host
 # ---- the stand-in device of the host tool's tests (tests/gyrocart/tool/pty_device.c):
 # the firmware's dispatcher built for the host, behind a pty
 PTY_DEVICE   := $(HOST_BUILD)/tool/pty_device
-PTY_DEVICE_SRCS := tests/gyrocart/tool/pty_device.c tests/firmware/unit/fake_hal.c $(addprefix firmware/logic/,frame.c proto.c params.c storage.c)
-LOGIC_HDRS   := $(wildcard firmware/logic/*.h) firmware/hal.h tests/firmware/unit/fake_hal.h tests/firmware/unit/shim/util/crc16.h
+PTY_DEVICE_SRCS := tests/gyrocart/tool/pty_device.c tests/firmware/unit/fake_hal.c tests/firmware/unit/fake_proto_ops.c $(addprefix firmware/logic/,frame.c proto.c params.c storage.c)
+LOGIC_HDRS   := $(wildcard firmware/logic/*.h) firmware/hal.h tests/firmware/unit/fake_hal.h tests/firmware/unit/fake_proto_ops.h tests/firmware/unit/shim/util/crc16.h
 $(PTY_DEVICE): $(PTY_DEVICE_SRCS) $(LOGIC_HDRS) | $(TEST_HOST_DEPS)
 	@mkdir -p $(dir $@)
 	$(HOST_CC) $(HOST_CFLAGS) $(PTY_DEVICE_SRCS) -o $@
@@ -89,7 +89,7 @@ $(FUZZ_BUILD)/liblogic.a: $(FUZZ_LOGIC_OBJS)
 	ar rcs $@ $^
 $(FUZZ_BUILD)/fuzz_deframe: tests/firmware/fuzz/fuzz_deframe.c $(FUZZ_BUILD)/liblogic.a $(LOGIC_HDRS)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer,$(FUZZ_SAN) $(filter %.c %.a,$^) -o $@
-$(FUZZ_BUILD)/fuzz_dispatch: tests/firmware/fuzz/fuzz_dispatch.c tests/firmware/fuzz/fakes.c tests/firmware/unit/fake_hal.c $(FUZZ_BUILD)/liblogic.a $(LOGIC_HDRS) tests/firmware/fuzz/fakes.h
+$(FUZZ_BUILD)/fuzz_dispatch: tests/firmware/fuzz/fuzz_dispatch.c tests/firmware/fuzz/fakes.c tests/firmware/unit/fake_hal.c tests/firmware/unit/fake_proto_ops.c $(FUZZ_BUILD)/liblogic.a $(LOGIC_HDRS) tests/firmware/fuzz/fakes.h
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer,$(FUZZ_SAN) $(filter %.c %.a,$^) -o $@
 
 -include $(wildcard $(FUZZ_BUILD)/logic/*.d)

@@ -5,7 +5,7 @@
  * commits atomically at a tick boundary.
  *
  * Concurrency (single core, main loop + control interrupt):
- *  - Only params_commit_pending() writes params_live (and proto_boot()
+ *  - Only params_commit_pending() writes params_live (and storage_boot()
  *    before interrupts are enabled); the control code only reads it.
  *  - The control interrupt reads params_live freely and calls
  *    params_commit_pending() first thing in each tick.  That call never

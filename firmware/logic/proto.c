@@ -597,7 +597,7 @@ void proto_init(const struct proto_ops *o)
     ops = o;
 }
 
-uint8_t proto_boot(void)
+void proto_boot(struct storage_boot found)
 {
     frame_rx_init(&rx);
     tx_len = 0;
@@ -606,18 +606,10 @@ uint8_t proto_boot(void)
     save_done = 0;
     telem_period = telem_seq = telem_dropped = 0;
     now = last_rx = telem_due = 0;
-
-    uint8_t flags = 0;
-    uint16_t seq = 0;
-    ee_slot = storage_load(&params_live, &flags, &seq);
-    ee_seq = seq;
-    if (ee_slot == STORAGE_NO_SLOT) {
-        params_defaults(&params_live);
-        flags |= BOOT_DEFAULTS;
-    }
-    boot_flags = flags;
+    boot_flags = found.flags;
+    ee_slot = found.slot;
+    ee_seq = found.seq;
     boot_announce = 1;
-    return flags;
 }
 
 uint16_t proto_telem_period(void)

@@ -4,9 +4,10 @@
  *
  * Integration (main loop / drivers / control interrupt):
  *
+ *   storage_boot(&params_live, ..) before sei(): parameters from the EEPROM
+ *                                  (or the defaults), storage.h
  *   proto_init(&ops);              the integration's operations (struct proto_ops)
- *   proto_boot();                  before sei(): parameters from the EEPROM
- *                                  (or the defaults), dispatcher state reset
+ *   proto_boot(found);             dispatcher state reset, told what the boot found
  *   for (;;) proto_poll(tick);     main loop, at least once per control tick
  *   params_commit_pending();       first thing in every control tick (ISR),
  *                                  armed or not: a PARAM_SET / LOAD / DEFAULTS
@@ -27,6 +28,7 @@
 
 #include "config.h"
 #include "logic/msg.h"
+#include "logic/storage.h"
 
 /* PROTO_VERSION: msg_table.h */
 #define PROTO_TELEM_MAX_HZ   200u
@@ -103,9 +105,10 @@ struct proto_ops {
 /* The integration's operations (kept by pointer: static storage). */
 void proto_init(const struct proto_ops *ops);
 
-/* Load the parameters (newest valid EEPROM record, else the defaults) into
- * params_live and reset the dispatcher.  Returns the boot flags (BOOT_*). */
-uint8_t proto_boot(void);
+/* Reset the dispatcher after the parameter boot (app_init(): storage_boot()
+ * put the parameters into params_live), with what that boot found, which the
+ * BOOT frame and STATUS report. */
+void proto_boot(struct storage_boot found);
 
 /* Do what can be done now: send waiting replies, acknowledge a committed
  * set, advance a save, send due telemetry, handle received frames. */

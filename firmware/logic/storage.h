@@ -58,6 +58,28 @@ enum storage_slot_state storage_read_slot(uint8_t slot, struct params *out, uint
  */
 uint8_t storage_load(struct params *out, uint8_t *flags, uint16_t *seq);
 
+/* What the parameter boot found (returned in registers: no frame for it). */
+struct storage_boot {
+    uint8_t flags;      /* BOOT_* */
+    uint8_t slot;       /* the slot loaded, or STORAGE_NO_SLOT (the defaults) */
+    uint16_t seq;       /* its record's counter (0 if none) */
+};
+
+/* The parameters at start-up: the newest valid record into *out, else the
+ * defaults (then BOOT_DEFAULTS too).  app_init() calls it, and hands what it
+ * found to proto_boot().  Inline: its one caller on the chip already has a
+ * stack frame, so the locals storage_load() fills cost nothing more there. */
+static inline struct storage_boot storage_boot(struct params *out)
+{
+    struct storage_boot b = {0, STORAGE_NO_SLOT, 0};
+    b.slot = storage_load(out, &b.flags, &b.seq);
+    if (b.slot == STORAGE_NO_SLOT) {
+        params_defaults(out);
+        b.flags |= BOOT_DEFAULTS;
+    }
+    return b;
+}
+
 /* Start saving *values (copied: later changes do not mix in). */
 void storage_save_begin(const struct params *values);
 /* 1 while a save is in progress. */

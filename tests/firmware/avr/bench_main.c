@@ -142,7 +142,7 @@ int main(void)
     proto_init(&ops);
     paint();
     start(0);
-    proto_boot();
+    proto_boot(storage_boot(&params_live));   /* app_init()'s parameter boot */
     report("proto_boot_blank_eeprom", stop());
     report("stack_boot_bytes", depth());
 

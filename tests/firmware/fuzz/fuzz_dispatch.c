@@ -121,8 +121,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     fakes_reset();
     frame_rx_init(&out_rx);
     tick = 0;
-    proto_init(&fake_ops);
-    proto_boot();
+    fake_app_boot();
     want_type = 0xFF;                   /* nothing pending: only BOOT/telemetry may come */
     run_tick();
     uint8_t seq = 0;

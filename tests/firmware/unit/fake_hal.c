@@ -155,3 +155,8 @@ void hal_ee_write(uint16_t addr, uint8_t value)
         fake_hal.ee[addr] = value;
     fake_hal.ee_busy = fake_hal.ee_write_ticks;
 }
+
+uint32_t hal_ticks(void)
+{
+    return fake_hal.ticks;
+}

@@ -16,6 +16,7 @@
 
 #include "check.h"
 #include "fake_hal.h"
+#include "fake_proto_ops.h"
 #include "logic/frame.h"
 #include "logic/motortest.h"
 #include "logic/params.h"
@@ -23,13 +24,20 @@
 #include "logic/storage.h"
 #include "logic/supervisor.h"
 
-/* ---- fakes: the link and the EEPROM are fake_hal's ------------------------- */
-static int arm_calls, disarm_calls, clear_calls;
-static int mt_calls, mt_last_duty, mt_last_ticks;
-static uint8_t mt_reason;                /* what fake_motor_test() answers */
-static uint8_t arm_reason;              /* what fake_arm() answers */
-static uint8_t state = 3;
-static uint32_t tick;
+/* ---- fakes: the link and the EEPROM are fake_hal's, the control side fake_app's */
+
+/* Synthetic channels, each a function of the tick. */
+static void telemetry_channels(struct msg_telemetry *t)
+{
+    t->phi = (int16_t)(t->tick * 3u - 500u);
+    t->alpha = (int16_t)-(int32_t)t->tick;
+    t->phi_rate_q8 = 256;
+    t->alpha_rate_q8 = -256;
+    t->command = -799;
+    t->wheel_rpm = 5000;
+    t->faults = 0x8001;
+    t->cycles = 1234;
+}
 
 /* A breach of hal.h's contract (e.g. more bytes queued than the free space). */
 static void breach(const char *what, unsigned long value)
@@ -37,39 +45,19 @@ static void breach(const char *what, unsigned long value)
     CHECK(0, "%s: %lu", what, value);
 }
 
-static uint8_t fake_arm(void) { arm_calls++; if (!arm_reason) state = 4; return arm_reason; }
-static uint8_t fake_disarm(void) { disarm_calls++; state = 3; return 0; }
-static uint8_t fake_clear_fault(void) { clear_calls++; return 0; }
-static uint8_t fake_motor_test(int16_t duty, uint16_t ticks)
+static void fakes_init(void)
 {
-    mt_calls++;
-    mt_last_duty = duty;
-    mt_last_ticks = ticks;
-    return mt_reason;
-}
-static uint8_t fake_state(void) { return state; }
-
-static void fake_telemetry(struct msg_telemetry *t)
-{
-    t->tick = tick;
-    t->phi = (int16_t)(tick * 3u - 500u);
-    t->alpha = (int16_t)-(int32_t)tick;
-    t->phi_rate_q8 = 256;
-    t->alpha_rate_q8 = -256;
-    t->command = -799;
-    t->wheel_rpm = 5000;
-    t->state = state;
-    t->faults = 0x8001;
-    t->cycles = 1234;
-}
-
-static void fake_status(struct msg_status *s)
-{
-    s->state = state;
+    fake_hal_reset();
+    fake_hal_breach = breach;
+    fake_app_reset();
+    fake_app.state = 3;
+    fake_app.arm_to = 4;
+    fake_app.disarm_to = 3;
+    fake_app.telemetry = telemetry_channels;
+    struct msg_status *s = &fake_app.status;
     s->faults = 0x0140;   /* bits 6 and 8: the code reported is 7 */
     s->tilt_ref = 1;
     s->reset_cause = 0x08;
-    s->uptime = tick;
     s->uart_frame_errors = 11;
     s->uart_overruns = 12;
     s->encoder_errors = 13;
@@ -77,30 +65,10 @@ static void fake_status(struct msg_status *s)
     for (int k = 0; k < 5; k++)
         s->resets[k] = (uint16_t)(100 + k);
     s->stack_free = 1500;
+    fake_app.identity.build_id = 0xDEADBEEFu;
+    strcpy(fake_app.identity.version, "v1.2-3-gabcdef0-dirty");
+    strcpy(fake_app.identity.mcu, "atmega128");
 }
-
-static void fake_identity(struct proto_identity *id)
-{
-    id->build_id = 0xDEADBEEFu;
-    strcpy(id->version, "v1.2-3-gabcdef0-dirty");
-    strcpy(id->mcu, "atmega128");
-}
-
-/* The link and the EEPROM are fake_hal's own (hal.h). */
-static const struct proto_ops ops = {
-    .rx_byte = hal_rx_byte,
-    .tx_space = hal_tx_space,
-    .tx_write = hal_tx_write,
-    .ee_ready = hal_ee_ready,
-    .arm = fake_arm,
-    .disarm = fake_disarm,
-    .clear_fault = fake_clear_fault,
-    .motor_test = fake_motor_test,
-    .state = fake_state,
-    .telemetry = fake_telemetry,
-    .status = fake_status,
-    .identity = fake_identity,
-};
 
 /* ---- helpers -------------------------------------------------------------- */
 static void send_raw(const uint8_t *p, size_t n)
@@ -121,10 +89,9 @@ static void send(uint8_t type, uint8_t seq, const uint8_t *payload, uint8_t len)
 static void run(int ticks)
 {
     while (ticks-- > 0) {
-        tick++;
         params_commit_pending();
         fake_hal_tick();
-        proto_poll(tick);
+        proto_poll(fake_hal.ticks);
     }
 }
 
@@ -132,7 +99,7 @@ static void run(int ticks)
 static void poll_only(int n)
 {
     while (n-- > 0)
-        proto_poll(tick);
+        proto_poll(fake_hal.ticks);
 }
 
 struct reply {
@@ -191,13 +158,13 @@ static void reset_device(int blank)
     fake_hal.rx_head = fake_hal.rx_tail = 0;
     fake_hal.tx_n = 0;
     fake_hal.tx_room = 128;
-    tick = 0;
+    fake_hal.ticks = 0;
     fake_hal.ee_busy = 0;
     fake_hal.ee_write_ticks = 0;
-    arm_reason = 0;
+    fake_app.arm_reason = 0;
     if (blank)
         memset(fake_hal.ee, 0xFF, sizeof fake_hal.ee);
-    proto_boot();
+    fake_app_boot();
     run(1);
     collect();          /* the BOOT frame */
 }
@@ -230,7 +197,7 @@ static int32_t other_value(uint8_t id)
 static void test_boot(void)
 {
     memset(fake_hal.ee, 0xFF, sizeof fake_hal.ee);
-    CHECK_EQ_INT(proto_boot(), BOOT_DEFAULTS | BOOT_EE_BLANK, "blank EEPROM: boots with defaults, says so");
+    CHECK_EQ_INT(fake_app_boot(), BOOT_DEFAULTS | BOOT_EE_BLANK, "blank EEPROM: boots with defaults, says so");
     struct params d;
     params_defaults(&d);
     CHECK(same(&d, &params_live), "defaults in force");
@@ -242,13 +209,34 @@ static void test_boot_frame(void)
     fake_hal.rx_head = fake_hal.rx_tail = 0;
     fake_hal.tx_n = 0;
     fake_hal.tx_room = 128;
-    proto_boot();
+    fake_app_boot();
     run(2);
     CHECK(collect() == 1 && got[0].type == MSG_BOOT && got[0].seq == 0 && got[0].len == 6 && got[0].p[0] == PROTO_VERSION &&
           got[0].p[1] == (BOOT_DEFAULTS | BOOT_EE_BLANK) && got[0].p[2] == 0x08 && got[0].p[3] == 0xFF && u16(got[0].p + 4) == 0,
           "BOOT frame after start-up: blank EEPROM, defaults, reset cause");
     run(50);
     CHECK_EQ_INT(collect(), 0, "only once");
+}
+
+/* proto_boot() reports the parameter boot that app_init() did: it reads no
+ * EEPROM and leaves params_live alone, and BOOT carries what it was told. */
+static void test_boot_reports_what_it_is_told(void)
+{
+    memset(fake_hal.ee, 0xFF, sizeof fake_hal.ee);
+    fake_hal.rx_head = fake_hal.rx_tail = 0;
+    fake_hal.tx_n = 0;
+    fake_hal.tx_room = 128;
+    struct params mine;
+    params_defaults(&mine);
+    params_put(&mine, 0, other_value(0));
+    params_live = mine;
+    proto_init(&fake_proto_ops);
+    proto_boot((struct storage_boot){BOOT_EE_CORRUPT, 1, 0x1234});
+    CHECK(same(&mine, &params_live), "proto_boot leaves the parameters in force alone");
+    run(2);
+    CHECK(collect() == 1 && got[0].type == MSG_BOOT && got[0].p[1] == BOOT_EE_CORRUPT && got[0].p[3] == 1 &&
+          u16(got[0].p + 4) == 0x1234, "BOOT frame: the flags, slot and counter handed to proto_boot");
+    params_defaults(&params_live);
 }
 
 static void test_hello(void)
@@ -281,7 +269,7 @@ static void test_status(void)
     CHECK(r->len == 41 && r->p[0] == ST_OK && r->p[1] == 3 && r->p[2] == 7 && r->p[3] == 0x08, "status: state, fault code, reset cause");
     CHECK(r->p[38] == 0x40 && r->p[39] == 0x01 && r->p[40] == 1, "status: every fault flag, tilt reference");
     CHECK_EQ_INT(r->p[4], BOOT_DEFAULTS | BOOT_EE_BLANK, "status: boot flags");
-    CHECK(u32(r->p + 5) <= tick && u32(r->p + 5) + 3 > tick && u16(r->p + 9) == 1 && u16(r->p + 11) == 1, "status: uptime, crc and framing errors counted");
+    CHECK(u32(r->p + 5) <= fake_hal.ticks && u32(r->p + 5) + 3 > fake_hal.ticks && u16(r->p + 9) == 1 && u16(r->p + 11) == 1, "status: uptime, crc and framing errors counted");
     CHECK(u16(r->p + 13) == 11 && u16(r->p + 15) == 12 && u16(r->p + 17) == 13 && u16(r->p + 19) == 14,
           "status: driver counters passed through");
     CHECK(u16(r->p + 23) == 100 && u16(r->p + 31) == 104 && u16(r->p + 33) == 1500 && u16(r->p + 35) == 0 && r->p[37] == 0xFF,
@@ -423,7 +411,7 @@ static void test_set(void)
 static void test_set_schedule(void)
 {
     reset_device(1);
-    state = SUP_READY;                  /* the speeds are of class IDLE */
+    fake_app.state = SUP_READY;                  /* the speeds are of class IDLE */
     uint8_t p[3 * PROTO_MAX_IDS + 3];
     struct params before = params_live;
     uint8_t n = set_entry(p, PARAM_K_ALPHA, -100);
@@ -447,7 +435,7 @@ static void test_set_schedule(void)
     r = transact(MSG_PARAM_SET, 73, p, n);
     CHECK(r->p[0] == ST_E_BAD_VALUE && same(&before, &params_live),
           "wheel_arm moved past point 1: refused");
-    state = SUP_BALANCING;
+    fake_app.state = SUP_BALANCING;
 }
 
 /* While BALANCING a set changing a parameter of class IDLE is refused whole
@@ -461,7 +449,7 @@ static void test_set_locked(void)
     int idle = 0, live = 0, locked = 0, taken = 0, same_ok = 0, live_ok = 0;
     for (uint8_t id = 0; id < PARAM_COUNT; id++) {
         struct param_desc d = desc(id);
-        state = SUP_BALANCING;
+        fake_app.state = SUP_BALANCING;
         struct params before = params_live;
         uint8_t n = set_entry(p, PARAM_K_PHI, other_value(PARAM_K_PHI));
         if (d.cls == PARAM_CLASS_IDLE) {
@@ -474,7 +462,7 @@ static void test_set_locked(void)
             n = set_entry(p, id, params_get(&params_live, id));
             r = transact(MSG_PARAM_SET, (uint8_t)(2 * id + 1), p, n);
             same_ok += r->p[0] == ST_OK;
-            state = SUP_READY;
+            fake_app.state = SUP_READY;
             n = set_entry(p, id, v);
             r = transact(MSG_PARAM_SET, (uint8_t)(2 * id), p, n);
             /* in READY it is not locked (a schedule or range check may still refuse it) */
@@ -505,7 +493,7 @@ static void test_set_locked(void)
             sched_ok &= desc((uint8_t)(rpm + k)).cls == PARAM_CLASS_LIVE;
     }
     CHECK(sched_ok, "the gain schedule's speeds are IDLE, all four gains of every point LIVE");
-    state = SUP_BALANCING;
+    fake_app.state = SUP_BALANCING;
 }
 
 /* LOAD and DEFAULTS hand a whole set to the same submission as PARAM_SET: while
@@ -515,7 +503,7 @@ static void test_set_locked(void)
 static void test_load_defaults_locked(void)
 {
     reset_device(1);
-    state = SUP_READY;
+    fake_app.state = SUP_READY;
     uint8_t p[6];
     struct params d;
     params_defaults(&d);
@@ -531,7 +519,7 @@ static void test_load_defaults_locked(void)
     n = set_entry(p, PARAM_DUTY_MAX, duty == d.DUTY_MAX + 1 ? duty + 1 : d.DUTY_MAX + 1);
     n = (uint8_t)(n + set_entry(p + n, PARAM_K_PHI, other_value(PARAM_K_PHI)));   /* LIVE */
     transact(MSG_PARAM_SET, 3, p, n);
-    state = SUP_BALANCING;
+    fake_app.state = SUP_BALANCING;
     struct params before = params_live;
     struct reply *r = transact(MSG_PARAM_LOAD, 4, 0, 0);
     CHECK(r->len == 4 && r->p[0] == ST_E_LOCKED && r->p[1] == 0xFF && u16(r->p + 2) == 0 &&
@@ -544,31 +532,31 @@ static void test_load_defaults_locked(void)
     CHECK(r->p[0] == ST_OK && u16(r->p + 35) == 1 && r->p[37] == 0, "a refused load leaves the record in use as it was");
 
     /* idle parameters as in the record: the load passes and restores the LIVE one */
-    state = SUP_READY;
+    fake_app.state = SUP_READY;
     n = set_entry(p, PARAM_DUTY_MAX, saved.DUTY_MAX);
     transact(MSG_PARAM_SET, 7, p, n);
-    state = SUP_BALANCING;
+    fake_app.state = SUP_BALANCING;
     CHECK(params_live.K_PHI != saved.K_PHI, "k_phi differs from the record");
     r = transact(MSG_PARAM_LOAD, 8, 0, 0);
     CHECK(r->p[0] == ST_OK && r->p[1] == 0 && u16(r->p + 2) == 1 && same(&saved, &params_live),
           "load leaving every IDLE parameter equal while BALANCING: applied");
     /* idle parameters at their defaults: the defaults pass */
-    state = SUP_READY;
+    fake_app.state = SUP_READY;
     n = set_entry(p, PARAM_DUTY_MAX, d.DUTY_MAX);
     n = (uint8_t)(n + set_entry(p + n, PARAM_K_PHI, other_value(PARAM_K_PHI)));
     transact(MSG_PARAM_SET, 9, p, n);
-    state = SUP_BALANCING;
+    fake_app.state = SUP_BALANCING;
     CHECK(params_live.K_PHI != d.K_PHI, "k_phi differs from its default");
     r = transact(MSG_PARAM_DEFAULTS, 10, 0, 0);
     CHECK(r->p[0] == ST_OK && same(&d, &params_live), "defaults leaving every IDLE parameter equal while BALANCING: applied");
 
     /* READY: both change IDLE parameters */
-    state = SUP_READY;
+    fake_app.state = SUP_READY;
     r = transact(MSG_PARAM_LOAD, 11, 0, 0);
     CHECK(r->p[0] == ST_OK && same(&saved, &params_live), "load in READY changes duty_max");
     r = transact(MSG_PARAM_DEFAULTS, 12, 0, 0);
     CHECK(r->p[0] == ST_OK && same(&d, &params_live), "defaults in READY change duty_max");
-    state = SUP_BALANCING;
+    fake_app.state = SUP_BALANCING;
 }
 
 static void test_defaults_and_storage(void)
@@ -619,7 +607,7 @@ static void test_defaults_and_storage(void)
     CHECK(u16(r->p + 35) == 1 && r->p[37] == 0, "status reports the record in use");
 
     /* reboot: the saved set is loaded at start-up, no flags */
-    CHECK_EQ_INT(proto_boot(), 0, "reboot with a record: no boot flags");
+    CHECK_EQ_INT(fake_app_boot(), 0, "reboot with a record: no boot flags");
     run(1);
     CHECK(collect() == 1 && got[0].type == MSG_BOOT && got[0].p[1] == 0 && got[0].p[3] == 0 && u16(got[0].p + 4) == 1,
           "BOOT frame names the record loaded");
@@ -650,27 +638,27 @@ static void test_save_retry(void)
 static void test_arm(void)
 {
     reset_device(1);
-    arm_calls = disarm_calls = clear_calls = 0;
-    arm_reason = 5;
+    fake_app.arm_calls = fake_app.disarm_calls = fake_app.clear_calls = 0;
+    fake_app.arm_reason = 5;
     struct reply *r = transact(MSG_ARM, 10, 0, 0);
-    CHECK(r->len == 3 && r->p[0] == ST_E_REFUSED && r->p[1] == 5 && r->p[2] == 3 && arm_calls == 1, "arm refused with the reason");
-    arm_reason = 0;
+    CHECK(r->len == 3 && r->p[0] == ST_E_REFUSED && r->p[1] == 5 && r->p[2] == 3 && fake_app.arm_calls == 1, "arm refused with the reason");
+    fake_app.arm_reason = 0;
     r = transact(MSG_ARM, 10, 0, 0);
-    CHECK(r->p[0] == ST_E_REFUSED && r->p[1] == 5 && arm_calls == 1, "a retry is not executed again: same answer");
+    CHECK(r->p[0] == ST_E_REFUSED && r->p[1] == 5 && fake_app.arm_calls == 1, "a retry is not executed again: same answer");
     r = transact(MSG_ARM, 11, 0, 0);
-    CHECK(r->p[0] == ST_OK && r->p[2] == 4 && arm_calls == 2, "new seq: armed");
-    state = 6;                               /* faulted after arming */
+    CHECK(r->p[0] == ST_OK && r->p[2] == 4 && fake_app.arm_calls == 2, "new seq: armed");
+    fake_app.state = 6;                               /* faulted after arming */
     r = transact(MSG_ARM, 11, 0, 0);
-    CHECK(r->p[0] == ST_OK && r->p[2] == 6 && arm_calls == 2, "retried arm does not re-arm a faulted cart, shows the state");
+    CHECK(r->p[0] == ST_OK && r->p[2] == 6 && fake_app.arm_calls == 2, "retried arm does not re-arm a faulted cart, shows the state");
     r = transact(MSG_DISARM, 12, 0, 0);
-    CHECK(r->p[0] == ST_OK && disarm_calls == 1 && r->p[2] == 3, "disarm");
+    CHECK(r->p[0] == ST_OK && fake_app.disarm_calls == 1 && r->p[2] == 3, "disarm");
     r = transact(MSG_CLEAR_FAULT, 13, 0, 0);
-    CHECK(r->p[0] == ST_OK && clear_calls == 1, "clear fault");
+    CHECK(r->p[0] == ST_OK && fake_app.clear_calls == 1, "clear fault");
     transact(MSG_HELLO, 14, 0, 0);
     r = transact(MSG_CLEAR_FAULT, 13, 0, 0);
-    CHECK(clear_calls == 2, "after HELLO the same frame is a new request");
+    CHECK(fake_app.clear_calls == 2, "after HELLO the same frame is a new request");
     r = transact(MSG_DISARM, 15, (const uint8_t *)"\1", 1);
-    CHECK(r->p[0] == ST_E_BAD_LENGTH && disarm_calls == 1, "disarm with a payload: bad length, not executed");
+    CHECK(r->p[0] == ST_E_BAD_LENGTH && fake_app.disarm_calls == 1, "disarm with a payload: bad length, not executed");
 }
 
 static void motor_payload(uint8_t *p, int16_t duty, uint16_t ms)
@@ -684,41 +672,41 @@ static void motor_payload(uint8_t *p, int16_t duty, uint16_t ms)
 static void test_motor_test(void)
 {
     reset_device(1);
-    mt_calls = 0;
-    mt_reason = 0;
-    state = 0;
+    fake_app.mt_calls = 0;
+    fake_app.mt_reason = 0;
+    fake_app.state = 0;
     uint8_t p[4];
     motor_payload(p, -120, 300);
     struct reply *r = transact(MSG_MOTOR_TEST, 20, p, 4);
-    CHECK(r->len == 3 && r->p[0] == ST_OK && r->p[1] == 0 && r->p[2] == 0 && mt_calls == 1,
+    CHECK(r->len == 3 && r->p[0] == ST_OK && r->p[1] == 0 && r->p[2] == 0 && fake_app.mt_calls == 1,
           "motor test accepted: arm-result layout");
-    CHECK(mt_last_duty == -120 && mt_last_ticks == 300, "duty and ms reach the control code as ticks");
+    CHECK(fake_app.mt_duty == -120 && fake_app.mt_ticks == 300, "duty and ms reach the control code as ticks");
     r = transact(MSG_MOTOR_TEST, 20, p, 4);
-    CHECK(r->p[0] == ST_OK && mt_calls == 1, "a retry does not start a second pulse");
-    mt_reason = 2;
+    CHECK(r->p[0] == ST_OK && fake_app.mt_calls == 1, "a retry does not start a second pulse");
+    fake_app.mt_reason = 2;
     r = transact(MSG_MOTOR_TEST, 21, p, 4);
-    CHECK(r->p[0] == ST_E_REFUSED && r->p[1] == 2 && mt_calls == 2, "refused by the control code: the reason is passed on");
-    mt_reason = 0;
+    CHECK(r->p[0] == ST_E_REFUSED && r->p[1] == 2 && fake_app.mt_calls == 2, "refused by the control code: the reason is passed on");
+    fake_app.mt_reason = 0;
     motor_payload(p, (int16_t)(MT_DUTY_MAX + 1u), 300);
     r = transact(MSG_MOTOR_TEST, 22, p, 4);
-    CHECK(r->len == 3 && r->p[0] == ST_E_BAD_VALUE && mt_calls == 2, "duty above MT_DUTY_MAX: bad value, not executed");
+    CHECK(r->len == 3 && r->p[0] == ST_E_BAD_VALUE && fake_app.mt_calls == 2, "duty above MT_DUTY_MAX: bad value, not executed");
     motor_payload(p, -(int16_t)(MT_DUTY_MAX + 1u), 300);
     r = transact(MSG_MOTOR_TEST, 23, p, 4);
-    CHECK(r->p[0] == ST_E_BAD_VALUE && mt_calls == 2, "duty below -MT_DUTY_MAX: bad value");
+    CHECK(r->p[0] == ST_E_BAD_VALUE && fake_app.mt_calls == 2, "duty below -MT_DUTY_MAX: bad value");
     motor_payload(p, (int16_t)MT_DUTY_MAX, 0);
     r = transact(MSG_MOTOR_TEST, 24, p, 4);
-    CHECK(r->p[0] == ST_E_BAD_VALUE && mt_calls == 2, "zero duration: bad value");
+    CHECK(r->p[0] == ST_E_BAD_VALUE && fake_app.mt_calls == 2, "zero duration: bad value");
     motor_payload(p, (int16_t)MT_DUTY_MAX, (uint16_t)(MT_TICKS_MAX + 1u));
     r = transact(MSG_MOTOR_TEST, 25, p, 4);
-    CHECK(r->p[0] == ST_E_BAD_VALUE && mt_calls == 2, "duration above the bound: bad value");
+    CHECK(r->p[0] == ST_E_BAD_VALUE && fake_app.mt_calls == 2, "duration above the bound: bad value");
     motor_payload(p, (int16_t)MT_DUTY_MAX, (uint16_t)MT_TICKS_MAX);
     r = transact(MSG_MOTOR_TEST, 26, p, 4);
-    CHECK(r->p[0] == ST_OK && mt_calls == 3 && mt_last_duty == (int)MT_DUTY_MAX, "the bounds themselves are allowed");
+    CHECK(r->p[0] == ST_OK && fake_app.mt_calls == 3 && fake_app.mt_duty == (int)MT_DUTY_MAX, "the bounds themselves are allowed");
     motor_payload(p, 0, 0);
     r = transact(MSG_MOTOR_TEST, 27, p, 4);
-    CHECK(r->p[0] == ST_OK && mt_calls == 4 && mt_last_duty == 0, "duty 0 stops (any duration)");
+    CHECK(r->p[0] == ST_OK && fake_app.mt_calls == 4 && fake_app.mt_duty == 0, "duty 0 stops (any duration)");
     r = transact(MSG_MOTOR_TEST, 28, p, 3);
-    CHECK(r->len == 1 && r->p[0] == ST_E_BAD_LENGTH && mt_calls == 4, "3-byte payload: bad length");
+    CHECK(r->len == 1 && r->p[0] == ST_E_BAD_LENGTH && fake_app.mt_calls == 4, "3-byte payload: bad length");
 }
 
 /* A retry is identical in SEQ, TYPE and CRC (docs/protocol.md): a request that
@@ -726,20 +714,20 @@ static void test_motor_test(void)
 static void test_same_seq_other_payload(void)
 {
     reset_device(1);
-    mt_calls = 0;
-    mt_reason = 0;
-    state = 0;
+    fake_app.mt_calls = 0;
+    fake_app.mt_reason = 0;
+    fake_app.state = 0;
     uint8_t p[4];
     motor_payload(p, -120, 300);
     struct reply *r = transact(MSG_MOTOR_TEST, 40, p, 4);
-    CHECK(r->p[0] == ST_OK && mt_calls == 1 && mt_last_duty == -120 && mt_last_ticks == 300,
+    CHECK(r->p[0] == ST_OK && fake_app.mt_calls == 1 && fake_app.mt_duty == -120 && fake_app.mt_ticks == 300,
           "motor test seq 40 (-120, 300 ms) executed");
     motor_payload(p, 50, 100);
     r = transact(MSG_MOTOR_TEST, 40, p, 4);
-    CHECK(r->p[0] == ST_OK && mt_calls == 2 && mt_last_duty == 50 && mt_last_ticks == 100,
+    CHECK(r->p[0] == ST_OK && fake_app.mt_calls == 2 && fake_app.mt_duty == 50 && fake_app.mt_ticks == 100,
           "seq 40 again with (50, 100 ms): not a retry, the new pulse is started");
     r = transact(MSG_MOTOR_TEST, 40, p, 4);
-    CHECK(r->p[0] == ST_OK && mt_calls == 2, "that frame resent unchanged is a retry");
+    CHECK(r->p[0] == ST_OK && fake_app.mt_calls == 2, "that frame resent unchanged is a retry");
 
     uint8_t id = 0, e[3];
     transact(MSG_STATUS, 41, 0, 0);          /* the last request is no longer a set */
@@ -775,7 +763,7 @@ static void test_telemetry(void)
               t->seq == (uint8_t)(s0 + k - 1) && (int16_t)u16(t->p + 6) == (int16_t)(tk * 3u - 500u) &&
               (int16_t)u16(t->p + 8) == (int16_t)-(int32_t)tk && (int16_t)u16(t->p + 10) == 256 &&
               (int16_t)u16(t->p + 12) == -256 && (int16_t)u16(t->p + 14) == -799 && u16(t->p + 16) == 5000 &&
-              t->p[18] == state && u16(t->p + 19) == 0x8001 && u16(t->p + 21) == 1234 &&
+              t->p[18] == fake_app.state && u16(t->p + 19) == 0x8001 && u16(t->p + 21) == 1234 &&
               (k == 1 || tk - u32(got[k - 1].p + 2) == CONTROL_HZ / 200);
     }
     CHECK(n - 1 >= 199 && n - 1 <= 200 && ok == n - 1, "1000 ticks at 200 Hz: %d frames, %d well-formed and %u ticks apart",
@@ -924,16 +912,15 @@ static int device(int ticks, const char *eeprom_out)
     size_t n = fread(fake_hal.rx, 1, sizeof fake_hal.rx, stdin);
     fake_hal.rx_head = 0;
     memset(fake_hal.ee, 0xFF, sizeof fake_hal.ee);
-    proto_boot();
+    fake_app_boot();
     /* bytes arrive at the link's pace: 22 per tick at 250 kbaud */
     size_t fed = 0;
     for (int t = 0; t < ticks; t++) {
         fed = fed + 22 < n ? fed + 22 : n;
         fake_hal.rx_head = fed;
-        tick++;
         params_commit_pending();
         fake_hal_tick();
-        proto_poll(tick);
+        proto_poll(fake_hal.ticks);
         if (fake_hal.tx_n > sizeof fake_hal.tx - 4096)
             break;
     }
@@ -949,13 +936,12 @@ static int device(int ticks, const char *eeprom_out)
 
 int main(int argc, char **argv)
 {
-    fake_hal_reset();
-    fake_hal_breach = breach;
-    proto_init(&ops);
+    fakes_init();
     if (argc >= 2 && strcmp(argv[1], "--device") == 0)
         return device(argc >= 3 ? atoi(argv[2]) : 2000, argc >= 4 ? argv[3] : 0);
     test_boot();
     test_boot_frame();
+    test_boot_reports_what_it_is_told();
     test_hello();
     test_status();
     test_desc();

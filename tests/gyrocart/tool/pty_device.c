@@ -50,6 +50,7 @@
 #include <unistd.h>
 
 #include "fake_hal.h"
+#include "fake_proto_ops.h"
 #include "logic/frame.h"
 #include "logic/params.h"
 #include "logic/proto.h"
@@ -60,10 +61,9 @@
 #define BYTES_PER_TICK 25u  /* 250000 baud, 10 bits a byte, 1 ms tick */
 
 static int master = -1;
-/* The link's rings (RX_RING, TX_RING), the EEPROM and the tick count: fake_hal's. */
-static uint32_t tick;
+/* The link's rings (RX_RING, TX_RING), the EEPROM and the tick count: fake_hal's;
+ * the dispatcher's operations and the control side: fake_proto_ops's. */
 static int opt_tick_us = 1000;   /* wall time of one tick: a cart slower or faster than real time */
-static uint8_t state;                   /* 0 disarmed, 1 armed (fake) */
 static int opt_state;                   /* --state: the state after boot */
 static int opt_arm_state = 1;           /* --arm-state: the state after an ARM */
 static uint16_t overruns;
@@ -75,69 +75,18 @@ static int opt_reset_on = -1, opt_die_on = -1, opt_silent_ms = 150, opt_reset_af
 static int opt_drop_replies, opt_drop_telem, opt_count_resets, opt_drop_type = -1, opt_drop_boot;
 static uint16_t restarts;               /* survives boot(): a counter kept across resets */
 
-/* ---- the dispatcher's operations (proto.h): the link and the EEPROM are fake_hal's */
-
-static uint8_t fake_arm(void) { fprintf(stderr, "arm\n"); state = (uint8_t)opt_arm_state; return 0; }
-static uint8_t fake_disarm(void) { fprintf(stderr, "disarm\n"); state = 0; return 0; }
-static uint8_t fake_clear_fault(void) { fprintf(stderr, "clear_fault\n"); return 0; }
-static uint8_t fake_motor_test(int16_t duty, uint16_t ticks)
-{
-    fprintf(stderr, "motor_test %d %u\n", duty, ticks);
-    return 0;
-}
-static uint8_t fake_state(void) { return state; }
-
-static void fake_telemetry(struct msg_telemetry *t)
+/* ---- the control side: fake_proto_ops's fake_app, with these channels ---------- */
+static void telemetry_channels(struct msg_telemetry *t)
 {
     /* Synthetic, deterministic channels: a slow triangle, nothing physical. */
-    int32_t tri = (int32_t)(tick % 2000u);
+    int32_t tri = (int32_t)(t->tick % 2000u);
     tri = tri < 1000 ? tri : 2000 - tri;
-    t->tick = tick;
     t->phi = (int16_t)(tri / 10 - 50);
     t->alpha = (int16_t)(tri - 500);
-    t->phi_rate_q8 = 0;
-    t->alpha_rate_q8 = 0;
-    t->command = (int16_t)(state ? tri / 4 : 0);
-    t->wheel_rpm = (int16_t)(state ? 5000 : 0);
-    t->state = state;
-    t->faults = 0;
+    t->command = (int16_t)(t->state ? tri / 4 : 0);
+    t->wheel_rpm = (int16_t)(t->state ? 5000 : 0);
     t->cycles = 1000;
 }
-
-static void fake_status(struct msg_status *s)
-{
-    memset(s, 0, sizeof *s);
-    s->state = state;
-    s->reset_cause = 0x01;
-    s->uptime = tick;
-    s->uart_overruns = overruns;
-    s->resets[0] = 1;
-    s->resets[1] = opt_count_resets ? restarts : 0;
-    s->stack_free = 1234;
-}
-
-static void fake_identity(struct proto_identity *id)
-{
-    id->build_id = opt_build;
-    snprintf(id->version, sizeof id->version, "%s", opt_version);
-    snprintf(id->mcu, sizeof id->mcu, "host");
-}
-
-
-static const struct proto_ops ops = {
-    .rx_byte = hal_rx_byte,
-    .tx_space = hal_tx_space,
-    .tx_write = hal_tx_write,
-    .ee_ready = hal_ee_ready,
-    .arm = fake_arm,
-    .disarm = fake_disarm,
-    .clear_fault = fake_clear_fault,
-    .motor_test = fake_motor_test,
-    .state = fake_state,
-    .telemetry = fake_telemetry,
-    .status = fake_status,
-    .identity = fake_identity,
-};
 
 /* ---- the "wire" ---------------------------------------------------------------- */
 static struct frame_rx shadow_in;       /* watches requests for --reset-on/--die-on */
@@ -148,12 +97,24 @@ static void boot(void)
 {
     fake_hal.rx_head = fake_hal.rx_tail = 0;
     fake_hal.tx_n = 0;
-    tick = 0;
-    state = (uint8_t)opt_state;
+    fake_hal.ticks = 0;                 /* uptime 0 (the EEPROM's write in progress goes on) */
+    fake_app_reset();
+    fake_app.log_requests = 1;
+    fake_app.state = (uint8_t)opt_state;
+    fake_app.arm_to = (uint8_t)opt_arm_state;
+    fake_app.disarm_to = 0;
+    fake_app.telemetry = telemetry_channels;
+    fake_app.status.reset_cause = 0x01;
+    fake_app.status.uart_overruns = overruns;
+    fake_app.status.resets[0] = 1;
+    fake_app.status.resets[1] = opt_count_resets ? restarts : 0;
+    fake_app.status.stack_free = 1234;
+    fake_app.identity.build_id = opt_build;
+    snprintf(fake_app.identity.version, sizeof fake_app.identity.version, "%s", opt_version);
+    snprintf(fake_app.identity.mcu, sizeof fake_app.identity.mcu, "host");
     frame_rx_init(&shadow_in);
     frame_rx_init(&shadow_out);
-    proto_init(&ops);
-    proto_boot();
+    fake_app_boot();
 }
 
 static int64_t now_ns(void)
@@ -200,7 +161,7 @@ static int receive(void)
             }
         }
         if (!fake_hal_rx(&buf[i], 1))
-            overruns++;             /* the receive ring is full */
+            fake_app.status.uart_overruns = ++overruns;     /* the receive ring is full */
     }
     return 0;
 }
@@ -297,7 +258,7 @@ int main(int argc, char **argv)
             nanosleep(&ts, 0);
         }
         int restart = receive();
-        if (opt_reset_after >= 0 && tick >= (uint32_t)opt_reset_after) {
+        if (opt_reset_after >= 0 && fake_hal.ticks >= (uint32_t)opt_reset_after) {
             opt_reset_after = -1;
             fprintf(stderr, "reset\n");
             restart = 1;
@@ -309,10 +270,9 @@ int main(int argc, char **argv)
             next = now_ns();
             continue;
         }
-        tick++;
         params_commit_pending();   /* the control interrupt's first job */
         fake_hal_tick();
-        proto_poll(tick);
+        proto_poll(fake_hal.ticks);
         transmit();
         static uint16_t period;
         if (proto_telem_period() != period) {
