@@ -329,6 +329,36 @@ static void test_verify_failure(void)
     CHECK_EQ_INT(save_all(&a), STORAGE_DONE, "the next save (other slot) succeeds");
 }
 
+/* The start-up's parameter boot: the newest valid record, else the defaults,
+ * with what was found (the flags, slot and counter the BOOT frame reports). */
+static void test_boot(void)
+{
+    struct params d, got, a, b;
+    params_defaults(&d);
+    ee_blank();
+    memset(&got, 0x5A, sizeof got);
+    struct storage_boot f = storage_boot(&got);
+    CHECK(same(&got, &d) && f.flags == (BOOT_DEFAULTS | BOOT_EE_BLANK) && f.slot == STORAGE_NO_SLOT && f.seq == 0,
+          "blank EEPROM: the defaults, reported blank, no slot, counter 0");
+
+    random_values(&a);
+    random_values(&b);
+    save_all(&a);
+    save_all(&b);                           /* slot B, seq 2 */
+    f = storage_boot(&got);
+    CHECK(same(&got, &b) && f.flags == 0 && f.slot == 1 && f.seq == 2, "two records: the newer, slot B, counter 2, no flags");
+
+    fake_hal.ee[STORAGE_BASE + STORAGE_STRIDE + 9] ^= 1;
+    f = storage_boot(&got);
+    CHECK(same(&got, &a) && f.flags == BOOT_EE_CORRUPT && f.slot == 0 && f.seq == 1,
+          "the newer corrupt: the older, slot A, reported corrupt, not the defaults");
+
+    fake_hal.ee[STORAGE_BASE + 9] ^= 1;
+    f = storage_boot(&got);
+    CHECK(same(&got, &d) && f.flags == (BOOT_DEFAULTS | BOOT_EE_CORRUPT) && f.slot == STORAGE_NO_SLOT && f.seq == 0,
+          "both corrupt: the defaults, reported corrupt and defaults");
+}
+
 int main(void)
 {
     ee_setup();
@@ -340,5 +370,6 @@ int main(void)
     test_other_and_range();
     test_seq_wrap();
     test_verify_failure();
+    test_boot();
     return check_done();
 }
