@@ -82,7 +82,7 @@ help:
 	@echo "make flash         write the firmware with avrdude (PROGRAMMER=$(PROGRAMMER) PORT=$(PORT))"
 	@echo "make fuses         write the Robostix fuse bytes (see firmware/fuses.mk)"
 	@echo "make eeprom-dump   read the EEPROM into $(FW_BUILD)/eeprom-dump.hex"
-	@echo "make docs          regenerate generated documentation (docs/pins.md, docs/hardware.md)"
+	@echo "make docs          regenerate generated documentation (docs/pins.md, docs/hardware.md, docs/protocol.md)"
 	@echo "make fresh-check   README's make sim + make test in a pristine Debian 12 (root, slow)"
 	@echo "make clean         remove build outputs (keeps .venv)"
 
@@ -152,15 +152,16 @@ $(HOST_BUILD)/liblogic.a: $(patsubst firmware/logic/%.c,$(HOST_BUILD)/logic/%.o,
 	@rm -f $@
 	ar rcs $@ $^
 
-# hal.h on the host (tests/firmware/unit/fake_hal.c), linked into every test program.
-FAKE_HAL     := $(HOST_UNIT)/fake_hal.o
-$(FAKE_HAL): tests/firmware/unit/fake_hal.c | $(STAMPS)/apt-host
+# hal.h and the dispatcher's operations on the host (tests/firmware/unit/fake_hal.c,
+# fake_proto_ops.c), linked into every test program.
+FAKE_HAL     := $(HOST_UNIT)/fake_hal.o $(HOST_UNIT)/fake_proto_ops.o
+$(HOST_UNIT)/fake_%.o: tests/firmware/unit/fake_%.c | $(STAMPS)/apt-host
 	@mkdir -p $(dir $@)
 	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP -c $< -o $@
 
 $(HOST_UNIT)/test_%: tests/firmware/unit/test_%.c tests/firmware/unit/check.h $(HOST_BUILD)/liblogic.a $(FAKE_HAL)
 	@mkdir -p $(dir $@)
-	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP $< $(HOST_BUILD)/liblogic.a $(FAKE_HAL) -o $@ -lm
+	$(HOST_CC) $(HOST_CFLAGS) -MMD -MP $< $(FAKE_HAL) $(HOST_BUILD)/liblogic.a -o $@ -lm
 
 -include $(wildcard $(HOST_BUILD)/logic/*.d $(HOST_UNIT)/*.d)
 
@@ -190,8 +191,9 @@ reliability: deps firmware $(HIL_BIN)
 	PYTHONPATH=tests/system $(VPY) -m reliability.run
 
 # ---- generated documentation -----------------------------------------------
-docs: docs/pins.md | $(STAMPS)/apt-host
+docs: docs/pins.md $(FW_ELF) | $(DEPS_HOST)
 	$(PYTHON) firmware/tools/hardware_doc.py docs/hardware.md
+	$(VPY) firmware/tools/protocol_doc.py --elf $(FW_ELF)
 
 docs/pins.md: firmware/board.h firmware/tools/board_table.py | $(STAMPS)/apt-host
 	$(PYTHON) firmware/tools/board_table.py > $@

@@ -30,11 +30,6 @@
  * (storage_load), for PARAM_LOAD, and for the read-back after a save (again
  * only once hal_ee_ready()). */
 
-/* Pending: the dispatcher (proto.c) still asks the integration whether the
- * EEPROM is ready with this upcall; the operations handed to proto_init()
- * replace it (and this declaration goes with it). */
-uint8_t app_ee_ready(void);
-
 /* What a slot holds. */
 enum storage_slot_state {
     SLOT_VALID,
@@ -62,6 +57,28 @@ enum storage_slot_state storage_read_slot(uint8_t slot, struct params *out, uint
  * record's counter (0 if none).
  */
 uint8_t storage_load(struct params *out, uint8_t *flags, uint16_t *seq);
+
+/* What the parameter boot found (returned in registers: no frame for it). */
+struct storage_boot {
+    uint8_t flags;      /* BOOT_* */
+    uint8_t slot;       /* the slot loaded, or STORAGE_NO_SLOT (the defaults) */
+    uint16_t seq;       /* its record's counter (0 if none) */
+};
+
+/* The parameters at start-up: the newest valid record into *out, else the
+ * defaults (then BOOT_DEFAULTS too).  app_init() calls it, and hands what it
+ * found to proto_boot().  Inline: its one caller on the chip already has a
+ * stack frame, so the locals storage_load() fills cost nothing more there. */
+static inline struct storage_boot storage_boot(struct params *out)
+{
+    struct storage_boot b = {0, STORAGE_NO_SLOT, 0};
+    b.slot = storage_load(out, &b.flags, &b.seq);
+    if (b.slot == STORAGE_NO_SLOT) {
+        params_defaults(out);
+        b.flags |= BOOT_DEFAULTS;
+    }
+    return b;
+}
 
 /* Start saving *values (copied: later changes do not mix in). */
 void storage_save_begin(const struct params *values);

@@ -1,9 +1,10 @@
 /*
  * bench_main.c - cycle counts of the protocol code as built for the AVR, in
  * simavr (run: .venv/bin/python tests/firmware/avr/bench.py).  Timer1 counts CPU
- * cycles (prescaler 1); each result is printed on USART0.  The app_* and
- * hal_ee_* functions are minimal stand-ins (tests/firmware/unit/fake_hal.c's
- * EEPROM would not fit the AVR's RAM): the figures are the protocol modules' own.
+ * cycles (prescaler 1); each result is printed on USART0.  hal.h and the
+ * dispatcher's operations are minimal stand-ins (tests/firmware/unit/fake_hal.c's
+ * EEPROM and link buffers would not fit the AVR's RAM): the figures are the
+ * protocol modules' own.
  */
 #include <avr/interrupt.h>
 #include <avr/io.h>
@@ -20,26 +21,44 @@ static uint8_t rxq[160];
 static uint8_t rx_head, rx_tail;
 static uint8_t ee[4096 / 16];           /* only the slots are used: 0x010..0x10F */
 
-uint8_t app_rx_byte(uint8_t *b)
+/* hal.h, reduced to what the protocol modules use: the link's receive queue,
+ * a transmit ring that is never full, an EEPROM that is always ready. */
+uint8_t hal_rx_byte(uint8_t *b)
 {
     if (rx_tail == rx_head)
         return 0;
     *b = rxq[rx_tail++];
     return 1;
 }
-uint8_t app_tx_space(void) { return 255; }
-void app_tx_write(const uint8_t *p, uint8_t n) { (void)p; (void)n; }
-uint8_t app_arm(void) { return 0; }
-uint8_t app_disarm(void) { return 0; }
-uint8_t app_clear_fault(void) { return 0; }
-uint8_t app_motor_test(int16_t duty, uint16_t ticks) { (void)duty; (void)ticks; return 0; }
-uint8_t app_state(void) { return 1; }
-void app_telemetry(struct telemetry *t) { memset(t, 1, sizeof *t); }
-void app_status(struct proto_app_status *s) { memset(s, 2, sizeof *s); }
-void app_identity(struct proto_app_identity *id) { memset(id, 0, sizeof *id); strcpy(id->mcu, "atmega128"); }
+uint8_t hal_tx_space(void) { return 255; }
+void hal_tx_write(const uint8_t *p, uint8_t n) { (void)p; (void)n; }
+uint8_t hal_ee_ready(void) { return 1; }
 uint8_t hal_ee_read(uint16_t a) { return a >= 0x10 && a < 0x110 ? ee[a - 0x10] : 0xFF; }
 void hal_ee_write(uint16_t a, uint8_t v) { if (a >= 0x10 && a < 0x110) ee[a - 0x10] = v; }
-uint8_t app_ee_ready(void) { return 1; }
+
+static uint8_t fake_arm(void) { return 0; }
+static uint8_t fake_disarm(void) { return 0; }
+static uint8_t fake_clear_fault(void) { return 0; }
+static uint8_t fake_motor_test(int16_t duty, uint16_t ticks) { (void)duty; (void)ticks; return 0; }
+static uint8_t fake_state(void) { return 1; }
+static void fake_telemetry(struct msg_telemetry *t) { memset(t, 1, sizeof *t); }
+static void fake_status(struct msg_status *s) { memset(s, 2, sizeof *s); }
+static void fake_identity(struct proto_identity *id) { memset(id, 0, sizeof *id); strcpy(id->mcu, "atmega128"); }
+
+static const struct proto_ops ops = {
+    .rx_byte = hal_rx_byte,
+    .tx_space = hal_tx_space,
+    .tx_write = hal_tx_write,
+    .ee_ready = hal_ee_ready,
+    .arm = fake_arm,
+    .disarm = fake_disarm,
+    .clear_fault = fake_clear_fault,
+    .motor_test = fake_motor_test,
+    .state = fake_state,
+    .telemetry = fake_telemetry,
+    .status = fake_status,
+    .identity = fake_identity,
+};
 
 static void put(char c)
 {
@@ -120,9 +139,10 @@ int main(void)
     UCSR0B = (1 << TXEN0);
     memset(ee, 0xFF, sizeof ee);
 
+    proto_init(&ops);
     paint();
     start(0);
-    proto_boot();
+    proto_boot(storage_boot(&params_live));   /* app_init()'s parameter boot */
     report("proto_boot_blank_eeprom", stop());
     report("stack_boot_bytes", depth());
 
@@ -131,6 +151,7 @@ int main(void)
     report("commit_nothing_pending", stop());
     params_stage_begin();
     params_stage_submit();
+    proto_init(&ops);
     paint();
     start(0);
     params_commit_pending();
@@ -145,6 +166,7 @@ int main(void)
     report("poll_idle", stop());
 
     queue(MSG_STATUS, 1, 0, 0);
+    proto_init(&ops);
     paint();
     start(0);
     proto_poll(2);
@@ -161,6 +183,7 @@ int main(void)
         p[n++] = (uint8_t)((uint16_t)v >> 8);
     }
     queue(MSG_PARAM_SET, 2, p, n);
+    proto_init(&ops);
     paint();
     start(0);
     proto_poll(3);
@@ -199,6 +222,7 @@ int main(void)
     report("stack_save_step_bytes", deepest);
 
     queue(MSG_PARAM_LOAD, 6, 0, 0);
+    proto_init(&ops);
     paint();
     start(1);
     proto_poll(200);
