@@ -25,10 +25,12 @@ MIN_TICKS = 10_000
 TARGETS = {
     "law_max": ("<=", 300, "cycles"),
     "isr_max": ("<=", 1000, "cycles"),
+    "isr_median": ("<=", 1000, "cycles"),
     "update_jitter": ("<=", 16, "cycles"),
     "flash": ("<=", 24 * 1024, "bytes"),
     "ram_total": ("<=", 2048, "bytes"),
-    "hil_x": (">=", 20, "x real time"),
+    "hil_x": (">=", 30, "x real time"),
+    "hil_ratio": (">=", 0.6, "of the harness alone"),
 }
 
 
@@ -128,6 +130,7 @@ def report(b):
         out.append("  %d ticks of %s, %.0f %% of them BALANCING"
                    % (c["ticks"], CYCLE_SCENARIO, 100 * c.get("balancing_ticks_fraction", 0)))
         out.append(fmt_row("whole tick ISR (own, + 4 response)", (c["isr"]["max"], stat_s(c["isr"])), "isr_max"))
+        out.append(fmt_row("  its median", (c["isr"]["median"], "%g" % c["isr"]["median"]), "isr_median"))
         out.append(fmt_row("  span incl. preempting ISRs", stat_s(c["isr_span"])))
         out.append(fmt_row("control law alone", (c["law"]["max"], stat_s(c["law"])), "law_max"))
         out.append(fmt_row("control_tick (rate filters + law)", stat_s(c["func"])))
@@ -193,7 +196,8 @@ def report(b):
             out.append(fmt_row("  the same over pipes (two processes, one CPU)", "%.1fx" % s["hil_pipes_x"]))
         out.append(fmt_row("harness alone, same firmware and options", "%.1fx" % s["harness_alone_x"]))
         out.append(fmt_row("  with the harness's default duty sampling", "%.1fx" % s["harness_alone_duty_sampling_x"]))
-        out.append(fmt_row("ratio HIL / harness alone", "%.2f" % s["ratio_hil_to_harness"]))
+        out.append(fmt_row("ratio HIL / harness alone", (s["ratio_hil_to_harness"], "%.2f" % s["ratio_hil_to_harness"]),
+                           "hil_ratio"))
         if s.get("ratio_cpu_hil_to_harness") is not None:
             out.append(fmt_row("  by CPU per sim. ms (%.0f us alone; less load-dependent)" % s["harness_alone_cpu_us_per_ms"],
                                "%.2f" % s["ratio_cpu_hil_to_harness"]))
@@ -259,12 +263,12 @@ def main(argv=None):
     c, fp, sp = b.results.get("cycles"), b.results.get("footprint"), b.results.get("speed")
     checks = []
     if c:
-        checks += [("law_max", c["law"]["max"]), ("isr_max", c["isr"]["max"]),
+        checks += [("law_max", c["law"]["max"]), ("isr_max", c["isr"]["max"]), ("isr_median", c["isr"]["median"]),
                    ("update_jitter", max(c["update_ocra"]["jitter"], c["update_tccr"]["jitter"]))]
     if fp:
         checks += [("flash", fp["flash"]), ("ram_total", fp["ram_total"])]
     if sp:
-        checks += [("hil_x", sp["hil_x"])]
+        checks += [("hil_x", sp["hil_x"]), ("hil_ratio", sp["ratio_hil_to_harness"])]
     targets = {n: {"value": v, "op": TARGETS[n][0], "limit": TARGETS[n][1], "unit": TARGETS[n][2],
                    "met": _met(n, v)} for n, v in checks}
     missed = [n for n, t in targets.items() if not t["met"]]
