@@ -1,15 +1,10 @@
 """Fixtures for the HIL driver tests: the harness binary, the firmware's symbols."""
 
 import os
-import sys
 
 import pytest
 
-from repo_paths import ROOT
-
-sys.path.insert(0, os.path.join(ROOT, "hil"))
-
-import hilclient  # noqa: E402
+import hilclient
 
 
 @pytest.fixture(scope="session")

@@ -10,10 +10,10 @@ import os
 import sys
 import tempfile
 
-# run as a script: its own directory (link.py, fwstate.py) is on sys.path; the harness's
-# client is hil/hilclient.py
+# run as a script: its own directory (link.py, fwstate.py) is on sys.path; hilclient and
+# repo_paths are in tests/support
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "..", "hil"))
+sys.path.insert(0, os.path.join(HERE, "..", "support"))
 
 import hilclient  # noqa: E402
 import link  # noqa: E402

@@ -1,14 +1,13 @@
 """Where things are, and the import paths the reliability checks need - also when `make
 reliability` runs them outside pytest: tests/support (repo_paths: the repository's root),
 the harness tests' helpers (tests/harness/link.py, fwstate.py - reused, not copied) and
-the harness's client (hil/hilclient.py)."""
+tests/support/hilclient.py (what they use besides the package's harness client)."""
 
 import os
 import sys
 
 _TESTS = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-for p in (os.path.join(_TESTS, "support"), os.path.join(_TESTS, "harness"),
-          os.path.join(os.path.dirname(_TESTS), "hil")):
+for p in (os.path.join(_TESTS, "support"), os.path.join(_TESTS, "harness")):
     if p not in sys.path:
         sys.path.insert(0, p)
 

@@ -13,8 +13,9 @@ for --watch/pokes, and ATmega128 I/O register addresses from avr-libc's header.
 import os
 import subprocess
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-HIL_BIN = os.path.join(ROOT, "hil", "build", "gyrocart-hil")
+from repo_paths import ROOT  # noqa: E402
+
+HIL_BIN = os.path.join(str(ROOT), "hil", "build", "gyrocart-hil")
 
 # The wire format (hil/hil_proto.h) is written down once on the Python side, in
 # the package's harness client.
