@@ -5,6 +5,7 @@ prints first, and always end it (it asks its harness to quit and saves the EEPRO
 """
 
 import contextlib
+import json
 import select
 import subprocess
 import sys
@@ -40,3 +41,24 @@ def running_sim(tmp, speed):
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.communicate()
+
+
+# What a test of the tool against the sim checks of a command run as g(*argv) ->
+# (status, stdout, stderr): one definition for every such test module.
+def ok(g, *argv):
+    """stdout of a command that must succeed."""
+    status, out, err = g(*argv)
+    assert status == 0, (argv, err)
+    return out
+
+
+def js(g, *argv):
+    """The JSON a command that must succeed prints with --json."""
+    return json.loads(ok(g, "--json", *argv))
+
+
+def one_line(err):
+    """The one line a refused command writes to stderr."""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gyrocart: "), err
+    return lines[0]

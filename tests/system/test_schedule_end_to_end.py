@@ -3,13 +3,12 @@ end against the simulated cart (`gyrocart sim --pty`: the shipped firmware in si
 as tests/gyrocart/tool does: one sim for the module, commands run in-process through a real pty.
 """
 
-import json
 import os
 
 import pytest
 
 from gyrocart import cli
-from sim_pty import port_args, running_sim
+from sim_pty import js, port_args, running_sim
 
 from repo_paths import ROOT
 CART = os.path.join(ROOT, "host", "gyrocart", "data", "scaled-cart.toml")
@@ -31,12 +30,6 @@ def g(sim_port, capsys, monkeypatch):
         out, err = capsys.readouterr()
         return status, out, err
     return run
-
-
-def js(g, *argv):
-    status, out, err = g("--json", *argv)
-    assert status == 0, (argv, err)
-    return json.loads(out)
 
 
 def test_default_table_is_one_point(g):

@@ -19,7 +19,7 @@ import time
 
 import pytest
 
-from sim_pty import port_args, running_sim
+from sim_pty import js, ok, one_line, port_args, running_sim
 from gyrocart.model.cart import load_cart
 
 from repo_paths import ROOT
@@ -37,22 +37,6 @@ def sim_port(tmp_path_factory):
 def g(gyrocart, sim_port):
     """g(*argv) -> (status, stdout, stderr) of `gyrocart --port SIM *argv`."""
     return lambda *argv: gyrocart(*port_args(sim_port), *argv)
-
-
-def ok(g, *argv):
-    status, out, err = g(*argv)
-    assert status == 0, (argv, err)
-    return out
-
-
-def js(g, *argv):
-    return json.loads(ok(g, "--json", *argv))
-
-
-def one_line(err):
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("gyrocart: "), err
-    return lines[0]
 
 
 def test_info_and_params(g):

@@ -11,12 +11,11 @@
 The tests run in file order on one sim process, like a session.
 """
 
-import json
 import time
 
 import pytest
 
-from sim_pty import port_args, running_sim
+from sim_pty import js, ok, one_line, port_args, running_sim
 
 SPEED = 4.0
 
@@ -30,22 +29,6 @@ def sim_port(tmp_path_factory):
 @pytest.fixture
 def g(gyrocart, sim_port):
     return lambda *argv: gyrocart(*port_args(sim_port), *argv)
-
-
-def ok(g, *argv):
-    status, out, err = g(*argv)
-    assert status == 0, (argv, err)
-    return out
-
-
-def js(g, *argv):
-    return json.loads(ok(g, "--json", *argv))
-
-
-def one_line(err):
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("gyrocart: "), err
-    return lines[0]
 
 
 def state(g):
