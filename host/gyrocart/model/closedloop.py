@@ -5,13 +5,18 @@ voltage V = (R_t/(N K_t)) (-K_alpha alpha - (C_alpha - C_m) alphadot + K_phi phi
 + K_phidot phidot) (docs/model.md, the gimbal motor), duty = V/V_s clipped to [-1, 1], and hold the wheel at its
 speed with a proportional speed loop around the feed-forward duty.  With
 `sensors=True` the angles come from the quantized encoders (tilt through its 80 Hz
-low-pass and zero-trim offset) and the rates from their first differences.
+low-pass and zero-trim offset) and the rates from their first differences, or, with
+`rate_cutoff_hz`, from the firmware's rate filter: a first-order low-pass of the per-tick
+difference, y += a (x - y) with a = 1 - exp(-2 pi fc dt) (firmware/logic/filter.h).
+`comp` (compensation.Compensation) adds the firmware's friction compensation to M_u, driven
+by the same gimbal rate estimate the law uses; its tick counter starts at the release.
 """
 
 import math
 
 import numpy as np
 
+from .compensation import NONE
 from .gains import as_gains
 from .motor import duty_for_torque, motor_damping, total_resistance
 from .plant import Plant
@@ -19,7 +24,7 @@ from .sensors import TWO_PI
 
 
 def run(cart, gains, x0, duration, dt=1e-3, psidot=None, sigma=None, sensors=False, wheel_gain=0.05,
-        phi_limit=math.radians(60)):
+        phi_limit=math.radians(60), comp=None, rate_cutoff_hz=None):
     """Returns dict(t, X (phi, alpha, phidot, alphadot, Omega), duty_gimbal, i_gimbal, fell)."""
     G = as_gains(gains)
     gm, wm, br = cart.gimbal_motor, cart.wheel_motor, cart.bridge
@@ -34,6 +39,9 @@ def run(cart, gains, x0, duration, dt=1e-3, psidot=None, sigma=None, sensors=Fal
     duty = np.full(n + 1, np.nan)
     cur = np.full(n + 1, np.nan)
     X[0] = [p.phi, p.alpha, p.phidot, p.alphadot, p.Omega]
+    comp = NONE if comp is None else comp
+    a = None if rate_cutoff_hz is None else 1.0 - math.exp(-2.0 * math.pi * rate_cutoff_hz * dt)
+    rates = [0.0, 0.0]
     prev = None
     fell = None
     for i in range(n):
@@ -45,9 +53,15 @@ def run(cart, gains, x0, duration, dt=1e-3, psidot=None, sigma=None, sensors=Fal
                 prev = (phi_m, alpha_m)
             phid_m, alphad_m = (phi_m - prev[0]) / dt, (alpha_m - prev[1]) / dt
             prev = (phi_m, alpha_m)
+            if a is not None:
+                rates[0] += a * (phid_m - rates[0])
+                rates[1] += a * (alphad_m - rates[1])
+                phid_m, alphad_m = rates
         else:
             phi_m, alpha_m, phid_m, alphad_m = p.phi, p.alpha, p.phidot, p.alphadot
         M = -G.K_alpha * alpha_m - (G.C_alpha - Cm) * alphad_m + G.K_phi * phi_m + G.K_phidot * phid_m
+        if comp.active:
+            M += comp.torque(alphad_m, i)
         d = max(-1.0, min(1.0, kV * M))
         wd = max(-1.0, min(1.0, hold + wheel_gain * (W - p.Omega)))
         p.step(dt, d, False, wd, False)
