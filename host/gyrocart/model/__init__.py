@@ -8,6 +8,7 @@ Modules, one job each:
   plant     the HIL plant: fixed-step RK4 with motors and sensors Plant(cart).step(...)
   closedloop the paper's law through the motors at a 1 ms hold    run(cart, gains, x0, duration)
   compensation gimbal friction compensation, SI, as the firmware Compensation(dither=0.2)
+  comp_args the compensation's command-line options (--ff-coulomb ...)  add_compensation_options
   linear    corrected linear model, paper's conditions, exact test    analyze, is_stable, kphi_window, ...
   design    pole placement / LQR gains checked by the exact test place, lqr
   figures   Figures 3-7 from the nonlinear model                 make_figures

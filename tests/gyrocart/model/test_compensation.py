@@ -45,3 +45,17 @@ def test_closedloop_dither_brings_the_shipped_cart_to_rest():
         out[name] = np.degrees(np.nanmax(np.abs(r["X"][late, :2]), axis=0))
     assert out["off"][0] > 0.3 and out["off"][1] > 1.0      # the cycle
     assert out["dither"][0] < 0.1 and out["dither"][1] < 1.0  # at rest
+
+
+def test_options_make_a_compensation_only_when_given():
+    import argparse
+
+    from gyrocart.model.comp_args import add_compensation_options, compensation_from
+    p = argparse.ArgumentParser()
+    add_compensation_options(p)
+    assert compensation_from(p.parse_args([])) is None
+    c = compensation_from(p.parse_args(["--dither", "0.2", "--dither-ticks", "5", "--ff-coulomb", "0.02"]))
+    assert c == Compensation(coulomb=0.02, dither=0.2, dither_ticks=5)
+    for bad in (["--dither", "-1"], ["--dither-ticks", "0"], ["--ff-width", "0"], ["--dither", "nan"]):
+        with pytest.raises(SystemExit):
+            p.parse_args(bad)
