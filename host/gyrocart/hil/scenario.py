@@ -261,6 +261,21 @@ def _check_params(path, key, params, table):
             _fail(path, k, "raw value %d outside [%d, %d]" % (raw, p.min, p.max))
 
 
+def _check_speeds(path, params, cart_path, table):
+    """The firmware's flywheel speeds (the scenario's, else the ELF's defaults) against the cart
+    file's Omega_rpm, the one source of the speed (model.wheelspeeds: wheel_rpm is it, and
+    wheel_arm at least the supervisor's hysteresis - wheel_sag's least value - below it)."""
+    from ..model.cart import load_cart
+    from ..model.wheelspeeds import disagreement
+    if not all(n in table for n in ("wheel_rpm", "wheel_arm", "wheel_sag")):
+        return
+    speed = {n: params.get(n, table[n].default) for n in ("wheel_rpm", "wheel_arm")}
+    cart_rpm = load_cart(cart_path).Omega * 30.0 / math.pi
+    problem = disagreement(cart_rpm, speed["wheel_rpm"], speed["wheel_arm"], table["wheel_sag"].min)
+    if problem:
+        _fail(path, "firmware.params.%s" % problem[0], problem[1])
+
+
 def parse_scenario(doc, path, param_table):
     """Build a Scenario from a parsed TOML document; relative cart paths are relative to `path`."""
     for k in doc:
@@ -374,6 +389,7 @@ def parse_scenario(doc, path, param_table):
         if both:
             _fail(path, "firmware.params.%s" % both[0], "given twice: also by [[schedule]]")
         fwsec = dict(fwsec, params=dict(fwsec["params"], **conv))
+    _check_speeds(path, fwsec["params"], cart_path, param_table)
     ini = dict(sec["initial"])
     ini["phi"] = math.radians(ini["phi_deg"])
     ini["alpha"] = math.radians(ini["alpha_deg"])
@@ -415,6 +431,7 @@ def check_params(scn, param_table, elf):
     another still gets its clear error before any byte is sent."""
     where = "%s (on %s)" % (scn.path, elf)
     _check_params(where, "firmware.params", scn.firmware["params"], param_table)
+    _check_speeds(where, scn.firmware["params"], scn.cart_path, param_table)
     for i, s in enumerate(scn.serial):
         if s["send"] == "params":
             _check_params(where, "serial[%d].params" % i, s["params"], param_table)

@@ -92,6 +92,34 @@ def test_bad_file_is_one_line_naming_file_and_key(tmp_path, table, text, key, wo
     assert key in msg and words in msg
 
 
+def test_firmware_speeds_that_disagree_with_the_cart_file_are_refused(tmp_path, table):
+    """The cart file is the one source of the flywheel speed: a 3500 rpm cart under the
+    firmware's default 5000 rpm set point (the wheel would be spun to 5000 without a word),
+    and wheel_rpm 3500 under the default wheel_arm 4000 (stuck in SPINUP, the cart falls),
+    are each one line; the speeds by the rule (wheel_arm 0.8 wheel_rpm) load."""
+    from gyrocart.model.cart import SCALED_CART
+    text = open(SCALED_CART).read()
+    assert text.count("Omega_rpm = 5000.0") == 1
+    (tmp_path / "slow.toml").write_text(text.replace("Omega_rpm = 5000.0", "Omega_rpm = 3500.0"))
+    slow = GOOD.replace('name = "t"', 'name = "t"\ncart = "slow.toml"')
+    for extra, key, words in (
+            ("", "firmware.params.wheel_rpm", "wheel_rpm 5000 is not the cart file's flywheel speed 3500 rpm"),
+            ("[firmware]\nparams = { wheel_rpm = 3500 }\n", "firmware.params.wheel_arm",
+             "wheel_arm 4000 is not at least 100 rpm below wheel_rpm 3500: the flywheel would never arm")):
+        with pytest.raises(InputFileError) as e:
+            load(tmp_path, slow + extra, table, "bad.toml")
+        msg = str(e.value)
+        assert "\n" not in msg and msg.startswith(str(tmp_path / "bad.toml") + ": " + key) and words in msg
+    with pytest.raises(InputFileError, match="wheel_rpm 3500 is not the cart file's flywheel speed 5000"):
+        load(tmp_path, GOOD + "[firmware]\nparams = { wheel_rpm = 3500, wheel_arm = 2800 }\n", table)
+    s = load(tmp_path, slow + "[firmware]\nparams = { wheel_rpm = 3500, wheel_arm = 2800 }\n", table)
+    assert s.firmware["params"]["wheel_rpm"] == 3500
+    # the runner checks again against the firmware that runs it (its own defaults)
+    S.check_params(s, table, "gyrocart.elf")
+    with pytest.raises(InputFileError, match="wheel_rpm"):
+        S.check_params(s.with_(firmware=dict(s.firmware, params={})), table, "gyrocart.elf")
+
+
 def test_whole_fault_counts_written_as_floats_still_load(tmp_path, table):
     s = load(tmp_path, GOOD + "[[fault]]\nt = 1.0\nkind = \"tilt_encoder_jump\"\ncounts = -2.0\n", table)
     assert s.faults[0]["counts"] == -2 and isinstance(s.faults[0]["counts"], int)
