@@ -44,6 +44,7 @@ def test_design_schedule_push_and_read_back(g):
     assert r["pushed"] and r["check"]["ok"]
     assert [p["rpm"] for p in r["points"]] == [2000, 5000]
     assert r["raw"]["sched_n"] == 2 and r["raw"]["wheel_arm"] == 2000 and r["raw"]["sched1_rpm"] == 5000
+    assert r["raw"]["wheel_rpm"] == 5000                     # the cart file's speed, in the same set
     # the sag allowed keeps the cart above where point 0's held gains turn unstable
     assert 0 < r["wheel_sag"] and 2000 - r["wheel_sag"] > r["hold_stable_down_to_rpm"]
     got = {k: v for k, v in js(g, "get", *r["raw"]).items()}

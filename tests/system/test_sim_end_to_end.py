@@ -93,18 +93,39 @@ def test_save_load_defaults_backup_restore(g, tmp_path):
     ok(g, "defaults")
 
 
-def test_design_lqr_push_gives_the_firmware_defaults(g):
+def test_design_checks_the_firmware_defaults_on_the_nonlinear_plant(g, tmp_path):
     rows = {r["name"]: r for r in js(g, "params")}
     ok(g, "set", "k_alpha=-0.1", "c_alpha=10", "k_phi=1")       # something else first
-    d = js(g, "design", "--cart", CART, "--push")
-    assert d["method"].startswith("lqr") and d["stable"] and d["pushed"] and not d["saved"]
-    # The firmware's defaults are the same LQR design for the scaled cart, put into
-    # firmware units by the firmware's authors (firmware/logic/param_table.h)
-    assert d["raw"] == {n: round(rows[n]["default"] * 2 ** rows[n]["q"])
-                        for n in ("k_alpha", "c_alpha", "k_phi", "k_phidot")}
-    assert js(g, "get", *d["firmware"]) == d["firmware"]
-    # the exact test on the held gains: all poles in the left half plane
-    assert all(re < 0 for re, _ in d["poles"])
+    before = js(g, "get", "k_alpha", "c_alpha", "k_phi", "k_phidot", "wheel_sag")
+    # The firmware's default gains are the LQR design for the scaled cart with alpha
+    # weighted at 30 deg, put into firmware units by the firmware's authors
+    # (firmware/logic/param_table.h); without compensation the gimbal's friction leaves
+    # them cycling, and design says so (status 5) and pushes nothing
+    status, out, err = g("--json", "design", "--cart", CART, "--max-alpha", "30", "--dither", "0", "--push")
+    d = json.loads(out)
+    assert status == 5 and "does not come to rest" in one_line(err) and "not pushed" in err
+    assert {n: d["raw"][n] for n in ("k_alpha", "c_alpha", "k_phi", "k_phidot")} == {
+        n: round(rows[n]["default"] * 2 ** rows[n]["q"]) for n in ("k_alpha", "c_alpha", "k_phi", "k_phidot")}
+    assert d["stable"] and all(re < 0 for re, _ in d["poles"])   # the exact test passes ...
+    assert not d["check"]["at_rest"] and d["check"]["verdict"].startswith("CYCLES")   # ... the cart cycles
+    assert not d["pushed"] and js(g, "get", *before) == before
+    # the design's own set is at rest only with its dither, which this firmware cannot hold
+    status, out, err = g("design", "--cart", CART, "--push")
+    assert status == 5 and "no friction compensation parameters" in one_line(err)
+    assert "AT REST" in out and "dither" in out and "wheel_rpm 5000, wheel_arm 4000" in out
+    assert js(g, "get", *before) == before
+    # a cart file at 3500 rpm: the speeds to set come with the gains, by the rule
+    slow = tmp_path / "slow.toml"
+    text = open(CART).read()
+    assert text.count("Omega_rpm = 5000.0") == 1
+    slow.write_text(text.replace("Omega_rpm = 5000.0", "Omega_rpm = 3500.0"))
+    status, out, _ = g("--json", "design", "--cart", slow)
+    d = json.loads(out)
+    f = d["flywheel"]
+    assert (f["wheel_rpm"], f["wheel_arm"]) == (3500, 2800) and f["firmware_before"]["wheel_rpm"] == 5000
+    assert {"wheel_rpm", "wheel_arm"} <= set(f["changed"])
+    assert d["raw"]["wheel_rpm"] == 3500 and d["raw"]["wheel_arm"] == 2800
+    ok(g, "defaults")
 
 
 def test_design_refuses_unstable_and_out_of_range_without_sending(g):
@@ -117,9 +138,11 @@ def test_design_refuses_unstable_and_out_of_range_without_sending(g):
     assert status == 18 and "k_phi" in one_line(err)
     status, _, err = g("design", "--cart", CART, "--method", "place", "--push")
     assert status == 2 and "--poles" in one_line(err)
-    # three gains cannot reach this set: the text says so, and shows both pole sets
+    # three gains cannot reach this set: the text says so, and shows both pole sets; the
+    # slow pole they reach (-0.96) leaves the cart cycling: status 5, not "STABLE"
     status, out, _ = g("design", "--cart", CART, "--method", "place", "--poles=-20+25j,-20-25j,-15,-1")
-    assert status == 0 and "requested poles: -20+25j" in out and "reached poles:" in out
+    assert status == 5 and "requested poles: -20+25j" in out and "reached poles:" in out
+    assert "CYCLES" in out and "STABLE;" not in out
     assert "MISSED" in out
     assert js(g, "get", "k_alpha", "c_alpha", "k_phi", "k_phidot") == before
 

@@ -51,10 +51,15 @@ def register(subparsers):
                    help="1: eq (27) corrected; 2: plus the psidot^2 terms")
     a.set_defaults(func=cmd_analyze)
 
-    d = command(sub, "design", "gains from poles or LQR weights, checked by the exact test",
+    d = command(sub, "design", "gains and friction compensation, checked by the exact test and on "
+                "the nonlinear plant",
                 "LQR with Bryson weights from the largest acceptable deviations (--max-...), or "
                 "pole placement (--method place --poles): the paper's three gains, or four "
-                "with --phidot-gain; the result is checked by the exact test.",
+                "with --phidot-gain; the result is checked by the exact test.  The gimbal "
+                "friction's dither is designed with the gains (or given by the compensation "
+                "options), and both are checked on the nonlinear plant with friction and "
+                "quantized sensors from phi0 2 deg, alpha0 25 deg: at rest, CYCLES or FALLS. "
+                "Exit status 5 when the set does not come to rest.",
                 ["gyrocart model design --max-phi 1 --max-torque 0.3",
                  "gyrocart model design --method place --poles -60,-8,-6+3j,-6-3j"])
     common(d, gains=False)
@@ -62,10 +67,20 @@ def register(subparsers):
     d.add_argument("--poles", help="four poles for --method place, e.g. '-60,-8,-6+3j,-6-3j'")
     d.add_argument("--phidot-gain", action="store_true", help="also use a phidot gain (4 gains)")
     d.add_argument("--psidot", type=finite, default=0.0, help="design turn rate, rad/s")
-    for name, unit, dflt in (("phi", "deg", 2.0), ("alpha", "deg", 30.0), ("phidot", "deg/s", 30.0)):
+    try:
+        from .design import DEFAULT_MAX
+    except ImportError:       # a model without its designer: `model design` fails when run
+        DEFAULT_MAX = dict(phi=0.0, alpha=0.0, phidot=0.0, alphadot=0.0, M_u=0.0)
+    for name, unit, dflt in (("phi", "deg", math.degrees(DEFAULT_MAX["phi"])),
+                             ("alpha", "deg", math.degrees(DEFAULT_MAX["alpha"])),
+                             ("phidot", "deg/s", math.degrees(DEFAULT_MAX["phidot"]))):
         d.add_argument("--max-%s" % name, type=positive, default=dflt, help="LQR: largest %s, %s (default %g)" % (name, unit, dflt))
-    d.add_argument("--max-alphadot", type=positive, default=3.0, help="LQR: largest alphadot, rad/s (default 3)")
-    d.add_argument("--max-torque", type=positive, default=0.5, help="LQR: largest M_u, N m (default 0.5)")
+    d.add_argument("--max-alphadot", type=positive, default=DEFAULT_MAX["alphadot"],
+                   help="LQR: largest alphadot, rad/s (default %g)" % DEFAULT_MAX["alphadot"])
+    d.add_argument("--max-torque", type=positive, default=DEFAULT_MAX["M_u"],
+                   help="LQR: largest M_u, N m (default %g)" % DEFAULT_MAX["M_u"])
+    from .comp_args import add_compensation_options
+    add_compensation_options(d)
     d.set_defaults(func=cmd_design)
 
     s = command(sub, "simulate", "nonlinear simulation to CSV/JSON and PNG",
@@ -216,9 +231,49 @@ def cmd_design(args):
         maxima = dict(phi=math.radians(args.max_phi), alpha=math.radians(args.max_alpha),
                       phidot=math.radians(args.max_phidot), alphadot=args.max_alphadot, M_u=args.max_torque)
         res = design.lqr(cart, maxima, args.phidot_gain, args.psidot)
-    text = "\n".join(["method: %s" % res["method"]] + design.placement_lines(res)
-                     + [_analysis_text(res["analysis"])])
+    from ..progress import progress
+    from .comp_args import compensation_from
+    from .designcheck import design_and_check
+    from .wheelspeeds import flywheel_params
+    G = Gains(**res["gains"])
+    res.update(design_and_check(cart, G, compensation_from(args), args.psidot, progress=progress))
+    res["flywheel"] = flywheel_params(cart, G, args.psidot)
+    at_rest = res["check"]["at_rest"]
+    lines = _analysis_text(res["analysis"]).splitlines()
+    # the nonlinear check next to the linear verdict and the poles
+    at = next(i for i, l in enumerate(lines) if l.startswith("poles:")) + 1
+    lines[at:at] = ["on the nonlinear plant (%s): %s" % (_check_conditions(res["check"]), res["check"]["verdict"])]
+    text = "\n".join(["method: %s" % res["method"],
+                      "result: %s" % ("at rest" if at_rest else "does NOT come to rest (" + res["check"]["verdict"]
+                                      + "): the linear test's STABLE is not enough")]
+                     + design.placement_lines(res) + lines
+                     + [_compensation_text(res), _flywheel_text(res["flywheel"])])
     _emit(args, res, text)
+    return exits.OK if at_rest else exits.CHECK_FAILED
+
+
+def _check_conditions(c):
+    return "friction, quantized sensors, %g Hz rate filter; from phi %g deg, alpha %g deg, %g s" % (
+        c["rate_cutoff_hz"], c["phi0_deg"], c["alpha0_deg"], c["duration_s"])
+
+
+def _compensation_text(res):
+    c = res["compensation"]
+    parts = []
+    if c["dither"]:
+        parts.append("dither %.3g N m, half period %d ticks" % (c["dither"], c["dither_ticks"]))
+    if c["coulomb"]:
+        parts.append("Coulomb feedforward %.3g N m over %.3g rad/s" % (c["coulomb"], c["width"]))
+    if c["viscous"]:
+        parts.append("viscous feedforward %.3g N m s/rad" % c["viscous"])
+    how = ("designed with the gains: %s" % res["compensation_note"]) if res["compensation_designed"] else "given"
+    return "friction compensation: %s (%s)" % (", ".join(parts) or "none", how)
+
+
+def _flywheel_text(f):
+    return ("flywheel, firmware parameters from the cart file: wheel_rpm %d, wheel_arm %d, wheel_sag %d "
+            "(the gains are stable down to %.0f rpm)" % (f["wheel_rpm"], f["wheel_arm"], f["wheel_sag"],
+                                                        f["stable_down_to_rpm"]))
 
 
 def cmd_simulate(args):

@@ -21,7 +21,7 @@ from ..errors import InputFileError, UsageError
 from .gains import Gains
 from .linear import analyze, char_coeffs, entries, is_stable, open_loop
 
-DEFAULT_MAX = dict(phi=math.radians(2.0), alpha=math.radians(30.0), phidot=math.radians(30.0),
+DEFAULT_MAX = dict(phi=math.radians(2.0), alpha=math.radians(10.0), phidot=math.radians(30.0),
                    alphadot=3.0, M_u=0.5)
 
 
@@ -106,10 +106,19 @@ def _bryson(maxima):
     return np.diag(1.0 / x ** 2), np.array([[1.0 / m["M_u"] ** 2]]), np.diag(x ** 2), m
 
 
-def lqr(cart, maxima=None, use_phidot=False, psidot=0.0, start=None):
+# When no start stabilizes the three-gain search (a slow flywheel, a high centre of mass),
+# it is continued down in flywheel speed from this multiple of the cart's, in these steps.
+CONTINUE_FROM = 2.0
+CONTINUE_STEPS = 10
+
+
+def lqr(cart, maxima=None, use_phidot=False, psidot=0.0, start=None, _continued=False):
     """LQR gains; `start` (a Gains, three-gain form only) is one more starting point for
     the output-feedback search - e.g. the design at a neighbouring flywheel speed, which
-    is how the gain schedule (schedule.py) reaches speeds where the default starts fail."""
+    is how the gain schedule (schedule.py) reaches speeds where the default starts fail.
+    If no start works, the design is continued from a faster flywheel (CONTINUE_FROM x the
+    cart's speed, where the gyroscope stabilizes easily) down to the cart's, each step
+    starting from the one before."""
     from scipy.linalg import solve_continuous_are, solve_continuous_lyapunov
     Q, R, X0, m = _bryson(maxima)
     A0, Bu = open_loop(cart, psidot)
@@ -153,6 +162,16 @@ def lqr(cart, maxima=None, use_phidot=False, psidot=0.0, start=None):
         r = minimize(cost, z0, method="Nelder-Mead", options=dict(xatol=1e-8, fatol=1e-10, maxiter=4000))
         if best is None or r.fun < best.fun:
             best = r
+    if (best is None or best.fun >= 1e30) and not _continued and start is None:
+        G = None
+        for f in np.linspace(CONTINUE_FROM, 1.0, CONTINUE_STEPS + 1)[:-1]:
+            try:
+                G = Gains(**lqr(cart.with_(Omega=cart.Omega * f), maxima, False, psidot, G, True)["gains"])
+            except UsageError:
+                G = None
+                break
+        if G is not None:
+            return lqr(cart, maxima, False, psidot, G, True)
     if best is None or best.fun >= 1e30:
         raise UsageError("no stabilizing three-gain LQR design found for these weights")
     out = _checked(cart, Gains(*[float(v) for v in best.x]), psidot, "lqr (3 gains, optimal output feedback)")

@@ -176,6 +176,9 @@ def check_schedule(cart, points, rpm_lo=None, rpm_hi=None, zeta=0.25, decay=0.5,
 
 
 CONTINUATION_STEP_RPM = 250.0   # walk this far at a time from a neighbour's design
+# The schedule's points keep alpha weighted at 30 deg (its command's default): `design`'s
+# 10 deg (design.DEFAULT_MAX, for the friction) misses the damping required at 2000 rpm.
+SCHEDULE_MAX = dict(alpha=math.radians(30.0))
 
 
 def design_point(cart, rpm, maxima=None, start=None, psidot=0.0):
@@ -184,6 +187,7 @@ def design_point(cart, rpm, maxima=None, start=None, psidot=0.0):
     CONTINUATION_STEP_RPM, each started from the last (the default starting points of
     design.lqr fail at low speeds, and a neighbour's gains far away may be unstable)."""
     from .design import lqr
+    maxima = dict(SCHEDULE_MAX, **{k: v for k, v in (maxima or {}).items() if v is not None})
     path = [float(rpm)]
     G = None
     if start is not None:

@@ -75,15 +75,7 @@ def cart_ticks(cart, seconds):
     return max(1, int(round(seconds * (cart.identity().control_hz or 1000))))
 
 
-def progress_enabled():
-    """Progress goes to stderr when a person watches it (a terminal), or when
-    GYROCART_PROGRESS=1 asks for it."""
-    return sys.stderr.isatty() or os.environ.get("GYROCART_PROGRESS") == "1"
-
-
-def progress(text):
-    if progress_enabled():
-        print("gyrocart: " + text, file=sys.stderr, flush=True)
+from ..progress import progress, progress_enabled  # noqa: E402,F401  (every command's)
 
 
 def open_cart(args):

@@ -5,16 +5,22 @@ gyrocart.model.design), or given in SI units; converted to firmware units
 through the motor, H-bridge and encoder models (device.units.GainScales, the
 same conversion the HIL scenarios use), rounded to what the firmware can hold
 (its Q formats and ranges, from its own parameter descriptions), and checked
-AS HELD with the exact stability test.  --schedule designs, checks and pushes a
-gain schedule on flywheel speed instead (tool/schedule_push.py).  Unstable or out-of-range gains are
-never sent; --push sets all four in one atomic PARAM_SET and reads them back.
+AS HELD with the exact stability test, and then on the nonlinear plant with the gimbal's
+friction and quantized sensors (model.designcheck, with the friction compensation designed
+with the gains or given by the compensation options): a set that does not come to rest
+(CYCLES, FALLS) exits with status 5.  The flywheel's firmware speeds (wheel_rpm, wheel_arm,
+wheel_sag) follow from the cart file (model.wheelspeeds).  --schedule designs, checks and
+pushes a gain schedule on flywheel speed instead (tool/schedule_push.py).  Unstable,
+cycling or out-of-range sets are never sent; --push sets the gains and the speeds that
+differ from the cart's in one atomic PARAM_SET and reads them back.
 """
 
 import argparse
 import math
 
+from .. import exits
 from ..device.params import format_value
-from ..errors import UsageError
+from ..errors import GyrocartError, UsageError
 from ..helptext import command
 from ..optvalues import finite, positive
 from . import model_link, schedule_push
@@ -23,6 +29,13 @@ from .common import (device_options, emit_json, encoders, open_cart, progress, p
 
 SI_NAMES = model_link.SI_NAMES
 FW_NAMES = ("k_alpha", "c_alpha", "k_phi", "k_phidot")
+SPEED_NAMES = ("wheel_rpm", "wheel_arm", "wheel_sag")
+
+
+class DoesNotComeToRest(GyrocartError):
+    """The set, as the firmware would hold it, cycles or falls on the nonlinear plant."""
+
+    exit_status = exits.CHECK_FAILED
 
 
 def register(sub):
@@ -45,13 +58,26 @@ def register(sub):
     p.add_argument("--poles", metavar="P1,P2,P3,P4", help="--method place: four poles, e.g. "
                    "'-20+25j,-20-25j,-15,-1'")
     p.add_argument("--phidot-gain", action="store_true", help="design with the phidot gain too")
-    for name, unit, dflt in (("phi", "deg", 2.0), ("alpha", "deg", 30.0), ("phidot", "deg/s", 30.0)):
-        p.add_argument("--max-%s" % name, type=positive, default=dflt, metavar=unit.upper(),
-                       help="lqr: largest acceptable %s, %s (default %g)" % (name, unit, dflt))
-    p.add_argument("--max-alphadot", type=positive, default=3.0, metavar="RAD/S",
-                   help="lqr: largest alphadot, rad/s (default 3)")
-    p.add_argument("--max-torque", type=positive, default=0.5, metavar="NM",
-                   help="lqr: largest gimbal torque M_u, N m (default 0.5)")
+    try:
+        from ..model.comp_args import add_compensation_options
+        from ..model.design import DEFAULT_MAX
+    except ImportError:           # no model: `design` stops with ModelUnavailable when run
+        DEFAULT_MAX, add_compensation_options = {}, None
+    # not given: the model's defaults (design.DEFAULT_MAX; --schedule: schedule.SCHEDULE_MAX)
+    for name, unit in (("phi", "deg"), ("alpha", "deg"), ("phidot", "deg/s")):
+        dflt = "%g" % math.degrees(DEFAULT_MAX[name]) if name in DEFAULT_MAX else "the model's"
+        if name == "alpha":
+            dflt += ", 30 with --schedule"
+        p.add_argument("--max-%s" % name, type=positive, metavar=unit.upper(),
+                       help="lqr: largest acceptable %s, %s (default %s)" % (name, unit, dflt))
+    for name, key, unit, meta in (("alphadot", "alphadot", "rad/s", "RAD/S"), ("torque", "M_u", "N m", "NM")):
+        dflt = DEFAULT_MAX.get(key)
+        p.add_argument("--max-%s" % name, type=positive, metavar=meta,
+                       help="lqr: largest %s, %s (default %s)" % (
+                           "gimbal torque M_u" if name == "torque" else name, unit,
+                           "%g" % dflt if dflt else "the model's"))
+    if add_compensation_options is not None:
+        add_compensation_options(p)
     p.add_argument("--psidot", type=finite, help="turn rate for design and test, rad/s "
                    "(default: the cart file's track)")
     p.add_argument("--push", action="store_true", help="set the gains on the cart and read them back")
@@ -88,14 +114,20 @@ def parse_poles(text):
         raise UsageError("--poles: cannot read %r (example: -20+25j,-20-25j,-15,-1)" % text) from None
 
 
+def lqr_maxima(args):
+    """The LQR maxima given, in SI; None for those not given (the model's defaults)."""
+    def rad(v):
+        return None if v is None else math.radians(v)
+    return dict(phi=rad(args.max_phi), alpha=rad(args.max_alpha), phidot=rad(args.max_phidot),
+                alphadot=args.max_alphadot, M_u=args.max_torque)
+
+
 def si_gains(args, model, cartm, psidot):
     """(SI gains, how they were obtained, the designer's result or None) - asked for,
     or designed by the model."""
     if args.gains:
         return parse_gains(args.gains), "given", None
-    maxima = dict(phi=math.radians(args.max_phi), alpha=math.radians(args.max_alpha),
-                  phidot=math.radians(args.max_phidot), alphadot=args.max_alphadot,
-                  M_u=args.max_torque)
+    maxima = lqr_maxima(args)
     poles = parse_poles(args.poles) if args.method == "place" else None
     si, res = model_link.design(model, cartm, args.method, maxima, poles, args.phidot_gain, psidot)
     return si, res["method"], res
@@ -110,9 +142,7 @@ def run(args):
         model = model_link.load()
         cartm = model.cart.load_cart(args.cart)
         psidot = cartm.psidot if args.psidot is None else args.psidot
-        maxima = dict(phi=math.radians(args.max_phi), alpha=math.radians(args.max_alpha),
-                      phidot=math.radians(args.max_phidot), alphadot=args.max_alphadot,
-                      M_u=args.max_torque)
+        maxima = lqr_maxima(args)
         return schedule_push.run_schedule(args, maxima, psidot)
     model = model_link.load()
     cartm = model.cart.load_cart(args.cart)
@@ -150,11 +180,53 @@ def run(args):
             _report(args, rows, result, placement)
             raise model_link.UnstableGains(
                 "the gains as the firmware would hold them are unstable for this cart: not pushed")
+        G_held = model.gains.Gains(*si_held)
+        result.update(model.designcheck.design_and_check(cartm, G_held, model.comp_args.compensation_from(args),
+                                                         psidot, _rate_cutoff(model, cart, tbl), progress))
+        comp = model.compensation.Compensation(**result["compensation"])
+        speeds = model.wheelspeeds.flywheel_params(cartm, G_held, psidot, tbl.by_name["wheel_sag"].min)
+        now = {n: int(v) for n, v in cart.get(list(SPEED_NAMES)).items()}
+        changes = {n: speeds[n] for n in SPEED_NAMES if now[n] != speeds[n]}
+        result["flywheel"] = dict(speeds, firmware_before=now, changed=sorted(changes))
+        # range-checked by the firmware's own descriptions before anything is sent
+        assigns += tbl.raw_assignments(changes) if changes else []
+        result["raw"] = {p.name: r for p, r in assigns}
+        comp_assigns = _compensation_assigns(model, tbl, cartm, comp)
+        result["compensation_in_firmware"] = comp_assigns is not None
+        if not result["check"]["at_rest"]:
+            _report(args, rows, result, placement)
+            raise DoesNotComeToRest("the set does not come to rest on the nonlinear plant (%s)%s" % (
+                result["check"]["verdict"], ": not pushed" if args.push else ""))
+        if comp_assigns is None and comp.active:
+            _report(args, rows, result, placement)
+            raise DoesNotComeToRest("this firmware has no friction compensation parameters, and the set "
+                                    "is at rest only with its compensation: not pushed")
+        assigns += comp_assigns or []
+        result["raw"] = {p.name: r for p, r in assigns}
         if args.push:
-            progress("pushing gains")
-            push_verified(cart, assigns, "gains", result, args.save)   # all four at one tick, or none
+            progress("pushing gains%s%s" % (", flywheel speeds" if changes else "",
+                                            ", compensation" if comp_assigns else ""))
+            # the gains, the speeds that change and the compensation at one tick, or none
+            push_verified(cart, assigns, "design", result, args.save)
     _report(args, rows, result, placement)
     return 0
+
+
+def _rate_cutoff(model, cart, tbl):
+    """The rate filter's corner the firmware runs (Hz): the check uses the same."""
+    if "rate_cutoff" in tbl.by_name:
+        return float(cart.get(["rate_cutoff"])["rate_cutoff"])
+    return model.designcheck.RATE_CUTOFF_HZ
+
+
+def _compensation_assigns(model, tbl, cartm, comp):
+    """[(Param, raw)] of the compensation in the firmware's units, or None when the firmware
+    has no compensation parameters."""
+    names = [opt for opt, _ in model.comp_args.FIELDS]
+    if not all(n in tbl.by_name for n in names):
+        return None
+    raise model_link.ModelUnavailable("converting the friction compensation to firmware units is "
+                                      "not available in this version")
 
 
 def _num(x):
@@ -170,9 +242,29 @@ def _report(args, rows, result, placement=()):
     for line in placement:
         print(line)
     print(table(rows, ("gain", "SI asked", "param", "firmware", "raw", "SI held", "rel. err")))
+    chk = result.get("check")
+    word = ("UNSTABLE" if not result["stable"] else "STABLE" if chk is None or chk["at_rest"] else
+            "NOT AT REST (linearly stable only)")
     print("as held: closed loop %s; poles %s" % (
-        "STABLE" if result["stable"] else "UNSTABLE",
-        ", ".join("%.3g%+.3gj" % tuple(p) for p in result["poles"])))
+        word, ", ".join("%.3g%+.3gj" % tuple(p) for p in result["poles"])))
+    if chk is not None:
+        print("on the nonlinear plant (friction, quantized sensors, %g Hz rate filter; from phi %g deg, "
+              "alpha %g deg, %g s): %s" % (chk["rate_cutoff_hz"], chk["phi0_deg"], chk["alpha0_deg"],
+                                          chk["duration_s"], chk["verdict"]))
+        c = result["compensation"]
+        print("friction compensation: %s (%s)" % (
+            ", ".join(x for x in (
+                "dither %.3g N m, half period %d ticks" % (c["dither"], c["dither_ticks"]) if c["dither"] else "",
+                "Coulomb feedforward %.3g N m over %.3g rad/s" % (c["coulomb"], c["width"]) if c["coulomb"] else "",
+                "viscous feedforward %.3g N m s/rad" % c["viscous"] if c["viscous"] else "") if x) or "none",
+            "designed with the gains: " + result["compensation_note"] if result["compensation_designed"]
+            else "given"))
+    f = result.get("flywheel")
+    if f is not None:
+        print("flywheel from the cart file: wheel_rpm %d, wheel_arm %d, wheel_sag %d (gains stable down to "
+              "%.0f rpm)%s" % (f["wheel_rpm"], f["wheel_arm"], f["wheel_sag"], f["stable_down_to_rpm"],
+                              "; the cart holds %s" % ", ".join("%s %d" % (n, f["firmware_before"][n])
+                                                               for n in f["changed"]) if f["changed"] else ""))
     lo, hi = result["kphi_window"]
     if lo is not None:
         print("stable K_phi for these K_alpha, C_alpha: %.4g .. %.4g N m/rad (held %.4g)" % (

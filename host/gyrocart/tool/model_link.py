@@ -14,6 +14,10 @@ Used from the model:
     linear.is_stable(cart, K_alpha, C_alpha, K_phi, K_phidot, psidot)   the exact Hurwitz test
     linear.poles(cart, gains, psidot), linear.kphi_window(cart, K_alpha, C_alpha, K_phidot, psidot)
     dynamics.make_rhs(cart, gains, M_2=...)   -> f(t, x), x = (phi, alpha, phidot, alphadot)
+    designcheck.design_and_check(cart, gains, comp, psidot, rate_cutoff_hz, progress)
+                                              -> {"compensation", "check": {"at_rest", "verdict", ...}}
+    wheelspeeds.flywheel_params(cart, gains, psidot, hysteresis) -> {wheel_rpm, wheel_arm, wheel_sag}
+    comp_args.compensation_from(args), compensation.Compensation, gains.Gains
 """
 
 import math
@@ -43,12 +47,15 @@ class UnstableGains(GyrocartError):
 def load():
     """The model's modules as a namespace, or ModelUnavailable."""
     try:
-        from ..model import cart, design, dynamics, linear, motor
+        from ..model import (cart, comp_args, compensation, design, designcheck, dynamics, gains, linear,
+                             motor, wheelspeeds)
     except ImportError as exc:
         raise ModelUnavailable("the plant model (gyrocart.model) is not available in this "
                                "installation (%s): design and step predictions need it" % exc) from None
     return type("Model", (), {"cart": cart, "design": design, "dynamics": dynamics,
-                              "linear": linear, "motor": motor})
+                              "linear": linear, "motor": motor, "designcheck": designcheck,
+                              "wheelspeeds": wheelspeeds, "comp_args": comp_args,
+                              "compensation": compensation, "gains": gains})
 
 
 def gain_scales(model, cart, enc, control_hz):

@@ -159,6 +159,12 @@ def run_schedule(args, maxima, psidot):
             raise UsageError("wheel_sag %d would let the cart balance down to %d rpm, where point 0's "
                              "gains are unstable (below %.0f rpm): not pushed" % (sag, held[0][0] - sag, floor))
         values["wheel_sag"] = sag
+        # the speed loop's set point from the cart file too (model.wheelspeeds: its one source),
+        # and point 0, the arming speed, far enough below it to arm
+        values["wheel_rpm"] = model.wheelspeeds.rpm_of(cartm)
+        bad = model.wheelspeeds.disagreement(cartm.Omega * 30 / math.pi, values["wheel_rpm"], held[0][0], sag_min)
+        if bad:
+            raise UsageError("%s: not pushed" % bad[1])
         assigns = tbl.raw_assignments(values)
         result = {"points": [dict(rpm=r, si=G.as_dict(), firmware=values_of(tbl, raw, i))
                              for i, (r, G) in enumerate(held)],

@@ -94,7 +94,10 @@ def test_gain_scales_of_the_cart_file_give_the_firmware_defaults():
     enc = Encoders.from_params({"tilt_cpr": 7200, "gimbal_cpr": 2000, "gimbal_gear": 1510 / 256})
     scales, warnings = model_link.gain_scales(m, cart, enc, 1000)
     assert warnings == []
-    si, _ = model_link.design(m, cart, "lqr")
+    # weighted as the firmware's defaults were designed: alpha at 30 deg (design's default
+    # is 10 deg now, for the friction compensation)
+    import math
+    si, _ = model_link.design(m, cart, "lqr", dict(alpha=math.radians(30)))
     fw = scales.to_firmware(*si)
     table = open(os.path.join(root, "firmware", "logic", "param_table.h")).read()
     default = {n: (int(d), int(q)) for n, d, q in re.findall(

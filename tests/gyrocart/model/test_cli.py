@@ -39,7 +39,8 @@ def test_design_json(capsys):
 
 
 def test_design_text_shows_requested_and_reached_poles(capsys):
-    assert main(["model", "design", "--method", "place", "--poles=-20+25j,-20-25j,-15,-1"]) == 0
+    # the slow pole reached (-0.96) leaves the cart cycling: status 5 (the check)
+    assert main(["model", "design", "--method", "place", "--poles=-20+25j,-20-25j,-15,-1"]) == 5
     out = capsys.readouterr().out
     asked = [l for l in out.splitlines() if l.startswith("requested poles:")]
     got = [l for l in out.splitlines() if l.startswith("reached poles:")]

@@ -77,4 +77,4 @@ def test_unstable_never_proposed(cart, monkeypatch):
     # force a bad fit: if the exact test rejects the result it must raise, not return
     monkeypatch.setattr(design, "is_stable", lambda *a, **k: np.bool_(False))
     with pytest.raises(UsageError, match="exact test rejects"):
-        design.lqr(cart)
+        design.lqr(cart, dict(alpha=math.radians(30)))    # weights whose first start stabilizes

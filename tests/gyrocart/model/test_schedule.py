@@ -1,6 +1,7 @@
 """Gain schedule on flywheel speed: stable range, dense check, design, CLI."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -21,8 +22,9 @@ def cart():
 
 @pytest.fixture(scope="module")
 def fixed(cart):
-    """The 5000 rpm LQR design: the firmware's default gains."""
-    return Gains(**lqr(cart)["gains"])
+    """The 5000 rpm LQR design with alpha weighted at 30 deg: the firmware's default gains
+    before the friction compensation (design's default weights are 10 deg now)."""
+    return Gains(**lqr(cart, dict(alpha=math.radians(30)))["gains"])
 
 
 @pytest.fixture(scope="module")

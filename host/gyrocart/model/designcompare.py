@@ -1,0 +1,106 @@
+"""The designed set (LQR gains + the dither designed with them) against the firmware's defaults,
+on carts drawn at random around the shipped one: the table in docs/model.md.
+
+Each cart: the shipped cart file with its body roll inertia I_B11 (x 0.5 .. 1.5), its
+centre-of-mass height d1 (x 0.7 .. 1.3) and its flywheel speed (3000 .. 6000 rpm) drawn -
+the cart file a user would design from - and the cart actually built: that file with its
+gimbal friction drawn in 0.5x .. 2x (log-uniform), which the design does not know.  Every
+set is checked on the built cart (designcheck.check).
+
+    python -m gyrocart.model.designcompare --carts 12 --seed 1     # the docs table (markdown)
+"""
+
+import argparse
+import math
+import sys
+
+import numpy as np
+
+from . import designcheck as D
+from .cart import load_cart
+from .compensation import Compensation
+from .design import lqr
+from .gains import Gains
+
+# The firmware's default gains before the friction compensation, uncompensated
+OLD_DEFAULTS = (Gains(-0.1434, 0.0558, 3.1765), Compensation())
+# ... and with it: the LQR set with alpha weighted at 10 deg, and a 0.2 N m 50 Hz dither
+NEW_DEFAULTS = (Gains(-0.31145, 0.048773, 2.90987), Compensation(dither=0.2, dither_ticks=10))
+
+RANGES = dict(I_B11=(0.5, 1.5), d1=(0.7, 1.3), rpm=(3000.0, 6000.0), friction=(0.5, 2.0))
+
+
+def draw(n, seed, base=None):
+    """n carts: [dict(label, file=Cart designed from, built=Cart checked on, draw=dict)]."""
+    base = load_cart(None) if base is None else base
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(n):
+        d = dict(I_B11=rng.uniform(*RANGES["I_B11"]), d1=rng.uniform(*RANGES["d1"]),
+                 rpm=rng.uniform(*RANGES["rpm"]),
+                 friction=math.exp(rng.uniform(*np.log(RANGES["friction"]))))
+        file_cart = base.with_(I_B11=base.I_B11 * d["I_B11"], d1=base.d1 * d["d1"],
+                               Omega=d["rpm"] * math.pi / 30.0)
+        out.append(dict(label="cart %d" % (i + 1), file=file_cart,
+                        built=D.with_friction(file_cart, d["friction"]), draw=d))
+    return out
+
+
+def shipped():
+    c = load_cart(None)
+    return dict(label="shipped", file=c, built=c, draw=dict(I_B11=1.0, d1=1.0, rpm=c.Omega * 30 / math.pi,
+                                                            friction=1.0))
+
+
+def compare(carts, maxima=None, progress=None):
+    """Per cart: the designed set's and both defaults' checks on the built cart."""
+    rows = []
+    for k, c in enumerate(carts):
+        if progress:
+            progress("%s (%d of %d): designing" % (c["label"], k + 1, len(carts)))
+        G = Gains(**lqr(c["file"], maxima)["gains"])
+        comp, _, _ = D.design_dither(c["file"], G)
+        row = dict(label=c["label"], draw=c["draw"], gains=G.as_dict(), compensation=comp.as_dict())
+        for name, (g, cp) in (("designed", (G, comp)), ("old_defaults", OLD_DEFAULTS),
+                              ("new_defaults", NEW_DEFAULTS)):
+            row[name] = D.check(c["built"], g, cp)
+        rows.append(row)
+    return rows
+
+
+def _cell(r):
+    if r["fell_at"] is not None:
+        return "falls %.1f s" % r["fell_at"]
+    s = "%.2f / %.2f" % (r["phi_max_deg"], r["alpha_max_deg"])
+    s += ", %.1f s" % r["settle_s"] if r["settle_s"] is not None else ", -"
+    return s if r["at_rest"] else "**%s**" % s
+
+
+def markdown(rows):
+    head = ("| cart | I_B11 | d1 | rpm | friction | dither N m | designed | new defaults | old defaults |\n"
+            "|---|---|---|---|---|---|---|---|---|")
+    lines = [head]
+    for r in rows:
+        d = r["draw"]
+        lines.append("| %s | %.2fx | %.2fx | %.0f | %.2fx | %.3g | %s | %s | %s |" % (
+            r["label"], d["I_B11"], d["d1"], d["rpm"], d["friction"], r["compensation"]["dither"],
+            _cell(r["designed"]), _cell(r["new_defaults"]), _cell(r["old_defaults"])))
+    tally = []
+    for name in ("designed", "new_defaults", "old_defaults"):
+        rest = sum(r[name]["at_rest"] for r in rows)
+        falls = sum(r[name]["fell_at"] is not None for r in rows)
+        tally.append("%s: at rest on %d of %d, falls on %d" % (name.replace("_", " "), rest, len(rows), falls))
+    return "\n".join(lines) + "\n\n" + "; ".join(tally) + "\n"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m gyrocart.model.designcompare", description=__doc__.split("\n")[0])
+    p.add_argument("--carts", type=int, default=12, help="carts drawn (default 12), after the shipped one")
+    p.add_argument("--seed", type=int, default=1, help="seed of the draw (default 1)")
+    a = p.parse_args(argv)
+    rows = compare([shipped()] + draw(a.carts, a.seed), progress=lambda s: print(s, file=sys.stderr, flush=True))
+    sys.stdout.write(markdown(rows))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,120 @@
+"""Designs checked on the nonlinear plant (gyrocart.model.designcheck), the dither designed with
+the gains, the comparison on random carts (designcompare) and the flywheel speeds (wheelspeeds)."""
+
+import json
+import math
+
+import pytest
+
+from gyrocart.cli import main
+from gyrocart.errors import UsageError
+from gyrocart.model import designcheck as D
+from gyrocart.model import designcompare as C
+from gyrocart.model.cart import load_cart
+from gyrocart.model.compensation import Compensation
+from gyrocart.model.design import lqr
+from gyrocart.model.gains import Gains
+from gyrocart.model.wheelspeeds import disagreement, flywheel_params
+
+
+@pytest.fixture(scope="module")
+def cart():
+    return load_cart(None)
+
+
+def test_the_old_defaults_are_reported_cycling_not_stable(cart):
+    """The shipped gains pass the linear test but leave the stick-slip cycle of the issue."""
+    G, comp = C.OLD_DEFAULTS
+    r = D.check(cart, G, comp)
+    assert r["fell_at"] is None and not r["at_rest"]
+    assert r["phi_max_deg"] > 0.3 and r["alpha_max_deg"] > 2.0 and r["settle_s"] is None
+    assert r["verdict"].startswith("CYCLES: +-") and "after 3 s" in r["verdict"]
+
+
+def test_designed_dither_is_the_smallest_robust_one(cart):
+    """The default design on the shipped cart: its dither brings every friction of the span
+    (0.5x .. 2x, and 2x with the sharp law) to rest; one ladder step smaller fails on one of
+    them; and it is below the 0.2 N m found by hand (less current in the winding)."""
+    G = Gains(**lqr(cart)["gains"])
+    comp, trials, _ = D.design_dither(cart, G)
+    assert 0 < comp.dither < 0.2 and comp.dither_ticks == D.DITHER_TICKS
+    assert [t["dither"] for t in trials if t["robust"]][-1] == comp.dither
+    smaller = Compensation(dither=comp.dither / D.LADDER, dither_ticks=D.DITHER_TICKS)
+    assert not all(D.check(c, G, smaller)["at_rest"] for _, c in D.friction_carts(cart))
+    for label, c in D.friction_carts(cart):
+        assert D.check(c, G, comp)["at_rest"], label
+    # without it the same gains cycle on the shipped cart
+    assert not D.check(cart, G)["at_rest"]
+
+
+def _rank(r):
+    return 0 if r["fell_at"] is not None else 2 if r["at_rest"] else 1
+
+
+def test_random_carts_designed_set_does_at_least_as_well_as_the_defaults():
+    """Carts drawn (seeded) in the issue's ranges, friction unknown to the design: on every one
+    the designed set is at least as good as both the old defaults (uncompensated) and the new
+    (alpha-10 gains + 0.2 N m dither): at rest where they are, not falling where they do not,
+    and its residual alpha no larger when both are at rest.  The draw includes a slow flywheel
+    with a high centre of mass (cart 2: 3016 rpm, d1 1.22x) on which the designed set cycles
+    at +-1.9 deg alpha while both defaults fall."""
+    rows = C.compare([C.shipped()] + C.draw(3, seed=7))
+    for r in rows:
+        for name in ("old_defaults", "new_defaults"):
+            assert _rank(r["designed"]) >= _rank(r[name]), (r["label"], name, r["designed"]["verdict"])
+            if r["designed"]["at_rest"] and r[name]["at_rest"]:
+                assert r["designed"]["alpha_max_deg"] <= r[name]["alpha_max_deg"] + 0.1, (r["label"], name)
+    assert rows[0]["designed"]["at_rest"] and not rows[0]["old_defaults"]["at_rest"]
+    assert sum(r["designed"]["at_rest"] for r in rows) == 3
+    assert sum(r["old_defaults"]["at_rest"] for r in rows) == 0
+
+
+def test_lqr_continues_from_a_faster_flywheel_where_its_starts_fail(cart):
+    """A slow flywheel with a high centre of mass: no starting point of the three-gain search
+    stabilizes; continuation in flywheel speed finds a set that the exact test accepts."""
+    slow = cart.with_(d1=cart.d1 * 1.27, Omega=3432 * math.pi / 30)
+    r = lqr(slow)
+    assert r["analysis"]["stable"] and max(p[0] for p in r["analysis"]["poles"]) < -1.0
+
+
+def test_rate_cutoff_is_the_firmwares_default():
+    from gyrocart.hil.fwparams import default_elf, load_table
+    from repo_paths import ROOT
+    assert load_table(default_elf(ROOT))["rate_cutoff"].default == D.RATE_CUTOFF_HZ
+
+
+def test_flywheel_speeds_follow_the_cart_file(cart):
+    G = Gains(**lqr(cart)["gains"])
+    f = flywheel_params(cart, G)
+    assert (f["wheel_rpm"], f["wheel_arm"]) == (5000, 4000)      # the firmware's defaults
+    # the supervisor's floor stays where the gains still hold the cart, half the way down
+    assert f["wheel_arm"] - f["wheel_sag"] > f["stable_down_to_rpm"] and f["wheel_sag"] >= 100
+    slow = cart.with_(Omega=3500 * math.pi / 30)
+    f = flywheel_params(slow, Gains(**lqr(slow)["gains"]))
+    assert (f["wheel_rpm"], f["wheel_arm"]) == (3500, 2800)
+    assert disagreement(3500.0, 3500, 2800) is None
+    key, text = disagreement(3500.0, 5000, 4000)
+    assert key == "wheel_rpm" and "wheel_rpm 5000 is not the cart file's flywheel speed 3500" in text
+    key, text = disagreement(5000.0, 5000, 4950)
+    assert key == "wheel_arm" and "never arm" in text
+    # gains for a much faster flywheel: no speeds to give the firmware
+    with pytest.raises(UsageError, match="not stable at the cart file's flywheel speed, 3500 rpm"):
+        flywheel_params(slow, Gains(**lqr(cart.with_(Omega=9000 * math.pi / 30))["gains"]))
+
+
+def test_cli_design_reports_the_check_and_exits_5_when_it_cycles(capsys):
+    assert main(["model", "design", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["check"]["at_rest"] and r["compensation"]["dither"] > 0 and r["compensation_designed"]
+    assert r["flywheel"]["wheel_rpm"] == 5000
+    # the old weights: linearly stable, but the cycle - reported as such, never as "stable"
+    assert main(["model", "design", "--max-alpha", "30"]) == 5
+    out = capsys.readouterr().out
+    assert "does NOT come to rest (CYCLES: +-" in out and "STABLE" in out.split("poles:")[0]
+    check_line = [l for l in out.splitlines() if l.startswith("on the nonlinear plant")]
+    assert len(check_line) == 1 and "CYCLES" in check_line[0]
+    # a compensation given overrides the designed one: no dither, the cycle
+    assert main(["model", "design", "--json", "--dither", "0"]) == 5
+    r = json.loads(capsys.readouterr().out)
+    assert not r["compensation_designed"] and r["compensation"]["dither"] == 0
+    assert r["check"]["verdict"].startswith("CYCLES")
