@@ -23,7 +23,7 @@ def cart():
 
 
 def test_the_old_defaults_are_reported_cycling_not_stable(cart):
-    """The shipped gains pass the linear test but leave the stick-slip cycle of the issue."""
+    """The shipped gains pass the linear test but leave the stick-slip cycle (about 0.7 deg phi, 5 deg alpha)."""
     G, comp = C.OLD_DEFAULTS
     r = D.check(cart, G, comp)
     assert r["fell_at"] is None and not r["at_rest"]
@@ -52,7 +52,7 @@ def _rank(r):
 
 
 def test_random_carts_designed_set_does_at_least_as_well_as_the_defaults():
-    """Carts drawn (seeded) in the issue's ranges, friction unknown to the design: on every one
+    """Carts drawn (seeded) in the ranges of designcompare.RANGES, friction unknown to the design: on every one
     the designed set is at least as good as both the old defaults (uncompensated) and the new
     (alpha-10 gains + 0.2 N m dither): at rest where they are, not falling where they do not,
     and its residual alpha no larger when both are at rest.  The draw includes a slow flywheel
