@@ -113,6 +113,8 @@ def test_design_checks_the_firmware_defaults_on_the_nonlinear_plant(g, tmp_path)
     status, out, err = g("design", "--cart", CART, "--push")
     assert status == 5 and "no friction compensation parameters" in one_line(err)
     assert "AT REST" in out and "dither" in out and "wheel_rpm 5000, wheel_arm 4000" in out
+    status, out, err = g("design", "--cart", CART)                # without --push: a warning only
+    assert status == 0 and "AT REST" in out and "--push would refuse it" in one_line(err)
     assert js(g, "get", *before) == before
     # a cart file at 3500 rpm: the speeds to set come with the gains, by the rule
     slow = tmp_path / "slow.toml"

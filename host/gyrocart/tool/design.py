@@ -198,9 +198,11 @@ def run(args):
             raise DoesNotComeToRest("the set does not come to rest on the nonlinear plant (%s)%s" % (
                 result["check"]["verdict"], ": not pushed" if args.push else ""))
         if comp_assigns is None and comp.active:
-            _report(args, rows, result, placement)
-            raise DoesNotComeToRest("this firmware has no friction compensation parameters, and the set "
-                                    "is at rest only with its compensation: not pushed")
+            lack = "this firmware has no friction compensation parameters, and the set is at rest only with it"
+            if args.push:
+                _report(args, rows, result, placement)
+                raise DoesNotComeToRest(lack + ": not pushed")
+            warn(lack + ": --push would refuse it")
         assigns += comp_assigns or []
         result["raw"] = {p.name: r for p, r in assigns}
         if args.push:
