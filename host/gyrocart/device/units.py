@@ -101,6 +101,16 @@ class GainScales:
                    torque_per_duty=torque_full / PWM_TOP, control_hz=control_hz,
                    motor_damping=motor.motor_damping(cart.gimbal_motor, cart.bridge))
 
+    def compensation_to_firmware(self, coulomb, width, viscous, dither, dither_ticks):
+        """The friction compensation in SI at the gimbal axis (model.compensation) ->
+        {ff_coulomb, ff_width, ff_viscous, dither, dither_ticks} in firmware units: torques
+        in duty steps (N m / tau), the width in gimbal counts per tick ((rad/s) / (g f)), the
+        viscous term in duty per count/tick ((N m s/rad) g f / tau; no C_m: the motor's own
+        damping is the law's, not the friction's), the half period in ticks as it is."""
+        g, tau, f = self.rad_per_gimbal_count, self.torque_per_duty, self.control_hz
+        return {"ff_coulomb": coulomb / tau, "ff_width": width / (g * f), "ff_viscous": viscous * g * f / tau,
+                "dither": dither / tau, "dither_ticks": dither_ticks}
+
     def to_si(self, k_alpha, c_alpha, k_phi, k_phidot=0.0):
         """Firmware gains -> (K_alpha, C_alpha, K_phi, K_phidot) in SI: the inverse."""
         g, t, tau, f = (self.rad_per_gimbal_count, self.rad_per_tilt_count,

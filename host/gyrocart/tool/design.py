@@ -191,7 +191,7 @@ def run(args):
         # range-checked by the firmware's own descriptions before anything is sent
         assigns += tbl.raw_assignments(changes) if changes else []
         result["raw"] = {p.name: r for p, r in assigns}
-        comp_assigns = _compensation_assigns(model, tbl, cartm, comp)
+        comp_assigns = _compensation_assigns(tbl, scales, comp)
         result["compensation_in_firmware"] = comp_assigns is not None
         if not result["check"]["at_rest"]:
             _report(args, rows, result, placement)
@@ -221,14 +221,15 @@ def _rate_cutoff(model, cart, tbl):
     return model.designcheck.RATE_CUTOFF_HZ
 
 
-def _compensation_assigns(model, tbl, cartm, comp):
-    """[(Param, raw)] of the compensation in the firmware's units, or None when the firmware
-    has no compensation parameters."""
-    names = [opt for opt, _ in model.comp_args.FIELDS]
-    if not all(n in tbl.by_name for n in names):
+def _compensation_assigns(tbl, scales, comp):
+    """[(Param, raw)] of the compensation in the firmware's units (the gains' scales, rounded
+    and range-checked by the firmware's own descriptions), or None when the firmware has no
+    compensation parameters."""
+    fw = scales.compensation_to_firmware(comp.coulomb, comp.width, comp.viscous, comp.dither,
+                                         comp.dither_ticks)
+    if not all(n in tbl.by_name for n in fw):
         return None
-    raise model_link.ModelUnavailable("converting the friction compensation to firmware units is "
-                                      "not available in this version")
+    return tbl.raw_assignments(fw)
 
 
 def _num(x):

@@ -118,3 +118,18 @@ def test_cli_design_reports_the_check_and_exits_5_when_it_cycles(capsys):
     r = json.loads(capsys.readouterr().out)
     assert not r["compensation_designed"] and r["compensation"]["dither"] == 0
     assert r["check"]["verdict"].startswith("CYCLES")
+
+
+def test_compensation_in_firmware_units_known_answers():
+    """The tool pushes the compensation through the gains' scales: tau = 1.28393e-3 N m per
+    duty step and g = 2 pi / 11800 rad per gimbal count at 1000 ticks/s on the shipped cart,
+    so 0.2 N m of dither is 155.77 duty steps (Q4: 2492) and a 0.05 rad/s width is 0.0939
+    counts per tick (Q12: 385)."""
+    from gyrocart.device.units import GainScales
+    from gyrocart.model import motor
+    fw = GainScales.for_cart(load_cart(None), motor).compensation_to_firmware(0.02, 0.05, 0.001, 0.2, 10)
+    assert fw["dither"] == pytest.approx(0.2 / 1.28393e-3, rel=1e-4)
+    assert round(fw["dither"] * 16) == 2492 and round(fw["ff_width"] * 4096) == 385
+    assert fw["ff_coulomb"] == pytest.approx(0.02 / 1.28393e-3, rel=1e-4)
+    assert fw["ff_viscous"] == pytest.approx(0.001 * 2 * math.pi / 11800 * 1000 / 1.28393e-3, rel=1e-4)
+    assert fw["dither_ticks"] == 10
