@@ -39,7 +39,8 @@ TABLE = (
                  "design no gains for"),
     (PROTOCOL, "the device sent a frame that breaks the protocol (`gyrocart.protocol.ProtocolError`)"),
     (CHECK_FAILED, "a check the command ran did not pass: a `sim` criterion, a `model schedule` "
-                   "that fails its damping or decay bound"),
+                   "that fails its damping or decay bound, a `design` whose set does not come to "
+                   "rest on the nonlinear plant"),
     (OUTPUT_FILE, "an output file or directory cannot be written, or exists and is kept "
                   "(backup, log, bring-up log: --force) - checked before the work starts"),
     (DEVICE, "other link error"),
