@@ -29,16 +29,22 @@ void tilt_init(struct tilt *t, int16_t raw_now)
     t->slips = 0;
     t->last_slip = 0;
     t->rejected = 0;
+    t->errors_at_ref = 0;
 }
 
-void tilt_index(struct tilt *t, const struct angle_config *c, int16_t raw_at_index)
+void tilt_index(struct tilt *t, const struct angle_config *c, int16_t raw_at_index, uint16_t errors)
 {
     /* where the index reads in the current reference, without the trim */
     int16_t slip = wrap(signed_by(c->tilt_sign, (uint16_t)raw_at_index - (uint16_t)t->ref));
     if (t->ref_state == TILT_REF_INDEX) {
         if (slip >= -TILT_SLIP_TOL && slip <= TILT_SLIP_TOL)
             return;
-        if (slip < -TILT_INDEX_WINDOW || slip > TILT_INDEX_WINDOW) {
+        /* Counts are lost only by illegal transitions (quadrature.h): with
+         * none since the latch the upright is still where it was, and an
+         * edge elsewhere is a glitch - however near.  Judged from the
+         * latch, not from the last edge taken, so glitches cannot walk the
+         * reference away window by window. */
+        if (errors == t->errors_at_ref || slip < -TILT_INDEX_WINDOW || slip > TILT_INDEX_WINDOW) {
             SAT_INC8(t->rejected);
             return;
         }
@@ -46,6 +52,7 @@ void tilt_index(struct tilt *t, const struct angle_config *c, int16_t raw_at_ind
     }
     t->last_slip = t->ref_state == TILT_REF_NONE ? 0 : slip;
     t->ref = raw_at_index;
+    t->errors_at_ref = errors;
     t->ref_state = TILT_REF_INDEX;
 }
 

@@ -11,8 +11,10 @@
  * relative to wherever the cart was at power-up, the supervisor refuses to
  * arm, and the status says so.  After a reset recovery the reference is
  * TILT_REF_RESTORED (estimated from the .noinit record) until the next index.
- * The index is re-latched on every pass if it disagrees by more than
- * TILT_SLIP_TOL counts (lost counts); each such slip is counted.
+ * The index is re-latched on a pass that disagrees by more than
+ * TILT_SLIP_TOL counts (lost counts) if the decoder has counted illegal
+ * transitions since the latch - the only way counts are lost; each such
+ * slip is counted.
  *
  * Gimbal: alpha = gimbal_sign * (raw - zero); zero is the count at power-up
  * (the gimbal is where it rests then: braked, see supervisor.h), so alpha is
@@ -38,8 +40,10 @@
 /* Once referenced, an index that reads further than this from the reference
  * (2 deg) is not the index but a glitch on its line (INT0 is sensed
  * asynchronously: a spike triggers it): it is rejected and counted, not
- * latched.  A real slip that large comes with illegal transitions, which
- * the supervisor turns into an encoder fault. */
+ * latched, even after illegal transitions.  A real slip that large comes
+ * with so many of them that the supervisor faults on the encoder.  Nearer
+ * edges are glitches too unless the decoder has counted illegal transitions
+ * since the latch (tilt_index). */
 #define TILT_INDEX_WINDOW 40
 
 struct angle_config {
@@ -53,7 +57,8 @@ struct tilt {
     uint8_t ref_state;   /* TILT_REF_* */
     uint8_t slips;       /* index re-latches beyond the tolerance, saturating */
     int16_t last_slip;   /* phi-counts of the last correction (restored: the estimate's error) */
-    uint8_t rejected;    /* index edges beyond TILT_INDEX_WINDOW, not latched, saturating */
+    uint8_t rejected;    /* index edges not latched (glitches), saturating */
+    uint16_t errors_at_ref; /* the decoder's illegal-transition count at the latch */
 };
 
 void angles_configure(struct angle_config *c, int16_t tilt_sign, int16_t tilt_trim,
@@ -62,8 +67,12 @@ void angles_configure(struct angle_config *c, int16_t tilt_sign, int16_t tilt_tr
 /* Power-up: reference at the current count, no index. */
 void tilt_init(struct tilt *t, int16_t raw_now);
 
-/* The index was seen; raw_at_index is the count latched with it. */
-void tilt_index(struct tilt *t, const struct angle_config *c, int16_t raw_at_index);
+/* The index was seen; raw_at_index is the count latched with it, errors the
+ * tilt decoder's illegal-transition counter as it reads now (as is: it
+ * wraps, quadrature.h).  Once referenced, an edge off the reference by more
+ * than TILT_SLIP_TOL is taken (a slip) only if the counter has moved since
+ * the latch and the edge is within TILT_INDEX_WINDOW; else it is rejected. */
+void tilt_index(struct tilt *t, const struct angle_config *c, int16_t raw_at_index, uint16_t errors);
 
 /* Reset recovery: choose ref so that the current count reads phi. */
 void tilt_restore(struct tilt *t, const struct angle_config *c, int16_t raw_now, int16_t phi);

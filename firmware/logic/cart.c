@@ -114,7 +114,7 @@ void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_
     /* A new index edge re-references the tilt (the latch is the count at the edge). */
     if (in->index_count != c->index_count) {
         c->index_count = in->index_count;
-        tilt_index(&c->tilt, &cfg->ang, in->tilt_at_index);
+        tilt_index(&c->tilt, &cfg->ang, in->tilt_at_index, in->tilt_errors);
     }
     c->wheel_count = (int16_t)(uint16_t)((uint16_t)c->wheel_count + in->wheel_edges);
 

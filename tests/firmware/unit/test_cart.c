@@ -127,11 +127,13 @@ int main(void)
         tick(SUP_CMD_NONE);
     }
     CHECK_EQ_INT(in.index_count, 0, "index counter wrapped");
-    in.tilt_at_index = 43;          /* the index now latches 3 counts further on (lost counts) */
+    in.tilt_at_index = 43;          /* the index now latches 3 counts further on: lost counts, */
+    in.tilt_errors++;               /* which come with an illegal transition */
     in.index_count = 1;
     tick(SUP_CMD_NONE);
     CHECK_EQ_INT(out.phi, 2 * p.TILT_SIGN + p.TILT_TRIM, "re-referenced after the counter wrapped");
     in.tilt_at_index = 40;
+    in.tilt_errors++;
     in.index_count = 2;
     tick(SUP_CMD_NONE);
     CHECK_EQ_INT(out.phi, 5 * p.TILT_SIGN + p.TILT_TRIM, "and back");

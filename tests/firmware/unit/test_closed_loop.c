@@ -86,7 +86,7 @@ static struct run_result run(int16_t k_alpha, int16_t c_alpha, int16_t k_phi, do
     /* power-up at the current position; the index (upright) is at -phi0 */
     int16_t raw_t = 0;
     tilt_init(&tl, raw_t);
-    tilt_index(&tl, &ac, (int16_t)-counts(x.phi, TILT_CPR));
+    tilt_index(&tl, &ac, (int16_t)-counts(x.phi, TILT_CPR), 0);
     struct ctl_input in = {tilt_phi(&tl, &ac, raw_t), 0};
     control_reset(&cs, &in);
     supervisor_boot(&sv, SUP_READY, 0, 0);
@@ -147,7 +147,7 @@ static void test_reset_recovery(double kick, int outage_ms, int braked_outage, u
     struct cart x = {1.0 * PI / 180.0, 0, 0, 0};
     double phi_zero = x.phi, alpha_zero = 0;   /* true angles at raw count 0 */
     tilt_init(&tl, 0);
-    tilt_index(&tl, &ac, (int16_t)-counts(x.phi, TILT_CPR));
+    tilt_index(&tl, &ac, (int16_t)-counts(x.phi, TILT_CPR), 0);
     int16_t gzero = 0;
     struct ctl_input in = {tilt_phi(&tl, &ac, 0), 0};
     control_reset(&cs, &in);
@@ -191,7 +191,7 @@ static void test_reset_recovery(double kick, int outage_ms, int braked_outage, u
         int16_t raw_t = counts(x.phi - phi_zero, TILT_CPR);
         /* the index: the true upright crossed during this tick */
         if ((prev_phi < 0) != (x.phi < 0))
-            tilt_index(&tl, &ac, counts(0.0 - phi_zero, TILT_CPR));
+            tilt_index(&tl, &ac, counts(0.0 - phi_zero, TILT_CPR), 0);
         prev_phi = x.phi;
         in.phi = tilt_phi(&tl, &ac, raw_t);
         in.alpha = gimbal_alpha(&ac, counts(x.alpha - alpha_zero, GIMBAL_CPR), gzero);

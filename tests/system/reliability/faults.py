@@ -20,7 +20,7 @@ from gyrocart.hil import board
 from reliability import hilrun
 
 TICK_S = 1.0 / board.clock().control_hz
-INDEX_WINDOW = board.define("TILT_INDEX_WINDOW", "logic/angles.h")   # counts around the upright in which an index edge is taken
+SLIP_TOL = board.define("TILT_SLIP_TOL", "logic/angles.h")   # counts an index edge may differ by direction of passage
 TEL_LAG = 5             # counts: telemetry against the plant at the end of its step (pushed cart)
 THERMAL_DEBOUNCE = board.define("THERMAL_DEBOUNCE_TICKS", "config.h")
 F = {k: board.define("SUP_F_" + k.upper(), "logic/supervisor.h") for k in (
@@ -96,22 +96,20 @@ def _check(name, res, summary, crit, scn):
         bad = [(round(t, 3), m.state, m.faults) for t, m in after if m.state != BALANCING or m.faults]
         c.append(("BALANCING, no fault, after the glitches", bool(after) and not bad, "%s" % bad[:3]))
         mphi = float(np.degrees(np.max(np.abs(R["phi"][R["t"] >= onset]))))
-        # the pushed cart (index_glitches) also leans by what a glitch inside the window moved
-        lim = 6.0 if name == "index_glitches" else 3.0
-        c.append(("|phi| < %g deg" % lim, mphi < lim, "max |phi| %.2f deg" % mphi))
+        c.append(("|phi| < 3 deg", mphi < 3.0, "max |phi| %.2f deg" % mphi))
         observed = "max |phi| %.2f deg after the glitches" % mphi
         if name == "index_glitches":
-            # the firmware's tilt (telemetry, counts from its upright) against the plant's:
-            # an accepted glitch moves the firmware's upright by the counts off the index.
-            # The firmware latches an index edge only in the index's A/B state and within
-            # TILT_INDEX_WINDOW counts of its upright, so a glitch inside the window still
-            # moves it that far (telemetry lags the plant by up to TEL_LAG counts here)
+            # the firmware's tilt (telemetry, counts from its upright) against the plant's.
+            # The glitches come with no illegal transition, so no count can have been lost
+            # and the firmware keeps the upright it latched (logic/angles.c), to the
+            # index's own TILT_SLIP_TOL (telemetry lags the plant by up to TEL_LAG counts
+            # here); an edge it took would move it by up to TILT_INDEX_WINDOW
             k = scn.make_cart().tilt_cpr / (2 * math.pi)
             idx = np.minimum(np.searchsorted(R["t"], [t for t, _ in after]), len(R["t"]) - 1)
             off = [m.phi - round(float(R["tilt"][j]) * k) for (_, m), j in zip(after, idx)]
             worst = max((abs(o) for o in off), default=None)
-            c.append(("firmware upright within the index window (%d counts) of the plant's" % INDEX_WINDOW,
-                      worst is not None and worst <= INDEX_WINDOW + TEL_LAG,
+            c.append(("firmware upright within %d counts of the plant's" % (SLIP_TOL + TEL_LAG),
+                      worst is not None and worst <= SLIP_TOL + TEL_LAG,
                       "largest difference %s counts" % worst))
             observed += ", firmware tilt within %s counts of the plant's" % worst
         st = [p for _, fr, p in reps if fr.type == 0x82]

@@ -46,7 +46,7 @@ int main(void)
     flywheel_configure(&fcfg, 100, 1, 5000, 800, 64, 32, 700, 1, 300, 2000);
     angles_configure(&acfg, -1, 5, -1);
     tilt_init(&tilt, 0);
-    tilt_index(&tilt, &acfg, 3);
+    tilt_index(&tilt, &acfg, 3, 0);
     struct ctl_input in = {0, 0};
     control_reset(&cst, &in);
     supervisor_boot(&sup, SUP_BALANCING, 0, 0);
