@@ -1,45 +1,36 @@
-#include <avr/interrupt.h>
 #include <avr/io.h>
-#include <util/atomic.h>
 
 #include "adc.h"
 #include "board.h"
 
-static volatile uint16_t adc_result[2];
-static volatile uint8_t adc_ch;
+/* Channel of the conversion running (started by the last adc_sample()). */
+static uint8_t adc_ch;
+static uint8_t adc_started;
 
 static const uint8_t adc_mux[2] = { ADC_GIMBAL_CURRENT, ADC_WHEEL_CURRENT };
 
 void adc_init(void)
 {
-    adc_ch = 0;
+    adc_ch = 1;                 /* so that the first conversion is channel 0 */
+    adc_started = 0;
     ADMUX = (uint8_t)((1 << REFS0) | adc_mux[0]);
-    ADCSRA = (uint8_t)((1 << ADEN) | (1 << ADIE) | (1 << ADIF) |
-                       (1 << ADPS2) | (1 << ADPS1) | (1 << ADPS0));
+    /* no ADIE: the tick polls the result (adc.h) */
+    ADCSRA = (uint8_t)((1 << ADEN) | (1 << ADIF) | (1 << ADPS2) | (1 << ADPS1) | (1 << ADPS0));
 }
 
-void adc_start(void)
+void adc_sample(uint16_t out[2])
 {
     if (ADCSRA & (1 << ADSC))
-        return;
-    adc_ch = 0;
-    ADMUX = (uint8_t)((1 << REFS0) | adc_mux[0]);
+        return;                 /* still converting (only the first, 25-clock one can be) */
+    uint8_t ch = adc_ch;
+    if (adc_started)
+        out[ch] = ADC;
+    adc_started = 1;
+    ch ^= 1u;
+    adc_ch = ch;
+    /* The MUX change takes effect for the conversion started now. */
+    ADMUX = (uint8_t)((1 << REFS0) | adc_mux[ch]);
     ADCSRA |= (1 << ADSC);
-}
-
-uint16_t adc_raw(uint8_t ch)
-{
-    uint16_t v;
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { v = adc_result[ch & 1u]; }
-    return v;
-}
-
-void adc_get(uint16_t out[2])
-{
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        out[0] = adc_result[0];
-        out[1] = adc_result[1];
-    }
 }
 
 uint16_t adc_raw_to_ma(uint16_t raw)
@@ -49,16 +40,4 @@ uint16_t adc_raw_to_ma(uint16_t raw)
     uint32_t num = (uint32_t)raw * ADC_VREF_MV * 125u;
     uint32_t den = (uint32_t)128u * BOARD_SENSE_MV_PER_A;
     return (uint16_t)(num / den);
-}
-
-ISR(ADC_vect)
-{
-    uint8_t ch = adc_ch;
-    adc_result[ch] = ADC;
-    if (ch != 0u)
-        return;                 /* both done: wait for the next tick */
-    adc_ch = 1;
-    /* The MUX change takes effect for the conversion started now. */
-    ADMUX = (uint8_t)((1 << REFS0) | adc_mux[1]);
-    ADCSRA |= (1 << ADSC);
 }

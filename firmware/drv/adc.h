@@ -1,12 +1,13 @@
 /*
  * adc.h - H-bridge current sense on ADC0 (gimbal) and ADC1 (flywheel).
  *
- * Once per control tick the tick calls adc_start(): channel 0 is converted,
- * its interrupt stores it and starts channel 1, whose interrupt stores it
- * and stops.  clk/128 = 125 kHz ADC clock, 13 ADC clocks = 104 us per
- * conversion, so both are fresh about 0.21 ms after the tick began and the
- * tick uses them one tick later.  (Converting without pause would cost an
- * interrupt and a main-loop wake-up every 104 us for nothing.)  Reference:
+ * Polled by the tick, no interrupt: each tick adc_sample() reads the
+ * conversion the previous tick started and starts the other channel's.
+ * clk/128 = 125 kHz ADC clock, 13 ADC clocks = 104 us per conversion: done
+ * long before the next tick.  So the channels alternate: each is converted
+ * every second tick, and the value the tick hands on is one or two ticks old.
+ * (Both every tick would take a channel switch 104 us after the tick began:
+ * an interrupt per conversion, which preempted half the ticks.)  Reference:
  * AVCC (5 V, REFS0) with the Robostix's capacitor on AREF.
  */
 #ifndef GYROCART_ADC_H
@@ -18,14 +19,10 @@
 
 void adc_init(void);
 
-/* Start the pair of conversions (from the tick; ignored if one is running). */
-void adc_start(void);
-
-/* Latest 10-bit result of channel 0 (gimbal) or 1 (flywheel). */
-uint16_t adc_raw(uint8_t ch);
-
-/* Both latest results, in one atomic read: out[0] gimbal, out[1] flywheel. */
-void adc_get(uint16_t out[2]);
+/* From the tick: store the finished conversion's 10-bit result in out[0]
+ * (gimbal) or out[1] (flywheel) - the other keeps its value - and start the
+ * other channel.  Nothing is stored before the first conversion. */
+void adc_sample(uint16_t out[2]);
 
 /* Bridge current in mA for a raw result: BOARD_SENSE_MV_PER_A at the pin
  * (shunt on LMD18201 pin 7 and amplifier, board.h).  Integer arithmetic. */

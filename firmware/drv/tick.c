@@ -93,8 +93,7 @@ ISR(TIMER0_COMP_vect)
     enc_snapshot(&tick_in.enc);
     tick_in.wheel_edges = tach_edges_since_last();
     tick_in.thermal = thermal_flags();
-    adc_get(tick_in.adc);
-    adc_start();
+    adc_sample(tick_in.adc);
     tick_in.cycles_prev = timing.cycles_last;
     cli();
     uint8_t missed = tick_missed;

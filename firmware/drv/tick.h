@@ -8,16 +8,17 @@
  *      same offset from the tick's entry (HIL-tested), so the output timing
  *      depends neither on how long the control computation took nor on
  *      other interrupts (one tick of latency, no jitter);
- *   3. re-enables interrupts, so encoder edges, UART bytes and the ADC keep
+ *   3. re-enables interrupts, so encoder edges and UART bytes keep
  *      being serviced while the tick computes (a second tick cannot nest: a
  *      tick due while one runs is counted as an overrun and dropped);
  *   4. takes the sensor snapshot (encoders atomically, tach, thermal, the
- *      ADC results of the conversions it started one tick earlier);
+ *      ADC result of the conversion it started one tick earlier, and starts
+ *      the other channel's: adc.h);
  *   5. calls app_tick() - the application's control step - which sets the
  *      next motor commands with gimbal_drive() etc.;
  *   6. records its own duration in cycles and the deadline checks.
  * The driver part of a tick (entry to app_tick and back, snapshot, motor
- * commit, book-keeping, the nested ADC interrupt) is measured with
+ * commit, book-keeping, the interrupts that preempt it) is measured with
  * `make hil-profile`; see docs/hil.md.
  * Interrupts are off for the ISR prologue, the timer reads and the motor
  * commit (about 120 cycles from the compare match) and for the atomic
@@ -38,7 +39,8 @@ struct tick_sensors {
     struct enc_snapshot enc;
     uint8_t wheel_edges;        /* flywheel tach edges during the previous tick */
     uint8_t thermal;            /* THERMAL_* bits, set = flag asserted */
-    uint16_t adc[2];            /* raw current sense from the previous tick: [0] gimbal, [1] flywheel */
+    uint16_t adc[2];            /* raw current sense, [0] gimbal, [1] flywheel: each converted
+                                 * every second tick, alternately (adc.h) */
     uint16_t cycles_prev;       /* tick_timing.cycles_last: the previous tick's own duration */
     uint8_t deadline_missed;    /* a tick was late or overran since the previous snapshot */
 };

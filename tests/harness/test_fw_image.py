@@ -27,9 +27,14 @@ def test_no_soft_float(fw_elf):
 def test_interrupt_handlers_present(fw_elf):
     syms = handlers(fw_elf)
     # ATmega128 vector numbers (avr-libc iom128.h): INT0 1, INT4..7 5..8, TIMER0_COMP 15,
-    # USART0_RX 18, USART0_UDRE 19, ADC 21
-    for n in (1, 5, 6, 7, 8, 15, 18, 19, 21):
+    # USART0_RX 18, USART0_UDRE 19
+    for n in (1, 5, 6, 7, 8, 15, 18, 19):
         assert "__vector_%d" % n in syms, "no handler for vector %d" % n
+
+
+def test_adc_is_polled_not_interrupt_driven(fw_elf):
+    # the tick reads the ADC (drv/adc.h): no ADC interrupt (vector 21) to preempt it
+    assert "__vector_21" not in handlers(fw_elf)
 
 
 def test_stack_paint_runs_in_init3(fw_elf):
