@@ -49,9 +49,9 @@ static int16_t mt_duty;
 static uint16_t mt_ticks;
 
 /* The last tick, for telemetry and status (written by the tick only; the
- * decision itself is cart.last). */
+ * decision itself is cart.last).  Its number is hal_ticks(): the main loop
+ * runs only between ticks, when the tick's count is that of cart.last. */
 static uint16_t last_cycles;
-static uint32_t last_tick;
 static uint16_t deadline_misses;
 
 /* Reset counters by cause, kept in the last 10 EEPROM bytes (u16 each,
@@ -158,7 +158,6 @@ void app_tick(const struct tick_sensors *s)
     }
 
     last_cycles = s->cycles_prev;
-    last_tick = s->tick;
     /* bit 9 of the tick count, from its second byte: `s->tick & 512u` made
      * avr-gcc shift all 32 bits nine times */
     uint8_t blink = (uint8_t)(s->tick >> 8) & 2u;
@@ -214,7 +213,7 @@ static uint8_t op_motor_test(int16_t duty, uint16_t ticks)
 static void op_telemetry(struct msg_telemetry *t)
 {
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        t->tick = last_tick;
+        t->tick = hal_ticks();
         t->phi = cart.last.phi;
         t->alpha = cart.last.alpha;
         t->phi_rate_q8 = cart.last.phi_rate;
@@ -234,7 +233,7 @@ static void op_status(struct msg_status *s)
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
         s->state = cart.last.state;
         s->faults = cart.last.fault;
-        s->uptime = last_tick;
+        s->uptime = hal_ticks();
         s->deadline_misses = deadline_misses;
         s->encoder_errors = supervisor_encoder_errors(&cart.sup);
         s->tilt_ref = cart.last.tilt_ref;

@@ -35,9 +35,11 @@ struct motor_cmd {
 
 static struct motor_cmd cmd_gimbal, cmd_wheel;
 
-/* Inlined into each wrapper below, so the pin masks are constants. */
+/* Inlined into each wrapper below, so the pin masks are constants.  Returns 1
+ * if it held the channel disconnected for a reversal (the same command given
+ * again then connects it). */
 static inline __attribute__((always_inline))
-void set_cmd(struct motor_cmd *c, uint8_t com_on, uint8_t pwm_bit, uint8_t dir_bit,
+uint8_t set_cmd(struct motor_cmd *c, uint8_t com_on, uint8_t pwm_bit, uint8_t dir_bit,
              uint8_t brake_bit, uint8_t mode, int16_t duty)
 {
     uint16_t mag;
@@ -58,6 +60,7 @@ void set_cmd(struct motor_cmd *c, uint8_t com_on, uint8_t pwm_bit, uint8_t dir_b
         com = com_on;
     }
     /* The tick may interrupt a main-loop caller: keep the record consistent. */
+    uint8_t held = 0;
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
         /* A reversal while the timer drives the pin would flip DIRECTION at
          * an instant unrelated to the timer's edges: go through one tick
@@ -66,6 +69,7 @@ void set_cmd(struct motor_cmd *c, uint8_t com_on, uint8_t pwm_bit, uint8_t dir_b
         if (com && c->com && c->dir != dir) {
             com = 0;
             dir = c->dir;
+            held = 1;
         }
         c->ocr = mag;
         c->com = com;
@@ -75,6 +79,7 @@ void set_cmd(struct motor_cmd *c, uint8_t com_on, uint8_t pwm_bit, uint8_t dir_b
         c->early = com ? (uint8_t)(dir_bit | brake_bit) : 0u;
         c->early_bits = com ? (uint8_t)(dir | brake) : 0u;
     }
+    return held;
 }
 
 #define GIMBAL_BITS (1 << COM1A1), BOARD_MASK(PIN_GIMBAL_PWM), BOARD_MASK(PIN_GIMBAL_DIR), \
@@ -82,12 +87,29 @@ void set_cmd(struct motor_cmd *c, uint8_t com_on, uint8_t pwm_bit, uint8_t dir_b
 #define WHEEL_BITS  (1 << COM1B1), BOARD_MASK(PIN_WHEEL_PWM), BOARD_MASK(PIN_WHEEL_DIR), \
                     BOARD_MASK(PIN_WHEEL_BRAKE)
 
+/* The flywheel's command as last given: its duty changes once per speed-loop
+ * period (16 ticks), so the tick mostly gives the same command again, whose
+ * record is planned already.  M_NONE: plan the next one (start-up, or a
+ * reversal held the channel disconnected).  The flywheel's commands come
+ * from one context at a time (start-up, then the tick): no lock. */
+#define M_NONE 0xFFu
+static int16_t wheel_duty_given;
+static uint8_t wheel_mode_given = M_NONE;
+
+static inline __attribute__((always_inline)) void wheel_cmd(uint8_t mode, int16_t duty)
+{
+    if (mode == wheel_mode_given && duty == wheel_duty_given)
+        return;
+    wheel_duty_given = duty;
+    wheel_mode_given = set_cmd(&cmd_wheel, WHEEL_BITS, mode, duty) ? M_NONE : mode;
+}
+
 void gimbal_drive(int16_t duty)   { set_cmd(&cmd_gimbal, GIMBAL_BITS, M_DRIVE, duty); }
 void gimbal_brake(void)           { set_cmd(&cmd_gimbal, GIMBAL_BITS, M_BRAKE, 0); }
 void gimbal_coast(void)           { set_cmd(&cmd_gimbal, GIMBAL_BITS, M_COAST, 0); }
-void flywheel_drive(int16_t duty) { set_cmd(&cmd_wheel, WHEEL_BITS, M_DRIVE, duty); }
-void flywheel_brake(void)         { set_cmd(&cmd_wheel, WHEEL_BITS, M_BRAKE, 0); }
-void flywheel_coast(void)         { set_cmd(&cmd_wheel, WHEEL_BITS, M_COAST, 0); }
+void flywheel_drive(int16_t duty) { wheel_cmd(M_DRIVE, duty); }
+void flywheel_brake(void)         { wheel_cmd(M_BRAKE, 0); }
+void flywheel_coast(void)         { wheel_cmd(M_COAST, 0); }
 
 /* PIN_PUT(PIN_X, bit): the pin's PORT bit from `bit` (its mask or 0), by a
  * read-modify-write of the whole PORT: the same cycles for either level. */
