@@ -24,7 +24,7 @@
 #define RESET_WDRF  0x08u
 #define RESET_JTRF  0x10u
 
-#define RESET_KEEP_SIZE 18u   /* >= sizeof(struct recovery_record), checked in app.c */
+#define RESET_KEEP_SIZE 13u   /* >= sizeof(struct recovery_record), checked in app.c */
 
 /* Read and clear the reset cause, decide whether the kept record is valid,
  * enable the watchdog (about 60 ms). */

@@ -86,8 +86,6 @@ uint8_t cart_recover(struct cart *c, const struct cart_config *cfg, const struct
 
 void cart_record(const struct cart *c, struct recovery_record *rec)
 {
-    rec->magic = 0;
-    rec->crc = 0;
     rec->state = c->sup.state;
     rec->rearms = c->sup.rearms;
     rec->fault = c->sup.fault;

@@ -36,10 +36,10 @@
 #define RC_WDRF  0x08u
 #define RC_JTRF  0x10u
 
-/* The .noinit record the glue refreshes every tick (layout suggestion; the
- * glue seals it with a CRC, e.g. <util/crc16.h>, and passes validity here). */
+/* The .noinit record the glue refreshes every few ticks: the fields alone,
+ * the glue seals them with its own magic and CRC (drv/reset.c) and passes
+ * validity here. */
 struct recovery_record {
-    uint16_t magic;
     uint8_t state;       /* enum sup_state */
     uint8_t rearms;      /* struct supervisor .rearms */
     uint16_t fault;      /* latched SUP_F_* */
@@ -48,7 +48,6 @@ struct recovery_record {
     int16_t alpha;       /* last alpha, counts */
     int16_t wheel_rpm;   /* last flywheel speed */
     int16_t wheel_duty;  /* last flywheel duty (struct flywheel .u) */
-    uint16_t crc;
 };
 
 struct recovery_in {

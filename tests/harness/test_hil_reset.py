@@ -61,8 +61,8 @@ def test_watchdog_reset_and_cause(fw_elf, syms):
 
 
 def keep_crc_ok(keep):
-    return keep["crc"] == crc_ccitt(struct.pack("<HHB18s", keep["magic"], keep["resets"],
-                                                keep["valid"], keep["data"]))
+    return keep["crc"] == crc_ccitt(struct.pack("<HHB", keep["magic"], keep["resets"], keep["valid"]) +
+                                    bytes(keep["data"]))
 
 
 def test_noinit_record_crc_right_after_every_store(fw_elf, syms):
