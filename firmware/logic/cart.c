@@ -105,6 +105,41 @@ static __attribute__((noinline)) void update_gains(struct cart *c, const struct 
     c->gains_gen = cfg->sched.gen;
 }
 
+/* The ticks supervisor_quiet_at() declines (commands, faults, the states
+ * before BALANCING): the supervisor's rules on its input gathered in memory,
+ * and what they decide into c->last. */
+static __attribute__((noinline)) void supervise(struct cart *c, const struct cart_config *cfg,
+                                                const struct cart_in *in, const struct ctl_input *a,
+                                                const struct ctl_output *co, uint8_t thermal,
+                                                int16_t wduty)
+{
+    static struct sup_input si;
+    static struct sup_output so;
+    si.phi = a->phi;
+    si.alpha = a->alpha;
+    si.index_seen = c->tilt.ref_state == TILT_REF_INDEX;
+    si.thermal = thermal;
+    si.tilt_errors = in->tilt_errors;
+    si.gimbal_errors = in->gimbal_errors;
+    si.deadline_missed = in->deadline_missed;
+    si.wheel_rpm = c->fw.rpm;
+    si.wheel_valid = c->fw.valid;
+    si.wheel_stalled = c->fw.stalled;
+    si.cmd = in->cmd;
+    supervisor_step(&c->sup, &cfg->sup, &si, &so);
+
+    struct cart_out *out = &c->last;
+    const uint8_t drive = so.gimbal == GIMBAL_DRIVE;
+    out->gimbal_mode = so.gimbal;
+    out->gimbal_duty = drive ? co->duty : 0;
+    out->wheel_mode = so.wheel;
+    out->wheel_duty = so.wheel == WHEEL_RUN ? wduty : 0;
+    out->state = so.state;
+    out->fault = so.fault;
+    out->result = so.result;
+    out->u = drive ? co->u : 0;
+}
+
 void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_in *in)
 {
     struct cart_out *out = &c->last;
@@ -134,43 +169,36 @@ void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_
 
     /* THERMAL FLAG, debounced: a bridge is hot once its flag has read low on
      * THERMAL_DEBOUNCE_TICKS ticks in a row. */
-    static struct sup_input si;
-    si.thermal = 0;
+    uint8_t thermal = 0;
     if (in->thermal | c->th_hist[0] | c->th_hist[1]) {     /* mostly all 0: skip */
         uint8_t hg = (uint8_t)((uint8_t)(c->th_hist[0] << 1) | ((in->thermal & SUP_TH_GIMBAL) ? 1u : 0u));
         uint8_t hw = (uint8_t)((uint8_t)(c->th_hist[1] << 1) | ((in->thermal & SUP_TH_WHEEL) ? 1u : 0u));
         c->th_hist[0] = hg;
         c->th_hist[1] = hw;
-        si.thermal = (uint8_t)((((hg & TH_MASK) == TH_MASK) ? SUP_TH_GIMBAL : 0u) |
-                               (((hw & TH_MASK) == TH_MASK) ? SUP_TH_WHEEL : 0u));
+        thermal = (uint8_t)((((hg & TH_MASK) == TH_MASK) ? SUP_TH_GIMBAL : 0u) |
+                            (((hw & TH_MASK) == TH_MASK) ? SUP_TH_WHEEL : 0u));
     }
-    si.phi = a.phi;
-    si.alpha = a.alpha;
-    si.index_seen = c->tilt.ref_state == TILT_REF_INDEX;
-    si.tilt_errors = in->tilt_errors;
-    si.gimbal_errors = in->gimbal_errors;
-    si.deadline_missed = in->deadline_missed;
-    si.wheel_rpm = c->fw.rpm;
-    si.wheel_valid = c->fw.valid;
-    si.wheel_stalled = c->fw.stalled;
-    si.cmd = in->cmd;
-    static struct sup_output so;
-    if (!supervisor_quiet(&c->sup, &cfg->sup, &si, &so))
-        supervisor_step(&c->sup, &cfg->sup, &si, &so);
-
-    const uint8_t drive = so.gimbal == GIMBAL_DRIVE;
-    out->gimbal_mode = so.gimbal;
-    out->gimbal_duty = drive ? co.duty : 0;
-    out->wheel_mode = so.wheel;
-    out->wheel_duty = so.wheel == WHEEL_RUN ? wduty : 0;
-    out->state = so.state;
-    out->fault = so.fault;
-    out->result = so.result;
+    /* The all-clear balancing tick straight from the values at hand; the
+     * supervisor's rules, out of line, for the others (supervise()). */
+    uint16_t fault;
+    if (supervisor_quiet_at(&c->sup, &cfg->sup, (uint8_t)(in->cmd | thermal | in->deadline_missed | c->fw.stalled),
+                            in->tilt_errors, in->gimbal_errors, a.phi, a.alpha, c->fw.valid, c->fw.rpm,
+                            &fault)) {
+        out->gimbal_mode = GIMBAL_DRIVE;
+        out->gimbal_duty = co.duty;
+        out->wheel_mode = WHEEL_RUN;
+        out->wheel_duty = wduty;
+        out->state = SUP_BALANCING;
+        out->fault = fault;
+        out->result = SUP_R_NONE;
+        out->u = co.u;
+    } else {
+        supervise(c, cfg, in, &a, &co, thermal, wduty);
+    }
     out->tilt_ref = c->tilt.ref_state;
     out->phi = a.phi;
     out->alpha = a.alpha;
     out->phi_rate = co.phi_rate;
     out->alpha_rate = co.alpha_rate;
-    out->u = drive ? co.u : 0;
     out->wheel_rpm = c->fw.rpm;
 }

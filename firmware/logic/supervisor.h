@@ -167,26 +167,46 @@ TICK_INLINE uint16_t sup_abs16(int16_t v)
 /* The all-clear tick while balancing - nine ticks in ten of a run: no
  * command, no fault input, no new encoder error, within every limit.  If
  * this is such a tick, do what supervisor_step() would do (count the
- * balanced tick; the outputs of BALANCING, with the sag warning) and return
- * 1; else change nothing and return 0 (then call supervisor_step()).
- * Inline, for the control tick: no call, no copy of the rules' registers. */
-TICK_INLINE uint8_t supervisor_quiet(struct supervisor *s, const struct sup_config *c,
-                                     const struct sup_input *in, struct sup_output *out)
+ * balanced tick) and return 1 with the tick's fault word (sup_output.fault:
+ * the latched faults, and the sag warning) in *fault; the other outputs are
+ * BALANCING's (GIMBAL_DRIVE, WHEEL_RUN, SUP_R_NONE).  Else change nothing and
+ * return 0 (then call supervisor_step()).  The inputs one by one, as struct
+ * sup_input has them, except events = cmd | thermal | deadline_missed |
+ * wheel_stalled (all 0 on such a tick): the control tick has them at hand
+ * and need not gather them into a struct first.  Inline, for the control
+ * tick: no call, no copy of the rules' registers. */
+TICK_INLINE uint8_t supervisor_quiet_at(struct supervisor *s, const struct sup_config *c, uint8_t events,
+                                        uint16_t tilt_errors, uint16_t gimbal_errors, int16_t phi,
+                                        int16_t alpha, uint8_t wheel_valid, int16_t wheel_rpm,
+                                        uint16_t *fault)
 {
-    if (!(s->state == SUP_BALANCING && !(in->cmd | in->thermal | in->deadline_missed | in->wheel_stalled) &&
-          in->tilt_errors == s->tilt_err_last && in->gimbal_errors == s->gimbal_err_last &&
+    if (!(s->state == SUP_BALANCING && !events &&
+          tilt_errors == s->tilt_err_last && gimbal_errors == s->gimbal_err_last &&
           s->tilt_err_total <= c->enc_err_max && s->gimbal_err_total <= c->enc_err_max &&
-          sup_abs16(in->alpha) <= (uint16_t)c->alpha_limit && sup_abs16(in->phi) < (uint16_t)c->phi_limit))
+          sup_abs16(alpha) <= (uint16_t)c->alpha_limit && sup_abs16(phi) < (uint16_t)c->phi_limit))
         return 0;
-    uint16_t fault = s->fault;
-    if (in->wheel_valid && in->wheel_rpm < c->wheel_arm) {
-        if (in->wheel_rpm < c->wheel_floor)
+    uint16_t f = s->fault;
+    if (wheel_valid && wheel_rpm < c->wheel_arm) {
+        if (wheel_rpm < c->wheel_floor)
             return 0;                           /* WHEEL_SLOW: a fault */
-        fault |= SUP_F_WHEEL_LOW;               /* the sag warning */
+        f |= SUP_F_WHEEL_LOW;                   /* the sag warning */
     }
     SAT_INC16(s->balanced_ticks);
     if (s->balanced_ticks >= SUP_STABLE_TICKS)
         s->rearms = 0;
+    *fault = f;
+    return 1;
+}
+
+/* The same on struct sup_input, with the outputs in *out. */
+TICK_INLINE uint8_t supervisor_quiet(struct supervisor *s, const struct sup_config *c,
+                                     const struct sup_input *in, struct sup_output *out)
+{
+    uint16_t fault;
+    if (!supervisor_quiet_at(s, c, (uint8_t)(in->cmd | in->thermal | in->deadline_missed | in->wheel_stalled),
+                             in->tilt_errors, in->gimbal_errors, in->phi, in->alpha, in->wheel_valid,
+                             in->wheel_rpm, &fault))
+        return 0;
     out->state = SUP_BALANCING;
     out->fault = fault;
     out->gimbal = GIMBAL_DRIVE;
