@@ -165,7 +165,7 @@ void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_
     control_tick_gains(&cfg->ctl, &c->gains, &c->ctl, &a, &co);
 
     /* The flywheel runs in the states the supervisor decided last tick. */
-    int16_t wduty = flywheel_tick(&c->fw, &cfg->fw, c->wheel_count, out->wheel_mode == WHEEL_RUN);
+    int16_t wduty = flywheel_tick_step(&c->fw, &cfg->fw, c->wheel_count, out->wheel_mode == WHEEL_RUN);
 
     /* THERMAL FLAG, debounced: a bridge is hot once its flag has read low on
      * THERMAL_DEBOUNCE_TICKS ticks in a row. */

@@ -36,7 +36,7 @@ void flywheel_configure(struct fw_config *c, uint16_t wheel_cpr, int16_t wheel_s
     c->stall_periods = (uint16_t)(sp > 65535u ? 65535u : (sp ? sp : 1u));
 }
 
-static void stop(struct flywheel *w)
+void flywheel_stop(struct flywheel *w)
 {
     w->mode = FW_OFF;
     w->stalled = 0;
@@ -59,7 +59,7 @@ void flywheel_init(struct flywheel *w, int16_t count_now)
     w->window = 0;
     w->rpm = 0;
     w->sp_q8 = 0;
-    stop(w);
+    flywheel_stop(w);
 }
 
 void flywheel_resume(struct flywheel *w, const struct fw_config *c, uint16_t wheel_cpr,
@@ -104,7 +104,7 @@ SLOW_STEP measure(struct flywheel *w, const struct fw_config *c)
 /* The tick the wheel is told to run: the set point starts at the measured
  * speed and the drive at the duty that speed needs (flywheel.h), at once -
  * not only at the block's output phase, up to 16 ticks of braking later. */
-SLOW_STEP take_over(struct flywheel *w, const struct fw_config *c)
+__attribute__((noinline)) void flywheel_take_over(struct flywheel *w, const struct fw_config *c)
 {
     w->mode = FW_RAMP;
     int16_t r = w->valid && w->rpm > 0 ? w->rpm : 0;
@@ -160,7 +160,7 @@ SLOW_STEP pi_output(struct flywheel *w, const struct fw_config *c)
     w->u = (int16_t)u;
 }
 
-SLOW_STEP block_step(struct flywheel *w, const struct fw_config *c, uint8_t run)
+__attribute__((noinline)) void flywheel_block_step(struct flywheel *w, const struct fw_config *c, uint8_t run)
 {
     switch (w->phase) {
     case 0:
@@ -195,17 +195,5 @@ SLOW_STEP block_step(struct flywheel *w, const struct fw_config *c, uint8_t run)
 int16_t flywheel_tick(struct flywheel *w, const struct fw_config *c, int16_t count_now,
                       uint8_t run)
 {
-    int16_t d = (int16_t)(uint16_t)((uint16_t)count_now - (uint16_t)w->last);
-    w->last = count_now;
-    /* |d| per tick is far below 2048 at any real speed, so a block of 16 fits */
-    w->acc = (int16_t)(c->enc_sign < 0 ? w->acc - d : w->acc + d);
-    if (run && w->mode == FW_OFF)
-        take_over(w, c);
-    uint8_t ph = w->phase;
-    if (ph < 5u)
-        block_step(w, c, run);   /* phase 0 closes the block: acc was added first */
-    w->phase = (uint8_t)((ph + 1u) & (FW_PERIOD - 1u));
-    if (!run && w->mode != FW_OFF)
-        stop(w);
-    return c->motor_sign < 0 ? (int16_t)-w->u : w->u;
+    return flywheel_tick_step(w, c, count_now, run);
 }

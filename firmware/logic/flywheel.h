@@ -31,6 +31,8 @@
 
 #include <stdint.h>
 
+#include "logic/mul16.h"   /* TICK_INLINE */
+
 #define FW_PERIOD  16   /* ticks per speed update and PI step */
 #define FW_NRING   4    /* blocks in the window */
 #define FW_WINDOW  (FW_PERIOD * FW_NRING)   /* 64 ticks */
@@ -91,6 +93,33 @@ void flywheel_resume(struct flywheel *w, const struct fw_config *c, uint16_t whe
  * duty for the flywheel PWM (motor sign applied); 0 when coasting. */
 int16_t flywheel_tick(struct flywheel *w, const struct fw_config *c, int16_t count_now,
                       uint8_t run);
+
+/* The steps of a tick that are not every tick's, out of line (flywheel.c):
+ * the hand-over to the drive, one of the block's steps, the stop. */
+void flywheel_take_over(struct flywheel *w, const struct fw_config *c);
+void flywheel_block_step(struct flywheel *w, const struct fw_config *c, uint8_t run);
+void flywheel_stop(struct flywheel *w);
+
+/* flywheel_tick() inline, for the control tick (one implementation: the
+ * function calls this; the call and its register saves cost the tick more
+ * than the work of most ticks). */
+TICK_INLINE int16_t flywheel_tick_step(struct flywheel *w, const struct fw_config *c, int16_t count_now,
+                                       uint8_t run)
+{
+    int16_t d = (int16_t)(uint16_t)((uint16_t)count_now - (uint16_t)w->last);
+    w->last = count_now;
+    /* |d| per tick is far below 2048 at any real speed, so a block of 16 fits */
+    w->acc = (int16_t)(c->enc_sign < 0 ? w->acc - d : w->acc + d);
+    if (run && w->mode == FW_OFF)
+        flywheel_take_over(w, c);
+    uint8_t ph = w->phase;
+    if (ph < 5u)
+        flywheel_block_step(w, c, run);   /* phase 0 closes the block: acc was added first */
+    w->phase = (uint8_t)((ph + 1u) & (FW_PERIOD - 1u));
+    if (!run && w->mode != FW_OFF)
+        flywheel_stop(w);
+    return c->motor_sign < 0 ? (int16_t)-w->u : w->u;
+}
 
 /* 1 after a tick whose block phase was 5 mod 8: a tick with no block step
  * (the steps run at phases 0..4, flywheel_tick), one in 8.  The glue
