@@ -90,7 +90,7 @@ void reset_keep_store(const uint8_t rec[RESET_KEEP_SIZE])
     /* A reset between the copy and the CRC leaves a bad CRC: the record is
      * then dropped, never half-applied.  No interrupt lock: the record is
      * written from one context only (the control tick) and read only at
-     * start-up, and the CRC (~450 cycles) must not hold up encoder edges.
+     * start-up, and the CRC (~330 cycles) must not hold up encoder edges.
      * The copy and the CRC run in one pass, from the header's CRC state. */
     uint16_t crc = keep_head_crc;
     reset_keep.valid = 1;

@@ -40,7 +40,7 @@ uint16_t reset_count(void);
  * valid (power-on, never stored, or corrupted). */
 bool reset_keep_load(uint8_t out[RESET_KEEP_SIZE]);
 
-/* Store a record to survive the next non-power-on reset.  About 470 cycles
+/* Store a record to survive the next non-power-on reset.  About 355 cycles
  * (copy and CRC of RESET_KEEP_SIZE bytes), callable from the tick. */
 void reset_keep_store(const uint8_t rec[RESET_KEEP_SIZE]);
 

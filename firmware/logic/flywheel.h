@@ -123,8 +123,8 @@ TICK_INLINE int16_t flywheel_tick_step(struct flywheel *w, const struct fw_confi
 
 /* 1 after a tick whose block phase was 5 mod 8: a tick with no block step
  * (the steps run at phases 0..4, flywheel_tick), one in 8.  The glue
- * refreshes its reset record on these ticks, so that the record's CRC
- * (about 450 cycles) never adds to a block step in the same tick. */
+ * refreshes its reset record on these ticks, so that the record (about 470
+ * cycles: assembled, copied, its CRC) never adds to a block step in the same tick. */
 static inline uint8_t flywheel_idle_tick(const struct flywheel *w)
 {
     return (w->phase & 7u) == 6u;   /* phase is already the next tick's */
