@@ -48,10 +48,9 @@ static volatile uint8_t mt_result;
 static int16_t mt_duty;
 static uint16_t mt_ticks;
 
-/* The last tick, for telemetry and status (written by the tick only; the
- * decision itself is cart.last).  Its number is hal_ticks(): the main loop
- * runs only between ticks, when the tick's count is that of cart.last. */
-static uint16_t last_cycles;
+/* For telemetry and status: the last tick's number is hal_ticks() and its
+ * duration tick_cycles_last() - the main loop runs only between ticks, when
+ * both are those of the tick that made cart.last. */
 static uint16_t deadline_misses;
 
 /* Reset counters by cause, kept in the last 10 EEPROM bytes (u16 each,
@@ -157,7 +156,6 @@ void app_tick(const struct tick_sensors *s)
         reset_keep_store(rec.b);
     }
 
-    last_cycles = s->cycles_prev;
     /* bit 9 of the tick count, from its second byte: `s->tick & 512u` made
      * avr-gcc shift all 32 bits nine times */
     uint8_t blink = (uint8_t)(s->tick >> 8) & 2u;
@@ -222,7 +220,7 @@ static void op_telemetry(struct msg_telemetry *t)
         t->wheel_rpm = cart.last.wheel_rpm;
         t->state = cart.last.state;
         t->faults = cart.last.fault;
-        t->cycles = last_cycles;
+        t->cycles = tick_cycles_last();
     }
 }
 

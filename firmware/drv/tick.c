@@ -57,6 +57,13 @@ uint32_t hal_ticks(void)
     return t;
 }
 
+uint16_t tick_cycles_last(void)
+{
+    uint16_t c;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { c = timing.cycles_last; }
+    return c;
+}
+
 ISR(TIMER0_COMP_vect)
 {
     /* Entry time, and Timer3's wrap flag (TOV3, polled: no interrupt)
@@ -94,7 +101,6 @@ ISR(TIMER0_COMP_vect)
     tick_in.wheel_edges = tach_edges_since_last();
     tick_in.thermal = thermal_flags();
     adc_sample(tick_in.adc);
-    tick_in.cycles_prev = timing.cycles_last;
     cli();
     uint8_t missed = tick_missed;
     tick_missed = 0;

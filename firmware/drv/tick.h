@@ -41,7 +41,6 @@ struct tick_sensors {
     uint8_t thermal;            /* THERMAL_* bits, set = flag asserted */
     uint16_t adc[2];            /* raw current sense, [0] gimbal, [1] flywheel: each converted
                                  * every second tick, alternately (adc.h) */
-    uint16_t cycles_prev;       /* tick_timing.cycles_last: the previous tick's own duration */
     uint8_t deadline_missed;    /* a tick was late or overran since the previous snapshot */
 };
 
@@ -67,5 +66,10 @@ typedef void (*tick_step_fn)(const struct tick_sensors *s);
 void tick_init(tick_step_fn step);
 
 /* Ticks since start-up: hal_ticks() (hal.h). */
+
+/* The last completed tick's own duration in cycles (tick_timing.cycles_last),
+ * read atomically: from the main loop, which runs only between ticks, the
+ * tick whose decision the application last made. */
+uint16_t tick_cycles_last(void);
 
 #endif
