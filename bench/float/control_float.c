@@ -66,21 +66,23 @@ void control_configure(struct ctl_config *cfg, int16_t k_alpha, int16_t c_alpha,
     control_set_law(cfg, &g, m2, duty_max);
     cfg->rate_a = rate_coef(rate_cutoff_hz ? rate_cutoff_hz : 1u, CONTROL_HZ);
     cfg->gmotor_sign = (int8_t)(gmotor_sign < 0 ? -1 : 1);
+    friction_configure(&cfg->fric, 0, 1, 0, 0, 1);
 }
 
 void control_reset(struct ctl_state *st, const struct ctl_input *in)
 {
     rate_reset(&st->phi_f, in->phi);
     rate_reset(&st->alpha_f, in->alpha);
+    friction_restart(&st->fric);
 }
 
 /* The law in float: four products, three sums, rounding and saturation. */
 static inline __attribute__((always_inline))
 int16_t law_with(const struct law_f *f, const struct ctl_config *c, int16_t phi, int16_t alpha,
-                 int16_t phi_rate, int16_t alpha_rate, uint8_t *saturated)
+                 int16_t phi_rate, int16_t alpha_rate, float mc, uint8_t *saturated)
 {
     float v = f->k_phi * (float)phi - f->k_alpha * (float)alpha
-              + f->k_phidot * (float)phi_rate - f->c_alpha * (float)alpha_rate + f->m2_half;
+              + f->k_phidot * (float)phi_rate - f->c_alpha * (float)alpha_rate + f->m2_half + mc;
     if (v >= f->top) {
         *saturated = 1;
         return c->duty_max;
@@ -98,16 +100,16 @@ int16_t law_with(const struct law_f *f, const struct ctl_config *c, int16_t phi,
 
 static inline __attribute__((always_inline))
 int16_t law(const struct ctl_config *c, int16_t phi, int16_t alpha,
-            int16_t phi_rate, int16_t alpha_rate, uint8_t *saturated)
+            int16_t phi_rate, int16_t alpha_rate, float mc, uint8_t *saturated)
 {
-    return law_with(slot_for(c), c, phi, alpha, phi_rate, alpha_rate, saturated);
+    return law_with(slot_for(c), c, phi, alpha, phi_rate, alpha_rate, mc, saturated);
 }
 
 int16_t control_law(const struct ctl_config *cfg, int16_t phi, int16_t alpha,
                     int16_t phi_rate, int16_t alpha_rate, uint8_t *saturated)
 {
     uint8_t s;
-    int16_t u = law(cfg, phi, alpha, phi_rate, alpha_rate, &s);
+    int16_t u = law(cfg, phi, alpha, phi_rate, alpha_rate, 0.0f, &s);
     if (saturated)
         *saturated = s;
     return u;
@@ -118,7 +120,9 @@ void control_tick(const struct ctl_config *cfg, struct ctl_state *st,
 {
     out->phi_rate = rate_step(&st->phi_f, cfg->rate_a, in->phi);
     out->alpha_rate = rate_step(&st->alpha_f, cfg->rate_a, in->alpha);
-    out->u = law(cfg, in->phi, in->alpha, out->phi_rate, out->alpha_rate, &out->saturated);
+    /* the friction compensation as the shipped tick adds it (fixed point, friction.h) */
+    float mc = (float)friction_step(&cfg->fric, &st->fric, out->alpha_rate) * (1.0f / 2048.0f);
+    out->u = law(cfg, in->phi, in->alpha, out->phi_rate, out->alpha_rate, mc, &out->saturated);
     out->duty = cfg->gmotor_sign < 0 ? (int16_t)-out->u : out->u;
 }
 
@@ -141,6 +145,7 @@ void control_tick_gains(const struct ctl_config *cfg, const struct ctl_gains *g,
     }
     out->phi_rate = rate_step(&st->phi_f, cfg->rate_a, in->phi);
     out->alpha_rate = rate_step(&st->alpha_f, cfg->rate_a, in->alpha);
-    out->u = law_with(f, cfg, in->phi, in->alpha, out->phi_rate, out->alpha_rate, &out->saturated);
+    float mc = (float)friction_step(&cfg->fric, &st->fric, out->alpha_rate) * (1.0f / 2048.0f);
+    out->u = law_with(f, cfg, in->phi, in->alpha, out->phi_rate, out->alpha_rate, mc, &out->saturated);
     out->duty = cfg->gmotor_sign < 0 ? (int16_t)-out->u : out->u;
 }

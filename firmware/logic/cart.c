@@ -11,6 +11,8 @@ void cart_configure(struct cart_config *cfg, const struct params *p)
 {
     control_configure(&cfg->ctl, p->K_ALPHA, p->C_ALPHA, p->K_PHI, p->K_PHIDOT, p->M2,
                       p->RATE_CUTOFF, p->DUTY_MAX, p->GMOTOR_SIGN);
+    friction_configure(&cfg->ctl.fric, p->FF_COULOMB, p->FF_WIDTH, p->FF_VISCOUS, p->DITHER,
+                       p->DITHER_TICKS);
     sched_configure(&cfg->sched, p);
     supervisor_configure(&cfg->sup, p->PHI_LIMIT, p->ALPHA_LIMIT, p->ENC_ERR_MAX, p->WHEEL_ARM);
     supervisor_set_sag(&cfg->sup, p->WHEEL_SAG);
@@ -128,6 +130,10 @@ void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_
      * speed measurement or the configuration changes) */
     if (c->fw.rpm != c->gains_rpm || cfg->sched.gen != c->gains_gen)
         update_gains(c, cfg);
+    /* the dither's k counts from the first driven tick (s = +1 there): restart it
+     * while the last tick did not drive the gimbal */
+    if (out->gimbal_mode != GIMBAL_DRIVE)
+        friction_restart(&c->ctl.fric);
     static struct ctl_output co;
     control_tick_gains(&cfg->ctl, &c->gains, &c->ctl, &a, &co);
 

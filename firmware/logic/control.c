@@ -24,12 +24,14 @@ void control_configure(struct ctl_config *cfg, int16_t k_alpha, int16_t c_alpha,
     control_set_law(cfg, &g, m2, duty_max);
     cfg->rate_a = rate_coef(rate_cutoff_hz ? rate_cutoff_hz : 1u, CONTROL_HZ);
     cfg->gmotor_sign = (int8_t)(gmotor_sign < 0 ? -1 : 1);
+    friction_configure(&cfg->fric, 0, 1, 0, 0, 1);
 }
 
 void control_reset(struct ctl_state *st, const struct ctl_input *in)
 {
     rate_reset(&st->phi_f, in->phi);
     rate_reset(&st->alpha_f, in->alpha);
+    friction_restart(&st->fric);
 }
 
 /*
@@ -39,15 +41,21 @@ void control_reset(struct ctl_state *st, const struct ctl_input *in)
  * both to Q11 with |pos/2| + |rate/8| <= 1.25 * 2^30, and the bias
  * (|M_2| <= 2^15, so |bias| <= 2^26 + 2^10) still fits: |a| < 2^31.
  * The shifts are arithmetic (floor): error < 1/2 + 7/8 Q11 steps.
+ * M_c, the friction compensation (|M_c| < 2^27 + 2^22, friction.h), still fits:
+ * |a| < 1.25 * 2^30 + 2^26 + 2^10 + 2^27 + 2^22 < 1.45 * 2^30.
  * Saturation is decided on the Q11 sum, so the final shift by 11 runs on a
  * value that fits 21 bits: a byte move and a 16-bit shift by 3.
  */
 TICK_INLINE int16_t law(const struct ctl_config *c, const struct ctl_gains *g, int16_t phi,
-                        int16_t alpha, int16_t phi_rate, int16_t alpha_rate, uint8_t *saturated)
+                        int16_t alpha, int16_t phi_rate, int16_t alpha_rate, struct fric_state *fs,
+                        uint8_t *saturated)
 {
     int32_t pos = msub_ss16(mul_ss16(g->k_phi, phi), g->k_alpha, alpha);
     int32_t rate = msub_ss16(mul_ss16(g->k_phidot, phi_rate), g->c_alpha, alpha_rate);
     int32_t a = (pos >> 1) + (rate >> 3) + c->bias;
+    /* the friction compensation, last: pos and rate are dead, fewer registers live */
+    if (fs)
+        a += friction_step(&c->fric, fs, alpha_rate);
     if (a >= c->acc_hi) {
         *saturated = 1;
         return c->duty_max;
@@ -76,7 +84,7 @@ int16_t control_law(const struct ctl_config *cfg, int16_t phi, int16_t alpha,
                     int16_t phi_rate, int16_t alpha_rate, uint8_t *saturated)
 {
     uint8_t s;
-    int16_t u = law(cfg, &cfg->g, phi, alpha, phi_rate, alpha_rate, &s);
+    int16_t u = law(cfg, &cfg->g, phi, alpha, phi_rate, alpha_rate, 0, &s);   /* no M_c */
     if (saturated)
         *saturated = s;
     return u;
@@ -87,7 +95,7 @@ TICK_INLINE void tick(const struct ctl_config *cfg, const struct ctl_gains *g, s
 {
     out->phi_rate = rate_step(&st->phi_f, cfg->rate_a, in->phi);
     out->alpha_rate = rate_step(&st->alpha_f, cfg->rate_a, in->alpha);
-    out->u = law(cfg, g, in->phi, in->alpha, out->phi_rate, out->alpha_rate, &out->saturated);
+    out->u = law(cfg, g, in->phi, in->alpha, out->phi_rate, out->alpha_rate, &st->fric, &out->saturated);
     /* |u| <= 799, so the negation cannot overflow */
     out->duty = cfg->gmotor_sign < 0 ? (int16_t)-out->u : out->u;
 }

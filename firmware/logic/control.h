@@ -1,7 +1,10 @@
 /*
  * control.h - the balance law, fixed point, one call per control tick.
  *
- *   u = -K_alpha*alpha - C_alpha*alpha_rate + K_phi*phi + K_phidot*phi_rate + M_2
+ *   u = -K_alpha*alpha - C_alpha*alpha_rate + K_phi*phi + K_phidot*phi_rate + M_2 + M_c
+ *
+ * M_c is the gimbal friction compensation (friction.h), added in the tick
+ * before the clamp; control_law() is the law without it.
  *
  * Units and Q formats (derivation and overflow proof: docs/control.md):
  *   phi, alpha        encoder counts, Q0 (int16), after sign/trim (angles.h)
@@ -15,8 +18,8 @@
  * (cheap on the AVR), with no division and no float, and cannot overflow
  * for any int16 inputs and gains (tests/firmware/unit/test_control.c checks the
  * extremes).  Result vs the exact real-valued law: |u - sat(u_exact)| <=
- * 1/2 + 11/16384 duty for the law itself; the rate filters add at most
- * (|C_alpha| + |K_phidot|) / 2^14 duty.
+ * 1/2 + 11/16384 duty for the law itself, plus M_c's own error (friction.h,
+ * < 4.9e-3 duty); the rate filters add at most (|C_alpha| + |K_phidot|) / 2^14 duty.
  *
  * The four gains live in struct ctl_gains so a later gain schedule (speed ->
  * gains, interpolated in the tick) can rewrite cfg->g directly; M_2 and the
@@ -28,6 +31,7 @@
 #include <stdint.h>
 
 #include "logic/filter.h"
+#include "logic/friction.h"
 
 #define CTL_KPOS_Q   12   /* K_alpha, K_phi */
 #define CTL_KRATE_Q  6    /* C_alpha, K_phidot */
@@ -50,11 +54,13 @@ struct ctl_config {
     int16_t duty_max;   /* 0..CTL_DUTY_TOP */
     uint16_t rate_a;    /* rate filter coefficient, Q16 (rate_coef) */
     int8_t gmotor_sign; /* +1 or -1: gimbal motor wiring */
+    struct fric_config fric; /* friction compensation (friction.h); none after control_configure */
 };
 
 struct ctl_state {
     struct rate_filter phi_f;
     struct rate_filter alpha_f;
+    struct fric_state fric;
 };
 
 struct ctl_input {
@@ -70,7 +76,8 @@ struct ctl_output {
     uint8_t saturated;  /* 1 if |u| was clipped to duty_max */
 };
 
-/* Fill *cfg from parameter values (raw table units).  Out-of-range values
+/* Fill *cfg from parameter values (raw table units), with no friction
+ * compensation (friction_configure(&cfg->fric, ...) sets it).  Out-of-range values
  * are clamped (duty_max to 0..CTL_DUTY_TOP, sign to +-1, cutoff to >= 1):
  * the parameter store validates first, this is the last line.  Not for the
  * tick: it computes the filter coefficient. */
@@ -83,7 +90,7 @@ void control_configure(struct ctl_config *cfg, int16_t k_alpha, int16_t c_alpha,
 void control_set_law(struct ctl_config *cfg, const struct ctl_gains *g, int16_t m2,
                      uint16_t duty_max);
 
-/* Start the rate filters at rest at the given angles. */
+/* Start the rate filters at rest at the given angles, and the dither at k = 0. */
 void control_reset(struct ctl_state *st, const struct ctl_input *in);
 
 /* The law alone on given rates (no state), with cfg's gains, M_2 and
@@ -92,7 +99,7 @@ int16_t control_law(const struct ctl_config *cfg, int16_t phi, int16_t alpha,
                     int16_t phi_rate, int16_t alpha_rate, uint8_t *saturated);
 
 /* One control tick: update the rate filters from the new angles and apply
- * the law.  Always call it every tick (also when not balancing) so the
+ * the law with the friction compensation (which advances its k).  Always call it every tick (also when not balancing) so the
  * rates are settled when balance is armed; the supervisor decides whether
  * out->duty reaches the motor. */
 void control_tick(const struct ctl_config *cfg, struct ctl_state *st,

@@ -40,18 +40,22 @@
 /* Q formats of the control law are derived in docs/control.md: the law sums
  * K*angle (Q12 gains x Q0 counts) and K*rate (Q6 gains x Q8 counts/tick) in a
  * Q11 duty accumulator.  The default gains balance the scaled cart of the
- * paper as modelled in host/gyrocart/data/scaled-cart.toml: the LQR design
- * of `gyrocart model design` (K_alpha = -0.1434 N m/rad, C_alpha = 0.0558
- * N m s/rad, K_phi = 3.176 N m/rad) converted to firmware units for 11800
- * gimbal and 7200 tilt counts per revolution and 1.284e-3 N m per duty step
- * (the motor and H-bridge model), as hil/scenarios/balance.toml shows. */
+ * paper as modelled in host/gyrocart/data/scaled-cart.toml and bring it to
+ * rest against its gearhead's friction with the default compensation: the LQR
+ * design of `gyrocart model design --max-alpha 10` (K_alpha = -0.31145 N m/rad,
+ * C_alpha = 0.048773 N m s/rad, K_phi = 2.90987 N m/rad) and a dither of 0.2 N m
+ * at the gimbal, 10 ticks per half period (no Coulomb or viscous feedforward:
+ * the gimbal rate estimate cannot resolve the friction band, docs/control.md),
+ * converted to firmware units for 11800 gimbal and 7200 tilt counts per
+ * revolution and 1.284e-3 N m per duty step (the motor and H-bridge model), as
+ * hil/scenarios/balance.toml shows. */
 #define PARAM_TABLE(X) \
     /* control law: u = -K_alpha*alpha - C_alpha*alpha_rate + K_phi*phi + K_phidot*phi_rate + M_2. \
      * Gains, the trim M_2 and the rate filter's corner: LIVE (what tuning moves). \
      * duty_max, the command's clamp: IDLE (lowered in flight it starves the law). */ \
-    X(K_ALPHA,      "k_alpha",      PT_I16, "duty/count",  -32768, 32767,   -244, 12, LIVE) \
-    X(C_ALPHA,      "c_alpha",      PT_I16, "duty*tk/cnt", -32768, 32767,   1197,  6, LIVE) \
-    X(K_PHI,        "k_phi",        PT_I16, "duty/count",  -32768, 32767,   8843, 12, LIVE) \
+    X(K_ALPHA,      "k_alpha",      PT_I16, "duty/count",  -32768, 32767,   -529, 12, LIVE) \
+    X(C_ALPHA,      "c_alpha",      PT_I16, "duty*tk/cnt", -32768, 32767,   1011,  6, LIVE) \
+    X(K_PHI,        "k_phi",        PT_I16, "duty/count",  -32768, 32767,   8101, 12, LIVE) \
     X(K_PHIDOT,     "k_phidot",     PT_I16, "duty*tk/cnt", -32768, 32767,      0,  6, LIVE) \
     X(M2,           "m2",           PT_I16, "duty",          -799,   799,      0,  0, LIVE) \
     X(RATE_CUTOFF,  "rate_cutoff",  PT_U16, "Hz",               1,   400,     40,  0, LIVE) \
@@ -110,6 +114,15 @@
     X(SCHED3_KA,    "sched3_k_alpha", PT_I16, "duty/count", -32768, 32767,    0, 12, LIVE) \
     X(SCHED3_CA,    "sched3_c_alpha", PT_I16, "duty*tk/cnt", -32768, 32767,   0,  6, LIVE) \
     X(SCHED3_KP,    "sched3_k_phi", PT_I16, "duty/count",  -32768, 32767,      0, 12, LIVE) \
-    X(SCHED3_KPD,   "sched3_k_phidot", PT_I16, "duty*tk/cnt", -32768, 32767,  0,  6, LIVE)
+    X(SCHED3_KPD,   "sched3_k_phidot", PT_I16, "duty*tk/cnt", -32768, 32767,  0,  6, LIVE) \
+    /* gimbal friction compensation, added to the law's output (logic/friction.h): \
+     * M_c = ff_coulomb clamp(alpha_rate / ff_width, -1, 1) + ff_viscous alpha_rate \
+     * + dither s(k), s a square wave of dither_ticks ticks per half period from the \
+     * first balancing tick.  Tuned like the gains: LIVE. */ \
+    X(FF_COULOMB,   "ff_coulomb",   PT_U16, "duty",             0,  4095,      0,  4, LIVE) \
+    X(FF_WIDTH,     "ff_width",     PT_U16, "count/tick",     128,  8191,    385, 12, LIVE) \
+    X(FF_VISCOUS,   "ff_viscous",   PT_U16, "duty*tk/cnt",      0, 32767,      0,  6, LIVE) \
+    X(DITHER,       "dither",       PT_U16, "duty",             0, 12784,   2492,  4, LIVE) \
+    X(DITHER_TICKS, "dither_ticks", PT_U8,  "tick",             1,   255,     10,  0, LIVE)
 
 #endif

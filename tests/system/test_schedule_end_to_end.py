@@ -36,7 +36,7 @@ def test_default_table_is_one_point(g):
     s = js(g, "params", "--schedule", "--cart", CART)
     assert len(s["points"]) == 1 and s["arming_rpm"] == 4000 and s["wheel_sag"] == 100
     p = s["points"][0]
-    assert p["firmware"]["k_alpha"] == -244 / 4096 and p["si"]["K_alpha"] == pytest.approx(-0.1434, rel=2e-3)
+    assert p["firmware"]["k_alpha"] == -529 / 4096 and p["si"]["K_alpha"] == pytest.approx(-0.31145, rel=2e-3)
 
 
 def test_design_schedule_push_and_read_back(g):

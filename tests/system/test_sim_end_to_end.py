@@ -96,10 +96,11 @@ def test_save_load_defaults_backup_restore(g, tmp_path):
 def test_design_lqr_push_gives_the_firmware_defaults(g):
     rows = {r["name"]: r for r in js(g, "params")}
     ok(g, "set", "k_alpha=-0.1", "c_alpha=10", "k_phi=1")       # something else first
-    d = js(g, "design", "--cart", CART, "--push")
+    d = js(g, "design", "--cart", CART, "--max-alpha", "10", "--push")
     assert d["method"].startswith("lqr") and d["stable"] and d["pushed"] and not d["saved"]
-    # The firmware's defaults are the same LQR design for the scaled cart, put into
-    # firmware units by the firmware's authors (firmware/logic/param_table.h)
+    # The firmware's defaults are the same LQR design for the scaled cart (alpha at most
+    # 10 deg: the rest against the gearhead's friction), put into firmware units by the
+    # firmware's authors (firmware/logic/param_table.h)
     assert d["raw"] == {n: round(rows[n]["default"] * 2 ** rows[n]["q"])
                         for n in ("k_alpha", "c_alpha", "k_phi", "k_phidot")}
     assert js(g, "get", *d["firmware"]) == d["firmware"]
@@ -161,7 +162,7 @@ def test_arm_spins_up_waits_and_balances(g, tmp_path):
 def test_stream_log_plot(g, tmp_path):
     out = ok(g, "stream", "--count", "20", "--json")
     frames = [json.loads(x) for x in out.splitlines()]
-    assert len(frames) == 20 and all(f["state"] == 3 for f in frames)
+    assert len(frames) == 20 and all(f["state"] == 3 for f in frames), frames[:2]
     ticks = [f["tick"] for f in frames]
     assert all(b - a == 50 for a, b in zip(ticks, ticks[1:]))   # 20 Hz default, none lost
     table = ok(g, "stream", "--count", "3")
@@ -171,7 +172,7 @@ def test_stream_log_plot(g, tmp_path):
     # one second of the cart's time at 200 frames/s, whatever --speed the sim runs at
     assert 199 <= r["received"] <= 201 and r["lost"] == 0
     text = log.read_text()
-    assert "# param k_alpha=-0.0595703125 duty/count" in text and text.rstrip().endswith("# end received=%d lost=0" % r["received"])
+    assert "# param k_alpha=-0.129150390625 duty/count" in text and text.rstrip().endswith("# end received=%d lost=0" % r["received"])
     png = tmp_path / "run.png"
     ok(g, "plot", log, "--png", png, "--channels", "phi,alpha,command")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10000
@@ -180,22 +181,23 @@ def test_stream_log_plot(g, tmp_path):
 def test_step_against_the_model(g, tmp_path):
     png = tmp_path / "step.png"
     log = tmp_path / "step.csv"
-    r = js(g, "step", "--m2", "50", "--pre", "0.5", "--duration", "4", "--cart", CART,
+    r = js(g, "step", "--m2", "100", "--pre", "0.5", "--duration", "4", "--cart", CART,
            "--png", png, "--log", log)
-    assert js(g, "get", "m2") == {"m2": 0} and r["m2_restored"] == 0 and r["m2_step"] == 50
+    assert js(g, "get", "m2") == {"m2": 0} and r["m2_restored"] == 0 and r["m2_step"] == 100
     assert r["lost"] == 0 and 895 <= r["samples"] <= 905            # 4.5 s of cart time at 200/s
     assert png.read_bytes()[:4] == b"\x89PNG" and "step_m2" in log.read_text()
-    # Steady state of the step: alpha = M_2/K_alpha (-25 deg here), phi back to 0.
+    # Steady state of the step: alpha = M_2/K_alpha (-23.6 deg here), phi back to 0.
     # The simulated cart may stop anywhere within the band the gimbal's Coulomb
-    # friction holds (N tau_c / |K_alpha|, ~8 deg; docs/model.md), which the
-    # ideal-torque model lacks: agreement is asked to that band plus 15 %.
+    # friction holds (N tau_c / |K_alpha|, ~4 deg; docs/model.md), which the
+    # ideal-torque model lacks: agreement is asked to that band plus 15 % (with the
+    # default dither the cart ends within 0.02 deg of the model).
     gm = load_cart(CART).gimbal_motor
     band = math.degrees(gm.N * gm.tau_c / abs(r["si_gains"]["K_alpha"]))
     model = r["model_alpha_final_deg"]
-    assert -30 < model < -20
+    assert -30 < model < -20, model
     assert abs(r["alpha_final_deg"] - model) < band + 0.15 * abs(model), (r, band)
-    # the tilt's response (peak ~1.4 deg) within the +-0.5 deg stick-slip cycle
-    assert 1.0 < r["model_phi_peak_deg"] < 2.0
+    # the tilt's response (peak ~3.1 deg)
+    assert 2.0 < r["model_phi_peak_deg"] < 4.0
     assert r["rms_diff_phi_deg"] < 0.6 * r["model_phi_peak_deg"], r
     assert js(g, "status", "--once")["state_name"] == "BALANCING"
 

@@ -61,3 +61,47 @@ def schedule_to_raw(cart, points, table, path="<scenario>"):
         out[speed] = int(rpm)
         out.update({n: raw[base] for n, base in zip(gain_names, point_names(0)[1])})
     return out
+
+
+# The friction compensation (model.compensation.Compensation, SI at the gimbal axis) in the
+# firmware's parameters (firmware/logic/friction.h): field -> wire name.
+COMP_NAMES = {"coulomb": "ff_coulomb", "width": "ff_width", "viscous": "ff_viscous",
+              "dither": "dither", "dither_ticks": "dither_ticks"}
+
+
+def _comp_units(cart):
+    """{wire name: firmware units per SI unit} of the compensation, through the same
+    motor/bridge/encoder models as the gains: torque per duty step tau, rad per gimbal
+    count g, ticks per second f.  ff_coulomb, dither: duty = N m / tau; ff_width:
+    counts/tick = (rad/s) / (g f); ff_viscous: duty per (count/tick) = (N m s/rad) g f / tau
+    (no C_m: the motor's own damping is the law's, not the friction's)."""
+    from ..model import motor
+    s = GainScales.for_cart(cart, motor, control_hz=CONTROL_HZ)
+    g, tau, f = s.rad_per_gimbal_count, s.torque_per_duty, s.control_hz
+    return {"ff_coulomb": 1.0 / tau, "ff_width": 1.0 / (g * f), "ff_viscous": g * f / tau,
+            "dither": 1.0 / tau, "dither_ticks": 1.0}
+
+
+def compensation_to_raw(cart, comp, table, path="<scenario>"):
+    """{wire name: raw} for the SI compensation `comp` (Compensation), each value to the
+    nearest raw step of its parameter (the firmware's table), checked against its range."""
+    units = _comp_units(cart)
+    out = {}
+    for field, name in COMP_NAMES.items():
+        p = table[name]
+        value = getattr(comp, field)
+        raw = nearest_raw(value * units[name], p.q)
+        if not p.min <= raw <= p.max:
+            raise InputFileError("%s: compensation.%s: %g is %d in firmware units (%s, Q%d), outside [%d, %d]"
+                                 % (path, field, value, raw, name, p.q, p.min, p.max))
+        out[name] = raw
+    return out
+
+
+def compensation_from_raw(cart, raw, table):
+    """The inverse, for display: Compensation (SI) from {wire name: raw}."""
+    from ..model.compensation import Compensation
+    units = _comp_units(cart)
+    si = {field: raw[name] / 2.0 ** table[name].q / units[name] for field, name in COMP_NAMES.items()}
+    si["dither_ticks"] = int(raw["dither_ticks"])
+    return Compensation(**si)

@@ -112,6 +112,11 @@ def format_summary(summary, criteria):
                                       ", after %.3f s" % s["settle_time_s"] if s["settled"] else ""))
     lines.append("  max |phi|: %.3f deg, max |alpha|: %.3f deg" % (s["max_abs_phi_deg"] or 0,
                                                                    s["max_abs_alpha_deg"] or 0))
+    r = s.get("rest")
+    if r:
+        lines.append("  residual oscillation from %g s on: max |phi| %.3f deg, max |alpha| %.3f deg, "
+                     "gimbal duty %.1f %% RMS" % (r["after_s"], r["max_abs_phi_deg"], r["max_abs_alpha_deg"],
+                                                  r["gimbal_duty_rms_pct"]))
     lines.append("  firmware state at the end: %s, faults: %s" % (
         s["final_state"] or "unknown (no telemetry)",
         "none" if not s["firmware_faults"] else "0x%04x" % s["firmware_faults"]))

@@ -11,6 +11,7 @@ import numpy as np
 from . import frames
 
 SETTLE_HOLD_S = 0.5        # |phi| must stay inside the tolerance at least this long to count
+REST_AFTER_S = 3.0         # the residual oscillation is reported from here on (criteria.rest_after_s if set)
 
 
 def settle_time(t, phi, tol):
@@ -23,6 +24,19 @@ def settle_time(t, phi, tol):
     ts = t[0] if len(out) == 0 else (t[out[-1] + 1] if out[-1] + 1 < len(t) else math.inf)
     ok = math.isfinite(ts) and t[-1] - ts >= SETTLE_HOLD_S
     return ok, max(0.0, float(ts)) if math.isfinite(ts) else math.nan
+
+
+def rest(t, phi, alpha, duty, brake, after_s):
+    """The residual oscillation from after_s on: max |phi|, max |alpha| (deg) and the gimbal
+    duty's RMS (% of full, what holding it costs); None if the run ends before after_s."""
+    sel = t >= after_s
+    if not np.any(sel):
+        return None
+    d = np.where(brake[sel], 0.0, duty[sel])
+    return {"after_s": float(after_s),
+            "max_abs_phi_deg": float(np.degrees(np.max(np.abs(phi[sel])))),
+            "max_abs_alpha_deg": float(np.degrees(np.max(np.abs(alpha[sel])))),
+            "gimbal_duty_rms_pct": float(100.0 * np.sqrt(np.mean(d * d)))}
 
 
 def fall_time(t, phi, limit):
@@ -56,6 +70,9 @@ def summarize(run, phi_limit_rad=None):
         "max_abs_phi_deg": float(np.degrees(np.max(np.abs(phi)))) if len(t) else None,
         "max_abs_alpha_deg": float(np.degrees(np.max(np.abs(alpha)))) if len(t) else None,
         "final_phi_deg": float(np.degrees(phi[-1])) if len(t) else None,
+        "rest": rest(t, phi, alpha, R["gimbal_cmd"][mask], R["gimbal_brake"][mask],
+                     scn.criteria["rest_after_s"] if scn.criteria["rest_after_s"] >= 0 else REST_AFTER_S)
+        if len(t) else None,
         "final_state": states[-1] if states and states[-1] != "-1" else None,
         "firmware_faults": last_tel.faults if last_tel else None,
         "injected_faults": faults,
@@ -105,6 +122,20 @@ def check_criteria(run, summary, phi_limit_rad):
         m = summary["max_abs_alpha_deg"]
         out.append(("max_alpha_deg", m is not None and m <= c["max_alpha_deg"],
                     "max |alpha| %.3f deg (limit %g)" % (m or 0, c["max_alpha_deg"])))
+    if c["rest_after_s"] >= 0 or c["cycle_phi_deg"] > 0:
+        r = summary["rest"]
+        if r is None:
+            out.append(("rest", False, "the run ends before %g s" % c["rest_after_s"]))
+        else:
+            if c["rest_after_s"] >= 0:
+                ok = r["max_abs_phi_deg"] < c["rest_phi_deg"] and r["max_abs_alpha_deg"] < c["rest_alpha_deg"]
+                out.append(("rest", ok, "from %g s on max |phi| %.3f deg, max |alpha| %.3f deg (limits %g, %g)"
+                            % (r["after_s"], r["max_abs_phi_deg"], r["max_abs_alpha_deg"],
+                               c["rest_phi_deg"], c["rest_alpha_deg"])))
+            if c["cycle_phi_deg"] > 0:
+                out.append(("cycle_phi_deg", r["max_abs_phi_deg"] >= c["cycle_phi_deg"],
+                            "from %g s on max |phi| %.3f deg (a limit cycle: at least %g)"
+                            % (r["after_s"], r["max_abs_phi_deg"], c["cycle_phi_deg"])))
     if want == "fallen":
         tf = fall_time(t, R["phi"][mask], phi_limit_rad)
         if tf is None:

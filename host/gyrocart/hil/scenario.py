@@ -85,6 +85,13 @@ SECTIONS = {
         "settle_tol_deg": (_POS, 0.5),
         "max_phi_deg": (_POS, 1e9),
         "max_alpha_deg": (_POS, 1e9),
+        # at rest: from rest_after_s on (s after release; < 0: not checked) |phi| < rest_phi_deg
+        # and |alpha| < rest_alpha_deg; cycle_phi_deg > 0 asks the opposite, that max |phi|
+        # from then on is at least this (a scenario that must show a limit cycle)
+        "rest_after_s": (_NUM, -1.0),
+        "rest_phi_deg": (_POS, 0.1),
+        "rest_alpha_deg": (_POS, 1.0),
+        "cycle_phi_deg": (_NONNEG, 0.0),
         "gimbal_safe_after_s": (_NONNEG, 0.05),  # fallen: gimbal bridge not driving within this
         "no_resets": (_BOOL, True),
         "wheel_rpm_below": (_NUM, -1.0),      # the flywheel must get below this (rpm) after release; < 0: not checked
@@ -103,6 +110,22 @@ GAINS = {
     "K_phi": (_NUM, REQUIRED),        # N m/rad
     "K_phidot": (_NUM, 0.0),          # N m s/rad
 }
+# [compensation]: the gimbal friction compensation in SI (model.compensation.Compensation,
+# its fields and defaults: a field not given is the Compensation default, so an empty
+# [compensation] is none), converted to ff_coulomb .. dither_ticks (hil/gains.py
+# compensation_to_raw).  Without the section the firmware's own defaults hold.
+COMPENSATION = {
+    "coulomb": (_NONNEG, 0.0),        # N m at the gimbal axis
+    "width": (_POS, 0.05),            # rad/s
+    "viscous": (_NONNEG, 0.0),        # N m s/rad
+    "dither": (_NONNEG, 0.0),         # N m
+    "dither_ticks": (_WHOLE, 10),     # ticks per half period
+}
+# [cart_override]: values of the cart file replaced for the simulated plant only, as
+# [cart_override.SECTION] KEY = value (a key the cart file has; the cart's own checks
+# apply).  The firmware's [gains] and [compensation] are still converted with the cart
+# file as written: the design, not the plant (a plant whose friction differs from the
+# design's is what a robustness scenario is about).
 # [[schedule]]: a gain schedule on flywheel speed in SI (hil/gains.py schedule_to_raw):
 # point 0 becomes wheel_arm and k_alpha .., the others sched1_rpm .., sched_n follows
 SCHEDULE = {
@@ -160,11 +183,12 @@ class Scenario:
     disturbances: list = field(default_factory=list)
     faults: list = field(default_factory=list)
     serial: list = field(default_factory=list)
+    cart_override: dict = field(default_factory=dict)
 
     def make_cart(self):
-        """The cart of this scenario: the cart file with track, load and configuration applied."""
-        from ..model.cart import load_cart
-        cart = load_cart(self.cart_path)
+        """The cart of this scenario: the cart file with [cart_override], track, load and
+        configuration applied."""
+        cart = plant_cart(self.cart_path, self.cart_override, self.path)
         ch = {}
         if self.configuration != "cart":
             ch["configuration"] = self.configuration
@@ -183,6 +207,31 @@ class Scenario:
     def with_(self, **changes):
         import dataclasses
         return dataclasses.replace(self, **changes)
+
+
+def plant_cart(cart_path, override, path="<scenario>"):
+    """The cart file `cart_path` with the values of `override` ({section: {key: value}})
+    replaced; errors are one line naming the scenario's key or the cart's check."""
+    from ..model.cart import load_cart, parse_cart
+    from ..tomlfile import read_toml
+    if not override:
+        return load_cart(cart_path)
+    doc = read_toml(cart_path, "cart file")
+    for sec, table in override.items():
+        key = "cart_override.%s" % sec
+        if not isinstance(table, dict):
+            _fail(path, key, "must be a table [%s] of the cart file's keys" % key)
+        if not isinstance(doc.get(sec), dict):
+            _fail(path, key, "the cart file has no section [%s]" % sec)
+        for k, v in table.items():
+            if k not in doc[sec]:
+                _fail(path, "%s.%s" % (key, k), "the cart file has no key %s in [%s]" % (k, sec))
+            if isinstance(v, bool) or not isinstance(v, (int, float, str)) or \
+                    isinstance(v, str) != isinstance(doc[sec][k], str):
+                _fail(path, "%s.%s" % (key, k), "must be a %s like the cart file's, got %r"
+                      % ("string" if isinstance(doc[sec][k], str) else "number", v))
+        doc[sec] = dict(doc[sec], **table)
+    return parse_cart(doc, "%s: cart_override on %s" % (path, cart_path))
 
 
 def _fail(path, key, msg):
@@ -264,13 +313,27 @@ def _check_params(path, key, params, table):
 def parse_scenario(doc, path, param_table):
     """Build a Scenario from a parsed TOML document; relative cart paths are relative to `path`."""
     for k in doc:
-        if k not in TOP and k not in SECTIONS and k not in ARRAYS and k not in ("gains", "schedule"):
+        if k not in TOP and k not in SECTIONS and k not in ARRAYS and \
+                k not in ("gains", "schedule", "compensation", "cart_override"):
             _fail(path, k, "unknown key")
     gains = None
     if "gains" in doc:
         if not isinstance(doc["gains"], dict):
             _fail(path, "gains", "must be a table [gains]")
         gains = _fields(path, "gains.", doc["gains"], GAINS)
+    comp = None
+    if "compensation" in doc:
+        if not isinstance(doc["compensation"], dict):
+            _fail(path, "compensation", "must be a table [compensation]")
+        from ..model.compensation import Compensation
+        fields_ = _fields(path, "compensation.", doc["compensation"], COMPENSATION)
+        try:
+            comp = Compensation(**fields_)
+        except ValueError as exc:
+            _fail(path, "compensation", str(exc))
+    override = doc.get("cart_override", {})
+    if not isinstance(override, dict):
+        _fail(path, "cart_override", "must be a table [cart_override]")
     schedule = None
     if "schedule" in doc:
         items = doc["schedule"]
@@ -374,6 +437,15 @@ def parse_scenario(doc, path, param_table):
         if both:
             _fail(path, "firmware.params.%s" % both[0], "given twice: also by [[schedule]]")
         fwsec = dict(fwsec, params=dict(fwsec["params"], **conv))
+    if comp is not None:
+        from . import gains as G
+        from ..model.cart import load_cart
+        conv = G.compensation_to_raw(load_cart(cart_path), comp, param_table, path)
+        both = sorted(set(conv) & set(fwsec["params"]))
+        if both:
+            _fail(path, "firmware.params.%s" % both[0], "given twice: also by [compensation]")
+        fwsec = dict(fwsec, params=dict(fwsec["params"], **conv))
+    plant_cart(cart_path, override, path)       # checked now: a bad override is a load error
     ini = dict(sec["initial"])
     ini["phi"] = math.radians(ini["phi_deg"])
     ini["alpha"] = math.radians(ini["alpha_deg"])
@@ -385,7 +457,7 @@ def parse_scenario(doc, path, param_table):
                     noise=sec["noise"], plant=sec["plant"], criteria=sec["criteria"], wiring=sec["wiring"],
                     disturbances=sorted(arrays["disturbance"], key=lambda d: d["t"]),
                     faults=sorted(arrays["fault"], key=lambda f: f["t"]),
-                    serial=sorted(arrays["serial"], key=lambda s: s["t"]))
+                    serial=sorted(arrays["serial"], key=lambda s: s["t"]), cart_override=override)
 
 
 def scenario_dir(root):

@@ -31,6 +31,7 @@ VEC_LAW, VEC_TICKS = 3000, 2000
 REGIONS = {
     10: "control_law (call, from volatile inputs)",
     20: "control_tick (2 rate filters + law + motor sign)",
+    70: "friction_step (all three terms, in the band, inline)",
     60: "rate_update (one filter, out of line)",
     30: "tilt_phi + gimbal_alpha",
     40: "supervisor_step (balancing, healthy)",
@@ -57,7 +58,8 @@ def bench():
 def test_avr_results_are_bit_identical_to_host(bench):
     avr = [l for l in bench["avr"].splitlines() if l.startswith("D ")]
     host = bench["host"].splitlines()
-    assert len(host) == 2 * (2 * VEC_LAW + 4 * VEC_TICKS + VEC_TICKS + 2 * (4 * VEC_TICKS // 16))
+    assert len(host) == 2 * (2 * VEC_LAW + 4 * VEC_TICKS + 2 * VEC_TICKS + 2 * VEC_TICKS + VEC_TICKS
+                             + 2 * (4 * VEC_TICKS // 16))
     assert len(avr) == len(host), "AVR emitted %d bytes, host %d" % (len(avr), len(host))
     first = next((i for i, (a, h) in enumerate(zip(avr, host)) if a != h), None)
     assert first is None, "first difference at byte %d: avr %s, host %s" % (first, avr[first], host[first])
@@ -91,6 +93,7 @@ def test_tick_path_has_no_division_or_float(bench):
         assert root in graph, "%s not in the bench ELF" % root
         bad = sorted(f for f in reachable(graph, root) if FORBIDDEN.search(f))
         assert not bad, "%s reaches %s" % (root, bad)
+    # (the friction compensation is inlined into it: friction.h)
     assert reachable(graph, "control_tick") == set(), \
         "control_tick calls %s" % sorted(reachable(graph, "control_tick"))
     # the checker itself: the configuration code does divide

@@ -115,10 +115,27 @@ int main(void)
     tick(SUP_CMD_ARM);
     CHECK_EQ_INT(out.state, SUP_BALANCING, "ARM from READY with the index: balancing");
     CHECK_EQ_INT(out.gimbal_mode, GIMBAL_DRIVE, "gimbal driven while balancing");
-    ticks(50);
+    /* The friction compensation's dither (the default: 155.75 duty, 10 ticks per half
+     * period, no Coulomb or viscous part) rides on the law from the first driven tick,
+     * with s = +1 there: u - law is +dither on ticks 0..9, -dither on 10..19. */
+    CHECK(p.DITHER > 0 && p.FF_COULOMB == 0 && p.FF_VISCOUS == 0, "the default compensation is the dither");
+    int dfail = 0;
+    for (int k = 0; k < 25; k++) {
+        if (k)
+            tick(SUP_CMD_NONE);
+        int16_t law = control_law(&cfg.ctl, out.phi, out.alpha, out.phi_rate, out.alpha_rate, 0);
+        int d = out.u - law, want = (k / p.DITHER_TICKS) % 2 == 0 ? 1 : -1;
+        int lo = want * p.DITHER / 16, hi = want * (p.DITHER + 15) / 16;
+        if (!(d >= (lo < hi ? lo : hi) && d <= (lo < hi ? hi : lo)))
+            dfail++;
+    }
+    CHECK(dfail == 0, "u = law + dither s(k), s = +1 on the first balancing tick, %d ticks per half",
+          p.DITHER_TICKS);
+    ticks(25);
     /* Positive phi, K_phi > 0: the law pushes positive (times the motor sign). */
-    CHECK(out.u > 0 && out.gimbal_duty == out.u * p.GMOTOR_SIGN, "u = %d, duty = %d for phi = %d", out.u,
-          out.gimbal_duty, out.phi);
+    int16_t law = control_law(&cfg.ctl, out.phi, out.alpha, out.phi_rate, out.alpha_rate, 0);
+    CHECK(law > 0 && out.gimbal_duty == out.u * p.GMOTOR_SIGN, "law %d, u = %d, duty = %d for phi = %d", law,
+          out.u, out.gimbal_duty, out.phi);
     CHECK(out.u <= p.DUTY_MAX, "saturated to duty_max");
 
     /* The index counter wraps after 256 passes: a pass still re-references the tilt. */

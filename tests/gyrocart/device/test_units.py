@@ -82,9 +82,11 @@ def test_encoders_from_the_firmware_parameters():
 
 
 def test_gain_scales_of_the_cart_file_give_the_firmware_defaults():
-    """The model's LQR design for the scaled cart, converted for the default
-    encoders, is the firmware's default k_alpha, c_alpha, k_phi (raw, in
-    firmware/logic/param_table.h, converted by the firmware's authors)."""
+    """The model's LQR design for the scaled cart with alpha at most 10 deg (the
+    rest against the gearhead's friction), converted for the default encoders, is the
+    firmware's default k_alpha, c_alpha, k_phi (raw, in firmware/logic/param_table.h,
+    converted by the firmware's authors)."""
+    import math
     import re
     from gyrocart.device.units import Encoders
     from gyrocart.tool import model_link
@@ -94,7 +96,8 @@ def test_gain_scales_of_the_cart_file_give_the_firmware_defaults():
     enc = Encoders.from_params({"tilt_cpr": 7200, "gimbal_cpr": 2000, "gimbal_gear": 1510 / 256})
     scales, warnings = model_link.gain_scales(m, cart, enc, 1000)
     assert warnings == []
-    si, _ = model_link.design(m, cart, "lqr")
+    maxima = dict(phi=math.radians(2.0), alpha=math.radians(10.0), phidot=math.radians(30.0), alphadot=3.0)
+    si, _ = model_link.design(m, cart, "lqr", maxima)
     fw = scales.to_firmware(*si)
     table = open(os.path.join(root, "firmware", "logic", "param_table.h")).read()
     default = {n: (int(d), int(q)) for n, d, q in re.findall(

@@ -113,3 +113,52 @@ def test_missing_scenario_file(tmp_path, table):
 
 def test_scenario_by_name_resolves_in_hil_scenarios(root):
     assert S.find_scenario("balance", str(root)) == str(root / "hil" / "scenarios" / "balance.toml")
+
+
+def test_si_compensation_becomes_firmware_units(tmp_path, table):
+    """[compensation] by hand: duty = N m / tau (tau = 1.28393e-3 N m per step), Q4;
+    counts/tick = (rad/s) / (g 1000) with g = 2 pi / 11800, Q12; viscous = N m s/rad x g x
+    1000 / tau, Q6 (no C_m); the inverse gives the SI values back to the raw steps."""
+    from gyrocart.hil.gains import compensation_from_raw
+    from gyrocart.model.cart import load_cart
+    s = load(tmp_path, GOOD + "[compensation]\ncoulomb = 0.02065\nwidth = 0.05\nviscous = 0.001\n"
+             "dither = 0.2\ndither_ticks = 7\n", table)
+    p = s.firmware["params"]
+    raw = {n: p[n] for n in ("ff_coulomb", "ff_width", "ff_viscous", "dither", "dither_ticks")}
+    assert raw == {"ff_coulomb": 257, "ff_width": 385, "ff_viscous": 27, "dither": 2492, "dither_ticks": 7}
+    back = compensation_from_raw(load_cart(), raw, table)
+    assert back.coulomb == pytest.approx(0.02065, abs=1.284e-3 / 32)
+    assert back.width == pytest.approx(0.05, abs=0.533 / 8192)
+    assert back.dither == pytest.approx(0.2, abs=1.284e-3 / 32) and back.dither_ticks == 7
+    # an empty [compensation] is none
+    s = load(tmp_path, GOOD + "[compensation]\n", table)
+    assert all(s.firmware["params"][n] == 0 for n in ("ff_coulomb", "ff_viscous", "dither"))
+
+
+@pytest.mark.parametrize("text,match", [
+    ("[compensation]\ndither = -0.1\n", r"compensation\.dither: must not be negative"),
+    ("[compensation]\nwidth = 0\n", r"compensation\.width: must be positive"),
+    ("[compensation]\ndither_ticks = 2.5\n", r"compensation\.dither_ticks: must be a whole number"),
+    ("[compensation]\nbogus = 1\n", r"compensation\.bogus: unknown key"),
+    ("[compensation]\ndither = 20.0\n", r"compensation\.dither: 20 is .* outside"),
+    ("[compensation]\ndither = 0.1\n[firmware]\nparams = { dither = 5 }\n", r"dither: given twice"),
+    ("[cart_override.gimbal_motor]\nbogus = 1.0\n", r"cart_override\.gimbal_motor\.bogus: the cart file has no key"),
+    ("[cart_override.nosuch]\nx = 1.0\n", r"cart_override\.nosuch: the cart file has no section"),
+    ("[cart_override.gimbal_motor]\ntau_c = \"a\"\n", r"cart_override\.gimbal_motor\.tau_c: must be a number"),
+    ("[cart_override.gimbal_motor]\ntau_c = -1.0\n", r"tau_c"),
+])
+def test_bad_compensation_or_override_is_one_line(tmp_path, table, text, match):
+    with pytest.raises(InputFileError, match=match) as e:
+        load(tmp_path, GOOD + text, table)
+    assert "\n" not in str(e.value)
+
+
+def test_cart_override_changes_the_plant_not_the_design(tmp_path, table):
+    plain = load(tmp_path, GOOD + "[gains]\nK_alpha = -0.3\nC_alpha = 0.05\nK_phi = 3.0\n", table)
+    s = load(tmp_path, GOOD + "[gains]\nK_alpha = -0.3\nC_alpha = 0.05\nK_phi = 3.0\n"
+             "[cart_override.gimbal_motor]\ntau_c = 7.0e-3\nomega_c = 0.03\nR = 4.4\n", table)
+    m = s.make_cart().gimbal_motor
+    assert (m.tau_c, m.omega_c, m.R) == (7.0e-3, 0.03, 4.4)
+    assert plain.make_cart().gimbal_motor.tau_c == 3.5e-3
+    # the gains were converted with the cart file as written (R is in the torque per step)
+    assert s.firmware["params"] == plain.firmware["params"]

@@ -130,7 +130,9 @@ def run(n_items, seed=7, elf=paths.FW_ELF, kinds=KINDS, bytes_per_step=BYTES_PER
     hold_ms = int(round(base.initial["hold_s"] * 1000))
     start_step = hold_ms + int(START_S * 1000) + 60      # boot steps are few: margin
     n_steps = -(-len(stream) // bytes_per_step)
-    scn = base.with_(duration=START_S + 0.1 + n_steps / 1000.0 + 0.5)
+    # shortened to the garbage: the rest criterion (from 3 s on) is not this run's question
+    scn = base.with_(duration=START_S + 0.1 + n_steps / 1000.0 + 0.5,
+                     criteria=dict(base.criteria, rest_after_s=-1.0))
     res_out = GarbageResult(items=n_items, bytes=len(stream), kinds=kinds, regenerated=regen)
     state = {"pos": 0, "asked": None, "later": [], "at": 0}
     sent = set()                 # (type, seq) of every valid request the runner queued

@@ -26,6 +26,8 @@ volatile int16_t v_raw[4] = {123, -32000, 32000, 7};
 
 static struct ctl_config ccfg;
 static struct ctl_state cst;
+static struct fric_config fcomp;
+static struct fric_state fst;
 static struct ctl_output cout;
 static struct sup_config scfg;
 static struct supervisor sup;
@@ -49,6 +51,8 @@ int main(void)
     tilt_index(&tilt, &acfg, 3);
     struct ctl_input in = {0, 0};
     control_reset(&cst, &in);
+    friction_configure(&fcomp, 4095, 8191, 32767, 12784, 3);   /* band of 512 rate steps */
+    friction_restart(&fst);
     supervisor_boot(&sup, SUP_BALANCING, 0, 0);
     flywheel_init(&fw, 0);
 
@@ -68,6 +72,9 @@ int main(void)
         MARK(20);
         control_tick(&ccfg, &cst, &in, &cout);
         MARK(21);
+        MARK(70);
+        sink = (int16_t)friction_step(&fcomp, &fst, (int16_t)(p >> 6));
+        MARK(71);
         MARK(60);
         sink = rate_update(&cst.phi_f, ccfg.rate_a, p);
         MARK(61);

@@ -10,6 +10,7 @@
 #include "logic/control.h"
 #include "logic/filter.h"
 #include "logic/flywheel.h"
+#include "logic/friction.h"
 
 static uint32_t vec_rng = 0x2545F491u;
 static uint32_t vec_next(void)
@@ -61,6 +62,27 @@ static void run_vectors(unsigned n_law, unsigned n_ticks)
         EMIT16(out.duty);
         EMIT16(out.phi_rate);
         EMIT16(out.alpha_rate);
+    }
+    /* the same trajectory with the friction compensation (all three terms) */
+    friction_configure(&cfg.fric, 3000, 400, 500, 2000, 7);
+    control_reset(&st, &in);
+    for (unsigned t = 0; t < n_ticks; t++) {
+        in.phi = (int16_t)(in.phi + (int16_t)(vec_next() % 9u) - 4);
+        in.alpha = (int16_t)(in.alpha + (int16_t)(vec_next() % 161u) - 80);
+        control_tick(&cfg, &st, &in, &out);
+        EMIT16(out.u);
+        EMIT16(out.alpha_rate);
+    }
+    /* the compensation alone: random (also out-of-range) parameters, int16 rates */
+    struct fric_state fs;
+    friction_restart(&fs);
+    for (unsigned t = 0; t < n_ticks; t++) {
+        if ((t & 15u) == 0u)
+            friction_configure(&cfg.fric, (uint16_t)vec_next(), (uint16_t)vec_next(), (uint16_t)vec_next(),
+                               (uint16_t)vec_next(), (uint8_t)vec_next());
+        int32_t m = friction_step(&cfg.fric, &fs, vec_i16());
+        EMIT16((uint16_t)((uint32_t)m & 0xFFFFu));
+        EMIT16((uint16_t)((uint32_t)m >> 16));
     }
     /* raw filter with extreme coefficients and full-range counts */
     struct rate_filter f;
