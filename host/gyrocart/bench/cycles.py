@@ -268,3 +268,35 @@ def schedule_cost(elf, scenario="balance", duration=None):
            "added_isr_median_all_ticks": float(np.median(d)),
            "added_isr_max_all_ticks": int(d.max()), "added_isr_min_all_ticks": int(d.min())}
     return out
+
+
+# The friction compensation's three configurations (raw firmware parameters,
+# firmware/logic/friction.h): off, the default (the dither alone) and every term on
+# (ff_coulomb = N tau_c of the scaled cart, ff_width 0.05 rad/s, a small viscous part).
+COMP_CONFIGS = {
+    "off": {"ff_coulomb": 0, "ff_viscous": 0, "dither": 0},
+    "dither (default)": {},
+    "all three terms": {"ff_coulomb": 257, "ff_width": 385, "ff_viscous": 16},
+}
+
+
+def compensation_cost(elf, scenario="balance", duration=None):
+    """The default scenario once per COMP_CONFIGS entry on the same ELF: control_tick
+    (rate filters, law, M_c) and the tick ISR, and what each adds to the run without
+    compensation (medians and maxima; the runs' trajectories differ, so tick by tick
+    differences mean nothing)."""
+    from gyrocart.hil.harness import repo_root
+    from gyrocart.hil.scenario import load_scenario
+    scn = load_scenario(scenario, repo_root())
+    p = dict(scn.firmware["params"])
+    out = {}
+    for name, over in COMP_CONFIGS.items():
+        res, _ = measure(elf, scn.with_(firmware=dict(scn.firmware, params=dict(p, **over))), duration, "fixed")
+        out[name] = {k: res[k] for k in ("isr", "func", "law", "ticks")}
+    off = out["off"]
+    for name in COMP_CONFIGS:
+        r = out[name]
+        r["func_added_median"] = r["func"]["median"] - off["func"]["median"]
+        r["func_added_max"] = r["func"]["max"] - off["func"]["max"]
+        r["isr_added_median"] = r["isr"]["median"] - off["isr"]["median"]
+    return out

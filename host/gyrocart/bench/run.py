@@ -67,6 +67,11 @@ def schedule_section(elf, duration):
     return cycles.schedule_cost(elf, CYCLE_SCENARIO, duration)
 
 
+def compensation_section(elf, duration):
+    from . import cycles
+    return cycles.compensation_cost(elf, CYCLE_SCENARIO, duration)
+
+
 def float_section(elf_fixed_res, duration):
     from . import cycles
     elf = build.float_elf()
@@ -163,6 +168,12 @@ def report(b):
             stat_s(a), s["ticks_recomputing"], s["ticks_compared"])))
         out.append(fmt_row("added, all ticks (min / median / max)", "%+d / %+g / %+d" % (
             s["added_isr_min_all_ticks"], s["added_isr_median_all_ticks"], s["added_isr_max_all_ticks"])))
+    out.append("1c. gimbal friction compensation (same scenario, compensation off / default / all terms: cycles)")
+    if not failed("compensation"):
+        for name, v in r["compensation"].items():
+            out.append(fmt_row("control_tick, %s" % name, "%s  (%+g median, %+d max)" % (
+                stat_s(v["func"]), v["func_added_median"], v["func_added_max"])))
+            out.append(fmt_row("  tick ISR" , "%s  (%+g median)" % (stat_s(v["isr"]), v["isr_added_median"])))
     out.append("2. law in avr-libc float (benchmark-only build)")
     if not failed("float"):
         f = r["float"]
@@ -245,6 +256,8 @@ def main(argv=None):
         b.section("cycles", lambda: cycles_section(a.elf, a.duration))
     if want("schedule"):
         b.section("schedule", lambda: schedule_section(a.elf, a.duration))
+    if want("compensation"):
+        b.section("compensation", lambda: compensation_section(a.elf, a.duration))
     if want("float"):
         b.section("float", lambda: float_section(b.results.get("cycles"), a.duration))
     if want("footprint"):
