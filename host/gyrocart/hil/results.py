@@ -125,7 +125,8 @@ def check_criteria(run, summary, phi_limit_rad):
     if c["rest_after_s"] >= 0 or c["cycle_phi_deg"] > 0:
         r = summary["rest"]
         if r is None:
-            out.append(("rest", False, "the run ends before %g s" % c["rest_after_s"]))
+            out.append(("rest", False, "the run ends before %g s" % (
+                c["rest_after_s"] if c["rest_after_s"] >= 0 else REST_AFTER_S)))
         else:
             if c["rest_after_s"] >= 0:
                 ok = r["max_abs_phi_deg"] < c["rest_phi_deg"] and r["max_abs_alpha_deg"] < c["rest_alpha_deg"]
