@@ -92,7 +92,12 @@ static void test_table_ranges_match(void)
     CHECK(d.min == 0 && d.max == FRIC_DITHER_MAX && d.q == FRIC_MAG_Q, "dither 0..%d Q4", FRIC_DITHER_MAX);
     params_desc(PARAM_DITHER_TICKS, &d);
     CHECK(d.min == 1 && d.max == 255 && d.type == PT_U8, "dither_ticks 1..255");
-    CHECK(d.cls == PARAM_CLASS_LIVE, "the compensation is live-tunable");
+    int live = 0;
+    for (uint8_t id = PARAM_FF_COULOMB; id <= PARAM_DITHER_TICKS; id++) {
+        params_desc(id, &d);
+        live += d.cls == PARAM_CLASS_LIVE;
+    }
+    CHECK(live == 5 && PARAM_DITHER_TICKS == PARAM_COUNT - 1, "all five are live-tunable, at the end of the table");
 }
 
 /* random parameters and rates, and every rate of the band's edges */
