@@ -93,40 +93,47 @@ def test_save_load_defaults_backup_restore(g, tmp_path):
     ok(g, "defaults")
 
 
-def test_design_checks_the_firmware_defaults_on_the_nonlinear_plant(g, tmp_path):
+def test_design_lqr_push_gives_the_firmware_defaults_with_their_dither(g, tmp_path):
     rows = {r["name"]: r for r in js(g, "params")}
+
+    def raw_default(n):
+        return round(rows[n]["default"] * 2 ** rows[n]["q"])
+
     ok(g, "set", "k_alpha=-0.1", "c_alpha=10", "k_phi=1")       # something else first
-    before = js(g, "get", "k_alpha", "c_alpha", "k_phi", "k_phidot", "wheel_sag")
-    # The firmware's default gains are the LQR design for the scaled cart with alpha
-    # weighted at 30 deg, put into firmware units by the firmware's authors
-    # (firmware/logic/param_table.h); without compensation the gimbal's friction leaves
-    # them cycling, and design says so (status 5) and pushes nothing
+    d = js(g, "design", "--cart", CART, "--push")
+    assert d["method"].startswith("lqr") and d["stable"] and d["pushed"] and not d["saved"]
+    # The firmware's defaults are the same LQR design for the scaled cart (alpha at most
+    # 10 deg: the rest against the gearhead's friction), put into firmware units by the
+    # firmware's authors (firmware/logic/param_table.h)
+    gains = ("k_alpha", "c_alpha", "k_phi", "k_phidot")
+    assert {n: d["raw"][n] for n in gains} == {n: raw_default(n) for n in gains}
+    # checked at rest on the nonlinear plant with its own dither - the smallest robust one,
+    # below the default 0.2 N m - pushed in the same set, and the cart file's speeds: only
+    # those the cart does not hold already (wheel_sag)
+    assert d["check"]["at_rest"] and d["compensation_in_firmware"]
+    assert 0 < d["raw"]["dither"] < raw_default("dither") and d["raw"]["dither_ticks"] == 10
+    assert d["flywheel"]["changed"] == ["wheel_sag"] and d["raw"]["wheel_sag"] == d["flywheel"]["wheel_sag"]
+    got = js(g, "get", *d["raw"])
+    assert {n: round(got[n] * 2 ** rows[n]["q"]) for n in d["raw"]} == d["raw"]
+    # the exact test on the held gains: all poles in the left half plane
+    assert all(re < 0 for re, _ in d["poles"])
+    # the old weights without compensation: linearly stable, but they cycle - status 5,
+    # nothing sent
     status, out, err = g("--json", "design", "--cart", CART, "--max-alpha", "30", "--dither", "0", "--push")
-    d = json.loads(out)
+    d30 = json.loads(out)
     assert status == 5 and "does not come to rest" in one_line(err) and "not pushed" in err
-    assert {n: d["raw"][n] for n in ("k_alpha", "c_alpha", "k_phi", "k_phidot")} == {
-        n: round(rows[n]["default"] * 2 ** rows[n]["q"]) for n in ("k_alpha", "c_alpha", "k_phi", "k_phidot")}
-    assert d["stable"] and all(re < 0 for re, _ in d["poles"])   # the exact test passes ...
-    assert not d["check"]["at_rest"] and d["check"]["verdict"].startswith("CYCLES")   # ... the cart cycles
-    assert not d["pushed"] and js(g, "get", *before) == before
-    # the design's own set is at rest only with its dither, which this firmware cannot hold
-    status, out, err = g("design", "--cart", CART, "--push")
-    assert status == 5 and "no friction compensation parameters" in one_line(err)
-    assert "AT REST" in out and "dither" in out and "wheel_rpm 5000, wheel_arm 4000" in out
-    status, out, err = g("design", "--cart", CART)                # without --push: a warning only
-    assert status == 0 and "AT REST" in out and "--push would refuse it" in one_line(err)
-    assert js(g, "get", *before) == before
+    assert d30["stable"] and d30["check"]["verdict"].startswith("CYCLES") and not d30["pushed"]
+    assert js(g, "get", *d["raw"]) == got
     # a cart file at 3500 rpm: the speeds to set come with the gains, by the rule
     slow = tmp_path / "slow.toml"
     text = open(CART).read()
     assert text.count("Omega_rpm = 5000.0") == 1
     slow.write_text(text.replace("Omega_rpm = 5000.0", "Omega_rpm = 3500.0"))
-    status, out, _ = g("--json", "design", "--cart", slow)
-    d = json.loads(out)
-    f = d["flywheel"]
+    ds = js(g, "design", "--cart", slow)
+    f = ds["flywheel"]
     assert (f["wheel_rpm"], f["wheel_arm"]) == (3500, 2800) and f["firmware_before"]["wheel_rpm"] == 5000
     assert {"wheel_rpm", "wheel_arm"} <= set(f["changed"])
-    assert d["raw"]["wheel_rpm"] == 3500 and d["raw"]["wheel_arm"] == 2800
+    assert ds["raw"]["wheel_rpm"] == 3500 and ds["raw"]["wheel_arm"] == 2800
     ok(g, "defaults")
 
 
@@ -186,7 +193,7 @@ def test_arm_spins_up_waits_and_balances(g, tmp_path):
 def test_stream_log_plot(g, tmp_path):
     out = ok(g, "stream", "--count", "20", "--json")
     frames = [json.loads(x) for x in out.splitlines()]
-    assert len(frames) == 20 and all(f["state"] == 3 for f in frames)
+    assert len(frames) == 20 and all(f["state"] == 3 for f in frames), frames[:2]
     ticks = [f["tick"] for f in frames]
     assert all(b - a == 50 for a, b in zip(ticks, ticks[1:]))   # 20 Hz default, none lost
     table = ok(g, "stream", "--count", "3")
@@ -196,7 +203,7 @@ def test_stream_log_plot(g, tmp_path):
     # one second of the cart's time at 200 frames/s, whatever --speed the sim runs at
     assert 199 <= r["received"] <= 201 and r["lost"] == 0
     text = log.read_text()
-    assert "# param k_alpha=-0.0595703125 duty/count" in text and text.rstrip().endswith("# end received=%d lost=0" % r["received"])
+    assert "# param k_alpha=-0.129150390625 duty/count" in text and text.rstrip().endswith("# end received=%d lost=0" % r["received"])
     png = tmp_path / "run.png"
     ok(g, "plot", log, "--png", png, "--channels", "phi,alpha,command")
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10000
@@ -205,22 +212,23 @@ def test_stream_log_plot(g, tmp_path):
 def test_step_against_the_model(g, tmp_path):
     png = tmp_path / "step.png"
     log = tmp_path / "step.csv"
-    r = js(g, "step", "--m2", "50", "--pre", "0.5", "--duration", "4", "--cart", CART,
+    r = js(g, "step", "--m2", "100", "--pre", "0.5", "--duration", "4", "--cart", CART,
            "--png", png, "--log", log)
-    assert js(g, "get", "m2") == {"m2": 0} and r["m2_restored"] == 0 and r["m2_step"] == 50
+    assert js(g, "get", "m2") == {"m2": 0} and r["m2_restored"] == 0 and r["m2_step"] == 100
     assert r["lost"] == 0 and 895 <= r["samples"] <= 905            # 4.5 s of cart time at 200/s
     assert png.read_bytes()[:4] == b"\x89PNG" and "step_m2" in log.read_text()
-    # Steady state of the step: alpha = M_2/K_alpha (-25 deg here), phi back to 0.
+    # Steady state of the step: alpha = M_2/K_alpha (-23.6 deg here), phi back to 0.
     # The simulated cart may stop anywhere within the band the gimbal's Coulomb
-    # friction holds (N tau_c / |K_alpha|, ~8 deg; docs/model.md), which the
-    # ideal-torque model lacks: agreement is asked to that band plus 15 %.
+    # friction holds (N tau_c / |K_alpha|, ~4 deg; docs/model.md), which the
+    # ideal-torque model lacks: agreement is asked to that band plus 15 % (with the
+    # default dither the cart ends within 0.02 deg of the model).
     gm = load_cart(CART).gimbal_motor
     band = math.degrees(gm.N * gm.tau_c / abs(r["si_gains"]["K_alpha"]))
     model = r["model_alpha_final_deg"]
-    assert -30 < model < -20
+    assert -30 < model < -20, model
     assert abs(r["alpha_final_deg"] - model) < band + 0.15 * abs(model), (r, band)
-    # the tilt's response (peak ~1.4 deg) within the +-0.5 deg stick-slip cycle
-    assert 1.0 < r["model_phi_peak_deg"] < 2.0
+    # the tilt's response (peak ~3.1 deg)
+    assert 2.0 < r["model_phi_peak_deg"] < 4.0
     assert r["rms_diff_phi_deg"] < 0.6 * r["model_phi_peak_deg"], r
     assert js(g, "status", "--once")["state_name"] == "BALANCING"
 

@@ -82,9 +82,11 @@ def test_encoders_from_the_firmware_parameters():
 
 
 def test_gain_scales_of_the_cart_file_give_the_firmware_defaults():
-    """The model's LQR design for the scaled cart, converted for the default
-    encoders, is the firmware's default k_alpha, c_alpha, k_phi (raw, in
-    firmware/logic/param_table.h, converted by the firmware's authors)."""
+    """The model's LQR design for the scaled cart with alpha at most 10 deg (the
+    rest against the gearhead's friction), converted for the default encoders, is the
+    firmware's default k_alpha, c_alpha, k_phi (raw, in firmware/logic/param_table.h,
+    converted by the firmware's authors)."""
+    import math
     import re
     from gyrocart.device.units import Encoders
     from gyrocart.tool import model_link
@@ -94,10 +96,7 @@ def test_gain_scales_of_the_cart_file_give_the_firmware_defaults():
     enc = Encoders.from_params({"tilt_cpr": 7200, "gimbal_cpr": 2000, "gimbal_gear": 1510 / 256})
     scales, warnings = model_link.gain_scales(m, cart, enc, 1000)
     assert warnings == []
-    # weighted as the firmware's defaults were designed: alpha at 30 deg (design's default
-    # is 10 deg now, for the friction compensation)
-    import math
-    si, _ = model_link.design(m, cart, "lqr", dict(alpha=math.radians(30)))
+    si, _ = model_link.design(m, cart, "lqr")        # design's default weights: alpha at most 10 deg
     fw = scales.to_firmware(*si)
     table = open(os.path.join(root, "firmware", "logic", "param_table.h")).read()
     default = {n: (int(d), int(q)) for n, d, q in re.findall(
