@@ -205,6 +205,7 @@ def run(args):
             warn(lack + ": --push would refuse it")
         assigns += comp_assigns or []
         result["raw"] = {p.name: r for p, r in assigns}
+        result["with_gains"] = {p.name: p.scaled(r) for p, r in assigns if p.name not in FW_NAMES}
         if args.push:
             progress("pushing gains%s%s" % (", flywheel speeds" if changes else "",
                                             ", compensation" if comp_assigns else ""))
@@ -272,6 +273,9 @@ def _report(args, rows, result, placement=()):
     if lo is not None:
         print("stable K_phi for these K_alpha, C_alpha: %.4g .. %.4g N m/rad (held %.4g)" % (
             lo, hi, result["si_held"]["K_phi"]))
+    extra = result.get("with_gains")
+    if extra:
+        print("with the gains (firmware units): %s" % ", ".join("%s = %s" % kv for kv in extra.items()))
     if result["pushed"]:
         print("pushed and read back%s" % (", saved to EEPROM" if result["saved"] else
                                           " (not saved)"))

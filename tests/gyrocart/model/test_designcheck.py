@@ -133,3 +133,19 @@ def test_compensation_in_firmware_units_known_answers():
     assert fw["ff_coulomb"] == pytest.approx(0.02 / 1.28393e-3, rel=1e-4)
     assert fw["ff_viscous"] == pytest.approx(0.001 * 2 * math.pi / 11800 * 1000 / 1.28393e-3, rel=1e-4)
     assert fw["dither_ticks"] == 10
+
+
+def test_the_tools_and_the_scenarios_compensation_conversions_agree():
+    """The tool converts with the gains' scales (device.units), a scenario's [compensation]
+    with hil.gains: the same raw values for the firmware's table."""
+    from gyrocart.device.units import GainScales
+    from gyrocart.hil.fwparams import default_elf, load_table
+    from gyrocart.hil.gains import compensation_to_raw
+    from gyrocart.model import motor
+    from gyrocart.protocol.params import nearest_raw
+    from repo_paths import ROOT
+    table = load_table(default_elf(ROOT))
+    cart = load_cart(None)
+    comp = Compensation(coulomb=0.02, width=0.07, viscous=0.001, dither=0.0958, dither_ticks=7)
+    fw = GainScales.for_cart(cart, motor).compensation_to_firmware(**comp.as_dict())
+    assert {n: nearest_raw(v, table[n].q) for n, v in fw.items()} == compensation_to_raw(cart, comp, table)
