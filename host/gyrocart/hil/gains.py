@@ -70,16 +70,12 @@ COMP_NAMES = {"coulomb": "ff_coulomb", "width": "ff_width", "viscous": "ff_visco
 
 
 def _comp_units(cart):
-    """{wire name: firmware units per SI unit} of the compensation, through the same
-    motor/bridge/encoder models as the gains: torque per duty step tau, rad per gimbal
-    count g, ticks per second f.  ff_coulomb, dither: duty = N m / tau; ff_width:
-    counts/tick = (rad/s) / (g f); ff_viscous: duty per (count/tick) = (N m s/rad) g f / tau
-    (no C_m: the motor's own damping is the law's, not the friction's)."""
+    """{wire name: firmware units per SI unit} of the compensation: the conversion is
+    device.units.GainScales.compensation_to_firmware (linear in each value, so one SI unit
+    of each gives its factor), through the same motor/bridge/encoder models as the gains."""
     from ..model import motor
     s = GainScales.for_cart(cart, motor, control_hz=CONTROL_HZ)
-    g, tau, f = s.rad_per_gimbal_count, s.torque_per_duty, s.control_hz
-    return {"ff_coulomb": 1.0 / tau, "ff_width": 1.0 / (g * f), "ff_viscous": g * f / tau,
-            "dither": 1.0 / tau, "dither_ticks": 1.0}
+    return s.compensation_to_firmware(coulomb=1.0, width=1.0, viscous=1.0, dither=1.0, dither_ticks=1.0)
 
 
 def compensation_to_raw(cart, comp, table, path="<scenario>"):
