@@ -20,20 +20,58 @@
     typedef char param_check_##ID[                                                \
         ((long)(MIN) <= (long)(DEF) && (long)(DEF) <= (long)(MAX) &&              \
          (long)(MIN) >= PARAM_TYPE_MIN_##TYPE && (long)(MAX) <= PARAM_TYPE_MAX_##TYPE && \
-         sizeof(NAME) <= PARAM_NAME_MAX && sizeof(UNIT) <= PARAM_UNIT_MAX &&      \
+         sizeof(NAME) <= PARAM_NAME_MAX && sizeof(NAME) > 1 &&                   \
          (Q) >= 0 && (Q) < 16 &&                                                  \
          (PARAM_CLASS_##CLASS == PARAM_CLASS_LIVE || PARAM_CLASS_##CLASS == PARAM_CLASS_IDLE)) ? 1 : -1];
 PARAM_TABLE(PARAM_CHECK_)
 #undef PARAM_CHECK_
+#define PARAM_UNIT_CHECK_(UNIT_ID, TEXT) \
+    typedef char param_unit_check_##UNIT_ID[sizeof(TEXT) <= PARAM_UNIT_MAX ? 1 : -1];
+PARAM_UNITS(PARAM_UNIT_CHECK_)
+#undef PARAM_UNIT_CHECK_
 /* Ids are one byte on the wire, and the EEPROM slot has room for 59. */
 typedef char param_check_count[(PARAM_COUNT >= 1 && PARAM_COUNT <= 59) ? 1 : -1];
 
-static FLASH_CONST struct param_desc param_descs[PARAM_COUNT] = {
-#define PARAM_DESC_(ID, NAME, TYPE, UNIT, MIN, MAX, DEF, Q, CLASS) \
-    { NAME, UNIT, (MIN), (MAX), (DEF), TYPE, (Q), (uint8_t)offsetof(struct params, ID), PARAM_CLASS_##CLASS },
-    PARAM_TABLE(PARAM_DESC_)
-#undef PARAM_DESC_
+/* The description in flash, compact: what PARAM_DESC sends is 44 bytes of
+ * struct param_desc per parameter, most of it padding and repeated units.
+ * Flash holds per parameter one param_entry (the numbers: min, max and default
+ * in the 16 bits the wire gives them, a U16's unsigned, an I16's or U8's
+ * signed, as params_from_wire() reads them), its name in param_names and its
+ * unit's text once in param_units (NUL-terminated strings back to back, in id
+ * and unit order).  params_desc() assembles the struct param_desc from them. */
+struct param_entry {
+    uint16_t min, max, def;     /* raw, 16 bits (params_from_wire) */
+    uint8_t meta;               /* PARAM_META(): type, class and Q in one byte */
+    uint8_t offset;             /* of the field in struct params */
+    uint8_t unit;               /* PARAM_UNIT_*: index into param_units */
 };
+
+/* param_entry.meta: bits 0-1 the type (PT_*), bit 2 the class (PARAM_CLASS_*),
+ * bits 4-7 Q (gyrocart.hil.fwparams reads them so from the ELF). */
+#define PARAM_META(TYPE, Q, CLS)  ((uint8_t)((TYPE) | (CLS) << 2 | (Q) << 4))
+#define META_TYPE(m)              ((uint8_t)((m) & 3u))
+#define META_CLASS(m)             ((uint8_t)((m) >> 2 & 1u))
+#define META_Q(m)                 ((uint8_t)((m) >> 4))
+typedef char param_check_meta[(PT_U8 <= 3 && PT_U16 <= 3 && PT_I16 <= 3 &&
+                               PARAM_CLASS_IDLE <= 1) ? 1 : -1];
+
+static FLASH_CONST struct param_entry param_entries[PARAM_COUNT] = {
+#define PARAM_ENTRY_(ID, NAME, TYPE, UNIT, MIN, MAX, DEF, Q, CLASS) \
+    { (uint16_t)(MIN), (uint16_t)(MAX), (uint16_t)(DEF), PARAM_META(TYPE, Q, PARAM_CLASS_##CLASS), \
+      (uint8_t)offsetof(struct params, ID), PARAM_UNIT_##UNIT },
+    PARAM_TABLE(PARAM_ENTRY_)
+#undef PARAM_ENTRY_
+};
+
+static FLASH_CONST char param_names[] =
+#define PARAM_NAME_(ID, NAME, TYPE, UNIT, MIN, MAX, DEF, Q, CLASS) NAME "\0"
+    PARAM_TABLE(PARAM_NAME_);
+#undef PARAM_NAME_
+
+static FLASH_CONST char param_units[] =
+#define PARAM_UNIT_TEXT_(UNIT_ID, TEXT) TEXT "\0"
+    PARAM_UNITS(PARAM_UNIT_TEXT_);
+#undef PARAM_UNIT_TEXT_
 
 struct params params_live;
 static struct params params_staged;
@@ -43,19 +81,53 @@ static volatile uint8_t staged_pending;
  * flag (single core: a compiler barrier is all the ordering needed). */
 #define BARRIER() __asm__ __volatile__("" ::: "memory")
 
+/* Copy the n-th of the NUL-terminated strings packed at s (in flash) into
+ * out[size], NUL-padded (the table's checks keep every string shorter). */
+static void copy_nth_str(const char *s, uint8_t n, char *out, uint8_t size)
+{
+    while (n)
+        if (!flash_read_u8(s++))
+            n--;
+    memset(out, 0, size);
+    for (uint8_t i = 0; i + 1u < size; i++) {
+        char c = (char)flash_read_u8(s + i);
+        if (!c)
+            break;
+        out[i] = c;
+    }
+}
+
 void params_desc(uint8_t id, struct param_desc *out)
 {
-    flash_memcpy(out, &param_descs[id], sizeof *out);
+    struct param_entry e;
+    flash_memcpy(&e, &param_entries[id], sizeof e);
+    copy_nth_str(param_names, id, out->name, sizeof out->name);
+    copy_nth_str(param_units, e.unit, out->unit, sizeof out->unit);
+    out->min = params_from_wire(id, e.min);
+    out->max = params_from_wire(id, e.max);
+    out->def = params_from_wire(id, e.def);
+    out->type = META_TYPE(e.meta);
+    out->q = META_Q(e.meta);
+    out->offset = e.offset;
+    out->cls = META_CLASS(e.meta);
+}
+
+/* A field of the entry of id in flash. */
+static uint16_t entry_u16(const uint16_t *field)
+{
+    uint16_t v;
+    flash_memcpy(&v, field, sizeof v);
+    return v;
 }
 
 static uint8_t desc_type(uint8_t id)
 {
-    return flash_read_u8(&param_descs[id].type);
+    return META_TYPE(flash_read_u8(&param_entries[id].meta));
 }
 
 static uint8_t desc_offset(uint8_t id)
 {
-    return flash_read_u8(&param_descs[id].offset);
+    return flash_read_u8(&param_entries[id].offset);
 }
 
 /* The hash only depends on the table in flash: computed once, on first use. */
@@ -133,24 +205,19 @@ int32_t params_from_wire(uint8_t id, uint16_t raw)
 
 uint8_t params_in_range(uint8_t id, int32_t v)
 {
-    int32_t lo, hi;
-    flash_memcpy(&lo, &param_descs[id].min, sizeof lo);
-    flash_memcpy(&hi, &param_descs[id].max, sizeof hi);
-    return v >= lo && v <= hi;
+    return v >= params_from_wire(id, entry_u16(&param_entries[id].min)) &&
+           v <= params_from_wire(id, entry_u16(&param_entries[id].max));
 }
 
 uint8_t params_class(uint8_t id)
 {
-    return flash_read_u8(&param_descs[id].cls);
+    return META_CLASS(flash_read_u8(&param_entries[id].meta));
 }
 
 void params_defaults(struct params *p)
 {
-    for (uint8_t id = 0; id < PARAM_COUNT; id++) {
-        int32_t def;
-        flash_memcpy(&def, &param_descs[id].def, sizeof def);
-        params_put(p, id, def);
-    }
+    for (uint8_t id = 0; id < PARAM_COUNT; id++)
+        params_put(p, id, params_from_wire(id, entry_u16(&param_entries[id].def)));
 }
 
 uint8_t params_all_in_range(const struct params *p)

@@ -56,7 +56,16 @@ struct params {
 /* The values in force. */
 extern struct params params_live;
 
-/* A parameter's metadata, as copied out of flash by params_desc(). */
+/* PARAM_UNIT_<UNIT_ID>: a unit's index in PARAM_UNITS (param_table.h). */
+enum param_unit {
+#define PARAM_UNIT_ENUM_(UNIT_ID, TEXT) PARAM_UNIT_##UNIT_ID,
+    PARAM_UNITS(PARAM_UNIT_ENUM_)
+#undef PARAM_UNIT_ENUM_
+    PARAM_UNITS_N
+};
+
+/* A parameter's metadata, as params_desc() assembles it from the compact
+ * tables in flash (params.c). */
 struct param_desc {
     char name[PARAM_NAME_MAX];
     char unit[PARAM_UNIT_MAX];
@@ -67,7 +76,8 @@ struct param_desc {
     uint8_t cls;                /* PARAM_CLASS_* */
 };
 
-/* Copy the metadata of parameter id (< PARAM_COUNT) out of flash. */
+/* The metadata of parameter id (< PARAM_COUNT), out of flash; name and unit
+ * NUL-padded to their arrays' ends. */
 void params_desc(uint8_t id, struct param_desc *out);
 
 /* Hash of the table's layout (names, types, Q, count): versions the EEPROM record. */

@@ -64,7 +64,7 @@ def test_an_elf_without_the_table_is_a_clear_error(tmp_path):
     src.write_text("int main(void) { return 0; }\n")
     elf = tmp_path / "m.elf"
     make("avr-probe", ELF=elf, SRCS=src)
-    with pytest.raises(InputFileError, match="no param_descs in the ELF"):
+    with pytest.raises(InputFileError, match="no param_entries in the ELF"):
         load_table(elf)
     with pytest.raises(InputFileError, match="make firmware"):
         load_table(tmp_path / "missing.elf")

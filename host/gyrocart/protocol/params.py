@@ -1,7 +1,7 @@
 """The host's one model of the firmware's parameters (docs/protocol.md, "Parameters").
 
 The firmware describes each parameter itself (firmware/logic/param_table.h, compiled into
-the flash array `param_descs`): a raw type, a fixed-point scale Q, a unit, a class and
+compact flash tables, params.c): a raw type, a fixed-point scale Q, a unit, a class and
 min/max/default in raw units.  The tool reads the descriptions over the wire (PARAM_DESC),
 the HIL from the ELF it runs (gyrocart.hil.fwparams); both get a ParamTable of Param.
 

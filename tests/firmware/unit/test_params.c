@@ -12,13 +12,22 @@
 #include "logic/frame.h"
 
 struct entry {
-    const char *name, *unit;
+    const char *name;
+    int unit;                   /* index into unit_text */
     long min, max, def;
     int type, q, cls;
 };
 
+static const char *const unit_text[] = {
+#define U_(UNIT_ID, TEXT) TEXT,
+    PARAM_UNITS(U_)
+#undef U_
+};
+#define N_UNITS ((int)(sizeof unit_text / sizeof unit_text[0]))
+
 static const struct entry table[] = {
-#define E_(ID, NAME, TYPE, UNIT, MIN, MAX, DEF, Q, CLASS) {NAME, UNIT, MIN, MAX, DEF, TYPE, Q, PARAM_CLASS_##CLASS},
+#define E_(ID, NAME, TYPE, UNIT, MIN, MAX, DEF, Q, CLASS) \
+    {NAME, PARAM_UNIT_##UNIT, MIN, MAX, DEF, TYPE, Q, PARAM_CLASS_##CLASS},
     PARAM_TABLE(E_)
 #undef E_
 };
@@ -35,7 +44,7 @@ static void test_metadata(void)
         struct param_desc d;
         params_desc((uint8_t)id, &d);
         const struct entry *e = &table[id];
-        good += strcmp(d.name, e->name) == 0 && strcmp(d.unit, e->unit) == 0 && d.min == e->min &&
+        good += strcmp(d.name, e->name) == 0 && strcmp(d.unit, unit_text[e->unit]) == 0 && d.min == e->min &&
                 d.max == e->max && d.def == e->def && d.type == e->type && d.q == e->q &&
                 d.cls == e->cls && params_class((uint8_t)id) == e->cls &&
                 d.name[0] != 0 && d.min <= d.def && d.def <= d.max;
@@ -44,6 +53,12 @@ static void test_metadata(void)
     }
     CHECK_EQ_INT(good, N, "every description matches its table entry and is consistent");
     CHECK(unique, "names are unique");
+    /* each unit text once: the table shares it, flash holds it once */
+    int units_unique = N_UNITS == PARAM_UNITS_N;
+    for (int u = 0; u < N_UNITS; u++)
+        for (int j = 0; j < u; j++)
+            units_unique &= strcmp(unit_text[j], unit_text[u]) != 0;
+    CHECK(units_unique, "unit texts are unique");
 }
 
 /* Each field of struct params is reached by its id (offset and type right). */

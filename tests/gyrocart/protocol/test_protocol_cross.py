@@ -85,10 +85,11 @@ def test_receivers_agree_on_a_stream_ending_in_a_cut_frame(tail):
 def table_from_header():
     """param_table.h's entries, parsed from the source text."""
     text = (ROOT / "firmware" / "logic" / "param_table.h").read_text()
-    rows = re.findall(r'X\(\s*(\w+),\s*"([^"]*)",\s*PT_(\w+),\s*"([^"]*)",\s*(-?\d+),\s*(-?\d+),\s*(-?\d+),\s*(-?\d+),\s*(LIVE|IDLE)\s*\)',
+    units = dict(re.findall(r'U\(\s*(\w+),\s*"([^"]*)"\s*\)', text))
+    rows = re.findall(r'X\(\s*(\w+),\s*"([^"]*)",\s*PT_(\w+),\s*(\w+),\s*(-?\d+),\s*(-?\d+),\s*(-?\d+),\s*(-?\d+),\s*(LIVE|IDLE)\s*\)',
                       text)
-    assert rows, "no entries parsed from param_table.h"
-    return [dict(name=r[1], type=ParamType[r[2]], unit=r[3], min=int(r[4]), max=int(r[5]), default=int(r[6]),
+    assert rows and units, "no entries parsed from param_table.h"
+    return [dict(name=r[1], type=ParamType[r[2]], unit=units[r[3]], min=int(r[4]), max=int(r[5]), default=int(r[6]),
                  q=int(r[7]), cls=m.ParamClass[r[8]]) for r in rows]
 
 
