@@ -10,6 +10,7 @@
  */
 #include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 
 #define PI 3.14159265358979323846
@@ -17,6 +18,7 @@
 #include "check.h"
 #include "config.h"
 #include "logic/filter.h"
+#include "vectors.h"
 
 static uint32_t rng = 0x12345678u;
 static uint32_t xs32(void)
@@ -171,9 +173,37 @@ static void test_wrap_and_clamp(void)
     CHECK_EQ_INT(y, 0, "a = 0 holds the output");
 }
 
+/* rate_coef bit for bit as recorded (tests/vectors/rate_coef.txt) from this
+ * filter.c (its Q30 products in 64 bits): every cutoff 0..1001 Hz at the control
+ * rate, and cutoffs spread over 0..65535 at other rates (saturation, rate 1). */
+static void test_coef_vectors(void)
+{
+    FILE *f = VECTORS_OPEN("rate_coef.txt");
+    CHECK(f != 0, "rate_coef.txt opened");
+    if (!f)
+        return;
+    char line[128], *fl[3];
+    int n, count = 0, fails = 0;
+    while ((n = vectors_line(f, line, sizeof line, fl, 3)) >= 0) {
+        unsigned long fs = strtoul(fl[0], 0, 10), fc = strtoul(fl[1], 0, 10), a = strtoul(fl[2], 0, 10);
+        if (n != 3 || fs > 65535u || fc > 65535u || a > 65535u) {
+            CHECK(0, "well-formed rate_coef.txt line");
+            continue;
+        }
+        uint16_t got = rate_coef((uint16_t)fc, (uint16_t)fs);
+        if (got != a && fails++ < 5)
+            CHECK(0, "rate_coef(%lu, %lu) = %u, recorded %lu", fc, fs, got, a);
+        count++;
+    }
+    fclose(f);
+    CHECK(count >= 1000, "%d rate_coef vectors read", count);
+    CHECK_EQ_INT(fails, 0, "every rate_coef vector matches");
+}
+
 int main(void)
 {
     test_coef();
+    test_coef_vectors();
     test_reference();
     test_no_dead_band();
     test_wrap_and_clamp();

@@ -13,7 +13,7 @@
 
 #define VECTORS_OPEN(name) vectors_open(__FILE__, (name))
 
-static FILE *vectors_open(const char *source, const char *name)
+static inline FILE *vectors_open(const char *source, const char *name)
 {
     char path[512];
     const char *root = getenv("GYROCART_ROOT");
@@ -30,8 +30,9 @@ static FILE *vectors_open(const char *source, const char *name)
     return f;
 }
 
-/* Decode hex text ("-" = empty) into out; returns the byte count, -1 if bad. */
-static int vectors_hex(const char *hex, unsigned char *out, int max)
+/* (static inline: a test may use only some of these helpers)
+ * Decode hex text ("-" = empty) into out; returns the byte count, -1 if bad. */
+static inline int vectors_hex(const char *hex, unsigned char *out, int max)
 {
     if (strcmp(hex, "-") == 0)
         return 0;
@@ -48,7 +49,7 @@ static int vectors_hex(const char *hex, unsigned char *out, int max)
 }
 
 /* Next non-comment line split into up to max fields; returns the field count, -1 at EOF. */
-static int vectors_line(FILE *f, char *line, int size, char **field, int max)
+static inline int vectors_line(FILE *f, char *line, int size, char **field, int max)
 {
     while (fgets(line, size, f)) {
         if (line[0] == '#' || line[0] == '\n')
