@@ -52,6 +52,9 @@ struct param_entry {
 #define META_TYPE(m)              ((uint8_t)((m) & 3u))
 #define META_CLASS(m)             ((uint8_t)((m) >> 2 & 1u))
 #define META_Q(m)                 ((uint8_t)((m) >> 4))
+/* params_in_range() reads min and max as one 4-byte block */
+typedef char param_check_minmax[offsetof(struct param_entry, max) ==
+                                offsetof(struct param_entry, min) + sizeof(uint16_t) ? 1 : -1];
 typedef char param_check_meta[(PT_U8 <= 3 && PT_U16 <= 3 && PT_I16 <= 3 &&
                                PARAM_CLASS_IDLE <= 1) ? 1 : -1];
 
@@ -88,11 +91,10 @@ static void copy_nth_str(const char *s, uint8_t n, char *out, uint8_t size)
     while (n)
         if (!flash_read_u8(s++))
             n--;
-    memset(out, 0, size);
-    for (uint8_t i = 0; i + 1u < size; i++) {
-        char c = (char)flash_read_u8(s + i);
-        if (!c)
-            break;
+    char c = 1;
+    for (uint8_t i = 0; i < size; i++) {
+        if (c)
+            c = i + 1u < size ? (char)flash_read_u8(s + i) : 0;
         out[i] = c;
     }
 }
@@ -155,45 +157,22 @@ uint16_t params_table_hash(void)
 int32_t params_get(const struct params *p, uint8_t id)
 {
     const uint8_t *field = (const uint8_t *)p + desc_offset(id);
-    switch (desc_type(id)) {
-    case PT_U8: {
-        uint8_t v;
-        memcpy(&v, field, sizeof v);
-        return v;
-    }
-    case PT_U16: {
-        uint16_t v;
-        memcpy(&v, field, sizeof v);
-        return v;
-    }
-    default: {
-        int16_t v;
-        memcpy(&v, field, sizeof v);
-        return v;
-    }
-    }
+    if (desc_type(id) == PT_U8)
+        return *field;
+    uint16_t v;
+    memcpy(&v, field, sizeof v);
+    return params_from_wire(id, v);     /* the 16-bit types: i16 signed, u16 not */
 }
 
 void params_put(struct params *p, uint8_t id, int32_t v)
 {
     uint8_t *field = (uint8_t *)p + desc_offset(id);
-    switch (desc_type(id)) {
-    case PT_U8: {
-        uint8_t x = (uint8_t)v;
-        memcpy(field, &x, sizeof x);
-        break;
+    if (desc_type(id) == PT_U8) {
+        *field = (uint8_t)v;
+        return;
     }
-    case PT_U16: {
-        uint16_t x = (uint16_t)v;
-        memcpy(field, &x, sizeof x);
-        break;
-    }
-    default: {
-        int16_t x = (int16_t)v;
-        memcpy(field, &x, sizeof x);
-        break;
-    }
-    }
+    uint16_t x = (uint16_t)v;           /* an i16's two's complement bits, as int16_t stores them */
+    memcpy(field, &x, sizeof x);
 }
 
 int32_t params_from_wire(uint8_t id, uint16_t raw)
@@ -205,8 +184,9 @@ int32_t params_from_wire(uint8_t id, uint16_t raw)
 
 uint8_t params_in_range(uint8_t id, int32_t v)
 {
-    return v >= params_from_wire(id, entry_u16(&param_entries[id].min)) &&
-           v <= params_from_wire(id, entry_u16(&param_entries[id].max));
+    struct { uint16_t min, max; } lim;  /* both at once, as they lie in the entry */
+    flash_memcpy(&lim, (const uint8_t *)&param_entries[id] + offsetof(struct param_entry, min), sizeof lim);
+    return v >= params_from_wire(id, lim.min) && v <= params_from_wire(id, lim.max);
 }
 
 uint8_t params_class(uint8_t id)
