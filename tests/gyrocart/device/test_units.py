@@ -96,8 +96,7 @@ def test_gain_scales_of_the_cart_file_give_the_firmware_defaults():
     enc = Encoders.from_params({"tilt_cpr": 7200, "gimbal_cpr": 2000, "gimbal_gear": 1510 / 256})
     scales, warnings = model_link.gain_scales(m, cart, enc, 1000)
     assert warnings == []
-    maxima = dict(phi=math.radians(2.0), alpha=math.radians(10.0), phidot=math.radians(30.0), alphadot=3.0)
-    si, _ = model_link.design(m, cart, "lqr", maxima)
+    si, _ = model_link.design(m, cart, "lqr")        # design's default weights: alpha at most 10 deg
     fw = scales.to_firmware(*si)
     table = open(os.path.join(root, "firmware", "logic", "param_table.h")).read()
     default = {n: (int(d), int(q)) for n, d, q in re.findall(
