@@ -12,6 +12,7 @@ from ..helptext import command
 from ..optvalues import finite, positive, rpm
 from ..outpaths import output_dir, output_file
 from .cart import SCALED_CART, load_cart
+from .comp_args import add_compensation_options, compensation_from
 from .gains import Gains
 
 # Samples of one `simulate` run (the default 5 s at 1 ms: 5000); every sample is kept
@@ -49,6 +50,9 @@ def register(subparsers):
     a.add_argument("--psidot", type=finite, help="turn rate, rad/s (default: from the cart's track)")
     a.add_argument("--order", type=int, choices=(1, 2), default=1,
                    help="1: eq (27) corrected; 2: plus the psidot^2 terms")
+    a.add_argument("--rate-cutoff", type=positive, default=40.0, metavar="HZ",
+                   help="the firmware's rate filter in the friction analysis, Hz (default 40)")
+    add_compensation_options(a)
     a.set_defaults(func=cmd_analyze)
 
     d = command(sub, "design", "gains from poles or LQR weights, checked by the exact test",
@@ -194,11 +198,36 @@ def _analysis_text(an):
     return "\n".join(lines)
 
 
+def _friction_text(pr):
+    """The friction analysis under the linear one: the one-line verdict, then how it was found."""
+    from .describing import summary_line
+    lines = [summary_line(pr)]
+    lc = pr["limit_cycle"]
+    if lc is not None:
+        fh = lc["first_harmonic"]
+        how = ("refined by harmonic balance (%d odd harmonics)" % lc["harmonics"] if lc["harmonic_balance"]
+               else "first harmonic only: the harmonic balance did not converge, the period may be short by a third")
+        lines.append("  first harmonic: alpha +-%.3g deg, period %.3g s; %s" % (
+            fh["alpha_amplitude_deg"], fh["period"], how))
+    fr = pr["friction"]
+    lines.append("  gimbal friction %.4g N m, width %.4g rad/s at the gimbal axis; compensation %s" % (
+        fr["coulomb_Nm"], fr["width_rad_s"], ", ".join("%s %g" % kv for kv in pr["compensation"].items())
+        if pr["compensation_active"] else "none"))
+    if pr["dither_rate_amplitude"] is not None:
+        lines.append("  the dither moves the gimbal at +-%.3g rad/s: the friction averaged over it" % pr["dither_rate_amplitude"])
+    lines.append("  loop: " + "; ".join(pr["included"]))
+    return lines
+
+
 def cmd_analyze(args):
+    from .describing import predict
     from .linear import analyze
     cart = load_cart(args.cart)
-    an = analyze(cart, _gains(args), args.psidot, args.order)
-    _emit(args, an, _analysis_text(an))
+    G = _gains(args)
+    an = analyze(cart, G, args.psidot, args.order)
+    an["friction_cycle"] = predict(cart, G, compensation_from(args), rate_cutoff_hz=args.rate_cutoff,
+                                   psidot=args.psidot)
+    _emit(args, an, "\n".join([_analysis_text(an)] + _friction_text(an["friction_cycle"])))
 
 
 def cmd_design(args):

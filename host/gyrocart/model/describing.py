@@ -1,0 +1,447 @@
+"""The limit cycle the gimbal's Coulomb friction leaves, by describing function.
+
+The plant's gearhead friction at the gimbal axis is N tau_c tanh(N alphadot / omega_c)
+(motor.py): a smoothed relay.  Near zero rate it is a heavy damping, N^2 tau_c/omega_c,
+far larger than the law's C_alpha; the law is designed for C_alpha and is unstable with
+that much extra damping (the K_phi window's lower end grows with the damping), so a small
+motion grows.  Far from zero the friction is a constant torque that adds little damping,
+so a large motion decays.  In between is a limit cycle, and the describing function finds
+it: with the gimbal rate alphadot = A sin(w t), the friction's fundamental is N(A) alphadot
+with
+
+    N(A) = 1/(pi A) * integral over one period of f(A sin th) sin th dth,
+
+and the cycle is where the linear loop with the extra damping N(A) has a pair of poles on
+the imaginary axis: 1 + N(A) G(jw) = 0, G the loop from a torque at the gimbal axis to
+alphadot.  It is stable where the poles move left as A grows (a larger motion decays, a
+smaller one grows).
+
+The linear loop (loop()) is the paper's law through the real actuator, about x = 0:
+    the corrected linear plant (linear.py) with k5 holding N^2 J_m, the back-EMF and viscous
+    damping C_m of the driven motor acting on the true rate; the law's angles and rates
+    from the sensors (the tilt sensor's first-order low-pass, the rates from the per-tick
+    difference through the firmware's first-order rate filter when rate_cutoff_hz is given);
+    the 1 ms tick as delays (half a tick for the zero-order hold, another half for the
+    difference of the rates), each a first-order Pade; the compensation's viscous part on
+    the filtered rate.  Quantization is not in it (it is not linear): the check against the
+    nonlinear plant with quantized sensors is in the tests and docs/friction.md.
+
+The nonlinearity (net_friction()) is the plant's friction minus the compensation's smoothed
+sign of the rate (taken on the true rate: the rate filter's lag at the cycle's frequency is
+a few milliradians).  The square-wave dither is handled by the dither-averaged (dual-input)
+describing function: the dither drives a fast periodic gimbal rate d(t) (computed from the
+linear loop's response at the square wave's odd harmonics), and the slow motion sees the
+friction averaged over it, f_d(v) = mean over t of f(v + d(t)), which is nearly linear and
+flat for |v| below d's amplitude.  Where the dither removes the cycle the analysis says
+"none".
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .compensation import NONE
+from .gains import as_gains
+from .linear import open_loop
+from .motor import motor_damping
+from .sensors import tilt_cutoff
+
+# amplitudes of the gimbal rate scanned, rad/s (the cycle's rate amplitude; 1e-5 is far
+# inside any smoothing band, 20 rad/s is beyond any motion the cart survives)
+A_MIN, A_MAX, A_POINTS = 1e-5, 20.0, 240
+# samples of one period for the describing-function integral and of the dither's waveform
+THETA_POINTS = 1024
+DITHER_SAMPLES = 400
+DITHER_HARMONICS = 199          # odd harmonics 1, 3, .. 199 of the square wave
+# the harmonic balance: odd harmonics 1 .. 2 n - 1 of the cycle, and the largest residual
+# (relative to the fundamental) accepted as converged
+HB_HARMONICS = 48
+HB_LAMBDA_STEP = 0.25
+HB_TOLERANCE = 1e-6
+# the continuation for a sharp law: from HB_WIDEN times its width down to its own in HB_WIDEN_STEPS
+HB_WIDEN, HB_WIDEN_STEPS = 10.0, 8
+HB_STEP = 1e-8                  # rad/s: the step of f's derivative in the Jacobian
+
+
+def _pade_delay(tau):
+    """(a, b): first-order Pade of exp(-s tau): y = 2 z - u with z' = a (u - z)."""
+    return 2.0 / tau
+
+
+def loop(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=None, psidot=None):
+    """The linearized loop from a torque u at the gimbal axis (added to M_u) to the state.
+
+    Returns dict(A, B, names): x' = A x + B u, x = (phi, alpha, phidot, alphadot, tilt, rate_phi,
+    rate_alpha, z_rate, z_hold); x[3] is alphadot, x[0] phi.  See the module docstring for
+    what it holds.
+    """
+    G = as_gains(gains)
+    comp = NONE if comp is None else comp
+    pd = cart.psidot if psidot is None else float(psidot)
+    A0, Bu = open_loop(cart, pd)
+    b = Bu[3, 0]                                   # 1/k5
+    Cm = motor_damping(cart.gimbal_motor, cart.bridge)
+    wt = tilt_cutoff(cart)
+    # the rate filter y += a (x - y) per tick is a pole at -ln(1 - a)/dt = 2 pi fc; without
+    # it the rates are the per-tick difference, a delay of half a tick and nothing else
+    wf = None if rate_cutoff_hz is None else 2.0 * math.pi * rate_cutoff_hz
+    p = _pade_delay(dt / 2.0)
+    n = 9
+    A = np.zeros((n, n))
+    A[:4, :4] = A0
+    PHI, ALPHA, PHID, ALPHAD, TILT, RP, RA, ZR, ZM = range(n)
+    A[TILT, PHI], A[TILT, TILT] = wt, -wt
+    # the measured rates: d/dt of the measured angles (tilt' and alphadot), low-passed
+    tilt_rate = np.zeros(n)
+    tilt_rate[PHI], tilt_rate[TILT] = wt, -wt
+    alpha_rate = np.zeros(n)
+    alpha_rate[ALPHAD] = 1.0
+    if wf is None:
+        # no filter: the rate "states" follow their input at once (a very fast pole)
+        wf = 1e6
+    A[RP] += wf * tilt_rate
+    A[RP, RP] -= wf
+    A[RA] += wf * alpha_rate
+    A[RA, RA] -= wf
+    # the law, rates part (delayed half a tick more) and angles part
+    m_rate = np.zeros(n)
+    m_rate[RP] = G.K_phidot
+    m_rate[RA] = -(G.C_alpha - Cm) + comp.viscous
+    A[ZR] += p * m_rate
+    A[ZR, ZR] -= p
+    m_rate_d = -m_rate.copy()
+    m_rate_d[ZR] += 2.0                            # 2 z - u
+    m_tot = m_rate_d.copy()
+    m_tot[ALPHA] += -G.K_alpha
+    m_tot[TILT] += G.K_phi
+    A[ZM] += p * m_tot
+    A[ZM, ZM] -= p
+    m_applied = -m_tot
+    m_applied[ZM] += 2.0
+    # the gimbal: alphadd += (M_applied - C_m alphadot + u)/k5
+    A[ALPHAD] += b * m_applied
+    A[ALPHAD, ALPHAD] -= b * Cm
+    B = np.zeros(n)
+    B[ALPHAD] = b
+    return dict(A=A, B=B, names=("phi", "alpha", "phidot", "alphadot", "tilt", "rate_phi", "rate_alpha",
+                                 "z_rate", "z_hold"))
+
+
+def response(lp, w):
+    """Frequency response (complex state vector per unit u) of the loop at w rad/s."""
+    A, B = lp["A"], lp["B"]
+    return np.linalg.solve(1j * w * np.eye(len(B)) - A, B.astype(complex))
+
+
+def _responses(lp, rows=(0, 3)):
+    """A function w (array) -> the responses of the given states, shape (len(rows), len(w)),
+    from one eigendecomposition of the loop (the harmonic balance asks for many frequencies)."""
+    ev, V = np.linalg.eig(lp["A"])
+    beta = np.linalg.solve(V, lp["B"].astype(complex))
+    Vr = V[list(rows)] * beta[None, :]
+
+    def at(w):
+        w = np.atleast_1d(np.asarray(w, dtype=float))
+        return Vr @ (1.0 / (1j * w[None, :] - ev[:, None]))
+    return at
+
+
+def friction_parameters(cart):
+    """(Tc, wc): the plant's friction N tau_c and its smoothing width omega_c/N at the gimbal axis."""
+    gm = cart.gimbal_motor
+    return gm.N * gm.tau_c, gm.omega_c / gm.N
+
+
+def net_friction(cart, comp=None):
+    """f(v) (vectorized): the friction torque opposing the gimbal rate v, minus the
+    compensation's smoothed sign (its viscous part is in the linear loop)."""
+    Tc, wc = friction_parameters(cart)
+    comp = NONE if comp is None else comp
+
+    def f(v):
+        v = np.asarray(v, dtype=float)
+        out = Tc * np.tanh(v / wc)
+        if comp.coulomb:
+            out = out - comp.coulomb * np.clip(v / comp.width, -1.0, 1.0)
+        return out
+    return f
+
+
+def dither_waveform(lp, comp, dt=1e-3):
+    """The gimbal rate the square-wave dither alone drives (rad/s), DITHER_SAMPLES samples of one period."""
+    period = 2.0 * comp.dither_ticks * dt
+    w0 = 2.0 * math.pi / period
+    t = np.arange(DITHER_SAMPLES) * period / DITHER_SAMPLES
+    d = np.zeros_like(t)
+    alphad = 3
+    for k in range(1, DITHER_HARMONICS + 1, 2):
+        # square wave +-D: 4 D/(pi k) sin(k w0 t)
+        h = response(lp, k * w0)[alphad]
+        d += 4.0 * comp.dither / (math.pi * k) * np.imag(h * np.exp(1j * k * w0 * t))
+    return d
+
+
+def effective_friction(cart, lp, comp=None, dt=1e-3):
+    """The nonlinearity the slow motion sees: net_friction, averaged over the dither's rate if any."""
+    comp = NONE if comp is None else comp
+    f = net_friction(cart, comp)
+    if not comp.dither:
+        return f, None
+    d = dither_waveform(lp, comp, dt)
+
+    def fd(v):
+        v = np.asarray(v, dtype=float)
+        return f(v[..., None] + d).mean(axis=-1)
+    return fd, d
+
+
+def describing_function(f, amplitudes):
+    """N(A) for each A: the fundamental of f(A sin th) over A (f odd, static)."""
+    th = (np.arange(THETA_POINTS) + 0.5) * 2.0 * math.pi / THETA_POINTS
+    s = np.sin(th)
+    A = np.asarray(amplitudes, dtype=float)
+    y = f(A[:, None] * s[None, :])
+    return 2.0 * (y * s).mean(axis=1) / A
+
+
+def _critical(lp, k):
+    """(largest real part, its eigenvalue, eigenvector) of the loop with extra damping k."""
+    A = lp["A"] - k * np.outer(lp["B"], np.eye(len(lp["B"]))[3])
+    ev, V = np.linalg.eig(A)
+    i = int(np.argmax(ev.real))
+    return float(ev[i].real), ev[i], V[:, i]
+
+
+def _basis(n, M):
+    """exp(j k th) at M samples of one period, k = 1, 3, .. 2 n - 1: shape (M, n)."""
+    th = np.arange(M) * 2.0 * math.pi / M
+    return np.exp(1j * np.outer(th, np.arange(1, 2 * n, 2)))
+
+
+def _harmonics(y, n):
+    """The first n odd complex harmonics of one period of samples y (y ~ Re sum F_k exp(j k th))."""
+    F = np.fft.rfft(y) * 2.0 / len(y)
+    return F[1:2 * n:2]
+
+
+def _converged(fun, z):
+    if not (np.all(np.isfinite(z)) and z[0] > 0 and z[1] > 0):
+        return False
+    return float(np.max(np.abs(fun(z)[0])) / z[1]) < HB_TOLERANCE
+
+
+def harmonic_balance(lp, f, omega, rate_amplitude, harmonics=HB_HARMONICS, start=None):
+    """Refine a first-harmonic cycle with the odd harmonics 1, 3, .. 2 n - 1 of the gimbal rate.
+
+    The cycle's rate is v(t) = Re sum c_k exp(j k w t); it is periodic in the loop when every
+    harmonic balances, r_k = c_k + G(j k w) F_k = 0, F_k the harmonics of f(v(t)).  The
+    unknowns are w, b with c_1 = -j b (which fixes the phase) and c_3 .. c_(2n-1); Newton
+    (scipy's hybr with the exact Jacobian).  From the describing function's answer it goes
+    by continuation: the harmonics above the first pass through the loop scaled by lam,
+    lam from 0 (the describing function itself) to 1, in steps that halve where Newton
+    fails.  Returns dict(omega, period, rate, phi, alpha (sampled waveforms of one period),
+    residual, harmonics, x: the solution, a start for a neighbouring problem) or None if it
+    did not converge.
+    """
+    from scipy.optimize import root
+    ev, V = np.linalg.eig(lp["A"])
+    beta = np.linalg.solve(V, lp["B"].astype(complex))
+    Vr = V[[0, 3]] * beta[None, :]
+    n = harmonics
+    M = max(256, 16 * n)
+    E = _basis(n, M)
+    ks = np.arange(1, 2 * n, 2)
+    # dv/dz for z = (w, b, re c_3, im c_3, ...): v = Re(E c)
+    dv = np.zeros((M, 2 * n))
+    dv[:, 1] = E[:, 0].imag
+    dv[:, 2::2] = E[:, 1:].real
+    dv[:, 3::2] = -E[:, 1:].imag
+    dc = np.zeros((n, 2 * n), dtype=complex)
+    dc[0, 1] = -1j
+    dc[np.arange(1, n), np.arange(2, 2 * n, 2)] = 1.0
+    dc[np.arange(1, n), np.arange(3, 2 * n, 2)] = 1j
+
+    def unpack(z):
+        c = np.empty(n, dtype=complex)
+        c[0] = -1j * z[1]
+        c[1:] = z[2::2] + 1j * z[3::2]
+        return z[0], c
+
+    def fun(z, lam=1.0):
+        w, c = unpack(z)
+        v = np.real(E @ c)
+        fv = f(v)
+        fp = (f(v + HB_STEP) - f(v - HB_STEP)) / (2.0 * HB_STEP)
+        F = (2.0 / M) * (E.conj().T @ fv)
+        dF = (2.0 / M) * (E.conj().T @ (fp[:, None] * dv))
+        d = 1.0 / (1j * ks[None, :] * w - ev[:, None])
+        g = Vr[1] @ d
+        dg = Vr[1] @ (-1j * ks[None, :] * d * d)
+        g[1:] *= lam
+        dg[1:] *= lam
+        r = c + g * F
+        J = dc + g[:, None] * dF
+        J[:, 0] += dg * F
+        out = np.empty(2 * n)
+        out[0::2], out[1::2] = r.real, r.imag
+        Jr = np.empty((2 * n, 2 * n))
+        Jr[0::2], Jr[1::2] = J.real, J.imag
+        return out, Jr
+
+    def solve(x, lam):
+        with np.errstate(all="ignore"):
+            z = root(fun, x, args=(lam,), jac=True, method="hybr").x
+        return z if _converged(lambda q: fun(q, lam), z) else None
+
+    if start is not None:
+        x = solve(np.asarray(start, dtype=float), 1.0)
+    else:
+        x = np.concatenate([[omega, rate_amplitude], np.zeros(2 * (n - 1))])
+        lam, step = 0.0, HB_LAMBDA_STEP
+        while x is not None and lam < 1.0:
+            nxt = min(1.0, lam + step)
+            z = solve(x, nxt)
+            if z is not None:
+                x, lam, step = z, nxt, min(2.0 * step, HB_LAMBDA_STEP)
+            elif step > HB_LAMBDA_STEP / 64:
+                step /= 2.0
+            else:
+                x = None
+    if x is None:
+        return None
+    w, c = unpack(x)
+    res = float(np.max(np.abs(fun(x)[0])) / x[1])
+    M = max(1024, 16 * n)
+    E = _basis(n, M)
+    Fk = (2.0 / M) * (E.conj().T @ f(np.real(E @ c)))
+    phi_k = -(Vr[0] @ (1.0 / (1j * ks[None, :] * w - ev[:, None]))) * Fk
+    return dict(omega=w, period=2.0 * math.pi / w, rate=np.real(E @ c), phi=np.real(E @ phi_k),
+                alpha=np.real(E @ (c / (1j * ks * w))), residual=res, harmonics=n, x=x)
+
+
+def _balance(cart, lp, comp, dt, omega, rate_amplitude):
+    """harmonic_balance for the cart's friction; where Newton does not converge from the first
+    harmonic (a sharp friction law: nearly a relay), by continuation from a wider law."""
+    f = effective_friction(cart, lp, comp, dt)[0]
+    hb = harmonic_balance(lp, f, omega, rate_amplitude)
+    if hb is not None:
+        return hb
+    gm = cart.gimbal_motor
+    widths = gm.omega_c * np.geomspace(HB_WIDEN, 1.0, HB_WIDEN_STEPS)
+    x = None
+    for wc in widths:
+        wide = cart.with_(gimbal_motor=dataclasses.replace(gm, omega_c=float(wc)))
+        fw = effective_friction(wide, lp, comp, dt)[0]
+        if x is None:
+            pr = _first_harmonic(lp, fw)
+            if not pr:
+                return None
+            hb = harmonic_balance(lp, fw, pr[-1]["omega"], pr[-1]["rate_amplitude"])
+        else:
+            hb = harmonic_balance(lp, fw, None, None, start=x)
+        if hb is None:
+            return None
+        x = hb["x"]
+    return hb
+
+
+def _half_range(y):
+    return 0.5 * float(np.max(y) - np.min(y))
+
+
+def _first_harmonic(lp, f, full=False):
+    """The intersections 1 + N(A) G(jw) = 0 (first harmonic only), smallest amplitude first.
+
+    Found as the amplitudes at which the loop with the extra damping N(A) has its rightmost
+    poles on the imaginary axis (scanned, then bisected).  A cycle is stable where those
+    poles are in the right half plane below it and in the left above it."""
+    amps = np.geomspace(A_MIN, A_MAX, A_POINTS)
+    N = describing_function(f, amps)
+    lam = np.array([_critical(lp, k)[0] for k in N])
+    cycles = []
+    for i in np.nonzero(np.sign(lam[:-1]) != np.sign(lam[1:]))[0]:
+        lo, hi = math.log(amps[i]), math.log(amps[i + 1])
+        s_lo = lam[i]
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            v = _critical(lp, float(describing_function(f, [math.exp(mid)])[0]))[0]
+            if (v > 0) == (s_lo > 0):
+                lo = mid
+            else:
+                hi = mid
+        Aa = math.exp(0.5 * (lo + hi))
+        k = float(describing_function(f, [Aa])[0])
+        _, ev, vec = _critical(lp, k)
+        w = abs(ev.imag)
+        if w < 1e-6:
+            continue          # a real pole crossing: a drift, not an oscillation
+        ratio = abs(vec[0] / vec[3])
+        cycles.append(dict(stable=bool(s_lo > 0), rate_amplitude=Aa, omega=w, period=2.0 * math.pi / w,
+                           alpha_amplitude_deg=math.degrees(Aa / w), phi_amplitude_deg=math.degrees(Aa * ratio),
+                           damping_added=k))
+    if full:
+        return cycles, lam, N
+    return [c for c in cycles if c["stable"]]
+
+
+def predict(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None):
+    """The describing-function prediction, as a JSON-ready dict.
+
+    cycles: every amplitude at which the loop with N(A) has a pair of poles on the
+    imaginary axis, each with its stability; limit_cycle: the stable one of largest
+    amplitude (what the cart settles into), or None; verdict: "none", "cycle",
+    "unstable" (the linear loop itself), or "grows" (no bounded cycle in the range scanned).
+    """
+    comp = NONE if comp is None else comp
+    lp = loop(cart, gains, comp, dt, rate_cutoff_hz, psidot)
+    f, d = effective_friction(cart, lp, comp, dt)
+    Tc, wc = friction_parameters(cart)
+    cycles, lam, N = _first_harmonic(lp, f, full=True)
+    lin = _critical(lp, 0.0)[0]
+    for c in cycles:
+        if not c["stable"]:
+            continue
+        hb = _balance(cart, lp, comp, dt, c["omega"], c["rate_amplitude"])
+        c["harmonics"] = 1
+        c["first_harmonic"] = dict((k, c[k]) for k in ("omega", "period", "alpha_amplitude_deg", "phi_amplitude_deg"))
+        c["harmonic_balance"] = hb is not None
+        if hb is not None:
+            c.update(omega=hb["omega"], period=hb["period"], harmonics=hb["harmonics"],
+                     alpha_amplitude_deg=math.degrees(_half_range(hb["alpha"])),
+                     phi_amplitude_deg=math.degrees(_half_range(hb["phi"])),
+                     rate_peak=float(np.max(np.abs(hb["rate"]))))
+    stable = [c for c in cycles if c["stable"]]
+    if lin > 0 and not cycles:
+        verdict = "unstable"
+    elif lam[-1] > 0:
+        verdict = "grows"
+    elif stable:
+        verdict = "cycle"
+    else:
+        verdict = "none"
+    lc = max(stable, key=lambda c: c["rate_amplitude"]) if verdict == "cycle" else None
+    included = ["corrected linear plant, k5 with N^2 J_m", "back-EMF and viscous damping C_m on the true rate",
+                "tilt sensor low-pass %g Hz" % cart.tilt_bandwidth_hz,
+                "zero-order hold and rate difference as delays of dt/2 each (Pade), dt = %g s" % dt,
+                ("rate filter %g Hz" % rate_cutoff_hz) if rate_cutoff_hz else "no rate filter",
+                "not included: quantization, the wheel's speed loop"]
+    return dict(method="describing function, 1 + N(A) G(jw) = 0, G: torque at the gimbal axis to alphadot",
+                friction=dict(coulomb_Nm=Tc, width_rad_s=wc, max_damping=Tc / wc),
+                compensation=comp.as_dict(), compensation_active=comp.active, included=included,
+                dither_rate_amplitude=None if d is None else float(np.max(np.abs(d))),
+                linear_decay_rate=-lin, max_describing_function=float(N.max()),
+                verdict=verdict, limit_cycle=lc, cycles=cycles)
+
+
+def summary_line(pr):
+    """One line: the predicted cycle or none."""
+    lc = pr["limit_cycle"]
+    if pr["verdict"] == "cycle":
+        return ("friction limit cycle (describing function): phi +-%.3g deg, alpha +-%.3g deg, period %.3g s"
+                % (lc["phi_amplitude_deg"], lc["alpha_amplitude_deg"], lc["period"]))
+    if pr["verdict"] == "none":
+        return "friction limit cycle (describing function): none"
+    if pr["verdict"] == "grows":
+        return "friction limit cycle (describing function): none bounded, the motion grows beyond the range scanned"
+    return "friction limit cycle (describing function): not analyzed, the linear loop is unstable"
