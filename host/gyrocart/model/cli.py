@@ -55,6 +55,15 @@ def register(subparsers):
     add_compensation_options(a)
     a.set_defaults(func=cmd_analyze)
 
+    fs = command(sub, "friction-study", "compare the gimbal friction compensations on uncertain friction",
+                 "Feedforward, dither, a disturbance observer and an integrator, each tuned on the "
+                 "nominal cart, run on 0.5x to 2x its gimbal friction and the sharp law (model, "
+                 "quantized sensors, 40 Hz rate filter); the table of docs/friction.md.",
+                 ["gyrocart model friction-study", "gyrocart model friction-study --quick --json"])
+    common(fs, gains=False)
+    fs.add_argument("--quick", action="store_true", help="only the 0.5x, 2x and sharp 2x plants")
+    fs.set_defaults(func=cmd_friction_study)
+
     d = command(sub, "design", "gains from poles or LQR weights, checked by the exact test",
                 "LQR with Bryson weights from the largest acceptable deviations (--max-...), or "
                 "pole placement (--method place --poles): the paper's three gains, or four "
@@ -228,6 +237,20 @@ def cmd_analyze(args):
     an["friction_cycle"] = predict(cart, G, compensation_from(args), rate_cutoff_hz=args.rate_cutoff,
                                    psidot=args.psidot)
     _emit(args, an, "\n".join([_analysis_text(an)] + _friction_text(an["friction_cycle"])))
+
+
+def cmd_friction_study(args):
+    import sys
+    from . import friction_study as S
+    cart = load_cart(args.cart)
+
+    def progress(done, total, what):
+        sys.stderr.write("\r\x1b[Kfriction-study: run %d of %d: %s" % (done + 1, total, what))
+        sys.stderr.flush()
+
+    res = S.study(cart, progress=progress, plants=S.QUICK_PLANTS if args.quick else S.PLANTS)
+    sys.stderr.write("\r\x1b[K")
+    _emit(args, res, S.table(res))
 
 
 def cmd_design(args):

@@ -54,6 +54,8 @@ A_MIN, A_MAX, A_POINTS = 1e-5, 20.0, 240
 THETA_POINTS = 1024
 DITHER_SAMPLES = 400
 DITHER_HARMONICS = 199          # odd harmonics 1, 3, .. 199 of the square wave
+DITHER_ITERATIONS = 60
+DITHER_TABLE = 3000              # points of the averaged friction's table on each side of zero
 # the harmonic balance: odd harmonics 1 .. 2 n - 1 of the cycle, and the largest residual
 # (relative to the fundamental) accepted as converged
 HB_HARMONICS = 48
@@ -65,7 +67,7 @@ HB_STEP = 1e-8                  # rad/s: the step of f's derivative in the Jacob
 
 
 def _pade_delay(tau):
-    """(a, b): first-order Pade of exp(-s tau): y = 2 z - u with z' = a (u - z)."""
+    """a of the first-order Pade of exp(-s tau): y = 2 z - u with z' = a (u - z)."""
     return 2.0 / tau
 
 
@@ -168,17 +170,25 @@ def net_friction(cart, comp=None):
     return f
 
 
-def dither_waveform(lp, comp, dt=1e-3):
-    """The gimbal rate the square-wave dither alone drives (rad/s), DITHER_SAMPLES samples of one period."""
+def dither_waveform(lp, comp, dt=1e-3, friction=None):
+    """The gimbal rate the square-wave dither drives (rad/s), DITHER_SAMPLES samples of one period.
+
+    The linear loop's response to the square wave at its odd harmonics; with `friction`
+    (f(v), the torque opposing the rate) the friction acts on the dither's own motion too
+    (with no slow motion under it), found by a damped fixed-point iteration on the harmonics:
+    where the friction is a good part of the dither's amplitude it shrinks the motion a lot."""
     period = 2.0 * comp.dither_ticks * dt
     w0 = 2.0 * math.pi / period
-    t = np.arange(DITHER_SAMPLES) * period / DITHER_SAMPLES
-    d = np.zeros_like(t)
-    alphad = 3
-    for k in range(1, DITHER_HARMONICS + 1, 2):
-        # square wave +-D: 4 D/(pi k) sin(k w0 t)
-        h = response(lp, k * w0)[alphad]
-        d += 4.0 * comp.dither / (math.pi * k) * np.imag(h * np.exp(1j * k * w0 * t))
+    ks = np.arange(1, DITHER_HARMONICS + 1, 2)
+    h = _responses(lp, rows=(3,))(ks * w0)[0]
+    E = np.exp(1j * np.outer(np.arange(DITHER_SAMPLES) * 2.0 * math.pi / DITHER_SAMPLES, ks))
+    S = 4.0 * comp.dither / (math.pi * ks) * -1j          # the square wave: Re sum S_k exp(j k th)
+    d = np.real(E @ (h * S))
+    if friction is None:
+        return d
+    for _ in range(DITHER_ITERATIONS):
+        F = (2.0 / DITHER_SAMPLES) * (E.conj().T @ friction(d))
+        d = 0.5 * d + 0.5 * np.real(E @ (h * (S - F)))
     return d
 
 
@@ -188,11 +198,15 @@ def effective_friction(cart, lp, comp=None, dt=1e-3):
     f = net_friction(cart, comp)
     if not comp.dither:
         return f, None
-    d = dither_waveform(lp, comp, dt)
+    d = dither_waveform(lp, comp, dt, net_friction(cart, comp))
+    # the average tabulated once (log-spaced about zero) and interpolated: the scans call it
+    # on hundreds of thousands of rates
+    pos = np.geomspace(1e-7, 2.0 * (A_MAX + float(np.max(np.abs(d)))), DITHER_TABLE)
+    grid = np.concatenate([-pos[::-1], [0.0], pos])
+    table = np.array([f(v + d).mean() for v in grid])
 
     def fd(v):
-        v = np.asarray(v, dtype=float)
-        return f(v[..., None] + d).mean(axis=-1)
+        return np.interp(np.asarray(v, dtype=float), grid, table)
     return fd, d
 
 
@@ -385,13 +399,14 @@ def _first_harmonic(lp, f, full=False):
     return [c for c in cycles if c["stable"]]
 
 
-def predict(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None):
+def predict(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None, refine=True):
     """The describing-function prediction, as a JSON-ready dict.
 
     cycles: every amplitude at which the loop with N(A) has a pair of poles on the
     imaginary axis, each with its stability; limit_cycle: the stable one of largest
     amplitude (what the cart settles into), or None; verdict: "none", "cycle",
     "unstable" (the linear loop itself), or "grows" (no bounded cycle in the range scanned).
+    refine=False skips the harmonic balance (the verdict is the same, the figures first-harmonic).
     """
     comp = NONE if comp is None else comp
     lp = loop(cart, gains, comp, dt, rate_cutoff_hz, psidot)
@@ -400,7 +415,7 @@ def predict(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None):
     cycles, lam, N = _first_harmonic(lp, f, full=True)
     lin = _critical(lp, 0.0)[0]
     for c in cycles:
-        if not c["stable"]:
+        if not (c["stable"] and refine):
             continue
         hb = _balance(cart, lp, comp, dt, c["omega"], c["rate_amplitude"])
         c["harmonics"] = 1
