@@ -24,7 +24,7 @@
 #define RESET_WDRF  0x08u
 #define RESET_JTRF  0x10u
 
-#define RESET_KEEP_SIZE 18u   /* >= sizeof(struct recovery_record), checked in app.c */
+#define RESET_KEEP_SIZE 13u   /* >= sizeof(struct recovery_record), checked in app.c */
 
 /* Read and clear the reset cause, decide whether the kept record is valid,
  * enable the watchdog (about 60 ms). */
@@ -40,7 +40,7 @@ uint16_t reset_count(void);
  * valid (power-on, never stored, or corrupted). */
 bool reset_keep_load(uint8_t out[RESET_KEEP_SIZE]);
 
-/* Store a record to survive the next non-power-on reset.  About 470 cycles
+/* Store a record to survive the next non-power-on reset.  About 355 cycles
  * (copy and CRC of RESET_KEEP_SIZE bytes), callable from the tick. */
 void reset_keep_store(const uint8_t rec[RESET_KEEP_SIZE]);
 

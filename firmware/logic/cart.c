@@ -11,6 +11,8 @@ void cart_configure(struct cart_config *cfg, const struct params *p)
 {
     control_configure(&cfg->ctl, p->K_ALPHA, p->C_ALPHA, p->K_PHI, p->K_PHIDOT, p->M2,
                       p->RATE_CUTOFF, p->DUTY_MAX, p->GMOTOR_SIGN);
+    friction_configure(&cfg->ctl.fric, p->FF_COULOMB, p->FF_WIDTH, p->FF_VISCOUS, p->DITHER,
+                       p->DITHER_TICKS);
     sched_configure(&cfg->sched, p);
     supervisor_configure(&cfg->sup, p->PHI_LIMIT, p->ALPHA_LIMIT, p->ENC_ERR_MAX, p->WHEEL_ARM);
     supervisor_set_sag(&cfg->sup, p->WHEEL_SAG);
@@ -86,8 +88,6 @@ uint8_t cart_recover(struct cart *c, const struct cart_config *cfg, const struct
 
 void cart_record(const struct cart *c, struct recovery_record *rec)
 {
-    rec->magic = 0;
-    rec->crc = 0;
     rec->state = c->sup.state;
     rec->rearms = c->sup.rearms;
     rec->fault = c->sup.fault;
@@ -107,6 +107,41 @@ static __attribute__((noinline)) void update_gains(struct cart *c, const struct 
     c->gains_gen = cfg->sched.gen;
 }
 
+/* The ticks supervisor_quiet_at() declines (commands, faults, the states
+ * before BALANCING): the supervisor's rules on its input gathered in memory,
+ * and what they decide into c->last. */
+static __attribute__((noinline)) void supervise(struct cart *c, const struct cart_config *cfg,
+                                                const struct cart_in *in, const struct ctl_input *a,
+                                                const struct ctl_output *co, uint8_t thermal,
+                                                int16_t wduty)
+{
+    static struct sup_input si;
+    static struct sup_output so;
+    si.phi = a->phi;
+    si.alpha = a->alpha;
+    si.index_seen = c->tilt.ref_state == TILT_REF_INDEX;
+    si.thermal = thermal;
+    si.tilt_errors = in->tilt_errors;
+    si.gimbal_errors = in->gimbal_errors;
+    si.deadline_missed = in->deadline_missed;
+    si.wheel_rpm = c->fw.rpm;
+    si.wheel_valid = c->fw.valid;
+    si.wheel_stalled = c->fw.stalled;
+    si.cmd = in->cmd;
+    supervisor_step(&c->sup, &cfg->sup, &si, &so);
+
+    struct cart_out *out = &c->last;
+    const uint8_t drive = so.gimbal == GIMBAL_DRIVE;
+    out->gimbal_mode = so.gimbal;
+    out->gimbal_duty = drive ? co->duty : 0;
+    out->wheel_mode = so.wheel;
+    out->wheel_duty = so.wheel == WHEEL_RUN ? wduty : 0;
+    out->state = so.state;
+    out->fault = so.fault;
+    out->result = so.result;
+    out->u = drive ? co->u : 0;
+}
+
 void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_in *in)
 {
     struct cart_out *out = &c->last;
@@ -114,7 +149,7 @@ void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_
     /* A new index edge re-references the tilt (the latch is the count at the edge). */
     if (in->index_count != c->index_count) {
         c->index_count = in->index_count;
-        tilt_index(&c->tilt, &cfg->ang, in->tilt_at_index);
+        tilt_index(&c->tilt, &cfg->ang, in->tilt_at_index, in->tilt_errors);
     }
     c->wheel_count = (int16_t)(uint16_t)((uint16_t)c->wheel_count + in->wheel_edges);
 
@@ -128,51 +163,48 @@ void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_
      * speed measurement or the configuration changes) */
     if (c->fw.rpm != c->gains_rpm || cfg->sched.gen != c->gains_gen)
         update_gains(c, cfg);
+    /* the dither's k counts from the first driven tick (s = +1 there): restart it
+     * while the last tick did not drive the gimbal */
+    if (out->gimbal_mode != GIMBAL_DRIVE)
+        friction_restart(&c->ctl.fric);
     static struct ctl_output co;
     control_tick_gains(&cfg->ctl, &c->gains, &c->ctl, &a, &co);
 
     /* The flywheel runs in the states the supervisor decided last tick. */
-    int16_t wduty = flywheel_tick(&c->fw, &cfg->fw, c->wheel_count, out->wheel_mode == WHEEL_RUN);
+    int16_t wduty = flywheel_tick_step(&c->fw, &cfg->fw, c->wheel_count, out->wheel_mode == WHEEL_RUN);
 
     /* THERMAL FLAG, debounced: a bridge is hot once its flag has read low on
      * THERMAL_DEBOUNCE_TICKS ticks in a row. */
-    static struct sup_input si;
-    si.thermal = 0;
+    uint8_t thermal = 0;
     if (in->thermal | c->th_hist[0] | c->th_hist[1]) {     /* mostly all 0: skip */
         uint8_t hg = (uint8_t)((uint8_t)(c->th_hist[0] << 1) | ((in->thermal & SUP_TH_GIMBAL) ? 1u : 0u));
         uint8_t hw = (uint8_t)((uint8_t)(c->th_hist[1] << 1) | ((in->thermal & SUP_TH_WHEEL) ? 1u : 0u));
         c->th_hist[0] = hg;
         c->th_hist[1] = hw;
-        si.thermal = (uint8_t)((((hg & TH_MASK) == TH_MASK) ? SUP_TH_GIMBAL : 0u) |
-                               (((hw & TH_MASK) == TH_MASK) ? SUP_TH_WHEEL : 0u));
+        thermal = (uint8_t)((((hg & TH_MASK) == TH_MASK) ? SUP_TH_GIMBAL : 0u) |
+                            (((hw & TH_MASK) == TH_MASK) ? SUP_TH_WHEEL : 0u));
     }
-    si.phi = a.phi;
-    si.alpha = a.alpha;
-    si.index_seen = c->tilt.ref_state == TILT_REF_INDEX;
-    si.tilt_errors = in->tilt_errors;
-    si.gimbal_errors = in->gimbal_errors;
-    si.deadline_missed = in->deadline_missed;
-    si.wheel_rpm = c->fw.rpm;
-    si.wheel_valid = c->fw.valid;
-    si.wheel_stalled = c->fw.stalled;
-    si.cmd = in->cmd;
-    static struct sup_output so;
-    if (!supervisor_quiet(&c->sup, &cfg->sup, &si, &so))
-        supervisor_step(&c->sup, &cfg->sup, &si, &so);
-
-    const uint8_t drive = so.gimbal == GIMBAL_DRIVE;
-    out->gimbal_mode = so.gimbal;
-    out->gimbal_duty = drive ? co.duty : 0;
-    out->wheel_mode = so.wheel;
-    out->wheel_duty = so.wheel == WHEEL_RUN ? wduty : 0;
-    out->state = so.state;
-    out->fault = so.fault;
-    out->result = so.result;
+    /* The all-clear balancing tick straight from the values at hand; the
+     * supervisor's rules, out of line, for the others (supervise()). */
+    uint16_t fault;
+    if (supervisor_quiet_at(&c->sup, &cfg->sup, (uint8_t)(in->cmd | thermal | in->deadline_missed | c->fw.stalled),
+                            in->tilt_errors, in->gimbal_errors, a.phi, a.alpha, c->fw.valid, c->fw.rpm,
+                            &fault)) {
+        out->gimbal_mode = GIMBAL_DRIVE;
+        out->gimbal_duty = co.duty;
+        out->wheel_mode = WHEEL_RUN;
+        out->wheel_duty = wduty;
+        out->state = SUP_BALANCING;
+        out->fault = fault;
+        out->result = SUP_R_NONE;
+        out->u = co.u;
+    } else {
+        supervise(c, cfg, in, &a, &co, thermal, wduty);
+    }
     out->tilt_ref = c->tilt.ref_state;
     out->phi = a.phi;
     out->alpha = a.alpha;
     out->phi_rate = co.phi_rate;
     out->alpha_rate = co.alpha_rate;
-    out->u = drive ? co.u : 0;
     out->wheel_rpm = c->fw.rpm;
 }
