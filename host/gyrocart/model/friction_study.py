@@ -1,26 +1,29 @@
 """Four ways to keep the gimbal's Coulomb friction from leaving a limit cycle, compared by measurement.
 
-The cart's friction is known only to +-50 %: each method is tuned on the nominal plant, then
-run on plants with 0.5x, 1x, 1.5x and 2x the gimbal's Coulomb friction and with the sharper
-law omega_c = 0.03 rad/s (at 1x and 2x), all in the model with the quantized sensors and the
-firmware's 40 Hz rate filter, from the paper's initial conditions (phi 2 deg, alpha 25 deg):
+The cart's friction is known only to +-50 %: each method is tuned on the nominal plant (the
+setting of its grid with the smallest max(|phi|/0.1 deg, |alpha|/1 deg) from 3 s on), then run
+on plants with 0.5x, 1x, 1.5x and 2x the gimbal's Coulomb friction, with the sharper law
+omega_c = 0.03 rad/s (at 1x and 2x), and at 2x with the cage's inertia 1.5x or the wheel at
+4000 rpm under the compensations' nominal model; all in the model with the quantized sensors
+and the firmware's 40 Hz rate filter, from the paper's initial conditions (phi 2, alpha 25 deg):
 
     feedforward   M += coulomb clamp(rate/width, -1, 1) + viscous rate (compensation.py), the
                   coulomb and viscous parts the nominal N tau_c and N^2 b_m, the width tuned
     dither        M += dither s(k), a square wave of dither_ticks ticks per half period
-                  (compensation.py); its amplitude tuned on the nominal plant, and a second
-                  row with the amplitude the describing function asks for at 2x the friction
+                  (compensation.py), the amplitude tuned; a second row with the amplitude the
+                  describing function asks for at 2x the friction (robust_dither)
     observer      a disturbance observer on the gimbal axis: from the nominal gimbal model
                   k5 alphadd = M - C_m alphadot + H phidot - f, the friction estimate
                   f^ = Q(M - C_m alphadot + H phidot) - k5 Q(s alphadot), Q a first-order low-pass
-                  (its bandwidth tuned), added to M
+                  (its bandwidth tuned), added to M; a second row with the fastest Q tried
     integrator    M += -K_i integral(alpha) dt: integral action on alpha, K_i tuned (both signs)
 
 Measured on each plant: max |phi| and |alpha| from 3 s on, the RMS gimbal duty from 3 s on
 (the cost), whether it fell, and whether it meets the rest criterion (|phi| < 0.1 deg and
-|alpha| < 1 deg from 3 s on).  run() is closedloop.run(sensors=True) with a hook for the
-add-ons that need more than the rate (the observer, the integrator); with the plain law and a
-Compensation it gives closedloop.run's trajectory (tests/gyrocart/model/test_friction_study.py).
+|alpha| < 1 deg from 3 s on).  The method kept is the cheapest (largest RMS duty over the
+plants) of those at rest on every plant.  run() is closedloop.run(sensors=True) with a hook
+for the add-ons that need more than the rate (the observer, the integrator); with the plain
+law and a Compensation it gives closedloop.run's trajectory (tests/gyrocart/model/test_friction_study.py).
 """
 
 import dataclasses
@@ -41,9 +44,14 @@ X0 = (math.radians(2.0), math.radians(25.0), 0.0, 0.0)
 RATE_CUTOFF_HZ = 40.0
 DURATION, SETTLE = 10.0, 3.0           # s: the run, and the time from which the rest is judged
 REST_PHI, REST_ALPHA = 0.1, 1.0        # deg: the rest criterion
-PLANTS = (("0.5x", 0.5, None), ("1x", 1.0, None), ("1.5x", 1.5, None), ("2x", 2.0, None),
-          ("sharp 1x", 1.0, 0.03), ("sharp 2x", 2.0, 0.03))
-QUICK_PLANTS = tuple(p for p in PLANTS if p[0] in ("0.5x", "2x", "sharp 2x"))
+# (name, friction scale, omega_c or None for the cart's, other changes of the cart): the last
+# two keep the compensations' nominal model but change the cart under them
+PLANTS = (("0.5x", 0.5, None, {}), ("1x", 1.0, None, {}), ("1.5x", 1.5, None, {}), ("2x", 2.0, None, {}),
+          ("sharp 1x", 1.0, 0.03, {}), ("sharp 2x", 2.0, 0.03, {}),
+          ("2x, cage 1.5x", 2.0, None, dict(I_C22=1.5)), ("2x, 4000 rpm", 2.0, None, dict(Omega=0.8)))
+QUICK_PLANTS = tuple(p for p in PLANTS if p[0] in ("0.5x", "2x", "sharp 2x", "2x, 4000 rpm"))
+# the observer's bandwidth where it is not tuned on the nominal plant: the fastest tried
+OBSERVER_FAST_HZ = 160.0
 DITHER_TICKS = 10
 
 
@@ -158,10 +166,13 @@ def score(m):
     return max(m["phi"] / REST_PHI, m["alpha"] / REST_ALPHA)
 
 
-def plant(cart, scale, omega_c=None):
+def plant(cart, scale, omega_c=None, changes=None):
+    """The cart with its gimbal friction scaled, its width set, and other fields scaled by `changes`."""
     gm = cart.gimbal_motor
+    scaled = {k: getattr(cart, k) * v for k, v in (changes or {}).items()}
     return cart.with_(gimbal_motor=dataclasses.replace(gm, tau_c=gm.tau_c * scale,
-                                                       omega_c=gm.omega_c if omega_c is None else omega_c))
+                                                       omega_c=gm.omega_c if omega_c is None else omega_c),
+                      **scaled)
 
 
 def candidates(cart):
@@ -179,7 +190,7 @@ def candidates(cart):
                       lambda c, D=D: Fixed(Compensation(dither=D, dither_ticks=DITHER_TICKS)))
                      for D in (0.05, 0.1, 0.2)]
     out["observer"] = [("Q %g Hz" % hz, dict(bandwidth_hz=hz), lambda c, hz=hz: Observer(cart, hz))
-                       for hz in (5.0, 10.0, 20.0, 40.0)]
+                       for hz in (10.0, 20.0, 40.0, 80.0, 160.0)]
     ki = abs(GAINS.K_alpha)
     out["integrator"] = [("K_i %+.3g N m/(rad s)" % (sg * ki / T), dict(K_i=sg * ki / T),
                           lambda c, k=sg * ki / T: Integrator(k))
@@ -213,7 +224,7 @@ def study(cart, gains=GAINS, progress=None, plants=PLANTS):
     progress(done, total, what) is called before each run."""
     cand = candidates(cart)
     # runs: the tuning grids, then each row (none, every method, the DF dither) on every plant
-    total = sum(len(g) for g in cand.values()) + (len(cand) + 2) * len(plants)
+    total = sum(len(g) for g in cand.values()) + (len(cand) + 3) * len(plants)
     done = [0]
 
     def say(what):
@@ -228,11 +239,10 @@ def study(cart, gains=GAINS, progress=None, plants=PLANTS):
             say("tuning %s: %s" % (method, label))
             m = measure(run(cart, gains, make(cart)))
             tried.append((score(m), m["rms_duty"] if m["rms_duty"] is not None else math.inf, label, params, make, m))
-        # the best score; where several meet the criterion with margin two, the cheapest of those
-        good = [x for x in tried if x[0] < 0.5]
-        best = min(good, key=lambda x: x[1]) if good else min(tried, key=lambda x: x[0])
-        tuning[method] = dict(rule="cheapest with max(|phi|/0.1, |alpha|/1) < 0.5 on the nominal plant, "
-                                   "else the smallest", chosen=best[2],
+        # the best score on the nominal plant
+        best = min(tried, key=lambda x: x[0])
+        tuning[method] = dict(rule="the smallest max(|phi|/0.1 deg, |alpha|/1 deg) from 3 s on, nominal plant",
+                              chosen=best[2],
                               tried=[dict(setting=x[2], score=x[0] if math.isfinite(x[0]) else None, **x[5])
                                      for x in tried])
         rows.append(dict(method=method, setting=best[2], params=best[3], make=best[4]))
@@ -242,11 +252,15 @@ def study(cart, gains=GAINS, progress=None, plants=PLANTS):
                 rows.append(dict(method="dither (2x by DF)", setting="%g N m" % D,
                                  params=dict(dither=D, dither_ticks=DITHER_TICKS),
                                  make=lambda c, D=D: Fixed(Compensation(dither=D, dither_ticks=DITHER_TICKS))))
+        if method == "observer":
+            hz = OBSERVER_FAST_HZ
+            rows.append(dict(method="observer (fast)", setting="Q %g Hz" % hz, params=dict(bandwidth_hz=hz),
+                             make=lambda c, hz=hz: Observer(cart, hz)))
     for row in rows:
         row["results"] = {}
-        for name, scale, wc in plants:
+        for name, scale, wc, changes in plants:
             say("%s (%s) on %s" % (row["method"], row["setting"], name))
-            row["results"][name] = measure(run(plant(cart, scale, wc), gains, row["make"](cart)))
+            row["results"][name] = measure(run(plant(cart, scale, wc, changes), gains, row["make"](cart)))
         row["rest_everywhere"] = all(r["rest"] for r in row["results"].values())
         del row["make"]
     kept = [r for r in rows if r["rest_everywhere"]]

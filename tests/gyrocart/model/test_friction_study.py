@@ -39,9 +39,10 @@ def quick():
 
 def test_study_structure(quick):
     methods = [r["method"] for r in quick["rows"]]
-    assert methods == ["none", "feedforward", "dither", "dither (2x by DF)", "observer", "integrator"]
+    assert methods == ["none", "feedforward", "dither", "dither (2x by DF)", "observer", "observer (fast)",
+                       "integrator"]
     for r in quick["rows"]:
-        assert list(r["results"]) == ["0.5x", "2x", "sharp 2x"]
+        assert list(r["results"]) == ["0.5x", "2x", "sharp 2x", "2x, 4000 rpm"]
         for m in r["results"].values():
             assert set(m) == {"phi", "alpha", "rms_duty", "fell", "rest"}
     assert set(quick["tuning"]) == {"feedforward", "dither", "observer", "integrator"}
@@ -49,21 +50,28 @@ def test_study_structure(quick):
 
 
 def test_kept_method_rests_where_the_others_do_not(quick):
-    """The measured conclusion of docs/friction.md: the dither, its amplitude the describing
-    function's for twice the friction, is at rest from 0.5x to 2x and with the sharp law;
-    the feedforward and the integrator tuned on the nominal cart, and no compensation, are not."""
+    """The measured conclusion of docs/friction.md: the disturbance observer with the fast Q is
+    at rest from 0.5x to 2x friction, with the sharp law, and with the wheel slower than its
+    model says; no compensation, the feedforward, the integrator and the dither tuned on the
+    nominal cart miss at 2x, and the dither the describing function sizes for 2x misses when
+    the wheel is slower than the model it was sized on."""
     rows = {r["method"]: r for r in quick["rows"]}
-    assert quick["kept"]["method"] == "dither (2x by DF)"
-    assert all(m["rest"] for m in rows["dither (2x by DF)"]["results"].values())
-    for other in ("none", "feedforward", "integrator"):
+    assert quick["kept"]["method"] == "observer (fast)"
+    assert all(m["rest"] for m in rows["observer (fast)"]["results"].values())
+    for other in ("none", "feedforward", "integrator", "dither"):
         assert not rows[other]["results"]["2x"]["rest"], other
-    # the cheapest dither that rests on the nominal plant is too small for twice the friction
-    assert rows["dither"]["results"]["0.5x"]["rest"] and not rows["dither"]["results"]["2x"]["rest"]
+    assert rows["dither"]["results"]["0.5x"]["rest"]
+    df = rows["dither (2x by DF)"]["results"]
+    assert df["2x"]["rest"] and df["sharp 2x"]["rest"] and not df["2x, 4000 rpm"]["rest"]
+    # and it costs less than the dither that rests at 2x
+    cost = {k: max(m["rms_duty"] for m in rows[k]["results"].values()) for k in ("observer (fast)", "dither (2x by DF)")}
+    assert cost["observer (fast)"] < 0.5 * cost["dither (2x by DF)"]
 
 
-def test_command(capsys):
+def test_command(capsys, monkeypatch):
+    monkeypatch.setattr(S, "QUICK_PLANTS", S.QUICK_PLANTS[:1])     # the wiring, not the figures again
     assert main(["model", "friction-study", "--quick", "--json"]) in (0, None)
     captured = capsys.readouterr()
     res = json.loads(captured.out)
-    assert res["plants"] == ["0.5x", "2x", "sharp 2x"] and res["kept"] is not None
+    assert res["plants"] == ["0.5x"] and len(res["rows"]) == 7
     assert "friction-study: run" in captured.err
