@@ -47,7 +47,9 @@
  * rest against its gearhead's friction with the default compensation: the LQR
  * design of `gyrocart model design --max-alpha 10` (K_alpha = -0.31145 N m/rad,
  * C_alpha = 0.048773 N m s/rad, K_phi = 2.90987 N m/rad) and a dither of 0.2 N m
- * at the gimbal, 10 ticks per half period (no Coulomb or viscous feedforward:
+ * at the gimbal, 10 ticks per half period (twice the 0.0958 N m `design` picks as
+ * the smallest that rests at 0.5-2x the cart file's friction: that friction is
+ * ASSUMED, not measured, so the default keeps the margin) (no Coulomb or viscous feedforward:
  * the gimbal rate estimate cannot resolve the friction band, docs/control.md),
  * converted to firmware units for 11800 gimbal and 7200 tilt counts per
  * revolution and 1.284e-3 N m per duty step (the motor and H-bridge model), as
