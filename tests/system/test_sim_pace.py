@@ -45,11 +45,18 @@ def stop_sim(proc):
         raise
 
 
+# The slow cart's replies come late by the wall clock, later still on a loaded machine: more
+# resends of a longer wait than the default 0.1 s x 4, yet short enough that the stream's
+# wall-clock wait for a frame (5 periods of 0.1 s + the timeout = 0.8 s) stays below the
+# 1 s between frames at 0.1x, so the silence is diagnosed on the cart's clock as meant.
+SLOW_LINK = ["--timeout", "0.3", "--retries", "6"]
+
+
 def test_a_slow_cart_streams_at_its_own_pace(gyrocart, tmp_path):
     proc, port = start_sim(tmp_path, 0.1)
     try:
         t0 = time.monotonic()
-        status, out, err = gyrocart("--port", port, "--json", "stream", "--count", "3", "--rate", "10")
+        status, out, err = gyrocart("--port", port, *SLOW_LINK, "--json", "stream", "--count", "3", "--rate", "10")
         assert status == 0, err
         ticks = [json.loads(x)["tick"] for x in out.splitlines()]
         assert len(ticks) == 3 and all(b - a == 100 for a, b in zip(ticks, ticks[1:]))
@@ -61,7 +68,7 @@ def test_a_slow_cart_streams_at_its_own_pace(gyrocart, tmp_path):
 def test_the_summary_gives_the_state_at_the_end(gyrocart, tmp_path):
     proc, port = start_sim(tmp_path, 4, "spinup", "--json")        # the flywheel at rest
     try:
-        status, out, err = gyrocart("--port", port, "--json", "arm", "--no-wait")
+        status, out, err = gyrocart("--port", port, *SLOW_LINK, "--json", "arm", "--no-wait")
         assert status == 0 and json.loads(out)["state_name"] == "SPINUP", (out, err)
         # READY by itself after ~5 s of the cart's time: 8 s of the wall clock is 32 s of
         # it at --speed 4, and more than 5 s on a machine too busy to keep half that pace
