@@ -1,0 +1,142 @@
+"""The firmware's balance law in its own fixed point, for model runs that must command
+what the firmware commands (robustness campaigns' --model-only screening).
+
+The same integer arithmetic as firmware/logic/control.c and filter.h/filter.c, step for
+step, in Python ints (which never overflow; every C intermediate is shown to fit its
+type in control.c and filter.h, and where the C casts to int16 the value is wrapped the
+same way here):
+
+    rate filter  x = 256 * clamp(count - last, +-63)  (int16 wrapping difference)
+                 acc = (x - y) * a + frac;  y += acc >> 16;  frac = acc & 0xFFFF
+    law          pos  = k_phi * phi - k_alpha * alpha                  (Q12 duty)
+                 rate = k_phidot * phi_rate - c_alpha * alpha_rate     (Q14 duty)
+                 acc  = (pos >> 1) + (rate >> 3) + bias                (Q11 duty)
+                 saturate on acc, else u = acc >> 11 (floor; bias holds the half step)
+
+tests/gyrocart/model/test_fwlaw.py compiles control.c and filter.c for the host and
+compares every output and state with this module on random inputs, bit for bit.
+
+Further terms of the firmware's law (the friction compensation added to the
+accumulator before the saturation) belong in Law.accumulate, between the law's sum
+and saturate(): one place, as in control.c.
+"""
+
+RATE_Q = 8
+RATE_DIFF_MAX = 63
+KPOS_Q, KRATE_Q, ACC_Q = 12, 6, 11
+DUTY_TOP = 799                  # Timer1 TOP: duty steps are 1/(TOP + 1) of the period
+_MASK32 = 0xFFFFFFFF
+_Q30_ONE = 1 << 30
+_TWO_PI_Q28 = 1686629713
+_COEF_K = 10
+
+
+def wrap16(x):
+    """x modulo 2^16 as a signed 16-bit value (a C cast to int16_t)."""
+    return ((x + 0x8000) & 0xFFFF) - 0x8000
+
+
+def rate_coef(cutoff_hz, rate_hz):
+    """a = 1 - exp(-2 pi fc / fs) in Q16, by filter.c's integer doubling (not exp())."""
+    if cutoff_hz == 0 or rate_hz == 0:
+        return 0
+    if cutoff_hz > rate_hz:
+        return 65535
+    w_q28 = ((_TWO_PI_Q28 // rate_hz) * cutoff_hz) & _MASK32
+    v = w_q28 >> (_COEF_K - 2)
+    v2 = (v * v) >> 30
+    v3 = (v2 * v) >> 30
+    b = (v - v2 // 2 + v3 // 6) & _MASK32
+    for _ in range(_COEF_K):
+        b = ((b * ((2 * _Q30_ONE - b) & _MASK32)) >> 30) & _MASK32
+    a = (b + (1 << 13)) >> 14
+    return min(a, 65535)
+
+
+class RateFilter:
+    """struct rate_filter: rate_reset / rate_step."""
+
+    __slots__ = ("last", "y", "frac")
+
+    def __init__(self, now=0):
+        self.reset(now)
+
+    def reset(self, now):
+        self.last, self.y, self.frac = wrap16(now), 0, 0
+
+    def step(self, a, now):
+        now = wrap16(now)
+        d = wrap16(now - self.last)
+        self.last = now
+        if d > RATE_DIFF_MAX:
+            d = RATE_DIFF_MAX
+        elif d < -RATE_DIFF_MAX:
+            d = -RATE_DIFF_MAX
+        e = wrap16(d * 256 - self.y)
+        acc = e * a + self.frac
+        self.y = wrap16(self.y + (acc >> 16))
+        self.frac = acc & 0xFFFF
+        return self.y
+
+
+class Law:
+    """struct ctl_config from the parameters' raw values (control_configure)."""
+
+    def __init__(self, k_alpha, c_alpha, k_phi, k_phidot=0, m2=0, rate_cutoff=40, duty_max=600,
+                 gmotor_sign=1, control_hz=1000):
+        self.k_alpha, self.c_alpha = wrap16(k_alpha), wrap16(c_alpha)
+        self.k_phi, self.k_phidot = wrap16(k_phi), wrap16(k_phidot)
+        self.m2 = wrap16(m2)
+        lim = DUTY_TOP if (duty_max & 0xFFFF) > DUTY_TOP else duty_max & 0xFFFF
+        self.duty_max = lim
+        self.bias = self.m2 * (1 << ACC_Q) + (1 << (ACC_Q - 1))
+        self.acc_hi = (lim + 1) * (1 << ACC_Q)
+        self.acc_lo = -lim * (1 << ACC_Q)
+        self.rate_a = rate_coef((rate_cutoff & 0xFFFF) or 1, control_hz)
+        self.gmotor_sign = -1 if gmotor_sign < 0 else 1
+
+    @classmethod
+    def from_params(cls, params, control_hz=1000):
+        """From {wire name: raw} (the firmware's parameter names, param_table.h)."""
+        return cls(params["k_alpha"], params["c_alpha"], params["k_phi"], params.get("k_phidot", 0),
+                   params.get("m2", 0), params.get("rate_cutoff", 40), params.get("duty_max", 600),
+                   params.get("gmotor_sign", 1), control_hz)
+
+    def accumulate(self, phi, alpha, phi_rate, alpha_rate):
+        """The Q11 accumulator before the saturation."""
+        pos = self.k_phi * phi - self.k_alpha * alpha
+        rate = self.k_phidot * phi_rate - self.c_alpha * alpha_rate
+        return (pos >> 1) + (rate >> 3) + self.bias
+
+    def saturate(self, a):
+        """(u, saturated) from the accumulator."""
+        if a >= self.acc_hi:
+            return self.duty_max, 1
+        if a < self.acc_lo:
+            return -self.duty_max, 1
+        return a >> ACC_Q, 0
+
+    def law(self, phi, alpha, phi_rate, alpha_rate):
+        """control_law: (u, saturated) for int16 angles (counts) and rates (counts/tick Q8)."""
+        return self.saturate(self.accumulate(wrap16(phi), wrap16(alpha), wrap16(phi_rate),
+                                             wrap16(alpha_rate)))
+
+
+class Controller:
+    """struct ctl_state with a Law: control_reset / control_tick."""
+
+    def __init__(self, law, phi=0, alpha=0):
+        self.law = law
+        self.phi_f, self.alpha_f = RateFilter(phi), RateFilter(alpha)
+
+    def reset(self, phi, alpha):
+        self.phi_f.reset(phi)
+        self.alpha_f.reset(alpha)
+
+    def tick(self, phi, alpha):
+        """(u, duty, phi_rate, alpha_rate, saturated) as struct ctl_output."""
+        lw = self.law
+        pr = self.phi_f.step(lw.rate_a, phi)
+        ar = self.alpha_f.step(lw.rate_a, alpha)
+        u, sat = lw.law(phi, alpha, pr, ar)
+        return u, (-u if lw.gmotor_sign < 0 else u), pr, ar, sat
