@@ -6,6 +6,7 @@ Subpackages:
   gyrocart.device    talking to the cart over its serial link: client, parameters, stream, backup
   gyrocart.tool      the tuner's commands (`gyrocart --port PORT <command>`) over gyrocart.device
   gyrocart.hil       hardware-in-the-loop: the firmware ELF on simavr against the plant (`gyrocart sim`)
+  gyrocart.campaign  robustness campaigns: many HIL or model runs over the cart's uncertainty (Dask)
   gyrocart.bench     the benchmark (`make bench`): cycles, footprint, HIL and serial speed of the ELF
 
 Modules: gyrocart.cli (the `gyrocart` command), errors and exits (one-line errors and their

@@ -20,6 +20,7 @@ COMMAND_MODULES = [
     "gyrocart.tool",          # the tuner over serial: info, params, set, stream, log, ...
     "gyrocart.model.cli",     # the plant model: analyze, design, simulate, figures
     "gyrocart.hil.cli",       # the simulated cart: sim
+    "gyrocart.campaign.cli",  # robustness campaigns over the cart's uncertainty
 ]
 
 # A value that begins with '-' and a digit or a point: a negative number, or a list

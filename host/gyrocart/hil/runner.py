@@ -42,6 +42,7 @@ Python per step); the two plants agree to 1e-9 on every scenario tested.
 import collections
 import math
 import signal
+import threading
 import time
 
 from ..model.plant import Plant
@@ -306,7 +307,9 @@ class Runner:
         if self.pty is not None:
             for s in (signal.SIGTERM, signal.SIGINT):
                 old[s] = signal.signal(s, on_signal)
-        else:
+        elif threading.current_thread() is threading.main_thread():
+            # (a run in a worker thread - a campaign's Dask worker - leaves the signals
+            # to its process: Python lets only the main thread set handlers)
             old[signal.SIGTERM] = signal.signal(signal.SIGTERM, on_signal)
 
         h = None
