@@ -218,7 +218,22 @@ def report(b):
         t = r["telemetry"]
         out.append(fmt_row("highest telemetry rate, no lost frames", "%s Hz (firmware cap %d Hz)"
                            % (t["max_rate_hz"], t["firmware_cap_hz"])))
-    out.append("6. model (host Python)")
+    out.append("6. campaigns (gyrocart campaign, %s)" % "campaigns/balance-uncertainty.toml")
+    if not failed("campaign"):
+        c = r["campaign"]
+        h, m, cl = c["hil"], c["model"], c["cluster"]
+        out.append(fmt_row("HIL runs per hour per worker (10 s balance)", "%d (%.2f s a run, %d runs)"
+                           % (h["runs_per_hour_per_worker"], h["mean_wall_s"], h["runs"])))
+        out.append(fmt_row("model-only runs per hour per worker", "%d (%.2f s a run, %d runs)"
+                           % (m["runs_per_hour_per_worker"], m["mean_wall_s"], m["runs"])))
+        out.append(fmt_row("%d HIL runs on a LocalCluster of 1 / 2 workers" % cl["one"]["runs"],
+                           "%.1f / %.1f s: ratio %.2f" % (cl["one"]["wall_s"], cl["two"]["wall_s"],
+                                                         cl["ratio_one_to_two"])))
+        out.append("  %-46s %d of the issue's 1000 runs (the rest would take ~%.0f min here); %d cores, "
+                   "load %.2f; cluster start %.1f / %.1f s" % (
+                       "", cl["one"]["runs"], 1000 * cl["one"]["wall_s"] / cl["one"]["runs"] / 60, cl["cores"],
+                       cl["load_avg_before"], cl["one"]["cluster_start_s"], cl["two"]["cluster_start_s"]))
+    out.append("7. model (host Python)")
     if not failed("model"):
         m = r["model"]
         out.append(fmt_row("plant RHS evaluations per s", "%.0f" % m["rhs_per_s"]))
@@ -255,6 +270,9 @@ def main(argv=None):
         b.section("serial", lambda: serial.rtt(a.elf))
     if want("telemetry"):
         b.section("telemetry", lambda: serial.telemetry(a.elf))
+    if want("campaign"):
+        from . import campaign
+        b.section("campaign", lambda: campaign.measure(a.elf))
     if want("model"):
         b.section("model", model_section)
     text = report(b)

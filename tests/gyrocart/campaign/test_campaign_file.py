@@ -162,3 +162,11 @@ def test_identified_pm_must_be_value_and_sd(tmp_path, table):
     with pytest.raises(InputFileError) as e:
         load(tmp_path, 'name = "i"\nscenario = "balance"\nruns = 3\ncart_file = "ident.toml"\n', table)
     assert "ident.toml: body.d1: a value with its +- is { value = V, sd = S }" in str(e.value)
+
+
+def test_the_shipped_campaigns_load(table):
+    files = sorted((ROOT / "campaigns").glob("*.toml"))
+    assert files
+    for f in files:
+        c = spec.load_campaign(str(f), str(ROOT), table)
+        assert c.varied and c.runs >= 1
