@@ -282,7 +282,10 @@ class Runner:
         self.held = True
         self.grounded = False
         self.phi0, self.alpha0 = ini["phi"], ini["alpha"]
-        self.tilt_start = -INDEX_LEAD / enc.k_tilt if self.phi0 >= 0 else INDEX_LEAD / enc.k_tilt
+        # the index is where the encoder reads 0: at tilt -offset (the sensor's zero error,
+        # cart file), not at the upright; the set-up starts on its far side from phi0
+        index_at = -enc.tilt_offset
+        self.tilt_start = index_at + (-INDEX_LEAD if self.phi0 >= index_at else INDEX_LEAD) / enc.k_tilt
         hold_cycles = int(round(ini["hold_s"] * 1000)) * TICK
 
         self.dist = Disturbances(scn.disturbances)

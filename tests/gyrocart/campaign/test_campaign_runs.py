@@ -96,13 +96,22 @@ def test_a_failed_run_replays_alone_with_its_outcome(hil_campaign, capsys):
     assert repr(got["max_abs_alpha_deg"]) == r["max_alpha_deg"]
 
 
-def test_model_only_fails_exactly_where_the_cart_is_unstable(tmp_path):
+def test_model_only_fails_exactly_where_the_cart_is_unstable(tmp_path, capsys):
     table = load_table(FW_ELF)
-    camp = spec.load_campaign(str(write(tmp_path, 12, 5)), str(ROOT), table)
+    path = write(tmp_path, 12, 5)
+    camp = spec.load_campaign(str(path), str(ROOT), table)
     rows = [runs.execute(cluster.job(camp, "model", i, str(ROOT), str(FW_ELF))) for i in range(camp.runs)]
     outcomes = [(r["outcome"], stable(r["cart.body.d1"])) for r in rows]
     assert ("fail", False) in outcomes and ("pass", True) in outcomes
     assert all((o == "pass") == st for o, st in outcomes), outcomes
+    # --only N: that run alone, the same outcome (status 5 for a failed one)
+    for want in ("fail", "pass"):
+        r = [r for r in rows if r["outcome"] == want][0]
+        capsys.readouterr()
+        status = cli.main(["campaign", str(path), "--model-only", "--only", str(r["index"])])
+        out = capsys.readouterr().out
+        assert status == (5 if want == "fail" else 0)
+        assert "max_phi_deg                  %r" % r["max_phi_deg"] in out
 
 
 def test_an_interrupted_campaign_resumes_without_repeating_a_run(tmp_path):
