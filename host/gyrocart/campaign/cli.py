@@ -1,7 +1,7 @@
 """`gyrocart campaign`: a robustness campaign, many runs over the cart's uncertainty.
 
     gyrocart campaign FILE [--workers N] [--scheduler ADDRESS] [--model-only] [--resume]
-                      [--out DIR] [--only N] [--elf F]
+                      [--out DIR] [--only N] [--elf F] [--robust [--robust-runs N]]
 
 Outputs in DIR (default campaign-output/NAME): results.csv (a row per run, written as
 it finishes), campaign.json, summary.txt and summary.json, success_vs_params.png,
@@ -54,6 +54,7 @@ def register(sub):
                 ["gyrocart campaign friction.toml --workers 2",
                  "gyrocart campaign friction.toml --model-only --out screen",
                  "gyrocart campaign friction.toml --resume",
+                 "gyrocart campaign friction.toml --robust --robust-runs 50",
                  "gyrocart campaign friction.toml --scheduler tcp://10.0.0.5:8786"])
     p.add_argument("file", help="the campaign file (TOML)")
     p.add_argument("--workers", type=_workers, metavar="N",
@@ -67,6 +68,11 @@ def register(sub):
     p.add_argument("--out", metavar="DIR", help="output directory (default: campaign-output/NAME)")
     p.add_argument("--only", metavar="N", help="run only run N, here, and print its outcome (a replay)")
     p.add_argument("--elf", help="firmware ELF (default: firmware/build/gyrocart.elf)")
+    p.add_argument("--robust", action="store_true",
+                   help="search the gains that maximize the success rate over the campaign's distribution "
+                        "(model only; writes DIR/robust-campaign.toml to check them on the HIL)")
+    p.add_argument("--robust-runs", type=_workers, metavar="N",
+                   help="with --robust: samples per candidate (default: the campaign's runs)")
     p.set_defaults(func=run_campaign_cmd)
 
 
@@ -146,6 +152,10 @@ def run_campaign_cmd(args):
     table = load_table(elf)
     camp = load_campaign(args.file, root, table)
     mode = "model" if args.model_only else "hil"
+    if args.robust:
+        return _robust(camp, args, root, elf, table)
+    if args.robust_runs:
+        raise UsageError("--robust-runs is for --robust")
     if args.only is not None:
         return _only(camp, mode, _count(args.only), root, elf)
     from .runs import RESULT_COLUMNS
@@ -169,6 +179,35 @@ def run_campaign_cmd(args):
     rows = [store.done[i] for i in sorted(store.done)]
     _report(camp, out_dir, mode, rows, sys.stdout)
     print("  wrote %s" % store.path)
+    return exits.OK
+
+
+def _robust(camp, args, root, elf, table):
+    from ..model.cart import parse_cart
+    from . import cluster, robust, tomlwrite
+    if args.only is not None or args.resume:
+        raise UsageError("--robust makes its own runs: not with --only or --resume")
+    out_dir = args.out or os.path.join("campaign-output", camp.name)
+    output_dir(out_dir, "--out")
+    n = args.robust_runs or camp.runs
+    cart = parse_cart(camp.cart_doc, camp.cart_path)
+    client, lc = cluster.open_client(args.workers, args.scheduler)
+    try:
+        res = robust.design(camp, cart, table, n, robust.cluster_mapper(client), root, elf)
+    finally:
+        client.close()
+        if lc is not None:
+            lc.close()
+    text = robust.format_result(res, n)
+    best = res["candidates"][res["best"]][1]
+    path = os.path.join(out_dir, "robust-campaign.toml")
+    with open(path, "w") as f:
+        f.write(tomlwrite.dumps(robust.robust_campaign_doc(camp, best),
+                                "%s with the robust gains of `gyrocart campaign --robust`" % camp.path))
+    text += "\n  check them on the HIL: gyrocart campaign %s\n  wrote %s" % (shlex.quote(path), path)
+    with open(os.path.join(out_dir, "robust.txt"), "w") as f:
+        f.write(text + "\n")
+    print(text)
     return exits.OK
 
 

@@ -30,6 +30,15 @@ def job(camp, mode, index, root, elf):
                 root=root, elf=elf)
 
 
+def lost_row(j, exc):
+    """The row of a run whose worker did not return one: an error, with the reason."""
+    from .runs import RESULT_COLUMNS
+    row = dict(index=j["index"], seed=j["seed"], **j["values"])
+    row.update({k: "" for k in RESULT_COLUMNS})
+    row.update(outcome="error", note="the worker was lost: %s: %s" % (type(exc).__name__, exc))
+    return row
+
+
 def open_client(workers=None, scheduler=None):
     """(client, cluster or None)."""
     from dask.distributed import Client, LocalCluster
@@ -39,7 +48,8 @@ def open_client(workers=None, scheduler=None):
         except (OSError, TimeoutError, ValueError) as exc:
             raise UsageError("--scheduler %s: cannot connect: %s" % (scheduler, exc)) from None
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    # dashboard_address ":0": any free port (the default 8787 may be taken by another cluster)
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
                            silence_logs=logging.ERROR)
     return Client(cluster), cluster
 
@@ -89,18 +99,28 @@ def run_campaign(camp, mode, store, root, elf, workers=None, scheduler=None, pro
         n_workers = max(1, len(client.scheduler_info().get("workers", {})) or (workers or 1))
         window = WINDOW_PER_WORKER * n_workers
         pending = iter(todo)
-        first = [client.submit(execute, job(camp, mode, i, root, elf), pure=False)
-                 for _, i in zip(range(window), pending)]
-        ac = as_completed(first)
+        index = {}
+
+        def submit(i):
+            j = job(camp, mode, i, root, elf)
+            f = client.submit(execute, j, pure=False)
+            index[f.key] = j
+            return f
+
+        ac = as_completed([submit(i) for _, i in zip(range(window), pending)])
         for fut in ac:
-            row = fut.result()
+            j = index.pop(fut.key)
+            try:
+                row = fut.result()
+            except Exception as exc:      # the worker itself died (KilledWorker, ...)
+                row = lost_row(j, exc)
             store.add(row)
             if progress is not None:
                 progress.add(row)
             fut.release()
             nxt = next(pending, None)
             if nxt is not None:
-                ac.add(client.submit(execute, job(camp, mode, nxt, root, elf), pure=False))
+                ac.add(submit(nxt))
     finally:
         if own:
             client.close()
