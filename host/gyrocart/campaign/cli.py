@@ -166,16 +166,24 @@ def run_campaign_cmd(args):
     columns = ["index", "seed"] + [p.name for p in camp.params] + list(RESULT_COLUMNS)
     meta = dict(hash=camp.text_hash, mode=mode, columns=columns, file=os.path.abspath(camp.path),
                 runs=camp.runs, seed=camp.seed)
-    store = Store(out_dir, columns, meta, args.resume)
+    # the table's checks, then the cluster: a scheduler that cannot be reached leaves no table
+    from .store import check
+    check(out_dir, meta, args.resume)
+    client, lc = cluster.open_client(args.workers, args.scheduler)
     try:
-        if store.done:
-            print("campaign: %d of %d runs already done in %s" % (len(store.done), camp.runs, store.path),
-                  file=sys.stderr)
-        prog = cluster.Progress(camp.runs, len(store.done))
-        cluster.run_campaign(camp, mode, store, root, elf, workers=args.workers, scheduler=args.scheduler,
-                             progress=prog)
+        store = Store(out_dir, columns, meta, args.resume)
+        try:
+            if store.done:
+                print("campaign: %d of %d runs already done in %s" % (len(store.done), camp.runs, store.path),
+                      file=sys.stderr)
+            prog = cluster.Progress(camp.runs, len(store.done))
+            cluster.run_campaign(camp, mode, store, root, elf, progress=prog, client=client)
+        finally:
+            store.close()
     finally:
-        store.close()
+        client.close()
+        if lc is not None:
+            lc.close()
     rows = [store.done[i] for i in sorted(store.done)]
     _report(camp, out_dir, mode, rows, sys.stdout)
     print("  wrote %s" % store.path)

@@ -34,14 +34,7 @@ class Store:
         self.meta_path = os.path.join(out_dir, META)
         self.columns = list(columns)
         self.done = {}
-        if os.path.exists(self.path):
-            if not resume:
-                raise UsageError("%s exists: --resume to continue that campaign, or another --out" % self.path)
-            old = self._meta()
-            for k in ("hash", "mode", "columns"):
-                if old.get(k) != meta.get(k):
-                    raise UsageError("--resume: %s is of another campaign (its %s differs): use another --out"
-                                     % (self.path, k))
+        if check(out_dir, meta, resume):
             self.done = {int(r["index"]): r for r in read_rows(self.path)}
             self._rewrite()        # drops a half-written last line
         else:
@@ -51,13 +44,6 @@ class Store:
                 csv.writer(f).writerow(self.columns)
         self.f = open(self.path, "a", newline="")
         self.w = csv.DictWriter(self.f, self.columns, extrasaction="ignore")
-
-    def _meta(self):
-        try:
-            with open(self.meta_path) as f:
-                return json.load(f)
-        except (OSError, ValueError):
-            raise InputFileError("%s: missing or unreadable: cannot resume" % self.meta_path) from None
 
     def _rewrite(self):
         tmp = self.path + ".tmp"
@@ -75,6 +61,27 @@ class Store:
 
     def close(self):
         self.f.close()
+
+
+def check(out_dir, meta, resume):
+    """True if out_dir holds this campaign's table to resume, False if it holds none;
+    a table there without --resume, or of another campaign, is a UsageError."""
+    path = os.path.join(out_dir, TABLE)
+    if not os.path.exists(path):
+        return False
+    if not resume:
+        raise UsageError("%s exists: --resume to continue that campaign, or another --out" % path)
+    meta_path = os.path.join(out_dir, META)
+    try:
+        with open(meta_path) as f:
+            old = json.load(f)
+    except (OSError, ValueError):
+        raise InputFileError("%s: missing or unreadable: cannot resume" % meta_path) from None
+    for k in ("hash", "mode", "columns"):
+        if old.get(k) != meta.get(k):
+            raise UsageError("--resume: %s is of another campaign (its %s differs): use another --out"
+                             % (path, k))
+    return True
 
 
 def read_rows(path):
