@@ -203,7 +203,7 @@ def _cart_key(path, key, cart_doc):
     return sec, k
 
 
-def _gains(path, t, cart, scn_doc, table, scn_path):
+def _gains(path, t, cart, table):
     """(raw firmware gains, SI gains) of the campaign's [gains]."""
     from ..hil import gains as G
     if not isinstance(t, dict):
@@ -285,7 +285,7 @@ def parse_campaign(doc, path, root, table):
     if "gains" in doc:
         if "schedule" in scn_doc:
             _fail(path, "gains", "the scenario has a [[schedule]]: give the gains there, not both")
-        raw, gains_si = _gains(path, doc["gains"], cart, scn_doc, table, spath)
+        raw, gains_si = _gains(path, doc["gains"], cart, table)
         fw.update(raw)
     elif "cart_file" in doc and ("gains" in scn_doc or "schedule" in scn_doc):
         # the scenario's SI gains, converted with this campaign's nominal cart
@@ -306,7 +306,7 @@ def parse_campaign(doc, path, root, table):
                             parse_dist(path, "cart." + key, v, nominal)))
     for key, (val, sd) in identified.items():
         if key not in named:
-            sec, k = key.split(".")
+            sec, k = _cart_key(cpath, key, cart_doc)     # a count carries no +-: its own line
             params.append(Param("cart." + key, ("cart", sec, k, 1.0), Dist("normal", val, sd)))
     for sec, spec in ALIASES.items():
         t = doc.get(sec, {})

@@ -170,3 +170,11 @@ def test_the_shipped_campaigns_load(table):
     for f in files:
         c = spec.load_campaign(str(f), str(ROOT), table)
         assert c.varied and c.runs >= 1
+
+
+def test_an_identified_count_is_refused(tmp_path, table):
+    text = open(SCALED_CART).read().replace("cycles_per_rev = 1800", "cycles_per_rev = { value = 1800, sd = 2 }")
+    (tmp_path / "ident.toml").write_text(text)
+    with pytest.raises(InputFileError) as e:
+        load(tmp_path, 'name = "i"\nscenario = "balance"\nruns = 3\ncart_file = "ident.toml"\n', table)
+    assert "ident.toml: cart.tilt_encoder.cycles_per_rev: a whole count" in str(e.value)
