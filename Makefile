@@ -77,7 +77,7 @@ help:
 	@echo "make firmware      build $(FW_ELF) and .hex, with a size report (default)"
 	@echo "make test          build everything and run the whole test suite"
 	@echo "make sim           run the firmware on the simulated cart (HIL): sim-output/"
-	@echo "make bench         cycle counts, footprint, HIL speed, serial timing: bench/results.json"
+	@echo "make bench         cycle counts, footprint, HIL and campaign speed, serial timing: bench/results.json"
 	@echo "make reliability   fuzzing, power loss, fault injection: writes docs/reliability.md"
 	@echo "make flash         write the firmware with avrdude (PROGRAMMER=$(PROGRAMMER) PORT=$(PORT))"
 	@echo "make fuses         write the Robostix fuse bytes (see firmware/fuses.mk)"
