@@ -229,7 +229,7 @@ def report(b):
         out.append(fmt_row("%d HIL runs on a LocalCluster of 1 / 2 workers" % cl["one"]["runs"],
                            "%.1f / %.1f s: ratio %.2f" % (cl["one"]["wall_s"], cl["two"]["wall_s"],
                                                          cl["ratio_one_to_two"])))
-        out.append("  %-46s %d of the issue's 1000 runs (the rest would take ~%.0f min here); %d cores, "
+        out.append("  %-46s %d runs, not 1000 (those would take ~%.0f min at one worker here); %d cores, "
                    "load %.2f; cluster start %.1f / %.1f s" % (
                        "", cl["one"]["runs"], 1000 * cl["one"]["wall_s"] / cl["one"]["runs"] / 60, cl["cores"],
                        cl["load_avg_before"], cl["one"]["cluster_start_s"], cl["two"]["cluster_start_s"]))
