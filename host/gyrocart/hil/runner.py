@@ -42,6 +42,7 @@ Python per step); the two plants agree to 1e-9 on every scenario tested.
 import collections
 import math
 import signal
+import threading
 import time
 
 from ..model.plant import Plant
@@ -281,7 +282,10 @@ class Runner:
         self.held = True
         self.grounded = False
         self.phi0, self.alpha0 = ini["phi"], ini["alpha"]
-        self.tilt_start = -INDEX_LEAD / enc.k_tilt if self.phi0 >= 0 else INDEX_LEAD / enc.k_tilt
+        # the index is where the encoder reads 0: at tilt -offset (the sensor's zero error,
+        # cart file), not at the upright; the set-up starts on its far side from phi0
+        index_at = -enc.tilt_offset
+        self.tilt_start = index_at + (-INDEX_LEAD if self.phi0 >= index_at else INDEX_LEAD) / enc.k_tilt
         hold_cycles = int(round(ini["hold_s"] * 1000)) * TICK
 
         self.dist = Disturbances(scn.disturbances)
@@ -306,7 +310,9 @@ class Runner:
         if self.pty is not None:
             for s in (signal.SIGTERM, signal.SIGINT):
                 old[s] = signal.signal(s, on_signal)
-        else:
+        elif threading.current_thread() is threading.main_thread():
+            # (a run in a worker thread - a campaign's Dask worker - leaves the signals
+            # to its process: Python lets only the main thread set handlers)
             old[signal.SIGTERM] = signal.signal(signal.SIGTERM, on_signal)
 
         h = None
