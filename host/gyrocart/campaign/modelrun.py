@@ -3,8 +3,10 @@
 What the HIL's firmware does every 1 ms tick, without the MCU: the encoders' counts (the
 cart file's scales and zero errors, the scenario's noise), the angles as angles.c forms
 them (the tilt referenced at its index, the gimbal at its power-up count, the signs and
-trim of the parameters), the rate filters and law in the firmware's integers, the duty
-on the gimbal bridge for the whole next tick, and the supervisor's two limits (|phi| at
+trim of the parameters), the rate filters and law in the firmware's integers with its
+gimbal friction compensation (the scenario's [compensation], else the firmware's
+defaults; the dither starts at release, the first balancing tick, as in cart.c), the
+duty on the gimbal bridge for the whole next tick, and the supervisor's two limits (|phi| at
 phi_limit: FALLEN; |alpha| beyond alpha_limit: FAULT), which end the run.  The flywheel
 is held at its speed by closedloop.run's proportional loop around the feed-forward duty,
 not by the firmware's flywheel loop.  The cart starts released at the scenario's initial
@@ -23,7 +25,8 @@ from ..model.motor import duty_for_torque
 
 DT = 1e-3
 WHEEL_GAIN = 0.05              # closedloop.run's flywheel speed loop (duty per rad/s)
-LAW_PARAMS = ("k_alpha", "c_alpha", "k_phi", "k_phidot", "m2", "rate_cutoff", "duty_max", "gmotor_sign")
+LAW_PARAMS = ("k_alpha", "c_alpha", "k_phi", "k_phidot", "m2", "rate_cutoff", "duty_max",
+              "gmotor_sign") + fwlaw.FRICTION_PARAMS
 ANGLE_PARAMS = ("tilt_sign", "tilt_trim", "gimbal_sign", "phi_limit", "alpha_limit")
 
 

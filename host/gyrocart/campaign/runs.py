@@ -28,7 +28,7 @@ from ..errors import InputFileError
 RESIDUAL_S = 2.0
 RESULT_COLUMNS = ("outcome", "passed", "failed", "final_state", "settled", "settle_time_s",
                   "max_phi_deg", "max_alpha_deg", "fall_time_s", "residual_deg", "wall_s", "worker", "note")
-MODEL_CRITERIA = ("final_state", "settle_within_s", "max_phi_deg", "max_alpha_deg")
+MODEL_CRITERIA = ("final_state", "settle_within_s", "max_phi_deg", "max_alpha_deg", "rest", "cycle_phi_deg")
 
 
 def residual_deg(t, phi, duration):
@@ -58,7 +58,7 @@ def _hil(scn, job, table):
 
 def model_criteria(scn, res):
     """[(criterion, passed, detail)]: the scenario's criteria a model run can answer."""
-    from ..hil.results import settle_time
+    from ..hil.results import REST_AFTER_S, settle_time
     c = scn.criteria
     t, phi, alpha = res["t"], res["phi"], res["alpha"]
     out = []
@@ -76,6 +76,20 @@ def model_criteria(scn, res):
         out.append(("max_phi_deg", mp <= c["max_phi_deg"], "max |phi| %.3f deg" % mp))
     if c["max_alpha_deg"] < 1e9:
         out.append(("max_alpha_deg", ma <= c["max_alpha_deg"], "max |alpha| %.3f deg" % ma))
+    # at rest from rest_after_s on, as hil.results.check_criteria (a run that ended before fails)
+    if c["rest_after_s"] >= 0 or c["cycle_phi_deg"] > 0:
+        after = c["rest_after_s"] if c["rest_after_s"] >= 0 else REST_AFTER_S
+        sel = t >= after
+        if not np.any(sel):
+            out.append(("rest", False, "the run ends before %g s" % after))
+        else:
+            rp, ra = float(np.degrees(np.max(np.abs(phi[sel])))), float(np.degrees(np.max(np.abs(alpha[sel]))))
+            if c["rest_after_s"] >= 0:
+                out.append(("rest", rp < c["rest_phi_deg"] and ra < c["rest_alpha_deg"],
+                            "from %g s on max |phi| %.3f deg, max |alpha| %.3f deg" % (after, rp, ra)))
+            if c["cycle_phi_deg"] > 0:
+                out.append(("cycle_phi_deg", rp >= c["cycle_phi_deg"], "from %g s on max |phi| %.3f deg"
+                            % (after, rp)))
     return out
 
 

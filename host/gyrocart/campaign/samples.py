@@ -5,9 +5,9 @@ does (hil.scenario.load_scenario); a failed run's files are written once more in
 campaign's output, where `gyrocart sim OUT/replay/run-N/scenario.toml` replays it alone,
 the same run bit for bit (same cart, raw gains, criteria and noise seed).
 
-In the generated scenario the gains are the firmware's raw values (converted once, with
-the nominal cart: spec.py), so the replay does not convert them again with the sample's
-cart.
+In the generated scenario the gains and the compensation are the firmware's raw values
+(converted once, with the nominal cart: spec.py), so the replay does not convert them
+again with the sample's cart.
 """
 
 import copy
@@ -38,6 +38,7 @@ def sample_docs(camp, values, seed, index=None):
             push[p.target[1]] = v
     scn.pop("gains", None)
     scn.pop("schedule", None)
+    scn.pop("compensation", None)
     scn["cart"] = CART_FILE
     scn["seed"] = int(seed)
     scn["name"] = "%s-%s" % (camp.name, "nominal" if index is None else "run-%d" % index)

@@ -14,6 +14,10 @@
     K_phi = 3.1765
     # ... or a design on the nominal cart:  method = "lqr"  (phidot = true for four gains)
 
+    [compensation]                    # the firmware's gimbal friction compensation (default:
+    dither = 0.2                      # the scenario's), SI as a scenario's [compensation]:
+    dither_ticks = 10                 # coulomb, width, viscous, dither, dither_ticks
+
     [cart]      "section.key" = DIST  # any number of the cart file (body.d1, wheel.m_G, ...)
     [sensors]   tilt_offset_deg, gimbal_offset_deg      (the encoders' zero errors)
     [friction]  gimbal_coulomb, gimbal_viscous, wheel_coulomb, wheel_viscous
@@ -22,6 +26,7 @@
     [push]      force_n, t, duration  # one more push ([[disturbance]] of the scenario)
     [initial]   phi_deg, alpha_deg, phidot_dps, alphadot_dps
     [criteria]  the scenario's [criteria] keys, fixed values: they replace the scenario's
+                (rest_after_s, rest_phi_deg, rest_alpha_deg: at rest from then on, as there)
 
 DIST is a number (that value in every run) or a table:
     { dist = "normal", mean = M, sd = S }      mean defaults to the nominal value;
@@ -31,8 +36,11 @@ DIST is a number (that value in every run) or a table:
 A value of the cart file given as { value = V, sd = S } is the identified value and its
 standard deviation: it is sampled as { dist = "normal", mean = V, sd = S } unless the
 campaign's [cart] names the key itself.  Every bad entry is a one-line InputFileError
-naming the file and the key.  The gains are converted to the firmware's raw values once,
-with the nominal cart (the firmware holds fixed gains whatever the real cart is).
+naming the file and the key.  The gains and the compensation are converted to the
+firmware's raw values once, with the nominal cart (the firmware holds fixed values whatever
+the real cart is); the gimbal's friction in [friction] is the plant's, which the
+compensation does not follow.  A scenario's [cart_override] applies to every sample's
+plant, so a campaign may not also vary a value it sets.
 """
 
 import copy
@@ -56,7 +64,7 @@ ALIASES = {
 INITIAL = ("phi_deg", "alpha_deg", "phidot_dps", "alphadot_dps")
 PUSH = {"force_n": None, "t": None, "duration": 0.05}      # None: required
 TOP = {"name", "description", "scenario", "cart_file", "runs", "seed"}
-SECTIONS = ("cart", "sensors", "friction", "supply", "push", "initial", "criteria", "gains")
+SECTIONS = ("cart", "sensors", "friction", "supply", "push", "initial", "criteria", "gains", "compensation")
 MAX_RUNS = 10_000_000
 GAIN_KEYS = ("K_alpha", "C_alpha", "K_phi", "K_phidot")
 DESIGN_METHODS = ("lqr",)
@@ -101,6 +109,7 @@ class Campaign:
     cart_path: str
     fw_params: dict            # {wire name: raw}: the scenario's firmware params with the gains
     gains_si: dict             # the SI gains that fw_params holds, if given as such (else {})
+    compensation: object = None    # model.compensation.Compensation that fw_params holds (SI)
     params: list = field(default_factory=list)     # [Param]: [cart], identified, aliases, [initial], [push]
     criteria: dict = field(default_factory=dict)   # replaces the scenario's keys
     push: dict = field(default_factory=dict)       # key -> fixed value (the varied are in params)
@@ -235,6 +244,24 @@ def _gains(path, t, cart, table):
     return G.to_raw(cart, si, table, path + ": gains"), si
 
 
+def _compensation(path, t, cart, table):
+    """(raw ff_coulomb .. dither_ticks, Compensation) of a [compensation] (a scenario's or
+    the campaign's), converted with the nominal cart."""
+    from ..hil import gains as G
+    from ..hil import scenario as S
+    from ..model.compensation import Compensation
+    try:
+        comp = Compensation(**S._fields(path, "compensation.", t, S.COMPENSATION))
+    except ValueError as exc:
+        _fail(path, "compensation", str(exc))
+    return G.compensation_to_raw(cart, comp, table, path), comp
+
+
+def _override_keys(scn_doc):
+    t = scn_doc.get("cart_override", {})
+    return {"%s.%s" % (sec, k) for sec, v in t.items() if isinstance(v, dict) for k in v}
+
+
 def parse_campaign(doc, path, root, table):
     """A Campaign from a parsed TOML document; `table` is the firmware's parameter table."""
     from ..hil import scenario as S
@@ -295,11 +322,29 @@ def parse_campaign(doc, path, root, table):
         else:
             fw.update(G.schedule_to_raw(cart, scn_doc["schedule"], table, spath))
 
+    # the compensation: the campaign's, else the scenario's (converted with this nominal cart),
+    # else the firmware's defaults (what fw holds then)
+    from ..hil import gains as G
+    comp = None
+    if "compensation" in doc:
+        raw, comp = _compensation(path, doc["compensation"], cart, table)
+        fw.update(raw)
+    elif isinstance(scn_doc.get("compensation"), dict):
+        raw, comp = _compensation(spath, scn_doc["compensation"], cart, table)
+        fw.update(raw)
+    else:
+        comp = G.compensation_from_raw(cart, {n: fw.get(n, table[n].default) for n in G.COMP_NAMES.values()},
+                                       table)
+    overridden = _override_keys(scn_doc)
+
     params = []
     cart_t = doc.get("cart", {})
     named = set()
     for key, v in cart_t.items():
         sec, k = _cart_key(path, key, cart_doc)
+        if "%s.%s" % (sec, k) in overridden:
+            _fail(path, "cart." + key, "the scenario's [cart_override] sets it for every run: vary it or "
+                  "override it, not both")
         nominal = cart_doc[sec][k]
         named.add("%s.%s" % (sec, k))
         params.append(Param("cart.%s.%s" % (sec, k), ("cart", sec, k, 1.0),
@@ -314,6 +359,9 @@ def parse_campaign(doc, path, root, table):
             if key not in spec:
                 _fail(path, "%s.%s" % (sec, key), "unknown key (%s)" % ", ".join(spec))
             csec, ck, scale = spec[key]
+            if "%s.%s" % (csec, ck) in overridden:
+                _fail(path, "%s.%s" % (sec, key), "the scenario's [cart_override] sets %s.%s for every run: "
+                      "vary it or override it, not both" % (csec, ck))
             nominal = cart_doc[csec][ck] / scale
             params.append(Param("%s.%s" % (sec, key), ("cart", csec, ck, scale),
                                 parse_dist(path, "%s.%s" % (sec, key), v, nominal)))
@@ -351,7 +399,7 @@ def parse_campaign(doc, path, root, table):
 
     camp = Campaign(path=path, name=doc["name"], description=doc.get("description", ""), runs=runs,
                     seed=seed, scenario_path=spath, scenario_doc=scn_doc, cart_doc=cart_doc,
-                    cart_path=cpath, fw_params=fw, gains_si=gains_si, params=params,
+                    cart_path=cpath, fw_params=fw, gains_si=gains_si, compensation=comp, params=params,
                     criteria=criteria, push=push)
     camp.text_hash = _hash(path, spath, cpath)
     # every value of the distributions' nominal and extreme points must make a cart and

@@ -11,14 +11,20 @@ same way here):
     law          pos  = k_phi * phi - k_alpha * alpha                  (Q12 duty)
                  rate = k_phidot * phi_rate - c_alpha * alpha_rate     (Q14 duty)
                  acc  = (pos >> 1) + (rate >> 3) + bias                (Q11 duty)
+                 acc += M_c                                            (tick only)
                  saturate on acc, else u = acc >> 11 (floor; bias holds the half step)
+    M_c          friction.h's compensation on the filtered gimbal rate r (Q11 duty):
+                 +-dither (s = +1 for dither_ticks ticks, then -1, ...)
+                 + coulomb if r >= band, - coulomb if r <= -band, else r * slope
+                 + (viscous * r) >> 3
 
-tests/gyrocart/model/test_fwlaw.py compiles control.c and filter.c for the host and
-compares every output and state with this module on random inputs, bit for bit.
+The dither's tick count restarts (s = +1 on the next tick) on control_reset and, as
+cart.c applies it, before every tick that follows a tick in which the gimbal was not
+driven: Controller.tick(..., driven_last=False).
 
-Further terms of the firmware's law (the friction compensation added to the
-accumulator before the saturation) belong in Law.accumulate, between the law's sum
-and saturate(): one place, as in control.c.
+tests/gyrocart/campaign/test_fwlaw.py compiles control.c, filter.c and friction.c for
+the host and compares every output and state with this module on random inputs, bit
+for bit.
 """
 
 RATE_Q = 8
@@ -29,6 +35,10 @@ _MASK32 = 0xFFFFFFFF
 _Q30_ONE = 1 << 30
 _TWO_PI_Q28 = 1686629713
 _COEF_K = 10
+# friction.h
+FRIC_COULOMB_MAX, FRIC_DITHER_MAX = 4095, 12784
+FRIC_WIDTH_MIN, FRIC_WIDTH_MAX = 128, 8191
+FRICTION_PARAMS = ("ff_coulomb", "ff_width", "ff_viscous", "dither", "dither_ticks")
 
 
 def wrap16(x):
@@ -79,11 +89,64 @@ class RateFilter:
         return self.y
 
 
+class Friction:
+    """struct fric_config from the raw parameters (friction_configure: uint16 arguments,
+    dither_ticks uint8, each clamped as there)."""
+
+    __slots__ = ("coulomb", "dither", "slope", "band", "viscous", "ticks", "terms")
+
+    def __init__(self, ff_coulomb=0, ff_width=1, ff_viscous=0, dither=0, dither_ticks=1):
+        ff_coulomb, ff_width, ff_viscous, dither = (v & 0xFFFF for v in (ff_coulomb, ff_width, ff_viscous,
+                                                                         dither))
+        dither_ticks &= 0xFF
+        mag = min(ff_coulomb, FRIC_COULOMB_MAX)
+        w = min(max(ff_width, FRIC_WIDTH_MIN), FRIC_WIDTH_MAX)
+        self.coulomb = mag * 128                          # Q4 -> Q11
+        self.dither = min(dither, FRIC_DITHER_MAX) * 128
+        self.band = (w + 15) // 16
+        self.slope = (mag * 2048 + w // 2) // w
+        self.viscous = min(ff_viscous, 32767)
+        self.ticks = dither_ticks or 1
+        self.terms = (1 if mag else 0) | (2 if self.viscous else 0)
+
+    def step(self, st, rate):
+        """friction_step: M_c (Q11 duty) for the filtered gimbal rate; advances st (FricState)."""
+        m = -self.dither if st.neg else self.dither
+        st.n += 1
+        if st.n >= self.ticks:
+            st.n = 0
+            st.neg ^= 1
+        if self.terms & 1:
+            if rate >= self.band:
+                m += self.coulomb
+            elif rate <= -self.band:
+                m -= self.coulomb
+            else:
+                m += rate * self.slope
+        if self.terms & 2:
+            m += (self.viscous * rate) >> 3
+        return m
+
+
+class FricState:
+    """struct fric_state: the ticks done in this half period, and the sign (neg: s = -1)."""
+
+    __slots__ = ("n", "neg")
+
+    def __init__(self):
+        self.restart()
+
+    def restart(self):
+        """friction_restart: the next step gives s = +1."""
+        self.n, self.neg = 0, 0
+
+
 class Law:
-    """struct ctl_config from the parameters' raw values (control_configure)."""
+    """struct ctl_config from the parameters' raw values (control_configure, then
+    friction_configure as cart_configure calls it if `friction` is given)."""
 
     def __init__(self, k_alpha, c_alpha, k_phi, k_phidot=0, m2=0, rate_cutoff=40, duty_max=600,
-                 gmotor_sign=1, control_hz=1000):
+                 gmotor_sign=1, control_hz=1000, friction=None):
         self.k_alpha, self.c_alpha = wrap16(k_alpha), wrap16(c_alpha)
         self.k_phi, self.k_phidot = wrap16(k_phi), wrap16(k_phidot)
         self.m2 = wrap16(m2)
@@ -93,14 +156,19 @@ class Law:
         self.acc_hi = (lim + 1) * (1 << ACC_Q)
         self.acc_lo = -lim * (1 << ACC_Q)
         self.rate_a = rate_coef((rate_cutoff & 0xFFFF) or 1, control_hz)
-        self.gmotor_sign = -1 if gmotor_sign < 0 else 1
+        self.gmotor_sign = -1 if wrap16(gmotor_sign) < 0 else 1
+        self.fric = Friction() if friction is None else friction
 
     @classmethod
     def from_params(cls, params, control_hz=1000):
-        """From {wire name: raw} (the firmware's parameter names, param_table.h)."""
+        """From {wire name: raw} (the firmware's parameter names, param_table.h).  The
+        compensation is that of the five parameters ff_coulomb .. dither_ticks if all are
+        given (pass the firmware's defaults for the ones a scenario leaves out), else none."""
+        fric = Friction(*(params[n] for n in FRICTION_PARAMS)) if all(n in params for n in FRICTION_PARAMS) \
+            else None
         return cls(params["k_alpha"], params["c_alpha"], params["k_phi"], params.get("k_phidot", 0),
                    params.get("m2", 0), params.get("rate_cutoff", 40), params.get("duty_max", 600),
-                   params.get("gmotor_sign", 1), control_hz)
+                   params.get("gmotor_sign", 1), control_hz, fric)
 
     def accumulate(self, phi, alpha, phi_rate, alpha_rate):
         """The Q11 accumulator before the saturation."""
@@ -117,7 +185,8 @@ class Law:
         return a >> ACC_Q, 0
 
     def law(self, phi, alpha, phi_rate, alpha_rate):
-        """control_law: (u, saturated) for int16 angles (counts) and rates (counts/tick Q8)."""
+        """control_law: (u, saturated) for int16 angles (counts) and rates (counts/tick Q8),
+        without the compensation (as control_law)."""
         return self.saturate(self.accumulate(wrap16(phi), wrap16(alpha), wrap16(phi_rate),
                                              wrap16(alpha_rate)))
 
@@ -128,15 +197,23 @@ class Controller:
     def __init__(self, law, phi=0, alpha=0):
         self.law = law
         self.phi_f, self.alpha_f = RateFilter(phi), RateFilter(alpha)
+        self.fric = FricState()
 
     def reset(self, phi, alpha):
         self.phi_f.reset(phi)
         self.alpha_f.reset(alpha)
+        self.fric.restart()
 
-    def tick(self, phi, alpha):
-        """(u, duty, phi_rate, alpha_rate, saturated) as struct ctl_output."""
+    def tick(self, phi, alpha, driven_last=True):
+        """(u, duty, phi_rate, alpha_rate, saturated) as struct ctl_output.  driven_last:
+        whether the previous tick drove the gimbal; if not, the dither restarts first
+        (cart_tick's rule)."""
         lw = self.law
+        if not driven_last:
+            self.fric.restart()
+        phi, alpha = wrap16(phi), wrap16(alpha)
         pr = self.phi_f.step(lw.rate_a, phi)
         ar = self.alpha_f.step(lw.rate_a, alpha)
-        u, sat = lw.law(phi, alpha, pr, ar)
+        a = lw.accumulate(phi, alpha, pr, ar) + lw.fric.step(self.fric, ar)
+        u, sat = lw.saturate(a)
         return u, (-u if lw.gmotor_sign < 0 else u), pr, ar, sat

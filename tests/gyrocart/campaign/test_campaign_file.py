@@ -56,7 +56,10 @@ def test_a_good_file_and_its_samples(tmp_path, table):
     # the friction's mean is the nominal cart's value
     assert c.params[3].dist.a == load_cart().gimbal_motor.tau_c
     # the scenario's gains, converted with the nominal cart: the scenario's own raw values
-    assert (c.fw_params["k_alpha"], c.fw_params["c_alpha"], c.fw_params["k_phi"]) == (-244, 1197, 8843)
+    assert (c.fw_params["k_alpha"], c.fw_params["c_alpha"], c.fw_params["k_phi"]) == (-529, 1011, 8101)
+    # ... and its [compensation] (0.2 N m of dither, 10 ticks), as the scenario converts it
+    assert (c.fw_params["dither"], c.fw_params["dither_ticks"], c.fw_params["ff_coulomb"]) == (2492, 10, 0)
+    assert c.compensation.dither == 0.2
     seed = sampling.run_seed(c.seed, 3)
     v = sampling.draw(c.params, seed)
     assert v == sampling.draw(c.params, seed)            # the seed alone gives the values
@@ -72,7 +75,45 @@ def test_a_good_file_and_its_samples(tmp_path, table):
     assert scn.initial["phi_deg"] == v["initial.phi_deg"] and scn.seed == seed
     assert scn.disturbances[-1] == {"t": 3.0, "duration": 0.05, "force_n": v["push.force_n"]}
     assert scn.criteria["settle_within_s"] == 6.0 and scn.criteria["max_phi_deg"] == 6.0
-    assert scn.firmware["params"]["k_phi"] == 8843
+    assert scn.firmware["params"]["k_phi"] == 8101 and scn.firmware["params"]["dither"] == 2492
+    assert "compensation" not in scn_doc          # the raw values only: not converted again
+
+
+def test_the_campaigns_compensation_replaces_the_scenarios(tmp_path, table):
+    from gyrocart.hil import gains as G
+    from gyrocart.model.compensation import Compensation
+    c = load(tmp_path, GOOD + "[compensation]\ncoulomb = 0.05\nwidth = 0.1\ndither = 0.1\ndither_ticks = 5\n",
+             table)
+    want = G.compensation_to_raw(load_cart(), Compensation(coulomb=0.05, width=0.1, dither=0.1, dither_ticks=5),
+                                 table)
+    assert {n: c.fw_params[n] for n in want} == want and want["ff_coulomb"] > 0 and want["dither_ticks"] == 5
+    v = sampling.draw(c.params, 7)
+    scn = samples.load_sample(str(tmp_path / "s"), *samples.sample_docs(c, v, 7, 0), str(ROOT), table)
+    assert {n: scn.firmware["params"][n] for n in want} == want
+    # an empty [compensation] is none (the Compensation defaults), as in a scenario
+    c = load(tmp_path, GOOD + "[compensation]\n", table)
+    assert (c.fw_params["dither"], c.fw_params["ff_coulomb"], c.fw_params["ff_viscous"]) == (0, 0, 0)
+
+
+def test_rest_criteria_reach_the_runs(tmp_path, table):
+    c = load(tmp_path, GOOD + "rest_after_s = 5.0\nrest_phi_deg = 0.2\n", table)
+    scn = samples.load_sample(str(tmp_path / "s"), *samples.sample_docs(c, sampling.draw(c.params, 1), 1, 0),
+                              str(ROOT), table)
+    assert (scn.criteria["rest_after_s"], scn.criteria["rest_phi_deg"], scn.criteria["rest_alpha_deg"]) == \
+        (5.0, 0.2, 1.0)
+
+
+def test_a_value_the_scenario_overrides_is_not_varied(tmp_path, table):
+    with pytest.raises(InputFileError) as e:
+        load(tmp_path, 'name = "c"\nscenario = "balance_friction2x"\nruns = 3\n[friction]\n'
+                       'gimbal_coulomb = { dist = "uniform", low = 0.002, high = 0.007 }\n', table)
+    assert "c.toml: friction.gimbal_coulomb: the scenario's [cart_override] sets gimbal_motor.tau_c" in str(e.value)
+    # what it does not override is varied, on the overridden plant
+    c = load(tmp_path, 'name = "c"\nscenario = "balance_friction2x"\nruns = 3\n[cart]\n'
+                       '"body.d1" = { dist = "normal", sd = 0.01 }\n', table)
+    scn = samples.load_sample(str(tmp_path / "s"), *samples.sample_docs(c, sampling.draw(c.params, 1), 1, 0),
+                              str(ROOT), table)
+    assert scn.make_cart().gimbal_motor.tau_c == 7.0e-3
 
 
 def test_seeds_differ_between_runs_and_campaigns():
@@ -128,6 +169,14 @@ BAD = [
     ('name = "c"\nscenario = "balance"\nruns = 3\n[gains]\nK_alpha = -0.1\nC_alpha = 0.05\nK_phi = 1e6\n',
      "gains.K_phi"),
     ('name = "c"\nscenario = "balance"\nruns = 3\ncart_file = "none.toml"\n', "cart_file: no such cart file"),
+    ('name = "c"\nscenario = "balance"\nruns = 3\n[compensation]\nstiction = 0.1\n',
+     "c.toml: compensation.stiction: unknown key"),
+    ('name = "c"\nscenario = "balance"\nruns = 3\n[compensation]\ndither = -0.1\n', "c.toml: compensation.dither: must not be negative"),
+    ('name = "c"\nscenario = "balance"\nruns = 3\n[compensation]\ndither = 50.0\n',
+     "c.toml: compensation.dither: 50 is"),
+    ('name = "c"\nscenario = "balance"\nruns = 3\n[compensation]\ndither_ticks = 0\n',
+     "c.toml: compensation: dither_ticks must be a whole number >= 1"),
+    ('name = "c"\nscenario = "balance"\nruns = 3\ncompensation = 1\n', "c.toml: compensation: must be a table"),
     # the nominal sample must be a cart: a mass of the wrong sign
     ('name = "c"\nscenario = "balance"\nruns = 3\n[cart]\n"body.m_B" = -1.0\n',
      "the nominal sample: cart.toml: body.m_B: must be positive"),

@@ -18,13 +18,16 @@ from gyrocart.model import linear
 from gyrocart.model.cart import load_cart
 from repo_paths import FW_ELF, ROOT
 
-# the default balance, shorter: 4 s after release, settled within 3 s
+# the default balance, shorter: 4 s after release, settled within 3 s; without the |phi|
+# and rest limits, which near the stability limit fail stable carts too (the test is
+# about where the cart can be held at all)
 SHORT = open(ROOT / "hil" / "scenarios" / "balance.toml").read() \
-    .replace("duration = 10.0", "duration = 4.0").replace("settle_within_s = 5.0", "settle_within_s = 3.0")
+    .replace("duration = 10.0", "duration = 4.0").replace("settle_within_s = 5.0", "settle_within_s = 3.0") \
+    .replace("max_phi_deg = 6.0", "").replace("rest_after_s = 3.0", "")
 # the body's centre of mass from low to beyond the height the gains can hold (about
-# 0.22 m: the linear closed loop is unstable above it)
+# 0.16 m: the linear closed loop is unstable above it)
 D1 = '[cart]\n"body.d1" = { dist = "uniform", low = 0.05, high = 0.35 }\n'
-GAINS = dict(K_alpha=-0.1434, C_alpha=0.05578, K_phi=3.1765)
+GAINS = dict(K_alpha=-0.31145, C_alpha=0.048773, K_phi=2.90987)     # balance.toml's
 
 
 def write(tmp_path, runs_, seed, extra=""):
@@ -34,8 +37,19 @@ def write(tmp_path, runs_, seed, extra=""):
     return p
 
 
+CLEAR_D1 = 0.12     # m: below it the default balance holds the cart with a margin
+
+
 def stable(d1):
     return bool(linear.is_stable(load_cart().with_(d1=d1), **GAINS))
+
+
+def expected(d1):
+    """"fail" where the linear loop is unstable, "pass" well inside the stable region;
+    None between (0.12 .. 0.16 m), where the 25 deg release may swing the gimbal past
+    alpha_limit although the linear loop is stable."""
+    d1 = float(d1)
+    return "fail" if not stable(d1) else ("pass" if d1 <= CLEAR_D1 else None)
 
 
 @pytest.fixture(scope="module")
@@ -72,9 +86,10 @@ def test_the_success_rate_over_an_unstable_region_is_below_one(hil_campaign):
     s = json.loads((out / "summary.json").read_text())
     assert 0 < s["passed"] < s["counted"] == 4
     assert s["success_rate"] < 1.0 and s["wilson95"][1] < 1.0
-    # and the failures are where the cart is unstable, the passes where it is stable
+    # and the failures are where the cart is unstable, the passes where it is clearly stable
+    assert all(expected(r["cart.body.d1"]) for r in rows)
     for r in rows:
-        assert (r["outcome"] == "pass") == stable(float(r["cart.body.d1"])), r
+        assert r["outcome"] == expected(r["cart.body.d1"]), r
 
 
 def test_a_failed_run_replays_alone_with_its_outcome(hil_campaign, capsys):
@@ -96,14 +111,14 @@ def test_a_failed_run_replays_alone_with_its_outcome(hil_campaign, capsys):
     assert repr(got["max_abs_alpha_deg"]) == r["max_alpha_deg"]
 
 
-def test_model_only_fails_exactly_where_the_cart_is_unstable(tmp_path, capsys):
+def test_model_only_fails_where_the_cart_is_unstable(tmp_path, capsys):
     table = load_table(FW_ELF)
     path = write(tmp_path, 12, 5)
     camp = spec.load_campaign(str(path), str(ROOT), table)
     rows = [runs.execute(cluster.job(camp, "model", i, str(ROOT), str(FW_ELF))) for i in range(camp.runs)]
-    outcomes = [(r["outcome"], stable(r["cart.body.d1"])) for r in rows]
-    assert ("fail", False) in outcomes and ("pass", True) in outcomes
-    assert all((o == "pass") == st for o, st in outcomes), outcomes
+    outcomes = [(r["outcome"], expected(r["cart.body.d1"])) for r in rows]
+    assert ("fail", "fail") in outcomes and ("pass", "pass") in outcomes
+    assert all(o == want for o, want in outcomes if want), outcomes
     # --only N: that run alone, the same outcome (status 5 for a failed one)
     for want in ("fail", "pass"):
         r = [r for r in rows if r["outcome"] == want][0]
@@ -141,3 +156,19 @@ def test_an_interrupted_campaign_resumes_without_repeating_a_run(tmp_path):
         assert by[i] == r                        # kept as it was: not run again (same worker, wall time)
     new_workers = {by[i]["worker"] for i in by if i not in before}
     assert new_workers and not new_workers & {r["worker"] for r in before.values()}
+
+
+def test_model_runs_carry_the_compensation_and_its_rest_criteria():
+    """The default balance (the firmware's 0.2 N m dither) comes to rest in a model run;
+    the same with no compensation keeps its stick-slip cycle: both scenarios' criteria, the
+    rest and the cycle, are answered by the model as by the HIL."""
+    from gyrocart.campaign import modelrun
+    from gyrocart.hil.scenario import load_scenario
+    table = load_table(FW_ELF)
+    got = {}
+    for name in ("balance", "balance_nocomp"):
+        scn = load_scenario(str(ROOT / "hil" / "scenarios" / (name + ".toml")), str(ROOT), table)
+        got[name] = {c[0]: c[1] for c in runs.model_criteria(scn, modelrun.run(scn, table))}
+    assert got["balance"] == dict(final_state=True, settle_within_s=True, max_phi_deg=True, rest=True)
+    assert got["balance_nocomp"] == dict(final_state=True, settle_within_s=True, max_phi_deg=True,
+                                         cycle_phi_deg=True)

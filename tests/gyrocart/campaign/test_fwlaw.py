@@ -1,6 +1,7 @@
-"""gyrocart.model.fwlaw against the firmware's own law: control.c and filter.c built for
-the host as a shared library (ctypes), the same inputs to both, every output and every
-filter state compared bit for bit."""
+"""gyrocart.model.fwlaw against the firmware's own law: control.c, filter.c and friction.c
+built for the host as a shared library (ctypes), the same inputs to both, every output and
+every filter and compensation state compared bit for bit.  friction_step and
+friction_restart are inline (the tick's): a two-line shim exports them."""
 
 import ctypes
 import os
@@ -12,25 +13,42 @@ import pytest
 from gyrocart.model import fwlaw
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
-I16, U16 = ctypes.c_int16, ctypes.c_uint16
+I16, U16, I32, U8 = ctypes.c_int16, ctypes.c_uint16, ctypes.c_int32, ctypes.c_uint8
+FRIC_FIELDS = ("coulomb", "dither", "slope", "band", "viscous", "ticks", "terms")
+SHIM = """#include "logic/friction.h"
+int32_t shim_friction_step(const struct fric_config *c, struct fric_state *st, int16_t rate)
+{ return friction_step(c, st, rate); }
+void shim_friction_restart(struct fric_state *st) { friction_restart(st); }
+#include "logic/control.h"
+unsigned shim_sizeof(int which) { return which ? sizeof(struct ctl_state) : sizeof(struct ctl_config); }
+"""
 
 
 class Gains(ctypes.Structure):
     _fields_ = [("k_alpha", I16), ("c_alpha", I16), ("k_phi", I16), ("k_phidot", I16)]
 
 
+class FricConfig(ctypes.Structure):
+    _fields_ = [("coulomb", I32), ("dither", I32), ("slope", U16), ("band", I16), ("viscous", I16),
+                ("ticks", U8), ("terms", U8)]
+
+
 class Config(ctypes.Structure):
-    _fields_ = [("g", Gains), ("bias", ctypes.c_int32), ("acc_hi", ctypes.c_int32),
-                ("acc_lo", ctypes.c_int32), ("m2", I16), ("duty_max", I16), ("rate_a", U16),
-                ("gmotor_sign", ctypes.c_int8)]
+    _fields_ = [("g", Gains), ("bias", I32), ("acc_hi", I32),
+                ("acc_lo", I32), ("m2", I16), ("duty_max", I16), ("rate_a", U16),
+                ("gmotor_sign", ctypes.c_int8), ("fric", FricConfig)]
 
 
 class Filter(ctypes.Structure):
     _fields_ = [("last", I16), ("y", I16), ("frac", U16)]
 
 
+class FricState(ctypes.Structure):
+    _fields_ = [("n", U8), ("neg", U8)]
+
+
 class State(ctypes.Structure):
-    _fields_ = [("phi_f", Filter), ("alpha_f", Filter)]
+    _fields_ = [("phi_f", Filter), ("alpha_f", Filter), ("fric", FricState)]
 
 
 class Input(ctypes.Structure):
@@ -44,12 +62,21 @@ class Output(ctypes.Structure):
 
 @pytest.fixture(scope="module")
 def lib(tmp_path_factory):
-    so = str(tmp_path_factory.mktemp("fwlaw") / "liblaw.so")
+    d = tmp_path_factory.mktemp("fwlaw")
+    so, shim = str(d / "liblaw.so"), d / "shim.c"
+    shim.write_text(SHIM)
     logic = os.path.join(ROOT, "firmware", "logic")
     subprocess.run(["gcc", "-std=c99", "-O1", "-Wall", "-Werror", "-shared", "-fPIC",
                     "-I" + os.path.join(ROOT, "firmware"), os.path.join(logic, "control.c"),
-                    os.path.join(logic, "filter.c"), "-o", so], check=True)
+                    os.path.join(logic, "filter.c"), os.path.join(logic, "friction.c"), str(shim),
+                    "-o", so], check=True)
     L = ctypes.CDLL(so)
+    # the layouts above are control.h's and friction.h's: a field added there changes the size
+    L.friction_configure.argtypes = [ctypes.POINTER(FricConfig)] + [U16] * 4 + [U8]
+    L.shim_friction_step.restype = I32
+    L.shim_friction_step.argtypes = [ctypes.POINTER(FricConfig), ctypes.POINTER(FricState), I16]
+    L.shim_friction_restart.argtypes = [ctypes.POINTER(FricState)]
+    assert (L.shim_sizeof(0), L.shim_sizeof(1)) == (ctypes.sizeof(Config), ctypes.sizeof(State))
     L.rate_coef.restype = U16
     L.rate_coef.argtypes = [U16, U16]
     L.control_configure.argtypes = [ctypes.POINTER(Config)] + [I16] * 5 + [U16, U16, I16]
@@ -62,10 +89,22 @@ def lib(tmp_path_factory):
 
 
 def _config(lib, p):
+    """control_configure, then friction_configure if p has the compensation (cart_configure)."""
     cfg = Config()
     lib.control_configure(ctypes.byref(cfg), p["k_alpha"], p["c_alpha"], p["k_phi"], p["k_phidot"],
                           p["m2"], p["rate_cutoff"], p["duty_max"], p["gmotor_sign"])
+    if "dither" in p:
+        lib.friction_configure(ctypes.byref(cfg.fric), *(p[n] for n in fwlaw.FRICTION_PARAMS))
     return cfg
+
+
+def _random_friction(rng):
+    """The five raw parameters, in range (param_table.h) and beyond it (friction_configure's
+    clamps: every uint16, dither_ticks 0 included), or zero (the term off)."""
+    u16 = lambda lo, hi: rng.choice([rng.randint(lo, hi), rng.randint(0, 65535), 0, 65535, lo, hi])
+    return dict(ff_coulomb=rng.choice([0, u16(0, 4095), rng.randint(1, 200)]),
+                ff_width=u16(128, 8191), ff_viscous=rng.choice([0, u16(0, 32767), rng.randint(1, 2000)]),
+                dither=rng.choice([0, u16(0, 12784), 2492]), dither_ticks=rng.randint(0, 255))
 
 
 def _random_params(rng):
@@ -90,6 +129,8 @@ def test_configuration_and_law_on_random_inputs(lib):
         law = fwlaw.Law.from_params(p)
         assert (law.bias, law.acc_hi, law.acc_lo, law.duty_max, law.rate_a, law.gmotor_sign) == \
             (cfg.bias, cfg.acc_hi, cfg.acc_lo, cfg.duty_max, cfg.rate_a, cfg.gmotor_sign), p
+        # control_configure alone: no compensation, the same Friction() as Law's default
+        assert tuple(getattr(law.fric, k) for k in FRIC_FIELDS) == tuple(getattr(cfg.fric, k) for k in FRIC_FIELDS)
         sat = ctypes.c_uint8()
         for _ in range(200):
             x = [rng.choice([rng.randint(-32768, 32767), rng.randint(-2000, 2000), -32768, 32767])
@@ -98,26 +139,66 @@ def test_configuration_and_law_on_random_inputs(lib):
             assert law.law(*x) == (u, sat.value), (p, x)
 
 
+def test_friction_configuration_on_random_parameters(lib):
+    rng = random.Random(22)
+    for _ in range(3000):
+        f = _random_friction(rng)
+        c = FricConfig()
+        lib.friction_configure(ctypes.byref(c), *(f[n] for n in fwlaw.FRICTION_PARAMS))
+        mine = fwlaw.Friction(*(f[n] for n in fwlaw.FRICTION_PARAMS))
+        assert tuple(getattr(mine, k) for k in FRIC_FIELDS) == tuple(getattr(c, k) for k in FRIC_FIELDS), f
+
+
+def test_friction_steps_on_every_rate_band(lib):
+    """M_c on rates at and next to the smoothing band's edges and over the int16 range, the
+    dither's half periods counted through, restarts at random: values and states equal."""
+    rng = random.Random(23)
+    for _ in range(200):
+        f = _random_friction(rng)
+        c = FricConfig()
+        lib.friction_configure(ctypes.byref(c), *(f[n] for n in fwlaw.FRICTION_PARAMS))
+        mine = fwlaw.Friction(*(f[n] for n in fwlaw.FRICTION_PARAMS))
+        st, ms = FricState(), fwlaw.FricState()
+        b = c.band
+        rates = [b - 1, b, b + 1, -b - 1, -b, -b + 1, 0, 1, -1, 32767, -32768]
+        for _ in range(600):
+            if rng.random() < 0.01:
+                lib.shim_friction_restart(ctypes.byref(st))
+                ms.restart()
+            r = rng.choice(rates + [rng.randint(-2 * b, 2 * b), rng.randint(-32768, 32767)])
+            assert mine.step(ms, r) == lib.shim_friction_step(ctypes.byref(c), ctypes.byref(st), r), (f, r)
+            assert (ms.n, ms.neg) == (st.n, st.neg)
+
+
 def test_ticks_with_their_filter_states(lib):
+    """Whole ticks with the compensation (or without it), the dither restarted as cart_tick
+    does it after a tick that did not drive the gimbal."""
     rng = random.Random(21)
-    for _ in range(40):
+    for case in range(60):
         p = _random_params(rng)
+        if case % 4:
+            p.update(_random_friction(rng))
         cfg = _config(lib, p)
         st, inp, out = State(), Input(), Output()
         phi, alpha = rng.randint(-32768, 32767), rng.randint(-32768, 32767)
         inp.phi, inp.alpha = phi, alpha
         lib.control_reset(ctypes.byref(st), ctypes.byref(inp))
         ctl = fwlaw.Controller(fwlaw.Law.from_params(p), phi, alpha)
+        driven = True
         for _ in range(500):
             # a random walk with jumps beyond the rate clamp and across the int16 wrap
             phi = fwlaw.wrap16(phi + rng.choice([rng.randint(-3, 3), rng.randint(-200, 200)]))
             alpha = fwlaw.wrap16(alpha + rng.choice([rng.randint(-3, 3), rng.randint(-200, 200)]))
             inp.phi, inp.alpha = phi, alpha
+            if not driven:
+                lib.shim_friction_restart(ctypes.byref(st.fric))
             lib.control_tick(ctypes.byref(cfg), ctypes.byref(st), ctypes.byref(inp), ctypes.byref(out))
-            got = ctl.tick(phi, alpha)
+            got = ctl.tick(phi, alpha, driven_last=driven)
             assert got == (out.u, out.duty, out.phi_rate, out.alpha_rate, out.saturated), p
             for f, g in ((ctl.phi_f, st.phi_f), (ctl.alpha_f, st.alpha_f)):
                 assert (f.last, f.y, f.frac) == (g.last, g.y, g.frac)
+            assert (ctl.fric.n, ctl.fric.neg) == (st.fric.n, st.fric.neg)
+            driven = rng.random() > 0.02
 
 
 def test_saturation_boundaries_exactly(lib):

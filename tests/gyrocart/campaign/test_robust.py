@@ -7,14 +7,19 @@ from gyrocart.model import linear
 from gyrocart.model.cart import parse_cart
 from repo_paths import FW_ELF, ROOT
 
-# the default balance with a stiff gimbal gearhead: the shipped gains leave a stick-slip
-# limit cycle beyond the +-1 deg band; a stiffer tilt gain (K_phi) holds it inside
+# the default balance with a stiff gimbal gearhead and no friction compensation: the
+# shipped gains leave a stick-slip limit cycle beyond the +-1 deg band; a stiffer tilt
+# gain (K_phi) holds it inside (settling only: no rest criterion, which no gain meets
+# without the compensation)
 CAMPAIGN = """name = "stiff"
 scenario = "balance"
 runs = 3
 seed = 2
 [friction]
 gimbal_coulomb = { dist = "uniform", low = 0.0055, high = 0.007 }
+[compensation]
+[criteria]
+rest_after_s = -1.0
 """
 
 
