@@ -93,19 +93,48 @@ def test_save_load_defaults_backup_restore(g, tmp_path):
     ok(g, "defaults")
 
 
-def test_design_lqr_push_gives_the_firmware_defaults(g):
+def test_design_lqr_push_gives_the_firmware_defaults_with_their_dither(g, tmp_path):
     rows = {r["name"]: r for r in js(g, "params")}
+
+    def raw_default(n):
+        return round(rows[n]["default"] * 2 ** rows[n]["q"])
+
     ok(g, "set", "k_alpha=-0.1", "c_alpha=10", "k_phi=1")       # something else first
-    d = js(g, "design", "--cart", CART, "--max-alpha", "10", "--push")
+    d = js(g, "design", "--cart", CART, "--push")
     assert d["method"].startswith("lqr") and d["stable"] and d["pushed"] and not d["saved"]
     # The firmware's defaults are the same LQR design for the scaled cart (alpha at most
     # 10 deg: the rest against the gearhead's friction), put into firmware units by the
     # firmware's authors (firmware/logic/param_table.h)
-    assert d["raw"] == {n: round(rows[n]["default"] * 2 ** rows[n]["q"])
-                        for n in ("k_alpha", "c_alpha", "k_phi", "k_phidot")}
-    assert js(g, "get", *d["firmware"]) == d["firmware"]
+    gains = ("k_alpha", "c_alpha", "k_phi", "k_phidot")
+    assert {n: d["raw"][n] for n in gains} == {n: raw_default(n) for n in gains}
+    # checked at rest on the nonlinear plant with its own dither - the smallest robust one,
+    # below the default 0.2 N m - pushed in the same set, and the cart file's speeds: only
+    # those the cart does not hold already (wheel_sag)
+    assert d["check"]["at_rest"] and d["compensation_in_firmware"]
+    assert 0 < d["raw"]["dither"] < raw_default("dither") and d["raw"]["dither_ticks"] == 10
+    assert d["flywheel"]["changed"] == ["wheel_sag"] and d["raw"]["wheel_sag"] == d["flywheel"]["wheel_sag"]
+    got = js(g, "get", *d["raw"])
+    assert {n: round(got[n] * 2 ** rows[n]["q"]) for n in d["raw"]} == d["raw"]
     # the exact test on the held gains: all poles in the left half plane
     assert all(re < 0 for re, _ in d["poles"])
+    # the old weights without compensation: linearly stable, but they cycle - status 5,
+    # nothing sent
+    status, out, err = g("--json", "design", "--cart", CART, "--max-alpha", "30", "--dither", "0", "--push")
+    d30 = json.loads(out)
+    assert status == 5 and "does not come to rest" in one_line(err) and "not pushed" in err
+    assert d30["stable"] and d30["check"]["verdict"].startswith("CYCLES") and not d30["pushed"]
+    assert js(g, "get", *d["raw"]) == got
+    # a cart file at 3500 rpm: the speeds to set come with the gains, by the rule
+    slow = tmp_path / "slow.toml"
+    text = open(CART).read()
+    assert text.count("Omega_rpm = 5000.0") == 1
+    slow.write_text(text.replace("Omega_rpm = 5000.0", "Omega_rpm = 3500.0"))
+    ds = js(g, "design", "--cart", slow)
+    f = ds["flywheel"]
+    assert (f["wheel_rpm"], f["wheel_arm"]) == (3500, 2800) and f["firmware_before"]["wheel_rpm"] == 5000
+    assert {"wheel_rpm", "wheel_arm"} <= set(f["changed"])
+    assert ds["raw"]["wheel_rpm"] == 3500 and ds["raw"]["wheel_arm"] == 2800
+    ok(g, "defaults")
 
 
 def test_design_refuses_unstable_and_out_of_range_without_sending(g):
@@ -118,9 +147,11 @@ def test_design_refuses_unstable_and_out_of_range_without_sending(g):
     assert status == 18 and "k_phi" in one_line(err)
     status, _, err = g("design", "--cart", CART, "--method", "place", "--push")
     assert status == 2 and "--poles" in one_line(err)
-    # three gains cannot reach this set: the text says so, and shows both pole sets
+    # three gains cannot reach this set: the text says so, and shows both pole sets; the
+    # slow pole they reach (-0.96) leaves the cart cycling: status 5, not "STABLE"
     status, out, _ = g("design", "--cart", CART, "--method", "place", "--poles=-20+25j,-20-25j,-15,-1")
-    assert status == 0 and "requested poles: -20+25j" in out and "reached poles:" in out
+    assert status == 5 and "requested poles: -20+25j" in out and "reached poles:" in out
+    assert "CYCLES" in out and "STABLE;" not in out
     assert "MISSED" in out
     assert js(g, "get", "k_alpha", "c_alpha", "k_phi", "k_phidot") == before
 
