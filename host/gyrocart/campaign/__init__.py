@@ -10,7 +10,7 @@ One module per job:
   store     the result table (CSV), written row by row, read back for --resume
   stats     success rate and its Wilson interval, distributions, worst cases, sensitivity
   plots     success against each parameter, failures in the plane of the two most influential
-  robust    the gains that maximize the success rate (campaign --robust)
+  robust    the gains and dither that maximize the success rate (model design --robust)
   cli       `gyrocart campaign`
 docs/campaign.md describes the file and the outputs.
 """

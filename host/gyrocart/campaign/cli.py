@@ -1,7 +1,10 @@
 """`gyrocart campaign`: a robustness campaign, many runs over the cart's uncertainty.
 
     gyrocart campaign FILE [--workers N] [--scheduler ADDRESS] [--model-only] [--resume]
-                      [--out DIR] [--only N] [--elf F] [--robust [--robust-runs N]]
+                      [--out DIR] [--only N] [--elf F]
+
+The robust design over a campaign's distribution is `gyrocart model design --robust FILE`
+(robust_design() here: the same cluster, the same runs).
 
 Outputs in DIR (default campaign-output/NAME): results.csv (a row per run, written as
 it finishes), campaign.json, summary.txt and summary.json, success_vs_params.png,
@@ -54,7 +57,6 @@ def register(sub):
                 ["gyrocart campaign friction.toml --workers 2",
                  "gyrocart campaign friction.toml --model-only --out screen",
                  "gyrocart campaign friction.toml --resume",
-                 "gyrocart campaign friction.toml --robust --robust-runs 50",
                  "gyrocart campaign friction.toml --scheduler tcp://10.0.0.5:8786"])
     p.add_argument("file", help="the campaign file (TOML)")
     p.add_argument("--workers", type=_workers, metavar="N",
@@ -68,11 +70,6 @@ def register(sub):
     p.add_argument("--out", metavar="DIR", help="output directory (default: campaign-output/NAME)")
     p.add_argument("--only", metavar="N", help="run only run N, here, and print its outcome (a replay)")
     p.add_argument("--elf", help="firmware ELF (default: firmware/build/gyrocart.elf)")
-    p.add_argument("--robust", action="store_true",
-                   help="search the gains that maximize the success rate over the campaign's distribution "
-                        "(model only; writes DIR/robust-campaign.toml to check them on the HIL)")
-    p.add_argument("--robust-runs", type=_workers, metavar="N",
-                   help="with --robust: samples per candidate (default: the campaign's runs)")
     p.set_defaults(func=run_campaign_cmd)
 
 
@@ -139,23 +136,24 @@ def _report(camp, out_dir, mode, rows, stream):
     return s
 
 
-def run_campaign_cmd(args):
+def _load(path, elf_arg, workers, scheduler):
+    """(campaign, root, elf, table), the command line's checks first."""
     from ..hil.fwparams import default_elf, load_table
     from ..hil.harness import repo_root
     from .spec import load_campaign
     root = repo_root()
-    elf = os.path.abspath(args.elf or default_elf(root))
+    elf = os.path.abspath(elf_arg or default_elf(root))
     if not os.path.isfile(elf):
         raise UsageError("%s: no firmware ELF (build it with `make firmware`)" % elf)
-    if args.scheduler and args.workers:
+    if scheduler and workers:
         raise UsageError("--workers is for the local cluster: not with --scheduler")
     table = load_table(elf)
-    camp = load_campaign(args.file, root, table)
+    return load_campaign(path, root, table), root, elf, table
+
+
+def run_campaign_cmd(args):
+    camp, root, elf, table = _load(args.file, args.elf, args.workers, args.scheduler)
     mode = "model" if args.model_only else "hil"
-    if args.robust:
-        return _robust(camp, args, root, elf, table)
-    if args.robust_runs:
-        raise UsageError("--robust-runs is for --robust")
     if args.only is not None:
         return _only(camp, mode, _count(args.only), root, elf)
     from .runs import RESULT_COLUMNS
@@ -190,16 +188,20 @@ def run_campaign_cmd(args):
     return exits.OK
 
 
-def _robust(camp, args, root, elf, table):
+def robust_design(path, runs=None, workers=None, scheduler=None, out=None, elf=None, stream=None):
+    """`gyrocart model design --robust FILE`: the gains and dither that maximize the
+    campaign's success rate (robust.py), model-only runs on the campaign's cluster; writes
+    DIR/robust.txt and DIR/robust-campaign.toml (the campaign with the answer, to check it
+    on the HIL).  Returns dict(text, result, gains, compensation, campaign_file, cart_path)."""
     from ..model.cart import parse_cart
     from . import cluster, robust, tomlwrite
-    if args.only is not None or args.resume:
-        raise UsageError("--robust makes its own runs: not with --only or --resume")
-    out_dir = args.out or os.path.join("campaign-output", camp.name)
+    camp, root, elf, table = _load(path, elf, workers, scheduler)
+    out_dir = out or os.path.join("campaign-output", camp.name)
     output_dir(out_dir, "--out")
-    n = args.robust_runs or camp.runs
+    n = runs or camp.runs
     cart = parse_cart(camp.cart_doc, camp.cart_path)
-    client, lc = cluster.open_client(args.workers, args.scheduler)
+    robust.candidates(camp, cart, table)     # a campaign without SI gains: refused before the cluster starts
+    client, lc = cluster.open_client(workers, scheduler)
     try:
         res = robust.design(camp, cart, table, n, robust.cluster_mapper(client), root, elf)
     finally:
@@ -207,16 +209,16 @@ def _robust(camp, args, root, elf, table):
         if lc is not None:
             lc.close()
     text = robust.format_result(res, n)
-    best = res["candidates"][res["best"]][1]
-    path = os.path.join(out_dir, "robust-campaign.toml")
-    with open(path, "w") as f:
-        f.write(tomlwrite.dumps(robust.robust_campaign_doc(camp, best),
-                                "%s with the robust gains of `gyrocart campaign --robust`" % camp.path))
-    text += "\n  check them on the HIL: gyrocart campaign %s\n  wrote %s" % (shlex.quote(path), path)
+    _, gains, comp, _ = res["candidates"][res["best"]]
+    cpath = os.path.join(out_dir, "robust-campaign.toml")
+    with open(cpath, "w") as f:
+        f.write(tomlwrite.dumps(robust.robust_campaign_doc(camp, gains, comp),
+                                "%s with the robust design of `gyrocart model design --robust`" % camp.path))
+    text += "\n  check it on the HIL: gyrocart campaign %s\n  wrote %s" % (shlex.quote(cpath), cpath)
     with open(os.path.join(out_dir, "robust.txt"), "w") as f:
         f.write(text + "\n")
-    print(text)
-    return exits.OK
+    return dict(text=text, result=res, gains=gains, compensation=comp, campaign_file=cpath,
+                cart_path=camp.cart_path)
 
 
 def _only(camp, mode, index, root, elf):

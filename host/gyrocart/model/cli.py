@@ -5,6 +5,7 @@ import csv
 import json
 import math
 import os
+import shlex
 
 from .. import exits
 from ..errors import OutputFileError, UsageError
@@ -81,6 +82,18 @@ def register(subparsers):
                    help="LQR: largest M_u, N m (default %g)" % DEFAULT_MAX["M_u"])
     from .comp_args import add_compensation_options
     add_compensation_options(d)
+    r = d.add_argument_group("robust design over a campaign's distribution (docs/campaign.md)")
+    r.add_argument("--robust", metavar="CAMPAIGN",
+                   help="instead of one design on the nominal cart: the gains (the campaign's scaled) and "
+                        "dither that maximize the campaign's success rate, model-only runs on a Dask cluster; "
+                        "writes DIR/robust.txt and DIR/robust-campaign.toml (to check it on the HIL)")
+    r.add_argument("--robust-runs", type=_at_least_one, metavar="N",
+                   help="samples per candidate (default: the campaign's runs)")
+    r.add_argument("--workers", type=_at_least_one, metavar="N",
+                   help="worker processes of the local cluster (default: one per core)")
+    r.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster's scheduler instead")
+    r.add_argument("--out", metavar="DIR", help="output directory (default: campaign-output/NAME)")
+    r.add_argument("--elf", help="firmware ELF (default: firmware/build/gyrocart.elf)")
     d.set_defaults(func=cmd_design)
 
     s = command(sub, "simulate", "nonlinear simulation to CSV/JSON and PNG",
@@ -216,8 +229,26 @@ def cmd_analyze(args):
     _emit(args, an, _analysis_text(an))
 
 
+def _at_least_one(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError("%r is not a whole number" % text) from None
+    if v < 1:
+        raise argparse.ArgumentTypeError("at least 1, got %d" % v)
+    return v
+
+
+ROBUST_ONLY = ("robust_runs", "workers", "scheduler", "out", "elf")
+
+
 def cmd_design(args):
     from . import design
+    if args.robust:
+        return _design_robust(args)
+    given = [o for o in ROBUST_ONLY if getattr(args, o) is not None]
+    if given:
+        raise UsageError("--%s is for --robust CAMPAIGN" % given[0].replace("_", "-"))
     cart = load_cart(args.cart)
     if args.method == "place":
         if not args.poles:
@@ -250,6 +281,32 @@ def cmd_design(args):
                      + [_compensation_text(res), _flywheel_text(res["flywheel"])])
     _emit(args, res, text)
     return exits.OK if at_rest else exits.CHECK_FAILED
+
+
+def _design_robust(args):
+    """--robust CAMPAIGN: the campaign package's search (campaign.robust), its answer as a
+    design: the gains, the compensation, and the command that sets them on the cart."""
+    from ..campaign.cli import robust_design
+    from .comp_args import compensation_from
+    if args.method == "place" or args.poles or args.phidot_gain or compensation_from(args) is not None:
+        raise UsageError("--robust CAMPAIGN searches around the campaign's own gains and compensation: "
+                         "not with --method place, --poles, --phidot-gain or the compensation options")
+    r = robust_design(args.robust, runs=args.robust_runs, workers=args.workers, scheduler=args.scheduler,
+                      out=args.out, elf=args.elf)
+    res, best = r["result"], r["result"]["best"]
+    g, comp = r["gains"], r["compensation"]
+    camp_cart = r["cart_path"]
+    push = "gyrocart design --cart %s --gains %s --dither %.6g --dither-ticks %d" % (
+        shlex.quote(camp_cart), ",".join("%s=%.6g" % (k, g[k]) for k in ("K_alpha", "C_alpha", "K_phi", "K_phidot")
+                                          if k in g), comp.dither, comp.dither_ticks)
+    if comp.coulomb or comp.viscous:
+        push += " --ff-coulomb %.6g --ff-width %.6g --ff-viscous %.6g" % (comp.coulomb, comp.width, comp.viscous)
+    text = r["text"] + "\n  set it on the cart: %s --push" % push
+    out = dict(method="robust", campaign=args.robust, gains=g, compensation=comp.as_dict(),
+               fresh=res["stage2"][best], campaigns_own=res["stage2"][0],
+               candidates=len(res["candidates"]), campaign_file=r["campaign_file"], push_command=push + " --push")
+    _emit(args, out, text)
+    return exits.OK
 
 
 def _check_conditions(c):
