@@ -182,7 +182,7 @@ sim: deps firmware hil
 
 # ---- benchmark (not a test: gyrocart.bench.run, writes bench/results.json) --
 bench: deps firmware hil
-	$(VPY) -m gyrocart.bench.run
+	$(VPY) -m gyrocart.bench.run $(BENCH_ARGS)
 
 # ---- reliability: fuzzing, serial garbage, power loss, faults, bad input
 # Full-size runs (10^6 fuzz inputs, 10^4 frames, a cut every 1000 cycles of a save);

@@ -18,7 +18,7 @@ from . import build
 
 CAMPAIGN = os.path.join(build.ROOT, "campaigns", "balance-uncertainty.toml")
 PER_WORKER_RUNS = {"hil": 6, "model": 6}
-CLUSTER_RUNS = 40             # of the 1000 a full comparison would take (~1 h at one worker here)
+CLUSTER_RUNS = 1000           # the comparison's size (make bench BENCH_ARGS="--campaign-runs 40" for a quick one)
 
 
 def _setup(elf):
@@ -64,12 +64,12 @@ def _cluster_wall(camp, elf, workers, n, out_dir):
             "workers_that_ran": workers_seen}
 
 
-def measure(elf):
+def measure(elf, cluster_runs=CLUSTER_RUNS):
     res = {"hil": per_worker(elf, "hil", PER_WORKER_RUNS["hil"]),
            "model": per_worker(elf, "model", PER_WORKER_RUNS["model"])}
     with tempfile.TemporaryDirectory(prefix="gyrocart-bench-campaign-") as d:
-        one = _cluster_wall(_setup(elf), elf, 1, CLUSTER_RUNS, os.path.join(d, "one"))
-        two = _cluster_wall(_setup(elf), elf, 2, CLUSTER_RUNS, os.path.join(d, "two"))
+        one = _cluster_wall(_setup(elf), elf, 1, cluster_runs, os.path.join(d, "one"))
+        two = _cluster_wall(_setup(elf), elf, 2, cluster_runs, os.path.join(d, "two"))
     res["cluster"] = {"one": one, "two": two, "ratio_one_to_two": round(one["wall_s"] / two["wall_s"], 3),
                       "cores": os.cpu_count(), "load_avg_before": os.getloadavg()[0]}
     return res

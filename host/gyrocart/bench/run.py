@@ -240,10 +240,12 @@ def report(b):
         out.append(fmt_row("%d HIL runs on a LocalCluster of 1 / 2 workers" % cl["one"]["runs"],
                            "%.1f / %.1f s: ratio %.2f" % (cl["one"]["wall_s"], cl["two"]["wall_s"],
                                                          cl["ratio_one_to_two"])))
-        out.append("  %-46s %d runs, not 1000 (those would take ~%.0f min at one worker here); %d cores, "
-                   "load %.2f; cluster start %.1f / %.1f s" % (
-                       "", cl["one"]["runs"], 1000 * cl["one"]["wall_s"] / cl["one"]["runs"] / 60, cl["cores"],
-                       cl["load_avg_before"], cl["one"]["cluster_start_s"], cl["two"]["cluster_start_s"]))
+        short = "" if cl["one"]["runs"] >= 1000 else (
+            "%d runs, not 1000 (those would take ~%.0f min at one worker here); " % (
+                cl["one"]["runs"], 1000 * cl["one"]["wall_s"] / cl["one"]["runs"] / 60))
+        out.append("  %-46s %s%d cores, load %.2f; cluster start %.1f / %.1f s" % (
+            "", short, cl["cores"], cl["load_avg_before"], cl["one"]["cluster_start_s"],
+            cl["two"]["cluster_start_s"]))
     out.append("7. model (host Python)")
     if not failed("model"):
         m = r["model"]
@@ -260,7 +262,12 @@ def main(argv=None):
                     help="scenario seconds after release for the cycle runs (default: the "
                          "scenario's own, 10 s + 1 s hold: > 10^4 ticks)")
     ap.add_argument("--only", action="append", help="run only these sections (repeatable)")
+    ap.add_argument("--campaign-runs", type=int, default=None, metavar="N",
+                    help="HIL runs of the 1-vs-2-worker campaign comparison (default 1000: about "
+                         "25 min on two idle cores; 40 for a quick look)")
     a = ap.parse_args(argv)
+    if a.campaign_runs is not None and a.campaign_runs < 1:
+        ap.error("--campaign-runs must be at least 1")
     if not os.path.isfile(a.elf):
         print("bench: %s: no firmware ELF" % a.elf, file=sys.stderr)
         return 1
@@ -285,7 +292,7 @@ def main(argv=None):
         b.section("telemetry", lambda: serial.telemetry(a.elf))
     if want("campaign"):
         from . import campaign
-        b.section("campaign", lambda: campaign.measure(a.elf))
+        b.section("campaign", lambda: campaign.measure(a.elf, a.campaign_runs or campaign.CLUSTER_RUNS))
     if want("model"):
         b.section("model", model_section)
     text = report(b)
