@@ -10,6 +10,9 @@ low-pass and zero-trim offset) and the rates from their first differences, or, w
 difference, y += a (x - y) with a = 1 - exp(-2 pi fc dt) (firmware/logic/filter.h).
 `comp` (compensation.Compensation) adds the firmware's friction compensation to M_u, driven
 by the same gimbal rate estimate the law uses; its tick counter starts at the release.
+`addon` (an object with torque(k, meas)) adds a further torque to M_u at tick k, from meas:
+the measured phi, alpha, phidot, alphadot and M_applied, the torque applied the tick before
+(after the duty clamp) - the hook the friction study's observer and integrator use.
 """
 
 import math
@@ -24,7 +27,7 @@ from .sensors import TWO_PI
 
 
 def run(cart, gains, x0, duration, dt=1e-3, psidot=None, sigma=None, sensors=False, wheel_gain=0.05,
-        phi_limit=math.radians(60), comp=None, rate_cutoff_hz=None):
+        phi_limit=math.radians(60), comp=None, rate_cutoff_hz=None, addon=None):
     """Returns dict(t, X (phi, alpha, phidot, alphadot, Omega), duty_gimbal, i_gimbal, fell)."""
     G = as_gains(gains)
     gm, wm, br = cart.gimbal_motor, cart.wheel_motor, cart.bridge
@@ -44,6 +47,7 @@ def run(cart, gains, x0, duration, dt=1e-3, psidot=None, sigma=None, sensors=Fal
     rates = [0.0, 0.0]
     prev = None
     fell = None
+    applied = 0.0
     for i in range(n):
         if sensors:
             nt, ng, _ = p.counts()
@@ -62,7 +66,11 @@ def run(cart, gains, x0, duration, dt=1e-3, psidot=None, sigma=None, sensors=Fal
         M = -G.K_alpha * alpha_m - (G.C_alpha - Cm) * alphad_m + G.K_phi * phi_m + G.K_phidot * phid_m
         if comp.active:
             M += comp.torque(alphad_m, i)
+        if addon is not None:
+            M += addon.torque(i, dict(phi=phi_m, alpha=alpha_m, phidot=phid_m, alphadot=alphad_m,
+                                      M_applied=applied))
         d = max(-1.0, min(1.0, kV * M))
+        applied = d / kV
         wd = max(-1.0, min(1.0, hold + wheel_gain * (W - p.Omega)))
         p.step(dt, d, False, wd, False)
         duty[i] = d

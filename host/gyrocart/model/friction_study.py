@@ -31,10 +31,10 @@ import math
 
 import numpy as np
 
+from . import closedloop
 from .compensation import Compensation
 from .gains import Gains, as_gains
-from .motor import duty_for_torque, motor_damping, total_resistance
-from .plant import Plant
+from .motor import motor_damping
 from .sensors import TWO_PI
 
 # the gains the comparison runs with: LQR with the alpha maximum at 10 deg (others default),
@@ -103,47 +103,8 @@ def run(cart, gains, addon=None, x0=X0, duration=DURATION, dt=1e-3, wheel_gain=0
     """closedloop.run(sensors=True, rate_cutoff_hz=40) with addon.torque(k, meas) added to M_u;
     meas holds the measured phi, alpha, phidot, alphadot and the torque applied the tick before.
     Returns dict(t, X, duty_gimbal, fell)."""
-    G = as_gains(gains)
-    gm, wm, br = cart.gimbal_motor, cart.wheel_motor, cart.bridge
-    p = Plant(cart, *x0)
-    Cm = motor_damping(gm, br)
-    kV = total_resistance(gm, br) / (gm.N * gm.K_t) / br.V_s
-    W = cart.Omega
-    hold = duty_for_torque(wm.b_m * W + wm.tau_c, W, wm, br)
-    n = int(round(duration / dt))
-    t = np.arange(n + 1) * dt
-    X = np.full((n + 1, 5), np.nan)
-    duty = np.full(n + 1, np.nan)
-    X[0] = [p.phi, p.alpha, p.phidot, p.alphadot, p.Omega]
-    a = 1.0 - math.exp(-2.0 * math.pi * RATE_CUTOFF_HZ * dt)
-    rates = [0.0, 0.0]
-    prev = None
-    fell = None
-    applied = 0.0
-    for i in range(n):
-        nt, ng, _ = p.counts()
-        phi_m = nt * TWO_PI / cart.tilt_cpr
-        alpha_m = ng * TWO_PI / cart.gimbal_cpr
-        if prev is None:
-            prev = (phi_m, alpha_m)
-        rates[0] += a * ((phi_m - prev[0]) / dt - rates[0])
-        rates[1] += a * ((alpha_m - prev[1]) / dt - rates[1])
-        prev = (phi_m, alpha_m)
-        phid_m, alphad_m = rates
-        M = -G.K_alpha * alpha_m - (G.C_alpha - Cm) * alphad_m + G.K_phi * phi_m + G.K_phidot * phid_m
-        if addon is not None:
-            M += addon.torque(i, dict(phi=phi_m, alpha=alpha_m, phidot=phid_m, alphadot=alphad_m,
-                                      M_applied=applied))
-        d = max(-1.0, min(1.0, kV * M))
-        applied = d / kV
-        wd = max(-1.0, min(1.0, hold + wheel_gain * (W - p.Omega)))
-        p.step(dt, d, False, wd, False)
-        duty[i] = d
-        X[i + 1] = [p.phi, p.alpha, p.phidot, p.alphadot, p.Omega]
-        if abs(p.phi) >= phi_limit:
-            fell = float(t[i + 1])
-            break
-    return dict(t=t, X=X, duty_gimbal=duty, fell=fell)
+    return closedloop.run(cart, gains, x0, duration, dt=dt, sensors=True, wheel_gain=wheel_gain,
+                          phi_limit=phi_limit, rate_cutoff_hz=RATE_CUTOFF_HZ, addon=addon)
 
 
 def measure(r):
