@@ -21,6 +21,7 @@ COMMAND_MODULES = [
     "gyrocart.model.cli",     # the plant model: analyze, design, simulate, figures
     "gyrocart.hil.cli",       # the simulated cart: sim
     "gyrocart.campaign.cli",  # robustness campaigns over the cart's uncertainty
+    "gyrocart.identify.cli",  # identification: measure the cart, write its cart file
 ]
 
 # A value that begins with '-' and a digit or a point: a negative number, or a list

@@ -32,8 +32,8 @@ class Entries:
         self.kept = {}          # (sec, key) -> reason (prior kept)
         self.moved = {}         # (sec, key) -> (value, reason)
 
-    def fit(self, sec, key, value, sigma, experiment):
-        self.fitted[(sec, key)] = (float(value), float(sigma), experiment)
+    def fit(self, sec, key, value, sigma, experiment, note=""):
+        self.fitted[(sec, key)] = (float(value), float(sigma), experiment, note)
 
     def keep(self, sec, key, reason):
         self.kept[(sec, key)] = reason
@@ -56,12 +56,13 @@ def render(prior_text, entries, header):
         m = _ASSIGN.match(line)
         key = (sec, m.group(2)) if m else None
         if key in entries.fitted:
-            v, s, exp = entries.fitted[key]
+            v, s, exp, extra = entries.fitted[key]
             rel = 100.0 * s / abs(v) if v else float("inf")
             orig = _strip_assumed(m.group(6))
-            note = "+- %.2g (1 sigma, %.2g %%), identified: %s experiment" % (s, rel, exp)
-            out.append("%s%s%s%s   # %s%s" % (m.group(1), m.group(2), m.group(3), _num(v), note,
-                                              "; " + orig if orig else ""))
+            note = "+- %.2g (1 sigma, %.2g %%) from the %s experiment" % (s, rel, exp)
+            out.append("%s%s%s%s   # %s%s%s" % (m.group(1), m.group(2), m.group(3), _num(v), note,
+                                                " (" + extra + ")" if extra else "",
+                                                "; " + orig if orig else ""))
             done.add(key)
         elif key in entries.moved:
             v, why = entries.moved[key]

@@ -31,10 +31,11 @@ def entries_for(prior, gimbal=None, flywheel=None):
         cart = with_wheel(cart, v)
         n_rotors = 2 if prior.double else 1
         I_wheel = v["I_G33"] - n_rotors * prior.wheel_motor.J_m
-        e.fit("wheel", "I_G33", I_wheel, s["I_G33"], FLYWHEEL)
+        e.fit("wheel", "I_G33", I_wheel, s["I_G33"], FLYWHEEL, "I_G33 + J_m = %.5g: J_m's prior "
+              "taken off" % v["I_G33"])
         for key in ("K_t", "b_m", "tau_c"):
             e.fit("wheel_motor", key, v[key], s[key], FLYWHEEL)
-        e.fit("wheel_motor", "K_e", v["K_t"], s["K_t"], FLYWHEEL + " (K_e = K_t in SI)")
+        e.fit("wheel_motor", "K_e", v["K_t"], s["K_t"], FLYWHEEL, "K_e = K_t in SI")
         e.keep("wheel_motor", "omega_c", "the Coulomb law's width near rest is not seen at "
                "flywheel speeds")
         e.keep("wheel_motor", "J_m", "only I_G33 + J_m is seen")
@@ -47,10 +48,10 @@ def entries_for(prior, gimbal=None, flywheel=None):
         cart = with_gimbal(cart, v)
         gm = prior.gimbal_motor
         I_C22 = v["k5"] - cart.I_G11 - gm.N ** 2 * gm.J_m
-        e.fit("cage", "I_C22", I_C22, s["k5"], GIMBAL + " (k5 = %.4g +- %.2g kg m^2 less I_G11 and "
-              "N^2 J_m)" % (v["k5"], s["k5"]))
+        e.fit("cage", "I_C22", I_C22, s["k5"], GIMBAL, "k5 = %.5g kg m^2 less I_G11 and N^2 J_m"
+              % v["k5"])
         e.fit("gimbal_motor", "K_t", v["K_t"], s["K_t"], GIMBAL)
-        e.fit("gimbal_motor", "K_e", v["K_t"], s["K_t"], GIMBAL + " (K_e = K_t in SI)")
+        e.fit("gimbal_motor", "K_e", v["K_t"], s["K_t"], GIMBAL, "K_e = K_t in SI")
         for key in ("tau_c", "omega_c"):
             e.fit("gimbal_motor", key, v[key], s[key], GIMBAL)
         e.keep("gimbal_motor", "b_m", "not separable from the back-EMF damping by the angle alone")

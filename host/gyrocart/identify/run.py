@@ -1,0 +1,181 @@
+"""The experiments on the cart: preconditions, what the person holds, what is sent, what
+is recorded (the firmware's capture at the tick rate: gyrocart.device.capture).
+
+Safety: nothing here arms the cart or changes a parameter.  The gimbal is driven only by
+MOTOR_TEST pulses (bounded and ended by the firmware itself, refused while balancing) and
+the flywheel only by WHEEL_TEST (bounded, INIT only, ended by the firmware); on any error
+or Ctrl-C the running test is stopped (duty 0: the gimbal braked, the flywheel coasting)
+and a running capture is stopped by the capture itself.  The cart stays in INIT.
+"""
+
+import numpy as np
+
+from .. import exits
+from ..device import names
+from ..device.capture import capture
+from ..device.errors import DeviceError, DeviceRefused
+from ..errors import UsageError
+from ..progress import progress
+from . import plan
+
+STILL_RPM = 30           # the flywheel is at rest below this
+TILT_MAX_DEG = 10.0      # the cart held upright within this
+REST_RECORDS = 10        # a gimbal segment must begin with this many records at rest
+PRE_TICKS = 20           # ticks recorded before each pulse (the MOTOR_TEST request's latency)
+
+
+class Prompt:
+    """The person: say(text), and ask(tag, text) waits for Enter (Quit on 'q' or end)."""
+
+    def __init__(self, answers, out):
+        self.answers, self.out = answers, out
+
+    def say(self, text):
+        self.out.write(text + "\n")
+        self.out.flush()
+
+    def ask(self, tag, text):
+        self.out.write("[%s] %s\n  (Enter = go, q = quit) > " % (tag, text))
+        self.out.flush()
+        line = self.answers.readline()
+        if not line or line.strip().lower() == "q":
+            self.out.write("\n")
+            raise Quit("identify: stopped at [%s]: nothing was changed on the cart" % tag)
+
+
+class Quit(DeviceError):
+    """The person stopped the session (q, or no more answers)."""
+
+    exit_status = exits.INTERRUPTED
+
+
+def snapshot(cart):
+    """One telemetry sample: state, phi, alpha, wheel_rpm now."""
+    with cart.stream(50) as s:
+        x = next(iter(s.samples(count=1)), None)
+    if x is None:
+        raise DeviceError("identify: no telemetry from the cart")
+    return x
+
+
+def tilt_deg(cart, counts):
+    from ..device.units import Encoders
+    p = cart.get([n for n in ("tilt_cpr", "gimbal_cpr", "gimbal_gear") if n in cart.params().by_name])
+    return Encoders.from_params(p).tilt_deg(counts)
+
+
+def check_idle(cart, what):
+    """The preconditions every experiment shares: INIT, flywheel at rest, cart upright."""
+    x = snapshot(cart)
+    if x.state != names.INIT:
+        raise DeviceRefused("identify %s: the cart is in %s; it must be in INIT (not armed, flywheel "
+                            "stopped): `gyrocart stop` first" % (what, names.state_name(x.state)))
+    if abs(x.wheel_rpm) >= STILL_RPM:
+        raise DeviceRefused("identify %s: the flywheel turns at %d rpm; wait until it has stopped"
+                            % (what, x.wheel_rpm))
+    tilt = tilt_deg(cart, x.phi)
+    if abs(tilt) > TILT_MAX_DEG:
+        raise DeviceRefused("identify %s: the cart leans %.1f deg; hold it upright (within %g deg)"
+                            % (what, tilt, TILT_MAX_DEG))
+    return x
+
+
+def _stop_motor(cart):
+    try:
+        cart.motor_test(0, 1)
+    except Exception:        # the error in flight is the one to report
+        pass
+
+
+def gimbal_experiment(cart, person, scale=1.0):
+    """Run the gimbal pulses; returns [dict(duty (law sense, steps), alpha (counts), tick)]."""
+    check_idle(cart, "gimbal")
+    sign = int(cart.get(["gmotor_sign"])["gmotor_sign"]) if "gmotor_sign" in cart.params().by_name else 1
+    pulses = plan.gimbal_pulses(scale)
+    person.ask("identify.gimbal",
+               "GIMBAL: hold the cart upright and still, the flywheel at rest; leave the gimbal "
+               "free (hands off the cage and the flywheel). %d short motor pulses swing it up to "
+               "about 40 deg either way, %.0f s in all." % (len(pulses), plan.gimbal_seconds(scale)))
+    segs = []
+    try:
+        for i, (duty, ms) in enumerate(pulses):
+            progress("gimbal pulse %d of %d: duty %+d for %d ms" % (i + 1, len(pulses), duty, ms))
+            rec = capture(cart, ["alpha", "gimbal_duty"], PRE_TICKS + ms + plan.SETTLE_MS,
+                          during=lambda: cart.motor_test(duty, ms))
+            u = rec["gimbal_duty"] * sign
+            a = rec["alpha"]
+            if not np.any(u != 0):
+                raise DeviceRefused("identify gimbal: pulse %d did not run (the gimbal at its "
+                                    "alpha_limit?)" % (i + 1))
+            first = int(np.argmax(u != 0))
+            if first < REST_RECORDS or np.any(a[:first] != a[0]):
+                progress("gimbal pulse %d: the gimbal was not at rest when it began: left out" % (i + 1))
+                continue
+            segs.append(dict(duty=u, alpha=a, tick=rec["tick"]))
+            _rest(cart, plan.REST_MS)
+    except BaseException:
+        _stop_motor(cart)
+        raise
+    if len(segs) < len(pulses) // 2:
+        raise DeviceRefused("identify gimbal: only %d of %d pulses usable (the gimbal kept "
+                            "moving: is it free, the cart held still?)" % (len(segs), len(pulses)))
+    return segs
+
+
+def _rest(cart, ms):
+    """Let `ms` ms of the cart's time pass (its own ticks: a simulated cart may run at
+    another pace than the wall clock)."""
+    with cart.stream(200) as s:
+        for _ in s.samples(ticks=ms):
+            pass
+
+
+def _stop_wheel(cart):
+    try:
+        cart.wheel_test(0, 1)
+    except Exception:
+        pass
+
+
+def unwrap16(v):
+    """An i16 counter that wraps, as a steadily counting int array."""
+    v = np.asarray(v, dtype=np.int64)
+    d = np.diff(v)
+    d = (d + 32768) % 65536 - 32768
+    return np.concatenate([[v[0]], v[0] + np.cumsum(d)])
+
+
+def flywheel_experiment(cart, person, duty=plan.WHEEL_DUTY, spin_s=plan.SPIN_S, coast_s=plan.COAST_S):
+    """Spin-up at a fixed duty, then the coast-down; returns dict(ticks, duty, count, ms)."""
+    if not hasattr(cart, "wheel_test"):
+        raise UsageError("identify flywheel: this version of the tool has no WHEEL_TEST")
+    check_idle(cart, "flywheel")
+    cap = cart.get(["wheel_duty"])["wheel_duty"] if "wheel_duty" in cart.params().by_name else duty
+    duty = int(min(duty, cap))
+    ms = int(round(spin_s * 1000))
+    ticks = int(round((spin_s + coast_s) * 1000)) + 200
+    dec = plan.WHEEL_DECIMATE
+    room = cart.capture_status().capacity // 2
+    while ticks // dec > room:
+        dec += 1
+    person.ask("identify.flywheel",
+               "FLYWHEEL: hold the cart upright and still, and hold the gimbal still at its centre "
+               "(the spinning flywheel pushes it when the cart moves). The flywheel is driven for "
+               "%.0f s at %d %% duty, then coasts; %.0f s in all." % (
+                   spin_s, round(100 * duty / 799), spin_s + coast_s))
+    try:
+        def start():
+            _rest(cart, 200)          # records at rest before the drive begins
+            cart.wheel_test(duty, ms)
+        rec = capture(cart, ["wheel_duty", "wheel_count"], ticks, decimate=dec, during=start)
+    except BaseException:
+        _stop_wheel(cart)
+        raise
+    _stop_wheel(cart)
+    d = np.asarray(rec["wheel_duty"])
+    if not np.any(d > 0):
+        raise DeviceRefused("identify flywheel: the wheel test did not run")
+    tick = rec["tick"] - rec["tick"][0]
+    if np.count_nonzero(d > 0) * dec < ms - 2 * dec:
+        ms = None          # ended early (wheel_rpm reached): the fit finds the end itself
+    return dict(ticks=tick, duty=d, count=unwrap16(rec["wheel_count"]), ms=ms)
