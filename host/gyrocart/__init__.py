@@ -7,6 +7,7 @@ Subpackages:
   gyrocart.tool      the tuner's commands (`gyrocart --port PORT <command>`) over gyrocart.device
   gyrocart.hil       hardware-in-the-loop: the firmware ELF on simavr against the plant (`gyrocart sim`)
   gyrocart.campaign  robustness campaigns: many HIL or model runs over the cart's uncertainty (Dask)
+  gyrocart.identify  identification: experiments through the firmware, the model fitted, the cart file written
   gyrocart.bench     the benchmark (`make bench`): cycles, footprint, HIL and serial speed of the ELF
 
 Modules: gyrocart.cli (the `gyrocart` command), errors and exits (one-line errors and their

@@ -12,7 +12,6 @@ import numpy as np
 
 from .. import exits
 from ..device import names
-from ..device.capture import capture
 from ..device.errors import DeviceError, DeviceRefused
 from ..errors import UsageError
 from ..progress import progress
@@ -87,8 +86,19 @@ def _stop_motor(cart):
         pass
 
 
+def _capture():
+    # the capture module arrives with the firmware's capture (docs/protocol.md, "Capture")
+    try:
+        from ..device.capture import capture
+    except ImportError:
+        raise UsageError("identify: this version of the tool has no capture (needed to record "
+                         "at the tick rate)") from None
+    return capture
+
+
 def gimbal_experiment(cart, person, scale=1.0):
     """Run the gimbal pulses; returns [dict(duty (law sense, steps), alpha (counts), tick)]."""
+    capture = _capture()
     check_idle(cart, "gimbal")
     sign = int(cart.get(["gmotor_sign"])["gmotor_sign"]) if "gmotor_sign" in cart.params().by_name else 1
     pulses = plan.gimbal_pulses(scale)
@@ -147,6 +157,7 @@ def unwrap16(v):
 
 def flywheel_experiment(cart, person, duty=plan.WHEEL_DUTY, spin_s=plan.SPIN_S, coast_s=plan.COAST_S):
     """Spin-up at a fixed duty, then the coast-down; returns dict(ticks, duty, count, ms)."""
+    capture = _capture()
     if not hasattr(cart, "wheel_test"):
         raise UsageError("identify flywheel: this version of the tool has no WHEEL_TEST")
     check_idle(cart, "flywheel")
