@@ -16,6 +16,7 @@
 #include "drv/uart.h"
 #include "hal.h"
 #include "identity.h"
+#include "logic/capture.h"
 #include "logic/cart.h"
 #include "logic/motortest.h"
 #include "logic/params.h"
@@ -47,6 +48,16 @@ static volatile uint8_t mt_done;
 static volatile uint8_t mt_result;
 static int16_t mt_duty;
 static uint16_t mt_ticks;
+
+/* The capture (logic/capture.h) in the spare RAM below the stack; its
+ * channels' sources, in capture_record's order.  The duties are those given
+ * to the bridges (apply_motors), 0 when a bridge brakes or coasts. */
+static struct capture cap;
+static int16_t given_gimbal, given_wheel;
+static const int16_t *const cap_src[CAP_NCH] = {
+    &cart.last.phi, &cart.last.alpha, &given_gimbal, &given_wheel,
+    &cart.wheel_count, &cart.last.wheel_rpm, &cart.last.u, &cart.last.phi_rate,
+};
 
 /* For telemetry and status: the last tick's number is hal_ticks() and its
  * duration tick_cycles_last() - the main loop runs only between ticks, when
@@ -87,8 +98,9 @@ static void apply_motors(const struct cart_out *o)
 {
     /* Outside BALANCING only a bring-up pulse drives the gimbal, and its duty
      * is within the encoder's edge budget by construction (logic/motortest.c). */
+    given_gimbal = 0;
     if (o->gimbal_mode == GIMBAL_DRIVE)
-        gimbal_drive(o->gimbal_duty);
+        gimbal_drive(given_gimbal = o->gimbal_duty);
     else if (o->gimbal_mode == GIMBAL_COAST)
         gimbal_coast();
     else
@@ -96,8 +108,9 @@ static void apply_motors(const struct cart_out *o)
     /* Zero duty coasts the flywheel: the LMD18201 at PWM low with BRAKE low
      * shorts the winding, which would brake the wheel whenever the speed
      * loop asks for nothing (its energy would go into the bridge). */
+    given_wheel = 0;
     if (o->wheel_mode == WHEEL_RUN && o->wheel_duty != 0)
-        flywheel_drive(o->wheel_duty);
+        flywheel_drive(given_wheel = o->wheel_duty);
     else
         flywheel_coast();
 }
@@ -135,6 +148,8 @@ void app_tick(const struct tick_sensors *s)
         motortest_tick(&mtest, &cfg[cfg_active], &cart.last);
     const struct cart_out *out = &cart.last;
     apply_motors(out);
+    if (cap.st.state == CAP_RUNNING)
+        capture_tick(&cap);
 
     if (in.cmd != SUP_CMD_NONE) {
         cmd_result = out->result;
@@ -208,6 +223,33 @@ static uint8_t op_motor_test(int16_t duty, uint16_t ticks)
     return mt_result == SUP_R_OK ? 0u : mt_result;
 }
 
+
+/* The capture (logic/capture.h): a read needs no lock; a start is made with
+ * the tick held off (~100 cycles, once per capture), so that the next tick,
+ * the first recorded, is hal_ticks() + 1; the status is copied so too, as
+ * telemetry is. */
+static uint8_t op_capture_start(uint8_t mask, uint8_t decimate, uint16_t records)
+{
+    uint8_t r = 0;
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+        if (!mask)
+            capture_stop(&cap);
+        else
+            r = capture_start(&cap, mask, decimate, records, cap_src, hal_ticks() + 1u);
+    }
+    return r;
+}
+
+static void op_capture_status(struct msg_capture_status *s)
+{
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { *s = cap.st; }
+}
+
+static uint8_t op_capture_read(uint16_t first, uint8_t *out, uint8_t max)
+{
+    return capture_read(&cap, first, out, max);
+}
+
 static void op_telemetry(struct msg_telemetry *t)
 {
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
@@ -263,6 +305,9 @@ static const struct proto_ops proto_ops = {
     .disarm = op_disarm,
     .clear_fault = op_clear_fault,
     .motor_test = op_motor_test,
+    .capture_start = op_capture_start,
+    .capture_status = op_capture_status,
+    .capture_read = op_capture_read,
     .state = op_state,
     .telemetry = op_telemetry,
     .status = op_status,
@@ -333,6 +378,9 @@ void app_init(void)
     sensors_to_cart(&s, &in);
     cart_init(&cart, &cfg[0], &in);
     motortest_init(&mtest);
+    uint16_t spare;
+    int16_t *buf = spare_ram(&spare);
+    capture_init(&cap, buf, spare / 2u);
 
     uint8_t kept[RESET_KEEP_SIZE];
     struct recovery_record rec;

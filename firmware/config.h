@@ -13,6 +13,13 @@
  * the brown-out trip (3.7-4.5 V), below the 4.5 V that 16 MHz needs. */
 #define EE_SETTLE_TICKS     1000u   /* 1 s of control ticks */
 
+/* The RAM the stack keeps: the top STACK_RESERVE bytes.  What lies between
+ * the static data and it is the capture buffer (drv/stack.h, logic/capture.h),
+ * so the buffer grows or shrinks with the static data by itself.  The stack's
+ * deepest use measured (make bench: lowest SP over a balancing run, boot and
+ * nested interrupts included) is about 230 bytes; this is over twice that. */
+#define STACK_RESERVE       512u
+
 /* An LMD18201 THERMAL FLAG counts only once it has read low on this many
  * control ticks in a row (logic/cart.c): the open-drain line runs next to a
  * switching bridge, and one low sample is noise, not a 145 C junction.

@@ -1,5 +1,6 @@
 #include <avr/io.h>
 
+#include "config.h"
 #include "stack.h"
 
 extern uint8_t _end;       /* first byte after .bss and .noinit (linker script) */
@@ -27,14 +28,24 @@ void stack_paint(void)
         : "r24", "r26", "r27", "r30", "r31", "memory");
 }
 
+/* The stack's lowest byte: below it, the spare RAM. */
+#define STACK_FLOOR ((const uint8_t *)(RAMEND + 1u - STACK_RESERVE))
+
 uint16_t stack_room(void)
 {
-    return (uint16_t)(RAMEND + 1u - (uint16_t)&_end);
+    return STACK_RESERVE;
+}
+
+void *spare_ram(uint16_t *bytes)
+{
+    uint16_t end = (uint16_t)&_end, floor = (uint16_t)STACK_FLOOR;
+    *bytes = end < floor ? (uint16_t)(floor - end) : 0u;   /* none if the static data reach the reserve */
+    return &_end;
 }
 
 uint16_t stack_high_water(void)
 {
-    const uint8_t *p = &_end;
+    const uint8_t *p = STACK_FLOOR;
     while (p <= (const uint8_t *)RAMEND && *p == STACK_PAINT)
         p++;
     return (uint16_t)(RAMEND + 1u - (uint16_t)p);

@@ -54,6 +54,9 @@
     X(DISARM,         0x21, none,       1, 1,  arm_result, do_arm) \
     X(CLEAR_FAULT,    0x22, none,       1, 1,  arm_result, do_arm) \
     X(MOTOR_TEST,     0x23, motor_test, 1, 1,  arm_result, do_motor_test) \
+    X(CAPTURE,        0x28, capture,    1, 1,  capture_status, do_capture) \
+    X(CAPTURE_STATUS, 0x29, none,       1, 1,  capture_status, do_capture) \
+    X(CAPTURE_READ,   0x2A, capture_at, 1, 1,  capture_data, do_capture) \
     X(TELEM_RATE,     0x30, rate,       1, 1,  telem_rate, do_telem_rate) \
     /* end */
 
@@ -65,6 +68,7 @@
 #define MSG_LAYOUTS(L) \
     L(none) L(identity) L(status) L(param_id) L(param_desc) L(param_ids) \
     L(param_sets) L(values) L(storage) L(ack) L(arm_result) L(motor_test) \
+    L(capture) L(capture_status) L(capture_at) L(capture_data) L(capture_record) \
     L(rate) L(telem_rate) L(telemetry) L(boot)
 
 #define MSG_LAYOUT_none(F, E)
@@ -165,6 +169,49 @@
 #define MSG_LAYOUT_motor_test(F, E) \
     F(duty, I16, 1, "duty steps in the control law's sense; 0 stops a running pulse") \
     F(ms,   U16, 1, "how long: 1..1000 ms (ignored when duty is 0)") \
+    /* end */
+
+/* CAPTURE: start (mask != 0) or stop (mask 0) recording at the tick rate */
+#define MSG_LAYOUT_capture(F, E) \
+    F(mask,     U8,  1, "channels to record, bit k = the k-th field of `capture_record`; 0 stops a running capture") \
+    F(decimate, U8,  1, "record every decimate-th tick, 1..255") \
+    F(records,  U16, 1, "records to take, 1..capacity / channels") \
+    /* end */
+
+/* CAPTURE, CAPTURE_STATUS reply */
+#define MSG_LAYOUT_capture_status(F, E) \
+    F(status,     U8,  1, "0, or `E_BAD_VALUE` (mask, decimate or records out of range), `E_BUSY` (a capture runs)") \
+    F(state,      U8,  1, "0 never started, 1 recording, 2 done (the records are there to read)") \
+    F(mask,       U8,  1, "channels of the capture in force (the last one started)") \
+    F(decimate,   U8,  1, "its decimation") \
+    F(records,    U16, 1, "records it asked for") \
+    F(count,      U16, 1, "records taken so far") \
+    F(first_tick, U32, 1, "control tick of the first record (valid once count > 0)") \
+    F(capacity,   U16, 1, "i16 values the buffer holds (records * channels at most)") \
+    /* end */
+
+#define MSG_LAYOUT_capture_at(F, E) \
+    F(first, U16, 1, "index of the first value wanted (records are stored back to back, channels in mask order)") \
+    /* end */
+
+/* CAPTURE_READ reply: up to 46 values from `first` on */
+#define MSG_LAYOUT_capture_data(F, E) \
+    F(status, U8,  1, "0, or `E_BUSY` (still recording), `E_RANGE` (first beyond the values taken; no values follow)") \
+    F(first,  U16, 1, "as requested") \
+    E(value,  I16, "the captured values from first on, at most 46, fewer at the end") \
+    /* end */
+
+/* Not a message: the channels a capture can record, in mask bit order; every
+ * channel is an i16 of the tick it was recorded in, in the firmware's units. */
+#define MSG_LAYOUT_capture_record(F, E) \
+    F(phi,           I16, 1, "tilt, encoder counts") \
+    F(alpha,         I16, 1, "gimbal angle, encoder counts") \
+    F(gimbal_duty,   I16, 1, "gimbal duty given to the bridge this tick, PWM steps, sign as wired (0 when braked or coasting)") \
+    F(wheel_duty,    I16, 1, "flywheel duty given to the bridge this tick, PWM steps (0 when coasting)") \
+    F(wheel_count,   I16, 1, "flywheel tachometer edges since start-up (wraps)") \
+    F(wheel_rpm,     I16, 1, "flywheel speed, rpm (updated every 16 ticks)") \
+    F(u,             I16, 1, "balance law output, duty steps in the law's sense") \
+    F(phi_rate_q8,   I16, 1, "tilt rate, counts/tick, Q8") \
     /* end */
 
 #define MSG_LAYOUT_rate(F, E) \

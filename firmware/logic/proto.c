@@ -13,6 +13,7 @@
 
 #include <string.h>
 
+#include "logic/capture.h"
 #include "logic/frame.h"
 #include "logic/msg.h"
 #include "logic/motortest.h"
@@ -38,6 +39,8 @@ static struct __attribute__((packed)) {
         struct msg_storage storage;
         struct msg_arm_result arm_result;
         struct msg_telem_rate telem_rate;
+        struct msg_capture_status capture_status;
+        struct msg_capture_data capture_data;
         struct msg_boot boot;
     } p;
 } tx;
@@ -397,6 +400,31 @@ static uint8_t do_motor_test(struct request *q)
         q->status = q->reason ? ST_E_REFUSED : ST_OK;
     }
     arm_reply(q->type, q->seq, q->status, q->reason);
+    return W_NONE;
+}
+
+/* CAPTURE (start or stop), CAPTURE_STATUS: the capture's status after it;
+ * CAPTURE_READ: values, of a capture that is not recording. */
+#define PROTO_CAPTURE_VALUES ((FRAME_MAX_PAYLOAD - MSG_SIZE_capture_data) / MSG_ENTRY_capture_data)
+static uint8_t do_capture(struct request *q)
+{
+    uint8_t status = ST_OK, len = MSG_SIZE_capture_status;
+    if (q->type == MSG_CAPTURE)         /* a retry reports the first attempt's verdict */
+        status = q->status = q->retry ? last.status : ops->capture_start(q->p[0], q->p[1], get16(q->p + 2));
+    ops->capture_status(&tx.p.capture_status);
+    if (q->type == MSG_CAPTURE_READ) {
+        uint16_t first = get16(q->p);
+        uint8_t n = 0;
+        status = ST_E_BUSY;
+        if (tx.p.capture_status.state != CAP_RUNNING) {
+            n = ops->capture_read(first, tx.p.bytes + MSG_SIZE_capture_data, PROTO_CAPTURE_VALUES);
+            status = n ? ST_OK : ST_E_RANGE;
+        }
+        tx.p.capture_data.first = first;
+        len = (uint8_t)(MSG_SIZE_capture_data + MSG_ENTRY_capture_data * n);
+    }
+    tx.p.bytes[0] = status;
+    reply(q->type, q->seq, len);
     return W_NONE;
 }
 

@@ -86,6 +86,12 @@ struct proto_ops {
      * control ticks; duty and ticks are within MT_DUTY_MAX / MT_TICKS_MAX
      * (checked by the dispatcher).  0 accepted, else a reason code. */
     uint8_t (*motor_test)(int16_t duty, uint16_t ticks);
+    /* Capture (logic/capture.h): start (mask != 0; a ST_* status) or stop
+     * (mask 0, always ST_OK); its status fields but status; up to `max`
+     * values from index `first` on into `out` (their count: 0 for none). */
+    uint8_t (*capture_start)(uint8_t mask, uint8_t decimate, uint16_t records);
+    void (*capture_status)(struct msg_capture_status *s);
+    uint8_t (*capture_read)(uint16_t first, uint8_t *out, uint8_t max);
     /* Controller state, as in telemetry. */
     uint8_t (*state)(void);
 

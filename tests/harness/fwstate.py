@@ -58,14 +58,17 @@ def start(elf, syms, names, **kw):
     return h, w
 
 
-def boot(h, w, chunk=TICK // 4, **first):
+def boot(h, w, chunk=TICK // 4, outs=None, **first):
     """Step until the firmware has (re)started and run its first control tick: `ticks`
     seen at 0 (power-on RAM, or .bss cleared by the C start-up after a reset), then
     above 0.  `first` goes with the first step (e.g. initial encoder positions at
-    offset 0).  Returns the last StepOut."""
+    offset 0).  Returns the last StepOut; every step's, if `outs` (a list) is given,
+    are appended to it (what the MCU sends before its first tick, e.g. BOOT)."""
     done, cleared = 0, False
     while done < BOOT_MAX:
         r = h.step(chunk, **first)
+        if outs is not None:
+            outs.append(r)
         first = {}
         done += chunk
         ticks = w.decode(r)["ticks"]

@@ -14,7 +14,7 @@ def scenario(fw_elf, syms):
     h, w = fwstate.start(fw_elf, syms, ["enc_tilt", "enc_gimbal", "timing", "tick_in"])
     out = []
     with h:
-        out.append(fwstate.boot(h, w, tilt=[(0, 3.5)]))
+        fwstate.boot(h, w, outs=out, tilt=[(0, 3.5)])
         for i in range(30):
             out.append(h.step(TICK, tilt=[(TICK // 3, 3.5 + i), (TICK, 3.5 + 2 * i)],
                               gimbal=[(TICK, -1.7 * i)], wheel=[(TICK, 5.3 * i)],

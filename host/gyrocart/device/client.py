@@ -453,6 +453,48 @@ class Cart:
         return self._arm_request(MsgType.MOTOR_TEST, lambda seq: msg.motor_test(seq, duty, ms),
                                  "MOTOR_TEST")
 
+    # ---- capture (docs/protocol.md, "Capture") ---------------------------------
+    def capture_start(self, mask, decimate, records):
+        """Start recording `records` records of the channels in `mask` (bit k:
+        messages.CAPTURE_CHANNELS[k]), one every `decimate` ticks, from the next tick
+        on; returns the CaptureStatus.  DeviceRefused (one line: what and why) if the
+        firmware refuses it: a capture already running (E_BUSY), or a mask, decimation
+        or length it cannot take (E_BAD_VALUE: more records than capacity / channels)."""
+        r = self.request(MsgType.CAPTURE, lambda seq: msg.capture(seq, mask, decimate, records))
+        if r.status == Status.E_BUSY:
+            raise DeviceRefused("the cart refused CAPTURE: a capture is already recording "
+                                "(stop it first)")
+        if r.status != Status.OK:
+            raise DeviceRefused(
+                "the cart refused CAPTURE of %d records of mask 0x%02x every %d ticks: %s "
+                "(the buffer holds %d values: records x channels must fit; decimate 1..255)"
+                % (records, mask, decimate, msg.status_name(r.status), r.capacity))
+        return r
+
+    def capture_stop(self):
+        """End a running capture now (what it took stays readable); CaptureStatus."""
+        return self._ok(self.request(MsgType.CAPTURE, lambda seq: msg.capture(seq, 0, 0, 0)),
+                        "CAPTURE (stop)")
+
+    def capture_status(self):
+        """CaptureStatus: state (messages.CAPTURE_IDLE/RUNNING/DONE), mask, decimate,
+        records asked, count taken, first_tick, capacity (i16 values)."""
+        return self._ok(self.request(MsgType.CAPTURE_STATUS, msg.capture_status), "CAPTURE_STATUS")
+
+    def capture_values(self, n):
+        """The first `n` captured i16 values of a capture that is not recording, read
+        in chunks (CAPTURE_READ)."""
+        out = []
+        while len(out) < n:
+            first = len(out)
+            r = self.request(MsgType.CAPTURE_READ, lambda seq: msg.capture_read(seq, first),
+                             what="CAPTURE_READ %d" % first)
+            if r.status != Status.OK or r.first != first or not r.values:
+                raise DeviceRefused("the cart refused CAPTURE_READ at value %d of %d: %s" % (
+                    first, n, "no values" if r.status == Status.OK else msg.status_name(r.status)))
+            out.extend(r.values)
+        return out[:n]
+
     # ---- telemetry ------------------------------------------------------------
     def telemetry_rate(self, hz):
         """Start (1..telem_max_hz) or stop (0) the telemetry stream; returns the

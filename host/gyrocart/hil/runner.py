@@ -336,6 +336,9 @@ class Runner:
             # t = 0 at the release; on a pseudo-terminal t counts from the end of boot and
             # the cart is released when the firmware first drives the gimbal
             self.origin = h.ideal + (0 if self.release_on_drive else hold_cycles)
+            for o in self._boot_outs:
+                self._uart_out(o, (h.ideal - self.origin) / F_CPU)
+            self._boot_outs = []
             self.release = None if self.release_on_drive else self.origin
             self.move_end = h.ideal + int(MOVE_S * F_CPU)
             self.move_start = h.ideal
@@ -411,13 +414,20 @@ class Runner:
         if out.floating:
             mon.floating(-hold_s, h.ideal / F_CPU, out.floating, res.events)
 
+        # what the MCU sends before its first tick (the BOOT frame of a quick start-up)
+        # is kept for _uart_out once the run's time origin is set
+        self._boot_outs = [out]
+
         def on_out(o, cycles):
+            self._boot_outs.append(o)
             if o.floating:
                 mon.floating(-hold_s, cycles / F_CPU, o.floating, res.events)
 
-        out = self.lock.boot(h, out, on_out, 40 * TICK + self.reset_hold)
+        last = self.lock.boot(h, out, on_out, 40 * TICK + self.reset_hold)
+        if last is not self._boot_outs[-1]:
+            self._boot_outs.append(last)
         res.phase_locked = self.lock.locked
-        return out
+        return last
 
     # ---- one step: the parts in order ----
     def _step(self, out):

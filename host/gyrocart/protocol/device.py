@@ -69,6 +69,9 @@ def encode_reply(msg, seq):
         req, layout = msg.request, m.DESC["PARAM_GET"].reply
         values = dict(status=msg.status, bad_index=m.NO_INDEX if msg.bad_index is None else msg.bad_index,
                       entries=msg.values)
+    elif isinstance(msg, m.CaptureData):
+        req, layout = msg.request, m.DESC["CAPTURE_READ"].reply
+        values = dict(status=msg.status, first=msg.first, entries=[(v,) for v in msg.values])
     elif isinstance(msg, tuple(m.RECORDS.values())):
         layout = msg.layout
         values = m.record_values(msg)

@@ -167,6 +167,33 @@ def telem_rate(seq, hz):
     return request(MsgType.TELEM_RATE, seq, _payload("TELEM_RATE", rate_hz=hz))
 
 
+# The channels a capture can record, in mask bit order (firmware/logic/msg_table.h,
+# capture_record): the mask's bit k is CAPTURE_CHANNELS[k].
+CAPTURE_CHANNELS = tuple(f.name for f in DESC.layouts["capture_record"].fields)
+CAPTURE_IDLE, CAPTURE_RUNNING, CAPTURE_DONE = 0, 1, 2
+
+
+def capture(seq, mask, decimate, records):
+    """Start (mask != 0) or stop (mask 0) a capture; any u8/u8/u16 is encoded so that
+    a test can see the firmware refuse a bad one."""
+    if not (0 <= mask <= 0xFF and 0 <= decimate <= 0xFF and 0 <= records <= 0xFFFF):
+        raise ValueError("capture mask %r / decimate %r / records %r do not fit their fields"
+                         % (mask, decimate, records))
+    return request(MsgType.CAPTURE, seq, _payload("CAPTURE", mask=mask, decimate=decimate,
+                                                   records=records))
+
+
+def capture_status(seq):
+    return request(MsgType.CAPTURE_STATUS, seq)
+
+
+def capture_read(seq, first):
+    """Up to 46 captured values from index `first` on."""
+    if not 0 <= first <= 0xFFFF:
+        raise ValueError("capture index %r does not fit 16 bits" % (first,))
+    return request(MsgType.CAPTURE_READ, seq, _payload("CAPTURE_READ", first=first))
+
+
 def _check_id(pid):
     if not 0 <= pid <= 0xFF:
         raise ValueError("parameter id %r is not a byte" % (pid,))
@@ -242,8 +269,19 @@ ArmResult = _record("ArmResult", "arm_result", "ARM, DISARM, CLEAR_FAULT, MOTOR_
 TelemRate = _record("TelemRate", "telem_rate", "TELEM_RATE reply.")
 Telemetry = _record("Telemetry", "telemetry", "One control tick's snapshot, unsolicited.", bases=(_Rates,))
 Boot = _record("Boot", "boot", "Sent once after each start-up of the firmware.", bases=(_BootFlags,))
+CaptureStatus = _record("CaptureStatus", "capture_status", "CAPTURE, CAPTURE_STATUS reply.",
+                        with_request=True)
 RECORDS = {c.layout.name: c for c in (Identity, StatusReport, StorageResult, Ack, ArmResult, TelemRate,
-                                       Telemetry, Boot)}
+                                       Telemetry, Boot, CaptureStatus)}
+
+
+@dataclass
+class CaptureData:
+    """CAPTURE_READ reply: the captured i16 values from index `first` on."""
+    request: int
+    status: int
+    first: int
+    values: List[int]
 
 
 def _decode(cls, values, req):
@@ -306,6 +344,8 @@ def parse_reply(frame: Frame):
     v = _unpack(m.reply, p, "%s reply" % name)
     if m.reply.name == "param_desc":
         return _param_desc(v)
+    if m.reply.name == "capture_data":
+        return CaptureData(req, v["status"], v["first"], [e[0] for e in v["entries"]])
     if m.reply.name == "values":
         return ParamValues(req, v["status"], None if v["bad_index"] == NO_INDEX else v["bad_index"], v["entries"])
     return _decode(RECORDS[m.reply.name], v, req)

@@ -60,6 +60,32 @@ static uint8_t fake_motor_test(int16_t duty, uint16_t ticks)
     return fake_app.mt_reason;
 }
 
+static uint8_t fake_capture_start(uint8_t mask, uint8_t decimate, uint16_t records)
+{
+    fake_app.cap_calls++;
+    fake_app.cap_mask = mask;
+    fake_app.cap_decimate = decimate;
+    fake_app.cap_records = records;
+    if (fake_app.log_requests)
+        fprintf(stderr, "capture %u %u %u\n", mask, decimate, records);
+    return fake_app.cap_reason;
+}
+
+static void fake_capture_status(struct msg_capture_status *s)
+{
+    *s = fake_app.cap_status;
+}
+
+static uint8_t fake_capture_read(uint16_t first, uint8_t *out, uint8_t max)
+{
+    uint8_t n = 0;
+    for (uint32_t k = first; k < fake_app.cap_values && n < max; k++, n++) {
+        out[2 * n] = (uint8_t)k;
+        out[2 * n + 1] = (uint8_t)(k >> 8);
+    }
+    return n;
+}
+
 static uint8_t fake_state(void)
 {
     return fake_app.state;
@@ -95,6 +121,9 @@ const struct proto_ops fake_proto_ops = {
     .disarm = fake_disarm,
     .clear_fault = fake_clear_fault,
     .motor_test = fake_motor_test,
+    .capture_start = fake_capture_start,
+    .capture_status = fake_capture_status,
+    .capture_read = fake_capture_read,
     .state = fake_state,
     .telemetry = fake_telemetry,
     .status = fake_status,

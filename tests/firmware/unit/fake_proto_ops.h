@@ -30,6 +30,12 @@ struct fake_app {
     /* STATUS: these fields, with state and uptime (hal_ticks()) filled in */
     struct msg_status status;
     struct proto_identity identity;
+    /* CAPTURE: the answer to a start, the status reported (status field not
+     * used), the values a read gives (value k = k, cap_values of them) */
+    uint8_t cap_reason;
+    int cap_calls, cap_mask, cap_decimate, cap_records;
+    struct msg_capture_status cap_status;
+    uint16_t cap_values;
     /* telemetry's channels: called with the snapshot zeroed but for tick
      * (hal_ticks()) and state; 0 leaves them zero */
     void (*telemetry)(struct msg_telemetry *t);

@@ -709,6 +709,52 @@ static void test_motor_test(void)
     CHECK(r->len == 1 && r->p[0] == ST_E_BAD_LENGTH && fake_app.mt_calls == 4, "3-byte payload: bad length");
 }
 
+/* CAPTURE, CAPTURE_STATUS, CAPTURE_READ: the request's fields reach the
+ * capture, its verdict and status come back in the capture_status layout, a
+ * retry does not start a second capture, the values are read in chunks of 46
+ * only when it is not recording, and nothing past the values taken. */
+static void test_capture(void)
+{
+    reset_device(1);
+    memset(&fake_app.cap_status, 0, sizeof fake_app.cap_status);
+    fake_app.cap_calls = 0;
+    fake_app.cap_reason = ST_OK;
+    fake_app.cap_status.state = 1;
+    fake_app.cap_status.count = 3;
+    fake_app.cap_status.first_tick = 0x01020304u;
+    fake_app.cap_status.capacity = 1000;
+    uint8_t p[4] = {0x83, 2, 0x2C, 0x01};       /* mask 0x83, decimate 2, 300 records */
+    struct reply *r = transact(MSG_CAPTURE, 50, p, 4);
+    CHECK(r->len == MSG_SIZE_capture_status && r->p[0] == ST_OK && r->p[1] == 1 && u16(r->p + 6) == 3 &&
+          u32(r->p + 8) == 0x01020304u && u16(r->p + 12) == 1000, "capture started: its status");
+    CHECK(fake_app.cap_calls == 1 && fake_app.cap_mask == 0x83 && fake_app.cap_decimate == 2 &&
+          fake_app.cap_records == 300, "mask, decimate, records reach the capture");
+    fake_app.cap_reason = ST_E_BUSY;
+    r = transact(MSG_CAPTURE, 50, p, 4);
+    CHECK(r->p[0] == ST_OK && fake_app.cap_calls == 1, "a retry reports the first verdict, starts nothing");
+    r = transact(MSG_CAPTURE, 51, p, 4);
+    CHECK(r->p[0] == ST_E_BUSY && fake_app.cap_calls == 2, "the capture's refusal is the reply's status");
+    r = transact(MSG_CAPTURE, 52, p, 3);
+    CHECK(r->len == 1 && r->p[0] == ST_E_BAD_LENGTH && fake_app.cap_calls == 2, "3-byte payload: bad length");
+    r = transact(MSG_CAPTURE_STATUS, 53, 0, 0);
+    CHECK(r->len == MSG_SIZE_capture_status && r->p[0] == ST_OK && fake_app.cap_calls == 2, "status: no start");
+    uint8_t at[2] = {0, 0};
+    r = transact(MSG_CAPTURE_READ, 54, at, 2);
+    CHECK(r->len == 3 && r->p[0] == ST_E_BUSY, "no values while recording");
+    fake_app.cap_status.state = 2;
+    fake_app.cap_values = 50;
+    r = transact(MSG_CAPTURE_READ, 55, at, 2);
+    CHECK(r->len == 3 + 2 * 46 && r->p[0] == ST_OK && u16(r->p + 1) == 0 && u16(r->p + 3) == 0 &&
+          u16(r->p + 3 + 2 * 45) == 45, "46 values from 0: a full frame");
+    at[0] = 46;
+    r = transact(MSG_CAPTURE_READ, 56, at, 2);
+    CHECK(r->len == 3 + 2 * 4 && r->p[0] == ST_OK && u16(r->p + 1) == 46 && u16(r->p + 3) == 46 &&
+          u16(r->p + 9) == 49, "from 46: the last 4");
+    at[0] = 50;
+    r = transact(MSG_CAPTURE_READ, 57, at, 2);
+    CHECK(r->len == 3 && r->p[0] == ST_E_RANGE, "at the end: E_RANGE, no values");
+}
+
 /* A retry is identical in SEQ, TYPE and CRC (docs/protocol.md): a request that
  * reuses the last SEQ and TYPE with another payload is a new request, executed. */
 static void test_same_seq_other_payload(void)
@@ -954,6 +1000,7 @@ int main(int argc, char **argv)
     test_save_retry();
     test_arm();
     test_motor_test();
+    test_capture();
     test_same_seq_other_payload();
     test_telemetry();
     test_backpressure();
