@@ -5,9 +5,13 @@ the steps are relative, whatever the value's size.  After scipy.optimize.least_s
 converges, the covariance of p is (J^T J)^-1 s^2, J the Jacobian at the optimum and
 s^2 = sum(r^2) / (n - m) the residual variance (the noise level is estimated from the
 fit itself, not assumed); the standard deviation of a value is then value * sigma(p),
-to first order.  This treats the residuals as independent, which quantization and
-sensor noise are; a model error that is not noise makes them correlated and the
-sigma too small (the tests check that the sigmas cover the truth).
+to first order.  That treats the residuals as independent, which quantization and
+sensor noise are; but what the model leaves out (a cart is never exactly the model)
+makes them correlated over a recording, and that sigma too small.  So the residuals are
+also taken in groups (a pulse of the gimbal experiment, a stretch of the flywheel's) that
+may be correlated arbitrarily within and are independent between: the cluster-robust
+covariance B^-1 (sum over groups of J_g^T r_g r_g^T J_g) B^-1 G/(G-1), B = J^T J.  Each
+value's sigma is the larger of the two (the tests check that the sigmas cover the truth).
 """
 
 from dataclasses import dataclass
@@ -30,12 +34,14 @@ class FitResult:
         return self.sigma[name] / abs(self.values[name])
 
 
-def fit(residuals, names, priors, n_nuisance=0, nuisance0=None, max_nfev=400, profiled=0):
+def fit(residuals, names, priors, n_nuisance=0, nuisance0=None, max_nfev=400, profiled=0,
+        groups=None):
     """Fit values (log-scaled around `priors`, a dict) plus n_nuisance linear-scale
     nuisance parameters.  residuals(values_dict, nuisance_array) -> 1-D array.
     `profiled`: how many further parameters the residual function eliminates itself
     (an offset per segment, set to its optimum by subtracting the mean): they count
-    in the degrees of freedom of the residual variance."""
+    in the degrees of freedom of the residual variance.  `groups`: the group of each
+    residual (ints), for the cluster-robust covariance (module docstring)."""
     names = tuple(names)
     m = len(names)
 
@@ -56,7 +62,18 @@ def fit(residuals, names, priors, n_nuisance=0, nuisance0=None, max_nfev=400, pr
     dof = max(1, n - sol.x.size - profiled)
     s2 = float(r @ r) / dof
     J = sol.jac
-    cov = np.linalg.pinv(J.T @ J) * s2
+    Binv = np.linalg.pinv(J.T @ J)
+    cov = Binv * s2
+    if groups is not None:
+        groups = np.asarray(groups)
+        ids = np.unique(groups)
+        if ids.size >= 2 * sol.x.size:
+            S = np.zeros_like(Binv)
+            for g in ids:
+                sg = J[groups == g].T @ r[groups == g]
+                S += np.outer(sg, sg)
+            robust = Binv @ S @ Binv * ids.size / (ids.size - 1)
+            cov = np.maximum(cov, robust)      # the diagonal is what is used
     vals, nu = unpack(sol.x)
     sig = {k: vals[k] * float(np.sqrt(max(cov[i, i], 0.0))) for i, k in enumerate(names)}
     return FitResult(names, vals, sig, nu, float(np.sqrt(float(r @ r) / n)), n, float(sol.cost))

@@ -21,14 +21,15 @@ import dataclasses
 
 import numpy as np
 
-from ..device.units import PWM_TOP
 from ..model.plant import Plant
 from ..model.sensors import TWO_PI
 from .fitting import fit
+from .pwm import duty_fraction
 
 NAMES = ("I_G33", "K_t", "b_m", "tau_c")
 TICK = 1e-3
 MAX_STEP = 20e-3
+GROUP_RECORDS = 25     # records per group of the cluster-robust covariance (fitting.py)
 
 
 def wheel_values(cart):
@@ -52,7 +53,7 @@ def simulate(cart, ticks, events, Omega0=0.0):
     the first event it coasts)."""
     p = Plant(cart, Omega=Omega0)
     ticks = np.asarray(ticks, dtype=float)
-    ev = sorted((float(t), float(d) / PWM_TOP) for t, d in events)
+    ev = sorted((float(t), float(duty_fraction(d))) for t, d in events)
     out = np.empty(ticks.size)
     out[0] = p.theta
     now = ticks[0]
@@ -123,7 +124,7 @@ def linear_start(prior, rec, span=10):
     the regression is singular (too short a recording)."""
     t = np.asarray(rec["ticks"], dtype=float) * TICK
     th = np.asarray(rec["count"], dtype=float) * TWO_PI / prior.tach_cpr
-    d = np.asarray(rec["duty"], dtype=float) / PWM_TOP
+    d = duty_fraction(rec["duty"])
     i = np.arange(span, t.size - span)
     w = (th[i + span] - th[i - span]) / (t[i + span] - t[i - span])
     w_lo = (th[i] - th[i - span]) / (t[i] - t[i - span])
@@ -170,7 +171,8 @@ def fit_flywheel(prior, rec, names=NAMES):
         r = simulate(cart, rec["ticks"], events(nu)) * cpr / TWO_PI - meas
         return r - r.mean()          # the count offset, profiled out
 
-    res = fit(residuals, names, priors, n_nuisance=len(ev0) - 1, profiled=1)
+    groups = np.arange(meas.size) // GROUP_RECORDS
+    res = fit(residuals, names, priors, n_nuisance=len(ev0) - 1, profiled=1, groups=groups)
     res.events = events(res.nuisance)
     return res
 

@@ -27,10 +27,10 @@ import dataclasses
 
 import numpy as np
 
-from ..device.units import PWM_TOP
 from ..model.plant import Plant
 from ..model.sensors import TWO_PI
 from .fitting import fit
+from .pwm import duty_fraction
 
 NAMES = ("k5", "K_t", "tau_c", "omega_c")
 DT = 1e-3                      # one control tick
@@ -59,7 +59,7 @@ def simulate(cart, duty_steps, delay=DELAY):
     firmware's duty (PWM steps, signed, law sense) applied `delay` ticks later.
     The cart is held upright and the flywheel at rest (the hand's hold: phi put back)."""
     p = Plant(cart, Omega=0.0)
-    d = np.asarray(duty_steps, dtype=float) / PWM_TOP
+    d = duty_fraction(duty_steps)
     n = d.size
     out = np.empty(n)
     step = p.step
@@ -84,7 +84,7 @@ def linear_start(prior, segments, delay=DELAY, w=4, v_min=1.0):
     scale = TWO_PI / prior.gimbal_cpr
     for s in segments:
         th = np.asarray(s["alpha"], dtype=float) * scale
-        u = np.asarray(s["duty"], dtype=float) / PWM_TOP
+        u = duty_fraction(s["duty"])
         u = np.r_[np.zeros(delay), u[:u.size - delay]] if delay else u
         k = np.arange(2 * w, th.size - 2 * w)
         v = (th[k + w] - th[k - w]) / (2 * w * DT)
@@ -124,7 +124,8 @@ def fit_gimbal(prior, segments, names=NAMES, delay=DELAY):
 
     # each segment's count offset (where the encoder stood) is profiled out: its best
     # value for given parameters is the mean difference, so it is subtracted
-    res = fit(residuals, names, priors, profiled=len(segments))
+    groups = np.concatenate([np.full(m.size, i) for i, m in enumerate(meas)])
+    res = fit(residuals, names, priors, profiled=len(segments), groups=groups)
     add_b_m_uncertainty(prior, res)
     return res
 

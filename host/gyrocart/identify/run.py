@@ -19,7 +19,7 @@ from . import plan
 
 STILL_RPM = 30           # the flywheel is at rest below this
 TILT_MAX_DEG = 10.0      # the cart held upright within this
-REST_RECORDS = 10        # a gimbal segment must begin with this many records at rest
+REST_RECORDS = 1         # a gimbal segment must begin with a record at rest before its pulse
 PRE_TICKS = 20           # ticks recorded before each pulse (the MOTOR_TEST request's latency)
 
 

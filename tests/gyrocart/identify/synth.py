@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from gyrocart.identify import plan
+from gyrocart.identify.pwm import duty_fraction
 from gyrocart.model.plant import Plant
 from gyrocart.model.sensors import count
 
@@ -30,12 +31,12 @@ def gimbal_segments(truth, noise_counts=0.0, seed=0, pulses=None):
         for k in range(d.size):
             a[k] = count(p.alpha + rng.normal(0.0, noise_counts) * scale, truth.gimbal_cpr,
                          truth.gimbal_offset)
-            p.step(1e-3, last / 799.0, False, 0.0, False)
+            p.step(1e-3, float(duty_fraction(last)), False, 0.0, False)
             last = d[k]
             p.phi = p.tilt = p.phidot = 0.0
         # the rest between recordings (braked, unrecorded)
         for _ in range(plan.REST_MS):
-            p.step(1e-3, last / 799.0, False, 0.0, False)
+            p.step(1e-3, float(duty_fraction(last)), False, 0.0, False)
             last = 0
             p.phi = p.tilt = p.phidot = 0.0
         segs.append(dict(duty=d, alpha=a))
@@ -61,7 +62,7 @@ def flywheel_recording(truth, duty=plan.WHEEL_DUTY, spin_s=plan.SPIN_S, coast_s=
             counts.append(offset_counts + count(p.theta + rng.normal(0.0, noise_counts) * 2 * math.pi
                                                 / truth.tach_cpr, truth.tach_cpr))
         if last:
-            p.step(1e-3, 0.0, False, last / 799.0, False)
+            p.step(1e-3, 0.0, False, float(duty_fraction(last)), False)
         else:
             p.step(1e-3, 0.0, False, 0.0, True)
         last = dk
