@@ -214,6 +214,7 @@ def summary(prior, results, out):
         pri = (gimbal.gimbal_values if name == "gimbal" else flywheel.wheel_values)(prior)
         for k in res.names:
             v, s = res.values[k], res.sigma[k]
-            rows.append("  %-8s %-8s %11.5g  +- %-9.2g (%5.2f %%)   prior %.5g" % (
-                name, k, v, s, 100 * s / abs(v), pri[k]))
+            rows.append("  %-8s %-8s %11.5g  +- %-9.2g (%5.2f %%)   prior %.5g%s" % (
+                name, k, v, s, 100 * s / abs(v), pri[k],
+                "" if mapping.determined(res, k) else "   not determined: prior kept"))
     return "identified (1 sigma):\n" + "\n".join(rows) + "\nwritten to %s" % out

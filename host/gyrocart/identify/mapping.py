@@ -11,7 +11,8 @@ A rigid body's principal moments obey the triangle inequality (cart.py checks it
 identified moment breaks it against priors, the priors move just enough (the wheel's I_G11
 to I_G33 / 2, the cage's I_C11 and I_C33 to keep I_C22 <= I_C11 + I_C33 and each below the
 sum of the others), and the file says so; I_G11 is moved before I_C22 is derived, so k5
-stays what was identified.
+stays what was identified.  A value the fit gives only to worse than MAX_REL (omega_c, the
+width of the smoothed Coulomb law, on some carts) is written as not determined, prior kept.
 """
 
 from .cartfile import Entries
@@ -20,6 +21,16 @@ from .gimbal import with_gimbal
 
 GIMBAL = "gimbal"
 FLYWHEEL = "flywheel"
+MAX_REL = 0.10       # a fitted value known to worse than this (1 sigma) is not determined: prior kept
+
+
+def determined(res, key):
+    return res.sigma[key] <= MAX_REL * abs(res.values[key])
+
+
+def _vague(res, key, experiment):
+    return "the %s experiment gives it only to +- %.0f %%" % (experiment, 100 * res.sigma[key] /
+                                                             abs(res.values[key]))
 
 
 def entries_for(prior, gimbal=None, flywheel=None):
@@ -44,7 +55,10 @@ def entries_for(prior, gimbal=None, flywheel=None):
                    "rigid body with the identified I_G33 (not measured)")
             cart = cart.with_(I_G11=I_wheel / 2.0)
     if gimbal is not None:
-        v, s = gimbal.values, gimbal.sigma
+        v, s = dict(gimbal.values), gimbal.sigma
+        if not determined(gimbal, "omega_c"):
+            e.keep("gimbal_motor", "omega_c", _vague(gimbal, "omega_c", GIMBAL))
+            v["omega_c"] = prior.gimbal_motor.omega_c
         cart = with_gimbal(cart, v)
         gm = prior.gimbal_motor
         I_C22 = v["k5"] - cart.I_G11 - gm.N ** 2 * gm.J_m
@@ -52,8 +66,9 @@ def entries_for(prior, gimbal=None, flywheel=None):
               % v["k5"])
         e.fit("gimbal_motor", "K_t", v["K_t"], s["K_t"], GIMBAL)
         e.fit("gimbal_motor", "K_e", v["K_t"], s["K_t"], GIMBAL, "K_e = K_t in SI")
-        for key in ("tau_c", "omega_c"):
-            e.fit("gimbal_motor", key, v[key], s[key], GIMBAL)
+        e.fit("gimbal_motor", "tau_c", v["tau_c"], s["tau_c"], GIMBAL)
+        if determined(gimbal, "omega_c"):
+            e.fit("gimbal_motor", "omega_c", v["omega_c"], s["omega_c"], GIMBAL)
         e.keep("gimbal_motor", "b_m", "not separable from the back-EMF damping by the angle alone")
         e.keep("gimbal_motor", "J_m", "only k5 = I_C22 + I_G11 + N^2 J_m is seen")
         c11, c33 = cart.I_C11, cart.I_C33
