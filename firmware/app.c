@@ -51,7 +51,8 @@ static uint16_t mt_ticks;
 
 /* The capture (logic/capture.h) in the spare RAM below the stack; its
  * channels' sources, in capture_record's order.  The duties are those given
- * to the bridges (apply_motors), 0 when a bridge brakes or coasts. */
+ * to the bridges (apply_motors), 0 when a bridge brakes or coasts, or the
+ * gimbal's is held disconnected for a reversal (drv/motors.h). */
 static struct capture cap;
 static int16_t given_gimbal, given_wheel;
 static const int16_t *const cap_src[CAP_NCH] = {
@@ -99,9 +100,10 @@ static void apply_motors(const struct cart_out *o)
     /* Outside BALANCING only a bring-up pulse drives the gimbal, and its duty
      * is within the encoder's edge budget by construction (logic/motortest.c). */
     given_gimbal = 0;
-    if (o->gimbal_mode == GIMBAL_DRIVE)
-        gimbal_drive(given_gimbal = o->gimbal_duty);
-    else if (o->gimbal_mode == GIMBAL_COAST)
+    if (o->gimbal_mode == GIMBAL_DRIVE) {
+        if (!gimbal_drive(o->gimbal_duty))   /* a reversal's tick drives nothing */
+            given_gimbal = o->gimbal_duty;
+    } else if (o->gimbal_mode == GIMBAL_COAST)
         gimbal_coast();
     else
         gimbal_brake();
@@ -230,12 +232,9 @@ static uint8_t op_motor_test(int16_t duty, uint16_t ticks)
  * telemetry is. */
 static uint8_t op_capture_start(uint8_t mask, uint8_t decimate, uint16_t records)
 {
-    uint8_t r = 0;
+    uint8_t r;
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        if (!mask)
-            capture_stop(&cap);
-        else
-            r = capture_start(&cap, mask, decimate, records, cap_src, hal_ticks() + 1u);
+        r = capture_start(&cap, mask, decimate, records, cap_src, hal_ticks() + 1u);
     }
     return r;
 }

@@ -104,7 +104,7 @@ static inline __attribute__((always_inline)) void wheel_cmd(uint8_t mode, int16_
     wheel_mode_given = set_cmd(&cmd_wheel, WHEEL_BITS, mode, duty) ? M_NONE : mode;
 }
 
-void gimbal_drive(int16_t duty)   { set_cmd(&cmd_gimbal, GIMBAL_BITS, M_DRIVE, duty); }
+uint8_t gimbal_drive(int16_t duty) { return set_cmd(&cmd_gimbal, GIMBAL_BITS, M_DRIVE, duty); }
 void gimbal_brake(void)           { set_cmd(&cmd_gimbal, GIMBAL_BITS, M_BRAKE, 0); }
 void gimbal_coast(void)           { set_cmd(&cmd_gimbal, GIMBAL_BITS, M_COAST, 0); }
 void flywheel_drive(int16_t duty) { wheel_cmd(M_DRIVE, duty); }

@@ -45,7 +45,7 @@
 void motors_init(void);          /* both coasting (PWM low, BRAKE high) and committed */
 
 /* duty in -MOTOR_DUTY_MAX..MOTOR_DUTY_MAX (clamped); sign -> DIRECTION pin high for > 0. */
-void gimbal_drive(int16_t duty);
+uint8_t gimbal_drive(int16_t duty);   /* 1: held disconnected for a reversal (see above) */
 void gimbal_brake(void);         /* PWM high, BRAKE high: shorted */
 void gimbal_coast(void);         /* PWM low, BRAKE high: all off */
 void flywheel_drive(int16_t duty);

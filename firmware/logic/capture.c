@@ -10,20 +10,34 @@ void capture_init(struct capture *c, int16_t *buf, uint16_t values)
     c->st.capacity = values;
 }
 
+void capture_stop(struct capture *c)
+{
+    if (c->st.state == CAP_RUNNING)
+        c->st.state = CAP_DONE;
+}
+
 uint8_t capture_start(struct capture *c, uint8_t mask, uint8_t decimate, uint16_t records,
                       const int16_t *const all[CAP_NCH], uint32_t next_tick)
 {
+    if (!mask) {
+        capture_stop(c);
+        return ST_OK;
+    }
     if (c->st.state == CAP_RUNNING)
         return ST_E_BUSY;
+    if (decimate == 0 || records == 0 || records > c->st.capacity)
+        return ST_E_BAD_VALUE;
     const int16_t **d = c->src;     /* used only while RUNNING: free to fill now */
+    uint16_t need = 0;              /* values: records per channel (<= 8 x capacity: no overflow) */
     for (uint8_t m = mask; m; m >>= 1, all++)
-        if (m & 1u)
+        if (m & 1u) {
             *d++ = *all;
-    uint8_t n = (uint8_t)(d - c->src);
-    if (n == 0 || decimate == 0 || records == 0 || (uint32_t)records * n > c->st.capacity)
+            need += records;
+        }
+    if (need > c->st.capacity)
         return ST_E_BAD_VALUE;
     c->st.mask = mask;
-    c->nch = n;
+    c->nch = (uint8_t)(d - c->src);
     c->st.decimate = decimate;
     c->phase = 0;                   /* the next tick records */
     c->st.records = records;
@@ -34,12 +48,6 @@ uint8_t capture_start(struct capture *c, uint8_t mask, uint8_t decimate, uint16_
     __asm__ __volatile__("" ::: "memory");
     c->st.state = CAP_RUNNING;
     return ST_OK;
-}
-
-void capture_stop(struct capture *c)
-{
-    if (c->st.state == CAP_RUNNING)
-        c->st.state = CAP_DONE;
 }
 
 uint8_t capture_read(const struct capture *c, uint16_t first, uint8_t *out, uint8_t max)

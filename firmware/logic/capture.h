@@ -47,14 +47,15 @@ void capture_init(struct capture *c, int16_t *buf, uint16_t values);
 
 /* Start a capture of `records` records of the channels in `mask` (bit k:
  * channel k, whose source is all[k]), one every `decimate` ticks, from the
- * next tick on, that tick being number `next_tick`.  Returns the protocol's
- * status (proto.h): ST_OK, ST_E_BUSY while one runs (stop it first),
- * ST_E_BAD_VALUE for mask 0, decimate 0, records 0 or more than the buffer
+ * next tick on, that tick being number `next_tick`; or, with mask 0, stop a
+ * running one (DONE with the records taken so far).  Returns the protocol's
+ * status (proto.h): ST_OK, ST_E_BUSY for a start while one runs (stop it
+ * first), ST_E_BAD_VALUE for decimate 0, records 0 or more than the buffer
  * holds; a refusal changes nothing. */
 uint8_t capture_start(struct capture *c, uint8_t mask, uint8_t decimate, uint16_t records,
                       const int16_t *const all[CAP_NCH], uint32_t next_tick);
 
-/* End a running capture now (DONE with the records taken so far). */
+/* End a running capture now (what capture_start() does with mask 0). */
 void capture_stop(struct capture *c);
 
 /* Copy up to `max` values from index `first` on to `out` (bytes: a reply's

@@ -2,7 +2,7 @@
  * The capture (logic/capture.c): it records the chosen channels of every
  * decimate-th tick, in mask order, from the first tick after the start, and
  * exactly as many records as asked; it refuses bad requests and a start while
- * one runs without changing anything; a stop ends it with what it took; the
+ * one runs without changing anything; a stop (mask 0) ends it with what it took; the
  * read gives the values in chunks and nothing past them; and it never writes
  * outside its buffer (guard values around it; ASan too).
  */
@@ -84,7 +84,7 @@ static void test_decimation(void)
 static void test_refusals_change_nothing(void)
 {
     setup();
-    CHECK_EQ_INT(capture_start(&cap, 0, 1, 5, src, 1), ST_E_BAD_VALUE, "mask 0");
+    CHECK_EQ_INT(capture_start(&cap, 0, 1, 5, src, 1), ST_OK, "mask 0: a stop, with nothing to stop");
     CHECK_EQ_INT(capture_start(&cap, 1, 0, 5, src, 1), ST_E_BAD_VALUE, "decimate 0");
     CHECK_EQ_INT(capture_start(&cap, 1, 1, 0, src, 1), ST_E_BAD_VALUE, "no records");
     CHECK_EQ_INT(capture_start(&cap, 0x0F, 1, CAP_VALUES / 4 + 1, src, 1), ST_E_BAD_VALUE,
@@ -110,7 +110,7 @@ static void test_stop_and_read(void)
     for (int i = 0; i < 7; i++)
         tick();
     uint8_t out[2 * 50];
-    capture_stop(&cap);
+    CHECK_EQ_INT(capture_start(&cap, 0, 0, 0, src, 1), ST_OK, "mask 0 stops it");
     CHECK_EQ_INT(cap.st.state, CAP_DONE, "a stop ends it");
     CHECK_EQ_INT(cap.st.count, 7, "with the 7 records taken");
     tick();
