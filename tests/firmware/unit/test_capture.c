@@ -89,6 +89,10 @@ static void test_refusals_change_nothing(void)
     CHECK_EQ_INT(capture_start(&cap, 1, 1, 0, src, 1), ST_E_BAD_VALUE, "no records");
     CHECK_EQ_INT(capture_start(&cap, 0x0F, 1, CAP_VALUES / 4 + 1, src, 1), ST_E_BAD_VALUE,
                  "4 channels: one record more than the buffer holds");
+    CHECK_EQ_INT(capture_start(&cap, 0x07, 1, CAP_VALUES / 3 + 1, src, 1), ST_E_BAD_VALUE,
+                 "3 channels: 42 values in a buffer of 40");
+    CHECK_EQ_INT(capture_start(&cap, 0x01, 1, CAP_VALUES + 1, src, 1), ST_E_BAD_VALUE,
+                 "1 channel: one value more than the buffer holds");
     CHECK_EQ_INT(capture_start(&cap, 0xFF, 1, 0xFFFF, src, 1), ST_E_BAD_VALUE, "far more");
     CHECK_EQ_INT(cap.st.state, CAP_IDLE, "still never started");
     CHECK_EQ_INT(cap.st.mask, 0, "nothing taken from the refused ones");
