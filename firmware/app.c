@@ -54,7 +54,8 @@ static uint16_t mt_ticks;
  * to the bridges (apply_motors), 0 when a bridge brakes or coasts, or the
  * gimbal's is held disconnected for a reversal (drv/motors.h). */
 static struct capture cap;
-static int16_t given_gimbal, given_wheel;
+static int16_t given_gimbal, given_wheel;   /* set only while a capture records */
+static uint8_t gimbal_held;                 /* gimbal_drive() held the channel this tick */
 static const int16_t *const cap_src[CAP_NCH] = {
     &cart.last.phi, &cart.last.alpha, &given_gimbal, &given_wheel,
     &cart.wheel_count, &cart.last.wheel_rpm, &cart.last.u, &cart.last.phi_rate,
@@ -99,20 +100,17 @@ static void apply_motors(const struct cart_out *o)
 {
     /* Outside BALANCING only a bring-up pulse drives the gimbal, and its duty
      * is within the encoder's edge budget by construction (logic/motortest.c). */
-    given_gimbal = 0;
-    if (o->gimbal_mode == GIMBAL_DRIVE) {
-        if (!gimbal_drive(o->gimbal_duty))   /* a reversal's tick drives nothing */
-            given_gimbal = o->gimbal_duty;
-    } else if (o->gimbal_mode == GIMBAL_COAST)
+    if (o->gimbal_mode == GIMBAL_DRIVE)
+        gimbal_held = gimbal_drive(o->gimbal_duty);
+    else if (o->gimbal_mode == GIMBAL_COAST)
         gimbal_coast();
     else
         gimbal_brake();
     /* Zero duty coasts the flywheel: the LMD18201 at PWM low with BRAKE low
      * shorts the winding, which would brake the wheel whenever the speed
      * loop asks for nothing (its energy would go into the bridge). */
-    given_wheel = 0;
     if (o->wheel_mode == WHEEL_RUN && o->wheel_duty != 0)
-        flywheel_drive(given_wheel = o->wheel_duty);
+        flywheel_drive(o->wheel_duty);
     else
         flywheel_coast();
 }
@@ -150,8 +148,13 @@ void app_tick(const struct tick_sensors *s)
         motortest_tick(&mtest, &cfg[cfg_active], &cart.last);
     const struct cart_out *out = &cart.last;
     apply_motors(out);
-    if (cap.st.state == CAP_RUNNING)
-        capture_tick(&cap);
+    if (cap.st.state == CAP_RUNNING) {
+        /* the duties the bridges got: none when braked, coasting, or (the gimbal)
+         * held disconnected for a reversal's tick (drv/motors.h) */
+        given_gimbal = out->gimbal_mode == GIMBAL_DRIVE && !gimbal_held ? out->gimbal_duty : 0;
+        given_wheel = out->wheel_mode == WHEEL_RUN ? out->wheel_duty : 0;
+        capture_tick(&cap, s->tick);
+    }
 
     if (in.cmd != SUP_CMD_NONE) {
         cmd_result = out->result;
@@ -226,23 +229,13 @@ static uint8_t op_motor_test(int16_t duty, uint16_t ticks)
 }
 
 
-/* The capture (logic/capture.h): a read needs no lock; a start is made with
- * the tick held off (~100 cycles, once per capture), so that the next tick,
- * the first recorded, is hal_ticks() + 1; the status is copied so too, as
- * telemetry is. */
+/* The capture (logic/capture.h): no lock, so that it never delays a tick. */
 static uint8_t op_capture_start(uint8_t mask, uint8_t decimate, uint16_t records)
 {
-    uint8_t r;
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-        r = capture_start(&cap, mask, decimate, records, cap_src, hal_ticks() + 1u);
-    }
-    return r;
+    return capture_start(&cap, mask, decimate, records, cap_src);
 }
 
-static void op_capture_status(struct msg_capture_status *s)
-{
-    ATOMIC_BLOCK(ATOMIC_RESTORESTATE) { *s = cap.st; }
-}
+static void op_capture_status(struct msg_capture_status *s) { capture_status(&cap, s); }
 
 static uint8_t op_capture_read(uint16_t first, uint8_t *out, uint8_t max)
 {

@@ -17,7 +17,7 @@ void capture_stop(struct capture *c)
 }
 
 uint8_t capture_start(struct capture *c, uint8_t mask, uint8_t decimate, uint16_t records,
-                      const int16_t *const all[CAP_NCH], uint32_t next_tick)
+                      const int16_t *const all[CAP_NCH])
 {
     if (!mask) {
         capture_stop(c);
@@ -42,12 +42,31 @@ uint8_t capture_start(struct capture *c, uint8_t mask, uint8_t decimate, uint16_
     c->phase = 0;                   /* the next tick records */
     c->st.records = records;
     c->st.count = 0;
-    c->st.first_tick = next_tick;
+    c->st.first_tick = 0;
     c->w = c->buf;
     /* last, and not before the rest (the barrier): a tick sees all of the above or nothing */
     __asm__ __volatile__("" ::: "memory");
     c->st.state = CAP_RUNNING;
     return ST_OK;
+}
+
+void capture_status(const struct capture *c, struct msg_capture_status *s)
+{
+    /* the tick changes count, first_tick and state; it comes at most once in
+     * the few cycles between two reads, so two that agree are of one moment */
+    const volatile struct msg_capture_status *v = &c->st;
+    uint16_t n;
+    uint32_t t;
+    uint8_t st;
+    do {
+        st = v->state;
+        n = v->count;
+        t = v->first_tick;
+    } while (st != v->state || n != v->count || t != v->first_tick);
+    *s = c->st;
+    s->state = st;
+    s->count = n;
+    s->first_tick = t;
 }
 
 uint8_t capture_read(const struct capture *c, uint16_t first, uint8_t *out, uint8_t max)

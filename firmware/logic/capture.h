@@ -15,10 +15,11 @@
  * main loop, capture_tick() in the control interrupt, which the main loop
  * cannot interrupt.  capture_start() sets everything up while the state is
  * not RUNNING and writes the state last, so a tick sees either no capture or
- * all of it; the tick changes count and state, so a reader of the status
- * holds the tick off while it copies it (the integration's lock: app.c).
- * The buffer is read only once the capture is DONE: the tick no longer
- * writes it then.
+ * all of it; the tick changes count, first_tick and state, so
+ * capture_status() reads them until two reads agree.  Nothing here holds the
+ * tick off: a capture never delays a tick (its snapshot would move).  The
+ * buffer is read only once the capture is DONE: the tick no longer writes
+ * it then.
  */
 #ifndef GYROCART_CAPTURE_H
 #define GYROCART_CAPTURE_H
@@ -47,16 +48,19 @@ void capture_init(struct capture *c, int16_t *buf, uint16_t values);
 
 /* Start a capture of `records` records of the channels in `mask` (bit k:
  * channel k, whose source is all[k]), one every `decimate` ticks, from the
- * next tick on, that tick being number `next_tick`; or, with mask 0, stop a
+ * next tick on (first_tick: that tick's number, once recorded); or, with mask 0, stop a
  * running one (DONE with the records taken so far).  Returns the protocol's
  * status (proto.h): ST_OK, ST_E_BUSY for a start while one runs (stop it
  * first), ST_E_BAD_VALUE for decimate 0, records 0 or more than the buffer
  * holds; a refusal changes nothing. */
 uint8_t capture_start(struct capture *c, uint8_t mask, uint8_t decimate, uint16_t records,
-                      const int16_t *const all[CAP_NCH], uint32_t next_tick);
+                      const int16_t *const all[CAP_NCH]);
 
 /* End a running capture now (what capture_start() does with mask 0). */
 void capture_stop(struct capture *c);
+
+/* The CAPTURE_STATUS fields but status, consistent (main loop). */
+void capture_status(const struct capture *c, struct msg_capture_status *s);
 
 /* Copy up to `max` values from index `first` on to `out` (bytes: a reply's
  * payload need not be aligned; main loop, not while RUNNING); returns how
@@ -64,14 +68,16 @@ void capture_stop(struct capture *c);
 uint8_t capture_read(const struct capture *c, uint16_t first, uint8_t *out, uint8_t max);
 
 /* Every tick while st.state == CAP_RUNNING (the caller checks: the check is
- * all an idle tick pays).  No division, no call. */
-TICK_INLINE void capture_tick(struct capture *c)
+ * all an idle tick pays), `tick` the tick's number.  No division, no call. */
+TICK_INLINE void capture_tick(struct capture *c, uint32_t tick)
 {
     if (c->phase) {
         c->phase--;
         return;
     }
     c->phase = (uint8_t)(c->st.decimate - 1u);
+    if (c->st.count == 0)
+        c->st.first_tick = tick;
     int16_t *w = c->w;
     const int16_t *const *s = c->src;
     for (uint8_t k = c->nch; k; k--)

@@ -29,8 +29,9 @@ def scenario(name, **changes):
 def run(scn, events, capture_at=None, mask=0, decimate=1, records=0, duration=None):
     """Run `scn`; `events` [(t, MsgType, payload)] are sent at scenario time t, and with
     capture_at a CAPTURE of (mask, decimate, records) then, read back after it ends.
-    Returns (result, captured) with captured = {"status": CaptureStatus of the start,
-    "values": the i16 values read, "replies": [(t, parsed reply)]} (None without)."""
+    Returns (result, captured) with captured = {"start": CaptureStatus of the start,
+    "status": CaptureStatus once it has ended (count, first_tick), "values": the i16
+    values read, "replies": [(t, parsed reply)]} (None without)."""
     reads = []
     queue = sorted(events + ([(capture_at, msg.MsgType.CAPTURE, bytes((mask, decimate)) +
                                 records.to_bytes(2, "little"))] if capture_at is not None else []),
@@ -38,8 +39,8 @@ def run(scn, events, capture_at=None, mask=0, decimate=1, records=0, duration=No
     if capture_at is not None:
         n_values = records * bin(mask).count("1")
         t_read = capture_at + (records * decimate + 20) / 1000.0
-        per = (msg.DESC["CAPTURE_READ"].reply.size, 46)
-        for k, first in enumerate(range(0, n_values, per[1])):
+        queue.append((t_read - READ_EVERY_S, msg.MsgType.CAPTURE_STATUS, b""))   # first_tick, count
+        for k, first in enumerate(range(0, n_values, 46)):
             queue.append((t_read + k * READ_EVERY_S, msg.MsgType.CAPTURE_READ, first.to_bytes(2, "little")))
         queue.sort(key=lambda e: e[0])
         reads = queue
@@ -57,7 +58,7 @@ def run(scn, events, capture_at=None, mask=0, decimate=1, records=0, duration=No
     if capture_at is None:
         return res, None
     replies = [(t, msg.parse_reply(fr)) for t, fr in res.replies if fr.type & 0x7F in
-               (msg.MsgType.CAPTURE, msg.MsgType.CAPTURE_READ)]
+               (msg.MsgType.CAPTURE, msg.MsgType.CAPTURE_STATUS, msg.MsgType.CAPTURE_READ)]
     starts = [r for _, r in replies if isinstance(r, msg.CaptureStatus)]
     data = [r for _, r in replies if isinstance(r, msg.CaptureData)]
     values = []
@@ -65,7 +66,8 @@ def run(scn, events, capture_at=None, mask=0, decimate=1, records=0, duration=No
         assert d.status == msg.Status.OK and d.first == len(values), (d.status, d.first, len(values))
         values.extend(d.values)
     del reads
-    return res, {"status": starts[0] if starts else None, "values": values, "replies": replies}
+    return res, {"start": starts[0] if starts else None, "status": starts[-1] if starts else None,
+                 "values": values, "replies": replies}
 
 
 def records(cap, mask):

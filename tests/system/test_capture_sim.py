@@ -9,7 +9,8 @@ against the HIL's own record of the same ticks.
   or one of the counts the encoder passed through in that step (the snapshot comes
   before the step's end); phi is the tilt count exactly; the flywheel stays still.
 - While balancing (a batch run, deterministic): the run is the same, row for row, as
-  the run without a capture; phi and both duties are exact against the HIL's record,
+  the run without a capture through the capture's start and recording (the read-back
+  after it is link traffic like any other request's); phi and both duties are exact against the HIL's record,
   alpha against its bracket, and phi, alpha, wheel_rpm equal the telemetry frames the
   firmware sent for the same ticks.
 - The flywheel experiment with the existing modes: SPINUP with the ramp and the speed
@@ -165,13 +166,19 @@ def test_capture_while_balancing_is_exact_and_changes_nothing():
     scn = CB.scenario("balance", duration=1.2)
     base, _ = CB.run(scn, [], duration=1.2)
     res, cap = CB.run(scn, [], capture_at=0.5, mask=BALANCE_MASK, decimate=1, records=160, duration=1.2)
+    assert cap["start"].status == msg.Status.OK and cap["start"].state == msg.CAPTURE_RUNNING
     st = cap["status"]
-    assert st.status == msg.Status.OK and st.state == msg.CAPTURE_RUNNING
+    assert st.state == msg.CAPTURE_DONE and st.count == 160
     rec = CB.records(cap, BALANCE_MASK)
     assert len(rec["phi"]) == 160
-    # the capture changes nothing the cart does: the same run, row for row
+    # the capture changes nothing the cart does: the same run, row for row, through the
+    # start and every recording tick, up to the read-back (after it, as after any
+    # requests, the UART's interrupts have preempted ticks at other instants)
+    t_read = min(t for t, r in cap["replies"] if r is cap["status"])
+    same = res.rows["t"] < t_read - 0.01
+    assert res.rows["t"][same][-1] > 0.5 + 0.16
     for c in ("phi", "alpha", "gimbal_cmd", "gimbal_brake", "wheel_cmd", "omega_rpm", "state"):
-        assert np.array_equal(base.rows[c], res.rows[c]), c
+        assert np.array_equal(base.rows[c][same], res.rows[c][same]), c
     R, at = CB.rows_by_tick(res)
     ticks = st.first_tick + np.arange(160)
     i = np.array([at[int(t)] for t in ticks])

@@ -120,9 +120,10 @@ def stats(x):
             "max": int(x.max()), "n": int(x.size)}
 
 
-def measure(elf, scenario="balance", duration=None, kind="fixed", per_tick=False):
+def measure(elf, scenario="balance", duration=None, kind="fixed", per_tick=False, pause_hook=None):
     """Run the scenario on the traced harness; returns the figures (dict) and the run.
-    per_tick: also the tick ISR's own cycles of every tick (res["isr_per_tick"], a list)."""
+    per_tick: also the tick ISR's own cycles of every tick (res["isr_per_tick"], a list).
+    pause_hook: the Runner's, called as hook(runner, step_index, harness) (capture_cost)."""
     from gyrocart.hil.harness import repo_root
     from gyrocart.hil.runner import Runner
     from gyrocart.hil.scenario import load_scenario
@@ -148,7 +149,10 @@ def measure(elf, scenario="balance", duration=None, kind="fixed", per_tick=False
         old = os.environ.get("GYROCART_TRACE")
         os.environ["GYROCART_TRACE"] = cfg
         try:
-            run = Runner(scn, elf, binary=exe).run()
+            runner = Runner(scn, elf, binary=exe)
+            if pause_hook is not None:
+                runner.pause_hook = lambda i, h: pause_hook(runner, i, h)
+            run = runner.run()
         finally:
             if old is None:
                 del os.environ["GYROCART_TRACE"]
@@ -299,4 +303,48 @@ def compensation_cost(elf, scenario="balance", duration=None):
         r["func_added_median"] = r["func"]["median"] - off["func"]["median"]
         r["func_added_max"] = r["func"]["max"] - off["func"]["max"]
         r["isr_added_median"] = r["isr"]["median"] - off["isr"]["median"]
+    return out
+
+
+CAPTURE_AT_S = 0.5           # capture_cost: the CAPTURE request, scenario time
+
+
+def capture_cost(elf, scenario="balance", duration=2.0, masks=(0x06, 0xFF), decimate=1):
+    """What a running capture adds to the tick: the scenario once without a capture and
+    once per mask with one (CAPTURE at CAPTURE_AT_S, as many records as the buffer holds);
+    the capture changes no output, so the runs are the same tick for tick and the
+    difference of each tick's ISR cycles is the capture's own cost (the request's bytes
+    and reply only add interrupts, which the ISR figure excludes).  Returns, per mask,
+    the added cycles over the recording ticks and over the others (min / median / max)."""
+    from gyrocart.hil.harness import repo_root
+    from gyrocart.hil.phaselock import F_CPU
+    from gyrocart.hil.scenario import load_scenario
+    from gyrocart.protocol import messages as msg
+    scn = load_scenario(scenario, repo_root())
+    base, _ = measure(elf, scn, duration, "fixed", per_tick=True)
+    out = {"scenario": scn.name, "duration_s": duration}
+    for mask in masks:
+        nch = bin(mask).count("1")
+        sent = []
+
+        def hook(runner, i, h, mask=mask, sent=sent):
+            if not sent and (h.ideal - runner.origin) / F_CPU >= CAPTURE_AT_S:
+                sent.append(runner.request(msg.MsgType.CAPTURE, bytes((mask, decimate)) + (1000 // nch).to_bytes(2, "little")))
+        res, run = measure(elf, scn, duration, "fixed", per_tick=True, pause_hook=hook)
+        a, b = np.array(base["isr_per_tick"]), np.array(res["isr_per_tick"])
+        if a.size != b.size:
+            raise RuntimeError("the runs traced %d and %d ticks" % (a.size, b.size))
+        d = b - a
+        n_rec = int(1000 // nch)
+        changed = np.flatnonzero(d)
+        if not changed.size:
+            raise RuntimeError("mask 0x%02x: no tick changed: the capture did not run" % mask)
+        # the recording ticks: from the first tick that changed, one every `decimate`
+        rec = np.zeros(d.size, bool)
+        rec[changed[0]:changed[0] + n_rec * decimate:decimate] = True
+        out["mask_0x%02x" % mask] = {"channels": nch, "records": n_rec, "decimate": decimate,
+                                      "ticks_changed": int(changed.size),
+                                      "added_recording": stats(d[rec]),
+                                      "added_other_ticks": stats(d[~rec]),
+                                      "isr_with": stats(b[rec]), "isr_without": stats(a[rec])}
     return out

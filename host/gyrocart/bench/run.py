@@ -72,6 +72,11 @@ def compensation_section(elf, duration):
     return cycles.compensation_cost(elf, CYCLE_SCENARIO, duration)
 
 
+def capture_section(elf):
+    from . import cycles
+    return cycles.capture_cost(elf, CYCLE_SCENARIO)
+
+
 def float_section(elf_fixed_res, duration):
     from . import cycles
     elf = build.float_elf()
@@ -174,6 +179,15 @@ def report(b):
             out.append(fmt_row("control_tick, %s" % name, "%s  (%+g median, %+d max)" % (
                 stat_s(v["func"]), v["func_added_median"], v["func_added_max"])))
             out.append(fmt_row("  tick ISR" , "%s  (%+g median)" % (stat_s(v["isr"]), v["isr_added_median"])))
+    out.append("1d. capture at the tick rate (same scenario without / with a capture of N channels: tick ISR cycles)")
+    if not failed("capture"):
+        for name, v in r["capture"].items():
+            if isinstance(v, dict) and v.get("added_recording"):
+                o = v["added_other_ticks"]
+                out.append(fmt_row("added while recording, %d channels" % v["channels"], "%s  (%d ticks)" % (
+                    stat_s(v["added_recording"]), v["added_recording"]["n"])))
+                out.append(fmt_row("  other ticks (min / median / max)", "%+d / %+g / %+d" % (
+                    o["min"], o["median"], o["max"])))
     out.append("2. law in avr-libc float (benchmark-only build)")
     if not failed("float"):
         f = r["float"]
@@ -280,6 +294,8 @@ def main(argv=None):
         b.section("schedule", lambda: schedule_section(a.elf, a.duration))
     if want("compensation"):
         b.section("compensation", lambda: compensation_section(a.elf, a.duration))
+    if want("capture"):
+        b.section("capture", lambda: capture_section(a.elf))
     if want("float"):
         b.section("float", lambda: float_section(b.results.get("cycles"), a.duration))
     if want("footprint"):

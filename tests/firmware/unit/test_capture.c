@@ -40,14 +40,14 @@ static void tick(void)
     for (int k = 0; k < CAP_NCH; k++)
         chan[k] = (int16_t)(1000 * k + (int)(ticks % 1000u));
     if (cap.st.state == CAP_RUNNING)
-        capture_tick(&cap);
+        capture_tick(&cap, ticks);
 }
 
 static void test_records_in_mask_order(void)
 {
     setup();
     /* channels 1, 2 and 7: alpha, gimbal_duty, phi_rate_q8 */
-    CHECK_EQ_INT(capture_start(&cap, 0x86, 1, 5, src, ticks + 1), ST_OK, "start");
+    CHECK_EQ_INT(capture_start(&cap, 0x86, 1, 5, src), ST_OK, "start");
     CHECK_EQ_INT(cap.st.state, CAP_RUNNING, "running");
     for (int i = 0; i < 8; i++)
         tick();
@@ -67,7 +67,7 @@ static void test_records_in_mask_order(void)
 static void test_decimation(void)
 {
     setup();
-    CHECK_EQ_INT(capture_start(&cap, 0x01, 3, 4, src, ticks + 1), ST_OK, "start, decimate 3");
+    CHECK_EQ_INT(capture_start(&cap, 0x01, 3, 4, src), ST_OK, "start, decimate 3");
     int ticks_run = 0;
     while (cap.st.state == CAP_RUNNING && ticks_run < 100) {
         tick();
@@ -84,21 +84,21 @@ static void test_decimation(void)
 static void test_refusals_change_nothing(void)
 {
     setup();
-    CHECK_EQ_INT(capture_start(&cap, 0, 1, 5, src, 1), ST_OK, "mask 0: a stop, with nothing to stop");
-    CHECK_EQ_INT(capture_start(&cap, 1, 0, 5, src, 1), ST_E_BAD_VALUE, "decimate 0");
-    CHECK_EQ_INT(capture_start(&cap, 1, 1, 0, src, 1), ST_E_BAD_VALUE, "no records");
-    CHECK_EQ_INT(capture_start(&cap, 0x0F, 1, CAP_VALUES / 4 + 1, src, 1), ST_E_BAD_VALUE,
+    CHECK_EQ_INT(capture_start(&cap, 0, 1, 5, src), ST_OK, "mask 0: a stop, with nothing to stop");
+    CHECK_EQ_INT(capture_start(&cap, 1, 0, 5, src), ST_E_BAD_VALUE, "decimate 0");
+    CHECK_EQ_INT(capture_start(&cap, 1, 1, 0, src), ST_E_BAD_VALUE, "no records");
+    CHECK_EQ_INT(capture_start(&cap, 0x0F, 1, CAP_VALUES / 4 + 1, src), ST_E_BAD_VALUE,
                  "4 channels: one record more than the buffer holds");
-    CHECK_EQ_INT(capture_start(&cap, 0x07, 1, CAP_VALUES / 3 + 1, src, 1), ST_E_BAD_VALUE,
+    CHECK_EQ_INT(capture_start(&cap, 0x07, 1, CAP_VALUES / 3 + 1, src), ST_E_BAD_VALUE,
                  "3 channels: 42 values in a buffer of 40");
-    CHECK_EQ_INT(capture_start(&cap, 0x01, 1, CAP_VALUES + 1, src, 1), ST_E_BAD_VALUE,
+    CHECK_EQ_INT(capture_start(&cap, 0x01, 1, CAP_VALUES + 1, src), ST_E_BAD_VALUE,
                  "1 channel: one value more than the buffer holds");
-    CHECK_EQ_INT(capture_start(&cap, 0xFF, 1, 0xFFFF, src, 1), ST_E_BAD_VALUE, "far more");
+    CHECK_EQ_INT(capture_start(&cap, 0xFF, 1, 0xFFFF, src), ST_E_BAD_VALUE, "far more");
     CHECK_EQ_INT(cap.st.state, CAP_IDLE, "still never started");
     CHECK_EQ_INT(cap.st.mask, 0, "nothing taken from the refused ones");
-    CHECK_EQ_INT(capture_start(&cap, 0x0F, 1, CAP_VALUES / 4, src, ticks + 1), ST_OK, "exactly full");
+    CHECK_EQ_INT(capture_start(&cap, 0x0F, 1, CAP_VALUES / 4, src), ST_OK, "exactly full");
     tick();
-    CHECK_EQ_INT(capture_start(&cap, 0x01, 1, 2, src, ticks + 1), ST_E_BUSY, "a start while one runs");
+    CHECK_EQ_INT(capture_start(&cap, 0x01, 1, 2, src), ST_E_BUSY, "a start while one runs");
     CHECK_EQ_INT(cap.st.mask, 0x0F, "the running one is kept");
     for (int i = 0; i < CAP_VALUES; i++)
         tick();
@@ -110,11 +110,11 @@ static void test_refusals_change_nothing(void)
 static void test_stop_and_read(void)
 {
     setup();
-    CHECK_EQ_INT(capture_start(&cap, 0x03, 1, 20, src, ticks + 1), ST_OK, "start");
+    CHECK_EQ_INT(capture_start(&cap, 0x03, 1, 20, src), ST_OK, "start");
     for (int i = 0; i < 7; i++)
         tick();
     uint8_t out[2 * 50];
-    CHECK_EQ_INT(capture_start(&cap, 0, 0, 0, src, 1), ST_OK, "mask 0 stops it");
+    CHECK_EQ_INT(capture_start(&cap, 0, 0, 0, src), ST_OK, "mask 0 stops it");
     CHECK_EQ_INT(cap.st.state, CAP_DONE, "a stop ends it");
     CHECK_EQ_INT(cap.st.count, 7, "with the 7 records taken");
     tick();
@@ -132,7 +132,7 @@ static void test_stop_and_read(void)
     CHECK_EQ_INT(capture_read(&cap, 0xFFFF, out, 46), 0, "nor beyond it");
     capture_stop(&cap);
     CHECK_EQ_INT(cap.st.state, CAP_DONE, "a stop when done changes nothing");
-    CHECK_EQ_INT(capture_start(&cap, 0x01, 1, 3, src, ticks + 1), ST_OK, "a new one after it");
+    CHECK_EQ_INT(capture_start(&cap, 0x01, 1, 3, src), ST_OK, "a new one after it");
     CHECK_EQ_INT(cap.st.count, 0, "starts from nothing");
 }
 
