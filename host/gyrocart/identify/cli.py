@@ -24,8 +24,9 @@ Measures what the model of the cart depends on, fits the project's own model to 
 and writes a cart file in the format of the prior, every identified value with its
 1-sigma uncertainty and the experiment it came from instead of ASSUMED
 (docs/identify.md).  Nothing on the cart is armed or changed: the motors are driven
-only by the firmware's bounded tests, and Ctrl-C stops them (the gimbal braked, the
-flywheel coasting).  The cart must be in INIT with the flywheel at rest; run
+only by the firmware's bounded MOTOR_TEST pulses and its own spin-up, and Ctrl-C
+stops them (the gimbal braked, the flywheel coasting, the spin-up parameters put
+back).  The cart must be in INIT with the flywheel at rest; run
 `gyrocart bringup` first (the signs must be right).
 
 gimbal (about %.0f s): the cart held upright, the flywheel at rest, the gimbal free.
@@ -38,9 +39,11 @@ b_m keeps its prior (the angle sees only the total damping, of which b_m is a sm
 part); R, N and the encoder's lines are read from the prior: measure R with an
 ohmmeter and read N from the gearhead before.
 
-flywheel (about %.0f s): the cart held upright, the gimbal held at its centre.  One
-WHEEL_TEST drives the flywheel at a fixed duty for %.0f s, then it coasts; the
-tachometer recorded every %d ms.  Gives I_G33 (wheel and rotor: written as
+flywheel (about %.0f s): the cart held upright, the gimbal held at its centre.  The
+firmware's spin-up (ARM in INIT: SPINUP, never balancing) with wheel_ramp and wheel_kp
+at their maxima and wheel_duty 500 (in RAM only, put back afterwards) drives the
+flywheel at that fixed duty for %.0f s, then DISARM lets it coast; the tachometer's
+edges recorded every %d ms or so (as the capture's buffer allows).  Gives I_G33 (wheel and rotor: written as
 wheel.I_G33), the wheel motor's K_t = K_e, its viscous b_m and Coulomb tau_c
 friction.  The flywheel then coasts to rest by itself (a minute or more).
 

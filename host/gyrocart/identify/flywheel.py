@@ -32,6 +32,13 @@ MAX_STEP = 20e-3
 GROUP_RECORDS = 25     # records per group of the cluster-robust covariance (fitting.py)
 
 
+def edges_per_rev(cart):
+    """Tachometer edges the firmware counts per wheel revolution (its wheel_count): the tach
+    has one channel, one rising edge per line (hil/coupling.py, flywheel.h: wheel_cpr =
+    100 on the scaled cart), a quarter of the cart file's x4 counts."""
+    return cart.tach_cpr // 4
+
+
 def wheel_values(cart):
     wm = cart.wheel_motor
     return {"I_G33": cart.I_G33, "K_t": wm.K_t, "b_m": wm.b_m, "tau_c": wm.tau_c}
@@ -85,27 +92,6 @@ def simulate(cart, ticks, events, Omega0=0.0):
     return out
 
 
-def switch_events(rec):
-    """[(tick, duty)] of the recorded duty's changes (the records are `decimate` ticks
-    apart and do not show the tick: the fit moves these times, see fit_flywheel).  First
-    guesses: a start from rest where the parabola of the first counts after it begins
-    (the wheel starts with a constant acceleration); the end of a test of known length
-    (rec["ms"]) that long after its start; else halfway between the two records."""
-    t = np.asarray(rec["ticks"], dtype=float)
-    d = np.asarray(rec["duty"], dtype=float)
-    c = np.asarray(rec["count"], dtype=float)
-    ev = [(t[0], d[0])]
-    for i in range(1, t.size):
-        if d[i] != d[i - 1]:
-            guess = 0.5 * (t[i - 1] + t[i])
-            if d[i - 1] == 0 and d[i] > 0 and np.all(c[:i] == c[0]):
-                guess = _start_from_rest(t, c, i, guess)
-            elif d[i] == 0 and len(ev) == 2 and rec.get("ms"):
-                guess = ev[1][0] + float(rec["ms"])
-            ev.append((guess, d[i]))
-    return ev
-
-
 def _start_from_rest(t, c, i, guess, n=6):
     """Where the count's parabola c0 + k (t - t0)^2 over the n records from i begins."""
     y = np.sqrt(np.maximum(c[i:i + n] - c[0], 0.0))
@@ -123,7 +109,7 @@ def linear_start(prior, rec, span=10):
     equations of the module docstring (tanh taken as 1: the wheel turns).  None if
     the regression is singular (too short a recording)."""
     t = np.asarray(rec["ticks"], dtype=float) * TICK
-    th = np.asarray(rec["count"], dtype=float) * TWO_PI / prior.tach_cpr
+    th = np.asarray(rec["count"], dtype=float) * TWO_PI / edges_per_rev(prior)
     d = duty_fraction(rec["duty"])
     i = np.arange(span, t.size - span)
     w = (th[i + span] - th[i - span]) / (t[i + span] - t[i - span])
@@ -149,40 +135,89 @@ def linear_start(prior, rec, span=10):
     return {"I_G33": float(I), "K_t": float(Ke), "b_m": float(b * I), "tau_c": float(C * I)}
 
 
+def pieces(rec):
+    """(spin, coast): the index slices of the recording fitted.  spin: from the start to
+    the last record of the first run of the drive's duty (later the speed loop may take
+    over near wheel_rpm and change it); coast: the records from the one after which the
+    duty stays 0 to the end.  None for a piece that is not there."""
+    d = np.asarray(rec["duty"])
+    on = np.flatnonzero(d > 0)
+    if on.size == 0:
+        return None, None
+    i0 = on[0]
+    i1 = i0
+    while i1 + 1 < d.size and d[i1 + 1] == d[i0]:
+        i1 += 1
+    nz = np.flatnonzero(d != 0)
+    j = nz[-1] + 1
+    spin = slice(0, i1 + 1)
+    coast = slice(j, d.size) if d.size - j >= 10 else None
+    return spin, coast
+
+
+def _speed_at(t, c, k, cpr, n=3):
+    """Wheel speed (rad/s) at record k from the count's slope over the next n records."""
+    x, y = t[k:k + n] * TICK, c[k:k + n] * TWO_PI / cpr
+    return float(np.polyfit(x, y, 1)[0]) if x.size >= 2 else 0.0
+
+
 def fit_flywheel(prior, rec, names=NAMES):
-    """Fit to one recording dict(ticks=..., duty=..., count=...) (unwrapped tachometer
-    edges, the wheel at rest at the first record).  Starts from linear_start() when it
-    gives one, else from the prior.  Returns a FitResult."""
+    """Fit to one recording dict(ticks, duty, count[, ms]) (unwrapped tachometer edges, the
+    wheel at rest at the first record, then driven at a fixed duty, then coasting): the
+    spin-up and the coast-down pieces (pieces()), each with its own count offset (profiled
+    out); nuisances: the drive's start within its records, and the speed where the
+    coast piece begins.  Starts from linear_start() when it gives one, else from the prior.
+    Returns a FitResult with .pieces = [(slice, events, Omega0)]."""
     priors = wheel_values(prior)
     start = linear_start(prior, rec)
     if start is not None:
         priors.update({k: start[k] for k in names})
+    t = np.asarray(rec["ticks"], dtype=float)
     meas = np.asarray(rec["count"], dtype=float)
-    cpr = prior.tach_cpr
-    ev0 = switch_events(rec)
+    d = np.asarray(rec["duty"], dtype=float)
+    cpr = edges_per_rev(prior)
+    spin, coast = pieces(rec)
+    if spin is None:
+        raise ValueError("the recording has no drive")
+    i0 = int(np.flatnonzero(d > 0)[0])
+    guess = 0.5 * (t[i0 - 1] + t[i0]) if i0 > 0 else t[0]
+    if i0 > 0 and np.all(meas[:i0] == meas[0]):
+        guess = _start_from_rest(t, meas, i0, guess)
+    W0 = _speed_at(t, meas, coast.start, cpr) if coast is not None else 0.0
 
-    def events(nu):
-        # nu: how far each recorded change of the duty after the first lies from its
-        # guess, in ticks (the records are decimated: they do not show the tick)
-        return [ev0[0]] + [(t + dt, d) for (t, d), dt in zip(ev0[1:], nu)]
+    def layout(nu):
+        out = [(spin, [(t[0], 0.0), (guess + nu[0], d[i0])], 0.0)]
+        if coast is not None:
+            out.append((coast, [(t[coast.start], 0.0)], W0 * (1.0 + nu[1])))
+        return out
 
     def residuals(v, nu):
         cart = with_wheel(prior, dict(priors, **v))
-        r = simulate(cart, rec["ticks"], events(nu)) * cpr / TWO_PI - meas
-        return r - r.mean()          # the count offset, profiled out
+        res = []
+        for sl, ev, w0 in layout(nu):
+            r = simulate(cart, t[sl], ev, Omega0=w0) * cpr / TWO_PI - meas[sl]
+            res.append(r - r.mean())        # the piece's count offset, profiled out
+        return np.concatenate(res)
 
-    groups = np.arange(meas.size) // GROUP_RECORDS
-    res = fit(residuals, names, priors, n_nuisance=len(ev0) - 1, profiled=1, groups=groups)
-    res.events = events(res.nuisance)
+    n_pieces = 2 if coast is not None else 1
+    idx = np.concatenate([np.arange(meas.size)[spin]] + ([np.arange(meas.size)[coast]] if coast else []))
+    groups = idx // GROUP_RECORDS
+    res = fit(residuals, names, priors, n_nuisance=n_pieces, profiled=n_pieces, groups=groups)
+    res.pieces = layout(res.nuisance)
     return res
 
 
 def fitted_curve(prior, rec, result):
-    """The model's count at the fitted values, offset to the recording."""
+    """The model's count at the fitted values, offset to the recording (nan where no piece
+    was fitted)."""
     cart = with_wheel(prior, dict(wheel_values(prior), **result.values))
-    model = simulate(cart, rec["ticks"], result.events) * prior.tach_cpr / TWO_PI
+    t = np.asarray(rec["ticks"], dtype=float)
     meas = np.asarray(rec["count"], dtype=float)
-    return model - (model - meas).mean()
+    out = np.full(meas.size, np.nan)
+    for sl, ev, w0 in result.pieces:
+        m = simulate(cart, t[sl], ev, Omega0=w0) * edges_per_rev(prior) / TWO_PI
+        out[sl] = m - (m - meas[sl]).mean()
+    return out
 
 
 def combinations(cart):

@@ -59,7 +59,8 @@ def flywheel_figure(path, prior, rec, model, result):
                                   gridspec_kw=dict(height_ratios=(3, 1)))
     t = np.asarray(rec["ticks"], dtype=float) * 1e-3
     meas = np.asarray(rec["count"], dtype=float)
-    rpm = 60.0 / prior.tach_cpr
+    from .flywheel import edges_per_rev
+    rpm = 60.0 / edges_per_rev(prior)
 
     def speed(c):
         return np.diff(c) / np.diff(t) * rpm

@@ -1,11 +1,13 @@
 """The experiments on the cart: preconditions, what the person holds, what is sent, what
 is recorded (the firmware's capture at the tick rate: gyrocart.device.capture).
 
-Safety: nothing here arms the cart or changes a parameter.  The gimbal is driven only by
-MOTOR_TEST pulses (bounded and ended by the firmware itself, refused while balancing) and
-the flywheel only by WHEEL_TEST (bounded, INIT only, ended by the firmware); on any error
-or Ctrl-C the running test is stopped (duty 0: the gimbal braked, the flywheel coasting)
-and a running capture is stopped by the capture itself.  The cart stays in INIT.
+Safety: nothing here arms the cart to balance or saves a parameter.  The gimbal is driven
+only by MOTOR_TEST pulses (bounded and ended by the firmware itself, refused while
+balancing); the flywheel by the firmware's own spin-up (ARM in INIT starts SPINUP only),
+with three spin-up parameters changed in RAM and put back in every case.  On any error or
+Ctrl-C a running pulse is stopped (the gimbal braked), the spin-up stopped (DISARM: INIT,
+the flywheel coasting), the parameters put back, and a running capture is stopped by the
+capture itself.
 """
 
 import numpy as np
@@ -140,13 +142,6 @@ def _rest(cart, ms):
             pass
 
 
-def _stop_wheel(cart):
-    try:
-        cart.wheel_test(0, 1)
-    except Exception:
-        pass
-
-
 def unwrap16(v):
     """An i16 counter that wraps, as a steadily counting int array."""
     v = np.asarray(v, dtype=np.int64)
@@ -155,14 +150,29 @@ def unwrap16(v):
     return np.concatenate([[v[0]], v[0] + np.cumsum(d)])
 
 
+SPIN_PARAMS = ("wheel_ramp", "wheel_kp", "wheel_duty")
+
+
 def flywheel_experiment(cart, person, duty=plan.WHEEL_DUTY, spin_s=plan.SPIN_S, coast_s=plan.COAST_S):
-    """Spin-up at a fixed duty, then the coast-down; returns dict(ticks, duty, count, ms)."""
+    """Spin-up at a fixed duty, then the coast-down; returns dict(ticks, duty, count, ms).
+
+    The firmware's own spin-up (SPINUP) is a speed loop following a ramp; with the ramp and
+    the loop's gain at their maxima (RAM only, put back afterwards) it drives the wheel at
+    exactly wheel_duty until the speed nears wheel_rpm (the capture shows the duty of every
+    record: the fit uses the run at wheel_duty only).  DISARM (STOP outside BALANCING) then
+    lets it coast.  The cart is never armed to balance: ARM in INIT only starts the spin-up."""
     capture = _capture()
-    if not hasattr(cart, "wheel_test"):
-        raise UsageError("identify flywheel: this version of the tool has no WHEEL_TEST")
     check_idle(cart, "flywheel")
-    cap = cart.get(["wheel_duty"])["wheel_duty"] if "wheel_duty" in cart.params().by_name else duty
-    duty = int(min(duty, cap))
+    table = cart.params()
+    missing = [n for n in SPIN_PARAMS if n not in table.by_name]
+    if missing:
+        raise UsageError("identify flywheel: this firmware has no %s" % ", ".join(missing))
+    infos = [table.lookup(n) for n in SPIN_PARAMS]
+    before = list(zip(infos, cart.get_raw(infos)))
+    duty = int(min(duty, table.lookup("wheel_duty").max))
+    changed = [(table.lookup("wheel_ramp"), table.lookup("wheel_ramp").max),
+               (table.lookup("wheel_kp"), table.lookup("wheel_kp").max),
+               (table.lookup("wheel_duty"), duty)]
     ms = int(round(spin_s * 1000))
     ticks = int(round((spin_s + coast_s) * 1000)) + 200
     dec = plan.WHEEL_DECIMATE
@@ -173,20 +183,38 @@ def flywheel_experiment(cart, person, duty=plan.WHEEL_DUTY, spin_s=plan.SPIN_S, 
                "FLYWHEEL: hold the cart upright and still, and hold the gimbal still at its centre "
                "(the spinning flywheel pushes it when the cart moves). The flywheel is driven for "
                "%.0f s at %d %% duty, then coasts; %.0f s in all." % (
-                   spin_s, round(100 * duty / 799), spin_s + coast_s))
+                   spin_s, round(100 * (duty + 1) / 800), spin_s + coast_s))
     try:
-        def start():
+        cart.set_raw(changed)
+
+        def drive():
             _rest(cart, 200)          # records at rest before the drive begins
-            cart.wheel_test(duty, ms)
-        rec = capture(cart, ["wheel_duty", "wheel_count"], ticks, decimate=dec, during=start)
-    except BaseException:
-        _stop_wheel(cart)
-        raise
-    _stop_wheel(cart)
+            state = cart.arm()        # INIT: starts the spin-up (SPINUP), never balancing
+            if state not in (names.SPINUP, names.READY):
+                raise DeviceRefused("identify flywheel: the cart went to %s instead of SPINUP"
+                                    % names.state_name(state))
+            _rest(cart, ms)
+            cart.disarm()             # STOP: INIT, the flywheel coasts
+        rec = capture(cart, ["wheel_duty", "wheel_count"], ticks, decimate=dec, during=drive)
+    finally:
+        _idle_and_restore(cart, before)
     d = np.asarray(rec["wheel_duty"])
     if not np.any(d > 0):
-        raise DeviceRefused("identify flywheel: the wheel test did not run")
+        raise DeviceRefused("identify flywheel: the flywheel was not driven")
     tick = rec["tick"] - rec["tick"][0]
-    if np.count_nonzero(d > 0) * dec < ms - 2 * dec:
-        ms = None          # ended early (wheel_rpm reached): the fit finds the end itself
     return dict(ticks=tick, duty=d, count=unwrap16(rec["wheel_count"]), ms=ms)
+
+
+def _idle_and_restore(cart, before):
+    """Back to INIT (the flywheel coasting) and the spin-up parameters as they were."""
+    try:
+        if snapshot(cart).state != names.INIT:
+            cart.disarm()
+    except Exception:        # still put the parameters back; the error in flight is reported
+        pass
+    try:
+        cart.set_raw(before)
+    except Exception as exc:
+        raise DeviceError("identify flywheel: could not put back %s (%s): they hold the "
+                          "experiment's values in RAM until the cart restarts (the EEPROM was "
+                          "not written)" % (", ".join(p.name for p, _ in before), exc)) from None

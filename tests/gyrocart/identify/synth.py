@@ -45,11 +45,12 @@ def gimbal_segments(truth, noise_counts=0.0, seed=0, pulses=None):
 
 def flywheel_recording(truth, duty=plan.WHEEL_DUTY, spin_s=plan.SPIN_S, coast_s=plan.COAST_S,
                        dec=plan.WHEEL_DECIMATE, noise_counts=0.0, seed=0, offset_counts=0, start=207):
-    """dict(ticks, duty, count, ms): a wheel test from rest started `start` ticks into the
+    """dict(ticks, duty, count, ms): a spin-up from rest started `start` ticks into the
     recording, the tachometer's edge count every `dec` ticks (plus a start value
     `offset_counts`), duty per record (0: coasting)."""
     rng = np.random.default_rng(seed)
     p = Plant(truth, Omega=0.0)
+    epr = truth.tach_cpr // 4       # the tach's edges per revolution, as the firmware counts them
     on = int(round(spin_s * 1000))
     n = start + int(round((spin_s + coast_s) * 1000))
     ticks, duties, counts = [], [], []
@@ -60,7 +61,7 @@ def flywheel_recording(truth, duty=plan.WHEEL_DUTY, spin_s=plan.SPIN_S, coast_s=
             ticks.append(k)
             duties.append(dk)
             counts.append(offset_counts + count(p.theta + rng.normal(0.0, noise_counts) * 2 * math.pi
-                                                / truth.tach_cpr, truth.tach_cpr))
+                                                / epr, epr))
         if last:
             p.step(1e-3, 0.0, False, float(duty_fraction(last)), False)
         else:

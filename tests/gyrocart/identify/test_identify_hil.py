@@ -37,21 +37,23 @@ def built():
         pytest.fail("%s missing: run the tests through `make test`" % ", ".join(missing))
 
 
-def bench(tmp_path, truth_text):
+def bench(tmp_path, truth_text, gimbal="free"):
+    """The simulated cart held upright; the gimbal free (the gimbal experiment) or held
+    at 0 (the flywheel's), as the prompts ask."""
     truth = tmp_path / "truth.toml"
     truth.write_text(truth_text)
     scn = hilsim.write_scenario(str(tmp_path / "bench.toml"), str(truth))
     sim = hilsim.Sim(scn, str(tmp_path), str(tmp_path / "eeprom.bin"))
     sim.hand("tilt 0")
-    sim.hand("gimbal free")
+    sim.hand("gimbal " + gimbal)
     return sim
 
 
-def identify(sim, tmp_path, prior_path, extra=(), **kw):
+def identify(sim, tmp_path, prior_path, experiment="gimbal", extra=(), **kw):
     (tmp_path / "answers").write_text("\n" * 4)
     return subprocess.Popen(
         [sys.executable, "-m", "gyrocart", "--port", sim.port, "--timeout", REPLY_TIMEOUT, "identify",
-         "--experiment", "gimbal", "--prior", str(prior_path), "--out", str(tmp_path / "out.toml"),
+         "--experiment", experiment, "--prior", str(prior_path), "--out", str(tmp_path / "out.toml"),
          "--answers", str(tmp_path / "answers")] + list(extra),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
 
@@ -113,6 +115,44 @@ def test_gimbal_experiment_recovers_the_truth(tmp_path, seed):
     for (sec, key), (v, s) in got.items():
         t = true[(sec, key)]
         tol = TOL[key] if key != "I_C22" else TOL[key] * k5_true / abs(t)     # 5 % of k5
+        if abs(v - t) > tol * abs(t) or abs(v - t) > COVER * s:
+            bad.append("%s.%s %.5g +- %.2g, true %.5g (%.2f %%)" % (sec, key, v, s, t, 100 * (v - t) / t))
+    assert not bad, "; ".join(bad) + "\n" + out
+
+
+WHEEL_TOL = {"I_G33": 0.05, "K_t": 0.05, "K_e": 0.05, "b_m": 0.15, "tau_c": 0.15}
+SPIN_PARAMS = ("wheel_ramp", "wheel_kp", "wheel_duty")
+
+
+@pytest.mark.parametrize("seed", CARTS)
+def test_flywheel_experiment_recovers_the_truth(tmp_path, seed):
+    """... and puts back the spin-up parameters it changed (RAM), the cart in INIT."""
+    text = randcart.shipped_text() if seed is None else randcart.draw(seed)[0]
+    ptext, _ = randcart.prior_for(text)
+    prior = tmp_path / "prior.toml"
+    prior.write_text(ptext)
+    sim = bench(tmp_path, text, gimbal="0")
+    try:
+        with Cart(sim.port, timeout=float(REPLY_TIMEOUT)) as cart:
+            before = cart.get(list(SPIN_PARAMS))
+        p = identify(sim, tmp_path, prior, experiment="flywheel")
+        out, err = p.communicate(timeout=300)
+        assert p.returncode == 0, out + err
+        with Cart(sim.port, timeout=float(REPLY_TIMEOUT)) as cart:
+            assert cart.status().state == names.INIT
+            assert cart.get(list(SPIN_PARAMS)) == before
+    finally:
+        sim.stop()
+    got = identified(tmp_path / "out.toml")
+    true, pri = truth_values(text), truth_values(ptext)
+    # the flywheel sees I_G33 + J_m: the file's I_G33 is that less the prior's J_m
+    I_true = true[("wheel", "I_G33")] + true[("wheel_motor", "J_m")]
+    true[("wheel", "I_G33")] = I_true - pri[("wheel_motor", "J_m")]
+    assert {k for _, k in got} == set(WHEEL_TOL), got
+    bad = []
+    for (sec, key), (v, s) in got.items():
+        t = true[(sec, key)]
+        tol = WHEEL_TOL[key] if key != "I_G33" else WHEEL_TOL[key] * I_true / abs(t)
         if abs(v - t) > tol * abs(t) or abs(v - t) > COVER * s:
             bad.append("%s.%s %.5g +- %.2g, true %.5g (%.2f %%)" % (sec, key, v, s, t, 100 * (v - t) / t))
     assert not bad, "; ".join(bad) + "\n" + out
