@@ -115,6 +115,17 @@ static void apply_motors(const struct cart_out *o)
         flywheel_coast();
 }
 
+/* A recording tick's part, out of line: an idle tick pays only the check. */
+static __attribute__((noinline)) void capture_record(uint32_t tick)
+{
+    const struct cart_out *out = &cart.last;
+    /* the duties the bridges got: none when braked, coasting, or (the gimbal)
+     * held disconnected for a reversal's tick (drv/motors.h) */
+    given_gimbal = out->gimbal_mode == GIMBAL_DRIVE && !gimbal_held ? out->gimbal_duty : 0;
+    given_wheel = out->wheel_mode == WHEEL_RUN ? out->wheel_duty : 0;
+    capture_tick(&cap, tick);
+}
+
 void app_tick(const struct tick_sensors *s)
 {
     /* Parameters and the configuration derived from them change together.
@@ -148,13 +159,8 @@ void app_tick(const struct tick_sensors *s)
         motortest_tick(&mtest, &cfg[cfg_active], &cart.last);
     const struct cart_out *out = &cart.last;
     apply_motors(out);
-    if (cap.st.state == CAP_RUNNING) {
-        /* the duties the bridges got: none when braked, coasting, or (the gimbal)
-         * held disconnected for a reversal's tick (drv/motors.h) */
-        given_gimbal = out->gimbal_mode == GIMBAL_DRIVE && !gimbal_held ? out->gimbal_duty : 0;
-        given_wheel = out->wheel_mode == WHEEL_RUN ? out->wheel_duty : 0;
-        capture_tick(&cap, s->tick);
-    }
+    if (cap.st.state == CAP_RUNNING)
+        capture_record(s->tick);
 
     if (in.cmd != SUP_CMD_NONE) {
         cmd_result = out->result;

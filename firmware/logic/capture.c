@@ -25,19 +25,15 @@ uint8_t capture_start(struct capture *c, uint8_t mask, uint8_t decimate, uint16_
     }
     if (c->st.state == CAP_RUNNING)
         return ST_E_BUSY;
-    if (decimate == 0 || records == 0 || records > c->st.capacity)
-        return ST_E_BAD_VALUE;
     const int16_t **d = c->src;     /* used only while RUNNING: free to fill now */
-    uint16_t need = 0;              /* values: records per channel (<= 8 x capacity: no overflow) */
     for (uint8_t m = mask; m; m >>= 1, all++)
-        if (m & 1u) {
+        if (m & 1u)
             *d++ = *all;
-            need += records;
-        }
-    if (need > c->st.capacity)
+    uint8_t n = (uint8_t)(d - c->src);
+    if (decimate == 0 || records == 0 || (uint32_t)records * n > c->st.capacity)
         return ST_E_BAD_VALUE;
     c->st.mask = mask;
-    c->nch = (uint8_t)(d - c->src);
+    c->nch = n;
     c->st.decimate = decimate;
     c->phase = 0;                   /* the next tick records */
     c->st.records = records;
@@ -53,20 +49,16 @@ uint8_t capture_start(struct capture *c, uint8_t mask, uint8_t decimate, uint16_
 void capture_status(const struct capture *c, struct msg_capture_status *s)
 {
     /* the tick changes count, first_tick and state; it comes at most once in
-     * the few cycles between two reads, so two that agree are of one moment */
-    const volatile struct msg_capture_status *v = &c->st;
-    uint16_t n;
-    uint32_t t;
-    uint8_t st;
+     * the few cycles between two reads, so two copies that agree are of one
+     * moment */
+    const volatile uint8_t *v = (const volatile uint8_t *)&c->st;
+    uint8_t *d = (uint8_t *)s, k;
     do {
-        st = v->state;
-        n = v->count;
-        t = v->first_tick;
-    } while (st != v->state || n != v->count || t != v->first_tick);
-    *s = c->st;
-    s->state = st;
-    s->count = n;
-    s->first_tick = t;
+        for (k = 0; k < sizeof *s; k++)
+            d[k] = v[k];
+        for (k = 0; k < sizeof *s && d[k] == v[k]; k++)
+            ;
+    } while (k < sizeof *s);
 }
 
 uint8_t capture_read(const struct capture *c, uint16_t first, uint8_t *out, uint8_t max)
