@@ -104,7 +104,7 @@
     F(deadline_misses,   U16, 1, "control ticks that overran their period") \
     F(telem_dropped,     U16, 1, "telemetry frames not sent for lack of transmit-ring space") \
     F(resets,            U16, 5, "resets counted by cause: power-on, external (reset pin), brown-out, watchdog, JTAG") \
-    F(stack_free,        U16, 1, "stack bytes never used since start-up (high-water mark)") \
+    F(stack_free,        U16, 1, "bytes of the stack reserve (the top 512) never used since start-up (high-water mark)") \
     F(ee_seq,            U16, 1, "sequence counter of the EEPROM record in use (0 if none)") \
     F(ee_slot,           U8,  1, "slot of that record: 0 = A, 1 = B, 0xFF none") \
     F(faults,            U16, 1, "every latched fault flag (`SUP_F_*` in `firmware/logic/supervisor.h`)") \

@@ -212,8 +212,9 @@ def measure(elf, scenario="balance", duration=None, kind="fixed", per_tick=False
         res["update_" + reg + "_from_entry"] = stats(r[reg] - r["entry"])
     # the firmware's own figure (STATUS stack_free, from its painted stack), if asked for
     status = [fr for _, fr in run.replies if fr.type == 0x82 and len(fr.payload) >= 35]
-    if status and "_end" in syms:
-        room = tail["R"] + 1 - (syms["_end"][0] & 0xFFFF)
+    if status:
+        # stack_free is of the stack's reserve, the top STACK_RESERVE bytes (drv/stack.h)
+        room = board.define("STACK_RESERVE", "config.h")
         res["stack_high_water_firmware"] = room - int.from_bytes(status[-1].payload[33:35], "little")
     # When the gimbal's new duty reaches the pin: OCR1A is double-buffered in fast PWM
     # and takes the written value at the next BOTTOM of Timer1 (every PWM_TOP + 1 cycles
