@@ -21,6 +21,7 @@ from .gimbal import with_gimbal
 
 GIMBAL = "gimbal"
 FLYWHEEL = "flywheel"
+MARGIN = 1e-5        # a moved moment clears the triangle inequality by this (the file's 6 digits)
 MAX_REL = 0.10       # a fitted value known to worse than this (1 sigma) is not determined: prior kept
 
 
@@ -50,10 +51,11 @@ def entries_for(prior, gimbal=None, flywheel=None):
         e.keep("wheel_motor", "omega_c", "the Coulomb law's width near rest is not seen at "
                "flywheel speeds")
         e.keep("wheel_motor", "J_m", "only I_G33 + J_m is seen")
-        if I_wheel > 2.0 * cart.I_G11:
-            e.move("wheel", "I_G11", I_wheel / 2.0, "raised to I_G33 / 2 so that the wheel stays a "
+        if I_wheel > 2.0 * cart.I_G11 * (1.0 - MARGIN):
+            g11 = I_wheel / 2.0 * (1.0 + MARGIN)
+            e.move("wheel", "I_G11", g11, "raised to I_G33 / 2 so that the wheel stays a "
                    "rigid body with the identified I_G33 (not measured)")
-            cart = cart.with_(I_G11=I_wheel / 2.0)
+            cart = cart.with_(I_G11=g11)
     if gimbal is not None:
         v, s = dict(gimbal.values), gimbal.sigma
         if not determined(gimbal, "omega_c"):
@@ -72,13 +74,13 @@ def entries_for(prior, gimbal=None, flywheel=None):
         e.keep("gimbal_motor", "b_m", "not separable from the back-EMF damping by the angle alone")
         e.keep("gimbal_motor", "J_m", "only k5 = I_C22 + I_G11 + N^2 J_m is seen")
         c11, c33 = cart.I_C11, cart.I_C33
-        if I_C22 > c11 + c33:
-            f = I_C22 / (c11 + c33)
+        if I_C22 > (c11 + c33) * (1.0 - MARGIN):
+            f = I_C22 / (c11 + c33) * (1.0 + MARGIN)
             c11, c33 = c11 * f, c33 * f
-        if c11 > I_C22 + c33:
-            c11 = I_C22 + c33
-        if c33 > I_C22 + c11:
-            c33 = I_C22 + c11
+        if c11 > (I_C22 + c33) * (1.0 - MARGIN):
+            c11 = (I_C22 + c33) * (1.0 - MARGIN)
+        if c33 > (I_C22 + c11) * (1.0 - MARGIN):
+            c33 = (I_C22 + c11) * (1.0 - MARGIN)
         for key, new, old in (("I_C11", c11, cart.I_C11), ("I_C33", c33, cart.I_C33)):
             if new != old:
                 e.move("cage", key, new, "moved so that the cage stays a rigid body with the "

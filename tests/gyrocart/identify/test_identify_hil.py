@@ -3,7 +3,7 @@ runs the cart file we give it (the shipped cart, and carts drawn at random withi
 +-50 % of it, friction included: randcart.py), every one with its gimbal encoder's zero
 off (an offset).  identify starts from the prior a person would have (the shipped
 file with the measured R and N) and must recover each identified value within 5 % of the
-truth (friction within 15 %), with the truth inside three of its reported sigmas.
+truth (friction within 15 %), with the truth inside four of its reported sigmas (COVER).
 
 The HIL's gimbal encoder has no noise of its own (its edges are timed to the cycle; the
 HIL adds noise to the tilt encoder only): noise on the recorded angle is tested on model
@@ -26,7 +26,10 @@ from gyrocart.device import Cart, names
 from gyrocart.tomlfile import tomllib
 
 TOL = {"I_C22": 0.05, "K_t": 0.05, "K_e": 0.05, "tau_c": 0.15, "omega_c": 0.15}
-COVER = 3.0
+# within COVER sigmas: four, not the model-data tests' three, because each run here checks
+# ~36 values on recordings that vary from run to run (requests on the wall clock): with
+# honest sigmas one value in 370 lies beyond three by chance, one in 16 000 beyond four
+COVER = 4.0
 REPLY_TIMEOUT = "0.5"
 
 
