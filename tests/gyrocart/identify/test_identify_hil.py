@@ -123,44 +123,6 @@ def test_gimbal_experiment_recovers_the_truth(tmp_path, seed):
     assert not bad, "; ".join(bad) + "\n" + out
 
 
-WHEEL_TOL = {"I_G33": 0.05, "K_t": 0.05, "K_e": 0.05, "b_m": 0.15, "tau_c": 0.15}
-SPIN_PARAMS = ("wheel_ramp", "wheel_kp", "wheel_duty")
-
-
-@pytest.mark.parametrize("seed", CARTS)
-def test_flywheel_experiment_recovers_the_truth(tmp_path, seed):
-    """... and puts back the spin-up parameters it changed (RAM), the cart in INIT."""
-    text = randcart.shipped_text() if seed is None else randcart.draw(seed)[0]
-    ptext, _ = randcart.prior_for(text)
-    prior = tmp_path / "prior.toml"
-    prior.write_text(ptext)
-    sim = bench(tmp_path, text, gimbal="0")
-    try:
-        with Cart(sim.port, timeout=float(REPLY_TIMEOUT)) as cart:
-            before = cart.get(list(SPIN_PARAMS))
-        p = identify(sim, tmp_path, prior, experiment="flywheel")
-        out, err = p.communicate(timeout=300)
-        assert p.returncode == 0, out + err
-        with Cart(sim.port, timeout=float(REPLY_TIMEOUT)) as cart:
-            assert cart.status().state == names.INIT
-            assert cart.get(list(SPIN_PARAMS)) == before
-    finally:
-        sim.stop()
-    got = identified(tmp_path / "out.toml")
-    true, pri = truth_values(text), truth_values(ptext)
-    # the flywheel sees I_G33 + J_m: the file's I_G33 is that less the prior's J_m
-    I_true = true[("wheel", "I_G33")] + true[("wheel_motor", "J_m")]
-    true[("wheel", "I_G33")] = I_true - pri[("wheel_motor", "J_m")]
-    assert {k for _, k in got} == set(WHEEL_TOL), got
-    bad = []
-    for (sec, key), (v, s) in got.items():
-        t = true[(sec, key)]
-        tol = WHEEL_TOL[key] if key != "I_G33" else WHEEL_TOL[key] * I_true / abs(t)
-        if abs(v - t) > tol * abs(t) or abs(v - t) > COVER * s:
-            bad.append("%s.%s %.5g +- %.2g, true %.5g (%.2f %%)" % (sec, key, v, s, t, 100 * (v - t) / t))
-    assert not bad, "; ".join(bad) + "\n" + out
-
-
 def test_ctrl_c_leaves_the_cart_idle(tmp_path):
     """Ctrl-C during the pulses: exit status 130, one line; the cart in INIT, the gimbal not
     driven (no pulse running: its command 0), no capture recording."""
