@@ -193,8 +193,10 @@ def flywheel_experiment(cart, person, duty=plan.WHEEL_DUTY, spin_s=plan.SPIN_S, 
             if state not in (names.SPINUP, names.READY):
                 raise DeviceRefused("identify flywheel: the cart went to %s instead of SPINUP"
                                     % names.state_name(state))
+            progress("flywheel driven at %d steps for %.1f s" % (duty, ms / 1000.0))
             _rest(cart, ms)
             cart.disarm()             # STOP: INIT, the flywheel coasts
+            progress("flywheel coasting, recorded for %.1f s" % coast_s)
         rec = capture(cart, ["wheel_duty", "wheel_count"], ticks, decimate=dec, during=drive)
     finally:
         _idle_and_restore(cart, before)

@@ -48,3 +48,41 @@ def test_flywheel_experiment_recovers_the_truth(tmp_path, seed):
         if abs(v - t) > tol * abs(t) or abs(v - t) > COVER * s:
             bad.append("%s.%s %.5g +- %.2g, true %.5g (%.2f %%)" % (sec, key, v, s, t, 100 * (v - t) / t))
     assert not bad, "; ".join(bad) + "\n" + out
+
+
+def test_ctrl_c_in_the_spin_up_puts_everything_back(tmp_path):
+    """Ctrl-C while the flywheel is driven: exit status 130; the cart back in INIT (the
+    flywheel coasting, not driven), the spin-up parameters as they were, no capture
+    recording, nothing written."""
+    import os
+    import signal
+    import time
+    from gyrocart import exits
+    from gyrocart.protocol import messages as msg
+    sim = bench(tmp_path, randcart.shipped_text(), gimbal="0")
+    try:
+        with Cart(sim.port, timeout=float(REPLY_TIMEOUT)) as cart:
+            before = cart.get(list(SPIN_PARAMS))
+        p = identify(sim, tmp_path, randcart.SCALED_CART, experiment="flywheel",
+                     env=dict(os.environ, GYROCART_PROGRESS="1"))
+        # interrupt once the flywheel is driven (identify says so), a little into it
+        seen = ""
+        end = time.monotonic() + 120
+        while "flywheel driven" not in seen and time.monotonic() < end:
+            seen += p.stderr.readline()
+        assert "flywheel driven" in seen, seen
+        time.sleep(0.1)
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=60)
+        assert p.returncode == exits.INTERRUPTED, out + err
+        with Cart(sim.port, timeout=float(REPLY_TIMEOUT)) as cart:
+            assert cart.get(list(SPIN_PARAMS)) == before
+            assert cart.status().state == names.INIT
+            assert cart.capture_status().state != msg.CAPTURE_RUNNING
+            with cart.stream(50) as s:
+                xs = list(s.samples(ticks=500))
+            assert all(x.state == names.INIT for x in xs)
+            assert xs[-1].wheel_rpm < xs[0].wheel_rpm          # coasting down
+    finally:
+        sim.stop()
+    assert not (tmp_path / "out.toml").exists()
