@@ -17,6 +17,7 @@
 #include "hal.h"
 #include "identity.h"
 #include "logic/cart.h"
+#include "logic/handoff.h"
 #include "logic/motortest.h"
 #include "logic/params.h"
 #include "logic/proto.h"
@@ -104,11 +105,9 @@ static void apply_motors(const struct cart_out *o)
 
 void app_tick(const struct tick_sensors *s)
 {
-    /* Parameters and the configuration derived from them change together.
-     * The local flag first: most ticks then skip the call (the main loop,
-     * which sets both, cannot run during the tick, so the order of the two
-     * reads does not matter). */
-    if (cfg_next_ready && params_pending()) {
+    /* Parameters and the configuration derived from them change together
+     * (logic/handoff.h).  The local flag first: most ticks then skip the call. */
+    if (handoff_commit_due(&cfg_next_ready, params_pending)) {
         params_commit_pending();
         cfg_active ^= 1u;
         cfg_next_ready = 0;
@@ -346,7 +345,8 @@ void app_init(void)
 void app_poll(void)
 {
     proto_poll(hal_ticks());
-    if (params_pending() && !cfg_next_ready) {
+    /* next_ready before pending, or a set can be lost (logic/handoff.h) */
+    if (handoff_prepare_due(&cfg_next_ready, params_pending)) {
         cart_configure(&cfg[cfg_active ^ 1u], params_staged_values());
         cfg_next_ready = 1;
     }
