@@ -16,6 +16,7 @@
 #include "drv/uart.h"
 #include "hal.h"
 #include "identity.h"
+#include "logic/capture.h"
 #include "logic/cart.h"
 #include "logic/handoff.h"
 #include "logic/motortest.h"
@@ -48,6 +49,18 @@ static volatile uint8_t mt_done;
 static volatile uint8_t mt_result;
 static int16_t mt_duty;
 static uint16_t mt_ticks;
+
+/* The capture (logic/capture.h) in the spare RAM below the stack; its
+ * channels' sources, in capture_record's order.  The duties are those given
+ * to the bridges (apply_motors), 0 when a bridge brakes or coasts, or the
+ * gimbal's is held disconnected for a reversal (drv/motors.h). */
+static struct capture cap;
+static int16_t given_gimbal, given_wheel;   /* set only while a capture records */
+static uint8_t gimbal_held;                 /* gimbal_drive() held the channel this tick */
+static const int16_t *const cap_src[CAP_NCH] = {
+    &cart.last.phi, &cart.last.alpha, &given_gimbal, &given_wheel,
+    &cart.wheel_count, &cart.last.wheel_rpm, &cart.last.u, &cart.last.phi_rate,
+};
 
 /* For telemetry and status: the last tick's number is hal_ticks() and its
  * duration tick_cycles_last() - the main loop runs only between ticks, when
@@ -89,7 +102,7 @@ static void apply_motors(const struct cart_out *o)
     /* Outside BALANCING only a bring-up pulse drives the gimbal, and its duty
      * is within the encoder's edge budget by construction (logic/motortest.c). */
     if (o->gimbal_mode == GIMBAL_DRIVE)
-        gimbal_drive(o->gimbal_duty);
+        gimbal_held = gimbal_drive(o->gimbal_duty);
     else if (o->gimbal_mode == GIMBAL_COAST)
         gimbal_coast();
     else
@@ -101,6 +114,17 @@ static void apply_motors(const struct cart_out *o)
         flywheel_drive(o->wheel_duty);
     else
         flywheel_coast();
+}
+
+/* A recording tick's part, out of line: an idle tick pays only the check. */
+static __attribute__((noinline)) void capture_record(uint32_t tick)
+{
+    const struct cart_out *out = &cart.last;
+    /* the duties the bridges got: none when braked, coasting, or (the gimbal)
+     * held disconnected for a reversal's tick (drv/motors.h) */
+    given_gimbal = out->gimbal_mode == GIMBAL_DRIVE && !gimbal_held ? out->gimbal_duty : 0;
+    given_wheel = out->wheel_mode == WHEEL_RUN ? out->wheel_duty : 0;
+    capture_tick(&cap, tick);
 }
 
 void app_tick(const struct tick_sensors *s)
@@ -134,6 +158,8 @@ void app_tick(const struct tick_sensors *s)
         motortest_tick(&mtest, &cfg[cfg_active], &cart.last);
     const struct cart_out *out = &cart.last;
     apply_motors(out);
+    if (cap.st.state == CAP_RUNNING)
+        capture_record(s->tick);
 
     if (in.cmd != SUP_CMD_NONE) {
         cmd_result = out->result;
@@ -207,6 +233,20 @@ static uint8_t op_motor_test(int16_t duty, uint16_t ticks)
     return mt_result == SUP_R_OK ? 0u : mt_result;
 }
 
+
+/* The capture (logic/capture.h): no lock, so that it never delays a tick. */
+static uint8_t op_capture_start(uint8_t mask, uint8_t decimate, uint16_t records)
+{
+    return capture_start(&cap, mask, decimate, records, cap_src);
+}
+
+static void op_capture_status(struct msg_capture_status *s) { capture_status(&cap, s); }
+
+static uint8_t op_capture_read(uint16_t first, uint8_t *out, uint8_t max)
+{
+    return capture_read(&cap, first, out, max);
+}
+
 static void op_telemetry(struct msg_telemetry *t)
 {
     ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
@@ -262,6 +302,9 @@ static const struct proto_ops proto_ops = {
     .disarm = op_disarm,
     .clear_fault = op_clear_fault,
     .motor_test = op_motor_test,
+    .capture_start = op_capture_start,
+    .capture_status = op_capture_status,
+    .capture_read = op_capture_read,
     .state = op_state,
     .telemetry = op_telemetry,
     .status = op_status,
@@ -332,6 +375,9 @@ void app_init(void)
     sensors_to_cart(&s, &in);
     cart_init(&cart, &cfg[0], &in);
     motortest_init(&mtest);
+    uint16_t spare;
+    int16_t *buf = spare_ram(&spare);
+    capture_init(&cap, buf, spare / 2u);
 
     uint8_t kept[RESET_KEEP_SIZE];
     struct recovery_record rec;
