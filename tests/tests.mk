@@ -28,7 +28,7 @@ $(EDGES_TEST): tests/harness/test_edges.c hil/edges.c hil/edges.h tests/firmware
 # -fno-lto: each module stays a separate function, so each can be timed and its call
 # graph read (the shipped image's tick is checked as a whole in test_firmware_image.py).
 CTRL_BENCH   := build/bench
-CTRL_MODULES := $(addprefix firmware/logic/,angles.c control.c filter.c flywheel.c friction.c supervisor.c)
+CTRL_MODULES := $(addprefix firmware/logic/,angles.c control.c filter.c flywheel.c friction.c observer.c supervisor.c)
 CTRL_VEC     := -DVEC_LAW=3000 -DVEC_TICKS=2000
 CTRL_HDRS    := $(wildcard firmware/logic/*.h) tests/firmware/avr/control/vectors.h
 $(CTRL_BENCH)/bench_control.elf: tests/firmware/avr/control/bench_control.c $(CTRL_MODULES) $(CTRL_HDRS) | $(TEST_AVR_DEPS)

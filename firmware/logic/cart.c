@@ -13,6 +13,7 @@ void cart_configure(struct cart_config *cfg, const struct params *p)
                       p->RATE_CUTOFF, p->DUTY_MAX, p->GMOTOR_SIGN);
     friction_configure(&cfg->ctl.fric, p->FF_COULOMB, p->FF_WIDTH, p->FF_VISCOUS, p->DITHER,
                        p->DITHER_TICKS);
+    observer_configure(&cfg->ctl.fric.obs, p->OBS_HZ, p->OBS_K5, p->OBS_CM, p->OBS_H, p->OBS_MAX);
     sched_configure(&cfg->sched, p);
     supervisor_configure(&cfg->sup, p->PHI_LIMIT, p->ALPHA_LIMIT, p->ENC_ERR_MAX, p->WHEEL_ARM);
     supervisor_set_sag(&cfg->sup, p->WHEEL_SAG);

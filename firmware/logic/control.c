@@ -25,6 +25,7 @@ void control_configure(struct ctl_config *cfg, int16_t k_alpha, int16_t c_alpha,
     cfg->rate_a = rate_coef(rate_cutoff_hz ? rate_cutoff_hz : 1u, CONTROL_HZ);
     cfg->gmotor_sign = (int8_t)(gmotor_sign < 0 ? -1 : 1);
     friction_configure(&cfg->fric, 0, 1, 0, 0, 1);
+    observer_configure(&cfg->fric.obs, 0, 0, 0, 0, 0);
 }
 
 void control_reset(struct ctl_state *st, const struct ctl_input *in)
@@ -34,6 +35,15 @@ void control_reset(struct ctl_state *st, const struct ctl_input *in)
     friction_restart(&st->fric);
 }
 
+/* The observer's step out of line: inline, its registers made the whole tick keep a
+ * frame and spill, about 110 cycles more even with it off; called, the off path
+ * is the law's as before and the on path pays the call. */
+static __attribute__((noinline)) void observer_call(const struct obs_config *c, struct obs_state *st,
+                                                       uint16_t rate_a, int16_t r, int16_t s, int16_t dr)
+{
+    observer_step(c, st, rate_a, r, s, dr);
+}
+
 /*
  * The law.  Each product lies in [-2^30 + 2^15, 2^30], so a difference of
  * two lies in [-(2^31 - 2^15), 2^31 - 2^15]: no overflow (docs/control.md).
@@ -41,8 +51,9 @@ void control_reset(struct ctl_state *st, const struct ctl_input *in)
  * both to Q11 with |pos/2| + |rate/8| <= 1.25 * 2^30, and the bias
  * (|M_2| <= 2^15, so |bias| <= 2^26 + 2^10) still fits: |a| < 2^31.
  * The shifts are arithmetic (floor): error < 1/2 + 7/8 Q11 steps.
- * M_c, the friction compensation (|M_c| < 2^27 + 2^22, friction.h), still fits:
- * |a| < 1.25 * 2^30 + 2^26 + 2^10 + 2^27 + 2^22 < 1.45 * 2^30.
+ * M_c, the friction compensation (|M_c| < 2^27 + 2^22, friction.h), and the
+ * observer's f^ (|f^| < 2^21, observer.h) still fit:
+ * |a| < 1.25 * 2^30 + 2^26 + 2^10 + 2^27 + 2^22 + 2^21 < 1.45 * 2^30.
  * Saturation is decided on the Q11 sum, so the final shift by 11 runs on a
  * value that fits 21 bits: a byte move and a 16-bit shift by 3.
  */
@@ -54,8 +65,12 @@ TICK_INLINE int16_t law(const struct ctl_config *c, const struct ctl_gains *g, i
     int32_t rate = msub_ss16(mul_ss16(g->k_phidot, phi_rate), g->c_alpha, alpha_rate);
     int32_t a = (pos >> 1) + (rate >> 3) + c->bias;
     /* the friction compensation, last: pos and rate are dead, fewer registers live */
-    if (fs)
+    if (fs) {
         a += friction_step(&c->fric, fs, alpha_rate);
+        /* the observer's f^ of this tick (tick() ran its step): |f^| <= L, < 2^21 in Q11 */
+        if (c->fric.obs.on)
+            a += fs->obs.f >> 1;
+    }
     if (a >= c->acc_hi) {
         *saturated = 1;
         return c->duty_max;
@@ -94,8 +109,17 @@ TICK_INLINE void tick(const struct ctl_config *cfg, const struct ctl_gains *g, s
                       const struct ctl_input *in, struct ctl_output *out)
 {
     out->phi_rate = rate_step(&st->phi_f, cfg->rate_a, in->phi);
+    int16_t r0 = st->alpha_f.y;
     out->alpha_rate = rate_step(&st->alpha_f, cfg->rate_a, in->alpha);
+    /* the observer's step before the law, which reads its f^ from memory: nothing of
+     * it stays in registers across the law.  Both rates are within 256*63 + 1 of 0
+     * (filter.h): their step fits int16. */
+    if (cfg->fric.obs.on)
+        observer_call(&cfg->fric.obs, &st->fric.obs, cfg->rate_a, out->alpha_rate, out->phi_rate,
+                      (int16_t)(out->alpha_rate - r0));
     out->u = law(cfg, g, in->phi, in->alpha, out->phi_rate, out->alpha_rate, &st->fric, &out->saturated);
+    /* the observer's M of the next tick: the law's output after the clamp */
+    st->fric.obs.u = out->u;
     /* |u| <= 799, so the negation cannot overflow */
     out->duty = cfg->gmotor_sign < 0 ? (int16_t)-out->u : out->u;
 }

@@ -10,8 +10,6 @@
  */
 #define COEF_K      10
 #define Q30_ONE     (1UL << 30)
-/* 2*pi in Q28: 6.283185307 * 2^28 = 1686629713.1 */
-#define TWO_PI_Q28  1686629713UL
 
 static uint32_t mul_q30(uint32_t x, uint32_t y)
 {

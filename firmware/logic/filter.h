@@ -20,6 +20,8 @@
 #include "logic/mul16.h"
 
 #define RATE_Q          8       /* rates are counts per tick in Q8 */
+/* 2*pi in Q28: 6.283185307 * 2^28 = 1686629713.1 (rate_coef; observer.c) */
+#define TWO_PI_Q28      1686629713UL
 /* |per-tick difference| clamp.  With |x|, |y| <= 256*63 + 1 the error
  * x - y always fits int16 (|x - y| <= 32257), so the tick needs no 32-bit
  * compare.  63 counts/tick is 63000 counts/s: 55 rad/s of tilt, 49 rad/s

@@ -13,6 +13,9 @@
  * gyrocart.model.compensation; its conversion to these units is
  * gyrocart.hil.gains.compensation_to_raw.
  *
+ * The disturbance observer (observer.h) is the fourth part: its configuration and
+ * state live here (friction_restart restarts it), control.c runs its step.
+ *
  * Parameters (param_table.h), raw units:
  *   ff_coulomb, dither  duty, Q4 (ff_coulomb 0..256 duty, dither 0..799 duty)
  *   ff_width            counts/tick, Q12 (1/32 .. 2 counts/tick)
@@ -36,6 +39,7 @@
 #include <stdint.h>
 
 #include "logic/mul16.h"
+#include "logic/observer.h"
 
 #define FRIC_MAG_Q       4     /* ff_coulomb, dither: duty Q4 */
 #define FRIC_WIDTH_Q     12    /* ff_width: counts/tick Q12 */
@@ -56,6 +60,7 @@ struct fric_config {
     int16_t viscous;     /* Q6 */
     uint8_t ticks;       /* dither_ticks, >= 1 */
     uint8_t terms;       /* FRIC_T_*: the nonzero terms besides the dither */
+    struct obs_config obs; /* the disturbance observer (observer.h), its own configure */
 };
 #define FRIC_T_COULOMB 1u
 #define FRIC_T_VISCOUS 2u
@@ -63,6 +68,7 @@ struct fric_config {
 struct fric_state {
     uint8_t n;           /* ticks done in this half period */
     uint8_t neg;         /* 0: s = +1, 1: s = -1 */
+    struct obs_state obs; /* the disturbance observer's, restarted with the dither */
 };
 
 /* From the parameters (raw units).  Out-of-range values are clamped (magnitudes
@@ -72,12 +78,14 @@ struct fric_state {
 void friction_configure(struct fric_config *c, uint16_t ff_coulomb, uint16_t ff_width,
                         uint16_t ff_viscous, uint16_t dither, uint8_t dither_ticks);
 
-/* k = 0 again: the next step gives s = +1 (cart_tick calls it on every tick that
- * follows one in which the gimbal was not driven). */
+/* k = 0 again: the next step gives s = +1, and the observer starts from f^ = 0
+ * (cart_tick calls it on every tick that follows one in which the gimbal was not
+ * driven). */
 TICK_INLINE void friction_restart(struct fric_state *st)
 {
     st->n = 0;
     st->neg = 0;
+    observer_restart(&st->obs);
 }
 
 /* M_c in Q11 duty for the filtered gimbal rate (counts/tick Q8); advances k. */

@@ -104,4 +104,32 @@ TICK_INLINE int32_t mul_su16(int16_t a, uint16_t b)
 #endif
 }
 
+/* unsigned * unsigned (the low half of a 32 x 16 product, observer.h) */
+TICK_INLINE uint32_t mul_uu16(uint16_t a, uint16_t b)
+{
+#if defined(__AVR__) && defined(__AVR_HAVE_MUL__)
+    uint32_t r;
+    uint8_t z;
+    __asm__("clr   %[z]"          "\n\t"
+            "mul   %B[a], %B[b]"  "\n\t"   /* ah * bh */
+            "movw  %C[r], r0"     "\n\t"
+            "mul   %A[a], %A[b]"  "\n\t"   /* al * bl */
+            "movw  %A[r], r0"     "\n\t"
+            "mul   %B[a], %A[b]"  "\n\t"   /* ah * bl */
+            "add   %B[r], r0"     "\n\t"
+            "adc   %C[r], r1"     "\n\t"
+            "adc   %D[r], %[z]"   "\n\t"
+            "mul   %B[b], %A[a]"  "\n\t"   /* bh * al */
+            "add   %B[r], r0"     "\n\t"
+            "adc   %C[r], r1"     "\n\t"
+            "adc   %D[r], %[z]"   "\n\t"
+            "clr   __zero_reg__"
+            : [r] "=&r"(r), [z] "=&r"(z)
+            : [a] "r"(a), [b] "r"(b));
+    return r;
+#else
+    return (uint32_t)a * (uint32_t)b;
+#endif
+}
+
 #endif

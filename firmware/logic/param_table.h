@@ -73,7 +73,8 @@
     U(DUTY_PER_RPM_S,      "duty/rpm/s") \
     U(MS,                  "ms") \
     U(COUNT_PER_TICK,      "count/tick") \
-    U(TICK,                "tick")
+    U(TICK,                "tick") \
+    U(DUTY_TICK2_PER_COUNT, "duty*tk2/ct")
 
 #define PARAM_TABLE(X) \
     /* control law: u = -K_alpha*alpha - C_alpha*alpha_rate + K_phi*phi + K_phidot*phi_rate + M_2. \
@@ -149,6 +150,15 @@
     X(FF_WIDTH,     "ff_width",     PT_U16, COUNT_PER_TICK,     128,  8191,    385, 12, LIVE) \
     X(FF_VISCOUS,   "ff_viscous",   PT_U16, DUTY_TICK_PER_COUNT,      0, 32767,      0,  6, LIVE) \
     X(DITHER,       "dither",       PT_U16, DUTY,               0, 12784,   2492,  4, LIVE) \
-    X(DITHER_TICKS, "dither_ticks", PT_U8,  TICK,               1,   255,     10,  0, LIVE)
+    X(DITHER_TICKS, "dither_ticks", PT_U8,  TICK,               1,   255,     10,  0, LIVE) \
+    /* disturbance observer on the gimbal axis, added like M_c (logic/observer.h): \
+     * f^ of the torque the model obs_k5 alphadd = u - obs_cm alpha_rate + obs_h \
+     * phi_rate does not explain, low-passed at obs_hz (0: off), |f^| <= obs_max. \
+     * Tuned like the gains: LIVE. */ \
+    X(OBS_HZ,       "obs_hz",       PT_U16, HZ,                 0,   500,      0,  0, LIVE) \
+    X(OBS_K5,       "obs_k5",       PT_U16, DUTY_TICK2_PER_COUNT, 0, 32767,  7226,  4, LIVE) \
+    X(OBS_CM,       "obs_cm",       PT_U16, DUTY_TICK_PER_COUNT,  0, 32767,    71,  4, LIVE) \
+    X(OBS_H,        "obs_h",        PT_I16, DUTY_TICK_PER_COUNT, -32768, 32767,  3017, 4, LIVE) \
+    X(OBS_MAX,      "obs_max",      PT_U16, DUTY,               0, 12784,   2492,  4, LIVE)
 
 #endif

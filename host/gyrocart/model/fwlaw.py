@@ -17,14 +17,19 @@ same way here):
                  +-dither (s = +1 for dither_ticks ticks, then -1, ...)
                  + coulomb if r >= band, - coulomb if r <= -band, else r * slope
                  + (viscous * r) >> 3
+    observer     observer.h's disturbance observer (run before the law, its f^ added):
+                 m += (16 u_prev - m) A with its residue (A = the rate filter's a)
+                 e = h s - cm r + 256 m - f                            (Q12 duty)
+                 f += a e / 2^16 with its residue; f -= g (r - r_prev); clamp +-lim
+                 acc += f >> 1; after the clamp u_prev = u
 
-The dither's tick count restarts (s = +1 on the next tick) on control_reset and, as
-cart.c applies it, before every tick that follows a tick in which the gimbal was not
-driven: Controller.tick(..., driven_last=False).
+The dither's tick count restarts (s = +1 on the next tick), and the observer from zero, on
+control_reset and, as cart.c applies it, before every tick that follows a tick in which the
+gimbal was not driven: Controller.tick(..., driven_last=False).
 
-tests/gyrocart/campaign/test_fwlaw.py compiles control.c, filter.c and friction.c for
-the host and compares every output and state with this module on random inputs, bit
-for bit.
+tests/gyrocart/campaign/test_fwlaw.py compiles control.c, filter.c, friction.c and
+observer.c for the host and compares every output and state with this module on random
+inputs, bit for bit.
 """
 
 RATE_Q = 8
@@ -39,6 +44,10 @@ _COEF_K = 10
 FRIC_COULOMB_MAX, FRIC_DITHER_MAX = 4095, 12784
 FRIC_WIDTH_MIN, FRIC_WIDTH_MAX = 128, 8191
 FRICTION_PARAMS = ("ff_coulomb", "ff_width", "ff_viscous", "dither", "dither_ticks")
+# observer.h
+OBSERVER_PARAMS = ("obs_hz", "obs_k5", "obs_cm", "obs_h", "obs_max")
+OBS_HZ_MAX, OBS_MAX_MAX, OBS_G_MAX = 500, 12784, 12055
+CONTROL_HZ = 1000               # config.h: the observer's coefficients are for this rate
 
 
 def wrap16(x):
@@ -128,25 +137,78 @@ class Friction:
         return m
 
 
-class FricState:
-    """struct fric_state: the ticks done in this half period, and the sign (neg: s = -1)."""
+class Observer:
+    """struct obs_config from the raw parameters (observer_configure: uint16 arguments,
+    obs_h int16, each clamped as there)."""
 
-    __slots__ = ("n", "neg")
+    __slots__ = ("lim", "a", "cm", "h", "g", "on")
+
+    def __init__(self, obs_hz=0, obs_k5=0, obs_cm=0, obs_h=0, obs_max=0):
+        hz = min(obs_hz & 0xFFFF, OBS_HZ_MAX)
+        k5 = min(obs_k5 & 0xFFFF, 32767)
+        self.on = 1 if hz else 0
+        self.a = rate_coef(hz, CONTROL_HZ)
+        self.cm = min(obs_cm & 0xFFFF, 32767)
+        self.h = wrap16(obs_h)
+        self.lim = min(obs_max & 0xFFFF, OBS_MAX_MAX) * 256        # Q4 -> Q12
+        ka = (k5 * (65536 - self.a)) >> 16                          # Q4
+        w = ((_TWO_PI_Q28 // CONTROL_HZ) * hz) >> 14                # Q14
+        self.g = min((ka * w + 8192) >> 14, OBS_G_MAX)              # Q4
+
+    def step(self, st, rate_a, r, s, dr):
+        """observer_step: the new f^ (Q12) into st (ObsState) for the filtered rates r, s and
+        the rate's step dr (counts/tick Q8)."""
+        em = wrap16(wrap16(st.u * 16) - st.m)
+        am = em * rate_a + st.mfrac
+        st.m = wrap16(st.m + (am >> 16))
+        st.mfrac = am & 0xFFFF
+        e = self.h * s - self.cm * r + st.m * 256 - st.f
+        lo = (e & 0xFFFF) * self.a + st.ffrac
+        f = st.f + (e >> 16) * self.a + (lo >> 16) - self.g * dr
+        st.ffrac = lo & 0xFFFF
+        if f > self.lim:
+            f, st.ffrac = self.lim, 0
+        elif f < -self.lim:
+            f, st.ffrac = -self.lim, 0
+        st.f = f
+
+
+class ObsState:
+    """struct obs_state: f^ (Q12) and its residue, m (Q4) and its residue, the last u."""
+
+    __slots__ = ("f", "ffrac", "m", "mfrac", "u")
 
     def __init__(self):
         self.restart()
 
     def restart(self):
-        """friction_restart: the next step gives s = +1."""
+        """observer_restart."""
+        self.f = self.ffrac = self.m = self.mfrac = self.u = 0
+
+
+class FricState:
+    """struct fric_state: the ticks done in this half period, the sign (neg: s = -1), and the
+    observer's state."""
+
+    __slots__ = ("n", "neg", "obs")
+
+    def __init__(self):
+        self.obs = ObsState()
+        self.restart()
+
+    def restart(self):
+        """friction_restart: the next step gives s = +1, the observer starts from zero."""
         self.n, self.neg = 0, 0
+        self.obs.restart()
 
 
 class Law:
     """struct ctl_config from the parameters' raw values (control_configure, then
-    friction_configure as cart_configure calls it if `friction` is given)."""
+    friction_configure and observer_configure as cart_configure calls them if `friction`,
+    `observer` are given)."""
 
     def __init__(self, k_alpha, c_alpha, k_phi, k_phidot=0, m2=0, rate_cutoff=40, duty_max=600,
-                 gmotor_sign=1, control_hz=1000, friction=None):
+                 gmotor_sign=1, control_hz=1000, friction=None, observer=None):
         self.k_alpha, self.c_alpha = wrap16(k_alpha), wrap16(c_alpha)
         self.k_phi, self.k_phidot = wrap16(k_phi), wrap16(k_phidot)
         self.m2 = wrap16(m2)
@@ -158,17 +220,20 @@ class Law:
         self.rate_a = rate_coef((rate_cutoff & 0xFFFF) or 1, control_hz)
         self.gmotor_sign = -1 if wrap16(gmotor_sign) < 0 else 1
         self.fric = Friction() if friction is None else friction
+        self.obs = Observer() if observer is None else observer
 
     @classmethod
     def from_params(cls, params, control_hz=1000):
         """From {wire name: raw} (the firmware's parameter names, param_table.h).  The
         compensation is that of the five parameters ff_coulomb .. dither_ticks if all are
-        given (pass the firmware's defaults for the ones a scenario leaves out), else none."""
+        given (pass the firmware's defaults for the ones a scenario leaves out), else none; the observer likewise from obs_hz .. obs_max."""
         fric = Friction(*(params[n] for n in FRICTION_PARAMS)) if all(n in params for n in FRICTION_PARAMS) \
+            else None
+        obs = Observer(*(params[n] for n in OBSERVER_PARAMS)) if all(n in params for n in OBSERVER_PARAMS) \
             else None
         return cls(params["k_alpha"], params["c_alpha"], params["k_phi"], params.get("k_phidot", 0),
                    params.get("m2", 0), params.get("rate_cutoff", 40), params.get("duty_max", 600),
-                   params.get("gmotor_sign", 1), control_hz, fric)
+                   params.get("gmotor_sign", 1), control_hz, fric, obs)
 
     def accumulate(self, phi, alpha, phi_rate, alpha_rate):
         """The Q11 accumulator before the saturation."""
@@ -206,14 +271,20 @@ class Controller:
 
     def tick(self, phi, alpha, driven_last=True):
         """(u, duty, phi_rate, alpha_rate, saturated) as struct ctl_output.  driven_last:
-        whether the previous tick drove the gimbal; if not, the dither restarts first
-        (cart_tick's rule)."""
+        whether the previous tick drove the gimbal; if not, the dither and the observer
+        restart first (cart_tick's rule)."""
         lw = self.law
         if not driven_last:
             self.fric.restart()
         phi, alpha = wrap16(phi), wrap16(alpha)
         pr = self.phi_f.step(lw.rate_a, phi)
+        r0 = self.alpha_f.y
         ar = self.alpha_f.step(lw.rate_a, alpha)
+        if lw.obs.on:
+            lw.obs.step(self.fric.obs, lw.rate_a, ar, pr, wrap16(ar - r0))
         a = lw.accumulate(phi, alpha, pr, ar) + lw.fric.step(self.fric, ar)
+        if lw.obs.on:
+            a += self.fric.obs.f >> 1
         u, sat = lw.saturate(a)
+        self.fric.obs.u = u
         return u, (-u if lw.gmotor_sign < 0 else u), pr, ar, sat

@@ -32,6 +32,8 @@ REGIONS = {
     10: "control_law (call, from volatile inputs)",
     20: "control_tick (2 rate filters + law + motor sign)",
     70: "friction_step (all three terms, in the band, inline)",
+    80: "observer_step (inline, -Os)",
+    90: "control_tick with the observer on",
     60: "rate_update (one filter, out of line)",
     30: "tilt_phi + gimbal_alpha",
     40: "supervisor_step (balancing, healthy)",
@@ -39,7 +41,7 @@ REGIONS = {
 }
 LAW_BUDGET = 300
 
-TICK_ROOTS = ["control_tick", "control_law", "rate_update", "supervisor_step",
+TICK_ROOTS = ["control_tick", "observer_call", "control_law", "rate_update", "supervisor_step",
               "flywheel_tick", "tilt_phi", "gimbal_alpha", "tilt_index"]
 
 @pytest.fixture(scope="module")
@@ -58,8 +60,8 @@ def bench():
 def test_avr_results_are_bit_identical_to_host(bench):
     avr = [l for l in bench["avr"].splitlines() if l.startswith("D ")]
     host = bench["host"].splitlines()
-    assert len(host) == 2 * (2 * VEC_LAW + 4 * VEC_TICKS + 2 * VEC_TICKS + 2 * VEC_TICKS + VEC_TICKS
-                             + 2 * (4 * VEC_TICKS // 16))
+    assert len(host) == 2 * (2 * VEC_LAW + 4 * VEC_TICKS + 2 * VEC_TICKS + 2 * VEC_TICKS + 3 * VEC_TICKS
+                             + 5 * VEC_TICKS + VEC_TICKS + 2 * (4 * VEC_TICKS // 16))
     assert len(avr) == len(host), "AVR emitted %d bytes, host %d" % (len(avr), len(host))
     first = next((i for i, (a, h) in enumerate(zip(avr, host)) if a != h), None)
     assert first is None, "first difference at byte %d: avr %s, host %s" % (first, avr[first], host[first])
@@ -93,8 +95,11 @@ def test_tick_path_has_no_division_or_float(bench):
         assert root in graph, "%s not in the bench ELF" % root
         bad = sorted(f for f in reachable(graph, root) if FORBIDDEN.search(f))
         assert not bad, "%s reaches %s" % (root, bad)
-    # (the friction compensation is inlined into it: friction.h)
-    assert reachable(graph, "control_tick") == set(), \
+    # (the friction compensation is inlined into it: friction.h; the observer's step is
+    # one call, out of line so that the tick without it keeps no frame: control.c)
+    assert reachable(graph, "control_tick") == {"observer_call"}, \
         "control_tick calls %s" % sorted(reachable(graph, "control_tick"))
+    assert reachable(graph, "observer_call") == set(), \
+        "observer_call calls %s" % sorted(reachable(graph, "observer_call"))
     # the checker itself: the configuration code does divide
     assert any(FORBIDDEN.search(f) for f in reachable(graph, "flywheel_configure"))

@@ -97,7 +97,8 @@ static void test_table_ranges_match(void)
         params_desc(id, &d);
         live += d.cls == PARAM_CLASS_LIVE;
     }
-    CHECK(live == 5 && PARAM_DITHER_TICKS == PARAM_COUNT - 1, "all five are live-tunable, at the end of the table");
+    CHECK(live == 5 && PARAM_FF_COULOMB == PARAM_SCHED3_KPD + 1,
+          "all five are live-tunable, in one block after the gain schedule's");
 }
 
 /* random parameters and rates, and every rate of the band's edges */

@@ -1,7 +1,8 @@
-"""gyrocart.model.fwlaw against the firmware's own law: control.c, filter.c and friction.c
-built for the host as a shared library (ctypes), the same inputs to both, every output and
-every filter and compensation state compared bit for bit.  friction_step and
-friction_restart are inline (the tick's): a two-line shim exports them."""
+"""gyrocart.model.fwlaw against the firmware's own law: control.c, filter.c, friction.c and
+observer.c built for the host as a shared library (ctypes), the same inputs to both, every
+output and every filter, compensation and observer state compared bit for bit.
+friction_step, friction_restart and observer_step are inline (the tick's): a shim exports
+them."""
 
 import ctypes
 import os
@@ -15,10 +16,15 @@ from gyrocart.model import fwlaw
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
 I16, U16, I32, U8 = ctypes.c_int16, ctypes.c_uint16, ctypes.c_int32, ctypes.c_uint8
 FRIC_FIELDS = ("coulomb", "dither", "slope", "band", "viscous", "ticks", "terms")
+OBS_FIELDS = ("lim", "a", "cm", "h", "g", "on")
+OBS_STATE = ("f", "ffrac", "m", "mfrac", "u")
 SHIM = """#include "logic/friction.h"
 int32_t shim_friction_step(const struct fric_config *c, struct fric_state *st, int16_t rate)
 { return friction_step(c, st, rate); }
 void shim_friction_restart(struct fric_state *st) { friction_restart(st); }
+void shim_observer_step(const struct obs_config *c, struct obs_state *st, uint16_t a, int16_t r,
+                        int16_t s, int16_t dr)
+{ observer_step(c, st, a, r, s, dr); }
 #include "logic/control.h"
 unsigned shim_sizeof(int which) { return which ? sizeof(struct ctl_state) : sizeof(struct ctl_config); }
 """
@@ -28,9 +34,17 @@ class Gains(ctypes.Structure):
     _fields_ = [("k_alpha", I16), ("c_alpha", I16), ("k_phi", I16), ("k_phidot", I16)]
 
 
+class ObsConfig(ctypes.Structure):
+    _fields_ = [("lim", I32), ("a", U16), ("cm", I16), ("h", I16), ("g", I16), ("on", U8)]
+
+
+class ObsState(ctypes.Structure):
+    _fields_ = [("f", I32), ("ffrac", U16), ("m", I16), ("mfrac", U16), ("u", I16)]
+
+
 class FricConfig(ctypes.Structure):
     _fields_ = [("coulomb", I32), ("dither", I32), ("slope", U16), ("band", I16), ("viscous", I16),
-                ("ticks", U8), ("terms", U8)]
+                ("ticks", U8), ("terms", U8), ("obs", ObsConfig)]
 
 
 class Config(ctypes.Structure):
@@ -44,7 +58,7 @@ class Filter(ctypes.Structure):
 
 
 class FricState(ctypes.Structure):
-    _fields_ = [("n", U8), ("neg", U8)]
+    _fields_ = [("n", U8), ("neg", U8), ("obs", ObsState)]
 
 
 class State(ctypes.Structure):
@@ -68,7 +82,8 @@ def lib(tmp_path_factory):
     logic = os.path.join(ROOT, "firmware", "logic")
     subprocess.run(["gcc", "-std=c99", "-O1", "-Wall", "-Werror", "-shared", "-fPIC",
                     "-I" + os.path.join(ROOT, "firmware"), os.path.join(logic, "control.c"),
-                    os.path.join(logic, "filter.c"), os.path.join(logic, "friction.c"), str(shim),
+                    os.path.join(logic, "filter.c"), os.path.join(logic, "friction.c"),
+                    os.path.join(logic, "observer.c"), str(shim),
                     "-o", so], check=True)
     L = ctypes.CDLL(so)
     # the layouts above are control.h's and friction.h's: a field added there changes the size
@@ -76,6 +91,8 @@ def lib(tmp_path_factory):
     L.shim_friction_step.restype = I32
     L.shim_friction_step.argtypes = [ctypes.POINTER(FricConfig), ctypes.POINTER(FricState), I16]
     L.shim_friction_restart.argtypes = [ctypes.POINTER(FricState)]
+    L.observer_configure.argtypes = [ctypes.POINTER(ObsConfig), U16, U16, U16, I16, U16]
+    L.shim_observer_step.argtypes = [ctypes.POINTER(ObsConfig), ctypes.POINTER(ObsState), U16, I16, I16, I16]
     assert (L.shim_sizeof(0), L.shim_sizeof(1)) == (ctypes.sizeof(Config), ctypes.sizeof(State))
     L.rate_coef.restype = U16
     L.rate_coef.argtypes = [U16, U16]
@@ -95,7 +112,19 @@ def _config(lib, p):
                           p["m2"], p["rate_cutoff"], p["duty_max"], p["gmotor_sign"])
     if "dither" in p:
         lib.friction_configure(ctypes.byref(cfg.fric), *(p[n] for n in fwlaw.FRICTION_PARAMS))
+    if "obs_hz" in p:
+        lib.observer_configure(ctypes.byref(cfg.fric.obs), *(p[n] for n in fwlaw.OBSERVER_PARAMS))
     return cfg
+
+
+def _random_observer(rng):
+    """The observer's five raw parameters, in range and beyond it (observer_configure's clamps),
+    the shipped cart's values among them, or off (obs_hz 0)."""
+    u16 = lambda lo, hi: rng.choice([rng.randint(lo, hi), rng.randint(0, 65535), 0, 65535, lo, hi])
+    return dict(obs_hz=rng.choice([0, 160, u16(1, 500), rng.randint(1, 500)]),
+                obs_k5=rng.choice([7226, u16(0, 32767)]), obs_cm=rng.choice([71, u16(0, 32767)]),
+                obs_h=rng.choice([3017, rng.randint(-32768, 32767)]),
+                obs_max=rng.choice([2492, u16(0, 12784)]))
 
 
 def _random_friction(rng):
@@ -149,6 +178,31 @@ def test_friction_configuration_on_random_parameters(lib):
         assert tuple(getattr(mine, k) for k in FRIC_FIELDS) == tuple(getattr(c, k) for k in FRIC_FIELDS), f
 
 
+def test_observer_configuration_and_steps(lib):
+    """observer_configure on random (also out-of-range) parameters, then observer_step on
+    rates over the rate filter's whole range (|r|, |s| <= 16129, |dr| <= 32258) and random
+    applied outputs: configuration, every state and the estimate equal, restarts included."""
+    rng = random.Random(24)
+    for case in range(300):
+        o = _random_observer(rng)
+        c = ObsConfig()
+        lib.observer_configure(ctypes.byref(c), *(o[n] for n in fwlaw.OBSERVER_PARAMS))
+        mine = fwlaw.Observer(*(o[n] for n in fwlaw.OBSERVER_PARAMS))
+        assert tuple(getattr(mine, k) for k in OBS_FIELDS) == tuple(getattr(c, k) for k in OBS_FIELDS), o
+        st, ms = ObsState(), fwlaw.ObsState()
+        span = rng.choice([16129, 2000, 50])
+        for _ in range(300):
+            if rng.random() < 0.01:
+                st = ObsState()
+                ms.restart()
+            st.u = ms.u = rng.randint(-799, 799)
+            a = rng.choice([rng.randint(0, 65535), fwlaw.rate_coef(40, 1000)])
+            r, s_, dr = rng.randint(-span, span), rng.randint(-span, span), rng.randint(-2 * span, 2 * span)
+            lib.shim_observer_step(ctypes.byref(c), ctypes.byref(st), a, r, s_, dr)
+            mine.step(ms, a, r, s_, dr)
+            assert tuple(getattr(ms, k) for k in OBS_STATE) == tuple(getattr(st, k) for k in OBS_STATE), (o, r)
+
+
 def test_friction_steps_on_every_rate_band(lib):
     """M_c on rates at and next to the smoothing band's edges and over the int16 range, the
     dither's half periods counted through, restarts at random: values and states equal."""
@@ -174,10 +228,12 @@ def test_ticks_with_their_filter_states(lib):
     """Whole ticks with the compensation (or without it), the dither restarted as cart_tick
     does it after a tick that did not drive the gimbal."""
     rng = random.Random(21)
-    for case in range(60):
+    for case in range(90):
         p = _random_params(rng)
         if case % 4:
             p.update(_random_friction(rng))
+        if case % 3:
+            p.update(_random_observer(rng))
         cfg = _config(lib, p)
         st, inp, out = State(), Input(), Output()
         phi, alpha = rng.randint(-32768, 32767), rng.randint(-32768, 32767)
@@ -198,6 +254,8 @@ def test_ticks_with_their_filter_states(lib):
             for f, g in ((ctl.phi_f, st.phi_f), (ctl.alpha_f, st.alpha_f)):
                 assert (f.last, f.y, f.frac) == (g.last, g.y, g.frac)
             assert (ctl.fric.n, ctl.fric.neg) == (st.fric.n, st.fric.neg)
+            assert tuple(getattr(ctl.fric.obs, k) for k in OBS_STATE) == \
+                tuple(getattr(st.fric.obs, k) for k in OBS_STATE)
             driven = rng.random() > 0.02
 
 

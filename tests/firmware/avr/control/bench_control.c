@@ -25,9 +25,12 @@ volatile int16_t v_alpha[4] = {30000, -412, 5, 32767};
 volatile int16_t v_raw[4] = {123, -32000, 32000, 7};
 
 static struct ctl_config ccfg;
+static struct ctl_config ocfg_tick;   /* the same law with the observer on */
 static struct ctl_state cst;
 static struct fric_config fcomp;
 static struct fric_state fst;
+static struct obs_config ocfg;
+static struct obs_state ost;
 static struct ctl_output cout;
 static struct sup_config scfg;
 static struct supervisor sup;
@@ -51,8 +54,12 @@ int main(void)
     tilt_index(&tilt, &acfg, 3, 0);
     struct ctl_input in = {0, 0};
     control_reset(&cst, &in);
+    ocfg_tick = ccfg;
+    observer_configure(&ocfg_tick.fric.obs, 160, 7226, 71, 3017, 12784);
     friction_configure(&fcomp, 4095, 8191, 32767, 12784, 3);   /* band of 512 rate steps */
     friction_restart(&fst);
+    observer_configure(&ocfg, 160, 7226, 71, 3017, 12784);
+    observer_restart(&ost);
     supervisor_boot(&sup, SUP_BALANCING, 0, 0);
     flywheel_init(&fw, 0);
 
@@ -72,9 +79,15 @@ int main(void)
         MARK(20);
         control_tick(&ccfg, &cst, &in, &cout);
         MARK(21);
+        MARK(90);
+        control_tick(&ocfg_tick, &cst, &in, &cout);
+        MARK(91);
         MARK(70);
         sink = (int16_t)friction_step(&fcomp, &fst, (int16_t)(p >> 6));
         MARK(71);
+        MARK(80);
+        observer_step(&ocfg, &ost, ccfg.rate_a, (int16_t)(a >> 4), (int16_t)(p >> 4), (int16_t)(p >> 8));
+        MARK(81);
         MARK(60);
         sink = rate_update(&cst.phi_f, ccfg.rate_a, p);
         MARK(61);

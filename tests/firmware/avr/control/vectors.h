@@ -11,6 +11,7 @@
 #include "logic/filter.h"
 #include "logic/flywheel.h"
 #include "logic/friction.h"
+#include "logic/observer.h"
 
 static uint32_t vec_rng = 0x2545F491u;
 static uint32_t vec_next(void)
@@ -83,6 +84,40 @@ static void run_vectors(unsigned n_law, unsigned n_ticks)
         int32_t m = friction_step(&cfg.fric, &fs, vec_i16());
         EMIT16((uint16_t)((uint32_t)m & 0xFFFFu));
         EMIT16((uint16_t)((uint32_t)m >> 16));
+    }
+    /* the same trajectory with the observer (the shipped cart's values) and the dither */
+    friction_configure(&cfg.fric, 0, 385, 0, 2492, 10);
+    observer_configure(&cfg.fric.obs, 160, 7226, 71, 3017, 2492);
+    control_reset(&st, &in);
+    for (unsigned t = 0; t < n_ticks; t++) {
+        in.phi = (int16_t)(in.phi + (int16_t)(vec_next() % 9u) - 4);
+        in.alpha = (int16_t)(in.alpha + (int16_t)(vec_next() % 161u) - 80);
+        control_tick(&cfg, &st, &in, &out);
+        EMIT16(out.u);
+        EMIT16((uint16_t)((uint32_t)st.fric.obs.f & 0xFFFFu));
+        EMIT16((uint16_t)((uint32_t)st.fric.obs.f >> 16));
+    }
+    /* the observer alone: random (also out-of-range) parameters; rates and steps over
+     * the rate filter's whole range (|r|, |s| <= 16129, |dr| <= 32258: observer.h) */
+    struct obs_state os;
+    observer_restart(&os);
+    for (unsigned t = 0; t < n_ticks; t++) {
+        if ((t & 15u) == 0u)
+            observer_configure(&cfg.fric.obs, (uint16_t)vec_next(), (uint16_t)vec_next(), (uint16_t)vec_next(),
+                               (int16_t)vec_next(), (uint16_t)vec_next());
+        os.u = (int16_t)((int16_t)(vec_next() % 1599u) - 799);
+        int16_t r = (int16_t)(vec_i16() >> 1), s = (int16_t)(vec_i16() >> 1);
+        r = r > 16129 ? 16129 : r < -16129 ? -16129 : r;
+        s = s > 16129 ? 16129 : s < -16129 ? -16129 : s;
+        int16_t dr = vec_i16();
+        dr = dr > 32258 ? 32258 : dr < -32258 ? -32258 : dr;
+        observer_step(&cfg.fric.obs, &os, (uint16_t)vec_next(), r, s, dr);
+        int32_t f = os.f;
+        EMIT16((uint16_t)((uint32_t)f & 0xFFFFu));
+        EMIT16((uint16_t)((uint32_t)f >> 16));
+        EMIT16(os.m);
+        EMIT16(os.ffrac);
+        EMIT16(cfg.fric.obs.g);
     }
     /* raw filter with extreme coefficients and full-range counts */
     struct rate_filter f;
