@@ -76,6 +76,8 @@ class GainScales:
     torque_per_duty: float       # N m at the gimbal per PWM duty step, at zero speed
     control_hz: float
     motor_damping: float = 0.0   # C_m, N m s/rad
+    k5: float = 0.0              # the gimbal axis's inertia k5 (N m s^2/rad; the observer's model)
+    H: float = 0.0               # the wheel's spin momentum I_G33 Omega (N m s; the observer's model)
 
     def to_firmware(self, K_alpha, C_alpha, K_phi, K_phidot=0.0):
         """SI gains -> {k_alpha, c_alpha, k_phi, k_phidot} in firmware units."""
@@ -92,24 +94,34 @@ class GainScales:
         `enc` (Encoders; None: the cart file's own counts per revolution).  `motor` is the
         model's motor module (gyrocart.model.motor): the torque per duty step is its output
         torque at full duty and zero speed over PWM_TOP, C_m its motor damping.  The one
-        construction of the SI <-> firmware conversion (the tuner and the HIL's scenario gains)."""
+        construction of the SI <-> firmware conversion (the tuner and the HIL's scenario gains).
+        k5 and H (at the cart file's wheel speed) are the disturbance observer's model."""
         if enc is None:
             enc = Encoders(tilt_cpr=cart.tilt_cpr, gimbal_cpr=cart.gimbal_cpr)
         torque_full, _ = motor.output_torque(1.0, False, 0.0, cart.gimbal_motor, cart.bridge)
         return cls(rad_per_gimbal_count=enc.rad_per_gimbal_count,
                    rad_per_tilt_count=enc.rad_per_tilt_count,
                    torque_per_duty=torque_full / PWM_TOP, control_hz=control_hz,
-                   motor_damping=motor.motor_damping(cart.gimbal_motor, cart.bridge))
+                   motor_damping=motor.motor_damping(cart.gimbal_motor, cart.bridge),
+                   k5=cart.k["k5"], H=cart.H)
 
-    def compensation_to_firmware(self, coulomb, width, viscous, dither, dither_ticks):
+    def compensation_to_firmware(self, coulomb, width, viscous, dither, dither_ticks, observer_hz=0.0,
+                                 observer_max=0.0):
         """The friction compensation in SI at the gimbal axis (model.compensation) ->
-        {ff_coulomb, ff_width, ff_viscous, dither, dither_ticks} in firmware units: torques
-        in duty steps (N m / tau), the width in gimbal counts per tick ((rad/s) / (g f)), the
-        viscous term in duty per count/tick ((N m s/rad) g f / tau; no C_m: the motor's own
-        damping is the law's, not the friction's), the half period in ticks as it is."""
-        g, tau, f = self.rad_per_gimbal_count, self.torque_per_duty, self.control_hz
+        {ff_coulomb, ff_width, ff_viscous, dither, dither_ticks, obs_hz, obs_k5, obs_cm, obs_h,
+        obs_max} in firmware units: torques in duty steps (N m / tau), the width in gimbal
+        counts per tick ((rad/s) / (g f)), the viscous term in duty per count/tick ((N m s/rad)
+        g f / tau; no C_m: the motor's own damping is the law's, not the friction's), the half
+        period in ticks as it is.  The observer: its bandwidth in Hz as it is, its limit in duty
+        steps, and its model of the gimbal axis from these scales' cart: k5 in duty per
+        (count/tick^2) (k5 g f^2 / tau), C_m in duty per count/tick (C_m g f / tau), H in duty
+        per tilt count/tick (H t f / tau) - the model, whether the observer is on or not."""
+        g, t, tau, f = self.rad_per_gimbal_count, self.rad_per_tilt_count, self.torque_per_duty, self.control_hz
         return {"ff_coulomb": coulomb / tau, "ff_width": width / (g * f), "ff_viscous": viscous * g * f / tau,
-                "dither": dither / tau, "dither_ticks": dither_ticks}
+                "dither": dither / tau, "dither_ticks": dither_ticks,
+                "obs_hz": observer_hz, "obs_k5": self.k5 * g * f * f / tau,
+                "obs_cm": self.motor_damping * g * f / tau, "obs_h": self.H * t * f / tau,
+                "obs_max": observer_max / tau}
 
     def to_si(self, k_alpha, c_alpha, k_phi, k_phidot=0.0):
         """Firmware gains -> (K_alpha, C_alpha, K_phi, K_phidot) in SI: the inverse."""

@@ -64,40 +64,56 @@ def schedule_to_raw(cart, points, table, path="<scenario>"):
 
 
 # The friction compensation (model.compensation.Compensation, SI at the gimbal axis) in the
-# firmware's parameters (firmware/logic/friction.h): field -> wire name.
+# firmware's parameters (firmware/logic/friction.h, observer.h): field -> wire name.
 COMP_NAMES = {"coulomb": "ff_coulomb", "width": "ff_width", "viscous": "ff_viscous",
-              "dither": "dither", "dither_ticks": "dither_ticks"}
+              "dither": "dither", "dither_ticks": "dither_ticks",
+              "observer_hz": "obs_hz", "observer_max": "obs_max"}
+# the observer's model of the gimbal axis: from the cart, not from a Compensation field
+CART_NAMES = {"obs_k5": "k5 (the gimbal axis inertia)", "obs_cm": "C_m (the gimbal motor's damping)",
+              "obs_h": "H (the wheel's momentum at its speed)"}
+
+
+def _scales(cart):
+    from ..model import motor
+    return GainScales.for_cart(cart, motor, control_hz=CONTROL_HZ)
 
 
 def _comp_units(cart):
-    """{wire name: firmware units per SI unit} of the compensation: the conversion is
-    device.units.GainScales.compensation_to_firmware (linear in each value, so one SI unit
+    """{wire name: firmware units per SI unit} of the Compensation fields: the conversion is
+    device.units.GainScales.compensation_to_firmware (linear in each field, so one SI unit
     of each gives its factor), through the same motor/bridge/encoder models as the gains."""
-    from ..model import motor
-    s = GainScales.for_cart(cart, motor, control_hz=CONTROL_HZ)
-    return s.compensation_to_firmware(coulomb=1.0, width=1.0, viscous=1.0, dither=1.0, dither_ticks=1.0)
+    return _scales(cart).compensation_to_firmware(coulomb=1.0, width=1.0, viscous=1.0, dither=1.0,
+                                                  dither_ticks=1.0, observer_hz=1.0, observer_max=1.0)
 
 
 def compensation_to_raw(cart, comp, table, path="<scenario>"):
-    """{wire name: raw} for the SI compensation `comp` (Compensation), each value to the
-    nearest raw step of its parameter (the firmware's table), checked against its range."""
-    units = _comp_units(cart)
+    """{wire name: raw} for the SI compensation `comp` (Compensation) on `cart`, each value to
+    the nearest raw step of its parameter (the firmware's table), checked against its range:
+    device.units.GainScales.compensation_to_firmware, the observer's model (k5, C_m, H) from
+    the cart whether the observer is on or not."""
+    fw = _scales(cart).compensation_to_firmware(**comp.as_dict())
+    field_of = {name: field for field, name in COMP_NAMES.items()}
     out = {}
-    for field, name in COMP_NAMES.items():
+    for name, value in fw.items():
         p = table[name]
-        value = getattr(comp, field)
-        raw = nearest_raw(value * units[name], p.q)
+        raw = nearest_raw(value, p.q)
         if not p.min <= raw <= p.max:
-            raise InputFileError("%s: compensation.%s: %g is %d in firmware units (%s, Q%d), outside [%d, %d]"
-                                 % (path, field, value, raw, name, p.q, p.min, p.max))
+            what = ("compensation.%s: %g" % (field_of[name], getattr(comp, field_of[name]))
+                    if name in field_of else "the cart's %s for the observer" % CART_NAMES[name])
+            raise InputFileError("%s: %s is %d in firmware units (%s, Q%d), outside [%d, %d]"
+                                 % (path, what, raw, name, p.q, p.min, p.max))
         out[name] = raw
     return out
 
 
 def compensation_from_raw(cart, raw, table):
-    """The inverse, for display: Compensation (SI) from {wire name: raw}."""
+    """The inverse, for display: Compensation (SI) from {wire name: raw} (the fields whose
+    parameters `raw` holds; the others keep their defaults)."""
     from ..model.compensation import Compensation
     units = _comp_units(cart)
-    si = {field: raw[name] / 2.0 ** table[name].q / units[name] for field, name in COMP_NAMES.items()}
-    si["dither_ticks"] = int(raw["dither_ticks"])
+    si = {field: raw[name] / 2.0 ** table[name].q / units[name] for field, name in COMP_NAMES.items()
+          if name in raw}
+    for field, name in (("dither_ticks", "dither_ticks"), ("observer_hz", "obs_hz")):
+        if name in raw:
+            si[field] = int(raw[name])
     return Compensation(**si)

@@ -112,14 +112,17 @@ GAINS = {
 }
 # [compensation]: the gimbal friction compensation in SI (model.compensation.Compensation,
 # its fields and defaults: a field not given is the Compensation default, so an empty
-# [compensation] is none), converted to ff_coulomb .. dither_ticks (hil/gains.py
-# compensation_to_raw).  Without the section the firmware's own defaults hold.
+# [compensation] is none), converted to ff_coulomb .. dither_ticks and obs_hz .. obs_max
+# (hil/gains.py compensation_to_raw; the observer's model from the cart file).  Without the
+# section the firmware's own defaults hold.
 COMPENSATION = {
     "coulomb": (_NONNEG, 0.0),        # N m at the gimbal axis
     "width": (_POS, 0.05),            # rad/s
     "viscous": (_NONNEG, 0.0),        # N m s/rad
     "dither": (_NONNEG, 0.0),         # N m
     "dither_ticks": (_WHOLE, 10),     # ticks per half period
+    "observer_hz": (_NONNEG, 0.0),    # Hz, the disturbance observer's bandwidth (0: off)
+    "observer_max": (_NONNEG, 0.2),   # N m, the limit on its estimate
 }
 # [cart_override]: values of the cart file replaced for the simulated plant only, as
 # [cart_override.SECTION] KEY = value (a key the cart file has; the cart's own checks

@@ -9,7 +9,9 @@ low-pass and zero-trim offset) and the rates from their first differences, or, w
 `rate_cutoff_hz`, from the firmware's rate filter: a first-order low-pass of the per-tick
 difference, y += a (x - y) with a = 1 - exp(-2 pi fc dt) (firmware/logic/filter.h).
 `comp` (compensation.Compensation) adds the firmware's friction compensation to M_u, driven
-by the same gimbal rate estimate the law uses; its tick counter starts at the release.
+by the same gimbal rate estimate the law uses; its tick counter starts at the release; its
+disturbance observer (observer_hz > 0) runs on the rate estimates and the torque applied the
+tick before, with the firmware's rate filter if rate_cutoff_hz is given (else unfiltered).
 `addon` (an object with torque(k, meas)) adds a further torque to M_u at tick k, from meas:
 the measured phi, alpha, phidot, alphadot and M_applied, the torque applied the tick before
 (after the duty clamp) - the hook the friction study's observer and integrator use.
@@ -43,6 +45,7 @@ def run(cart, gains, x0, duration, dt=1e-3, psidot=None, sigma=None, sensors=Fal
     cur = np.full(n + 1, np.nan)
     X[0] = [p.phi, p.alpha, p.phidot, p.alphadot, p.Omega]
     comp = NONE if comp is None else comp
+    obs = comp.observer(cart, dt, rate_cutoff_hz if rate_cutoff_hz is not None else 1e9)
     a = None if rate_cutoff_hz is None else 1.0 - math.exp(-2.0 * math.pi * rate_cutoff_hz * dt)
     rates = [0.0, 0.0]
     prev = None
@@ -66,6 +69,8 @@ def run(cart, gains, x0, duration, dt=1e-3, psidot=None, sigma=None, sensors=Fal
         M = -G.K_alpha * alpha_m - (G.C_alpha - Cm) * alphad_m + G.K_phi * phi_m + G.K_phidot * phid_m
         if comp.active:
             M += comp.torque(alphad_m, i)
+        if obs is not None:
+            M += obs.torque(phid_m, alphad_m, applied)
         if addon is not None:
             M += addon.torque(i, dict(phi=phi_m, alpha=alpha_m, phidot=phid_m, alphadot=alphad_m,
                                       M_applied=applied))

@@ -163,7 +163,27 @@ def test_si_compensation_becomes_firmware_units(tmp_path, table):
     assert all(s.firmware["params"][n] == 0 for n in ("ff_coulomb", "ff_viscous", "dither"))
 
 
+def test_si_observer_becomes_firmware_units(tmp_path, table):
+    """The observer's [compensation] fields and its model from the cart file, by hand
+    (scaled cart: k5 = 1.08976e-3 N m s^2/rad, C_m = 1.06988e-2 N m s/rad, H = 0.277426 N m s
+    at 5000 rpm, g = 2 pi / 11800 rad per gimbal count, t = 2 pi / 7200 per tilt count, 1000
+    ticks/s, tau = 1.28393e-3 N m per duty step): obs_k5 = k5 g 1000^2 / tau = 451.9 duty per
+    (count/tick^2), Q4; obs_cm = C_m g 1000 / tau = 4.437, Q4; obs_h = H t 1000 / tau =
+    188.6, Q4; obs_max = 0.2 N m / tau = 155.8 duty, Q4; obs_hz as it is.  Without the
+    observer fields it is off, its model still the cart's."""
+    s = load(tmp_path, GOOD + "[compensation]\nobserver_hz = 160\nobserver_max = 0.2\n", table)
+    p = s.firmware["params"]
+    assert {n: p[n] for n in ("obs_hz", "obs_k5", "obs_cm", "obs_h", "obs_max")} == \
+        {"obs_hz": 160, "obs_k5": 7231, "obs_cm": 71, "obs_h": 3017, "obs_max": 2492}
+    assert p["dither"] == 0
+    s = load(tmp_path, GOOD + "[compensation]\ndither = 0.2\n", table)
+    assert s.firmware["params"]["obs_hz"] == 0 and s.firmware["params"]["obs_k5"] == 7231
+
+
 @pytest.mark.parametrize("text,match", [
+    ("[compensation]\nobserver_hz = 160.5\n", r"compensation: .*observer_hz must be a whole number"),
+    ("[compensation]\nobserver_hz = 600\n", r"compensation: .*observer_hz must be a whole number of Hz from 0"),
+    ("[compensation]\nobserver_max = -1\n", r"compensation\.observer_max: must not be negative"),
     ("[compensation]\ndither = -0.1\n", r"compensation\.dither: must not be negative"),
     ("[compensation]\nwidth = 0\n", r"compensation\.width: must be positive"),
     ("[compensation]\ndither_ticks = 2.5\n", r"compensation\.dither_ticks: must be a whole number"),

@@ -59,3 +59,32 @@ def test_options_make_a_compensation_only_when_given():
     for bad in (["--dither", "-1"], ["--dither-ticks", "0"], ["--ff-width", "0"], ["--dither", "nan"]):
         with pytest.raises(SystemExit):
             p.parse_args(bad)
+
+
+def test_observer_is_the_friction_studys_observer():
+    """Compensation(observer_hz) in closedloop.run is the friction study's measured observer
+    (q-form, f^ = q - g alphadot), written for f^: with a limit that never binds the two
+    trajectories agree to rounding (which the stick-slip plant amplifies about 100-fold
+    per 0.6 s, so the first 1.5 s are compared); with the shipped limit it still rests at twice the
+    friction (the study's result), and observer_hz 0 is no observer at all."""
+    import math
+
+    import numpy as np
+
+    from gyrocart.model import closedloop, friction_study as fs
+    from gyrocart.model.cart import load_cart
+    from gyrocart.model.compensation import Compensation
+
+    cart = fs.plant(load_cart(None), 2.0)
+    kw = dict(sensors=True, rate_cutoff_hz=fs.RATE_CUTOFF_HZ, wheel_gain=0.05, phi_limit=math.radians(60))
+    study = fs.run(cart, fs.GAINS, fs.Observer(load_cart(None), 160.0), duration=1.5)
+    mine = closedloop.run(cart, fs.GAINS, fs.X0, 1.5, comp=Compensation(observer_hz=160, observer_max=1e9), **kw)
+    assert np.max(np.abs(study["X"] - mine["X"])) < 1e-11
+    r = fs.run(cart, fs.GAINS, None, duration=fs.DURATION)
+    assert not fs.measure(r)["rest"]
+    r = closedloop.run(cart, fs.GAINS, fs.X0, fs.DURATION, comp=Compensation(observer_hz=160), **kw)
+    m = fs.measure(r)
+    assert m["rest"] and m["rms_duty"] < 0.05, m
+    off = closedloop.run(cart, fs.GAINS, fs.X0, 2.0, comp=Compensation(observer_hz=0), **kw)
+    none = closedloop.run(cart, fs.GAINS, fs.X0, 2.0, **kw)
+    assert np.array_equal(off["X"], none["X"], equal_nan=True)
