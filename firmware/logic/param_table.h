@@ -49,11 +49,16 @@
  * C_alpha = 0.048773 N m s/rad, K_phi = 2.90987 N m/rad) and a dither of 0.2 N m
  * at the gimbal, 10 ticks per half period (twice the 0.0958 N m `design` picks as
  * the smallest that rests at 0.5-2x the cart file's friction: that friction is
- * ASSUMED, not measured, so the default keeps the margin) (no Coulomb or viscous feedforward:
- * the gimbal rate estimate cannot resolve the friction band, docs/control.md),
- * converted to firmware units for 11800 gimbal and 7200 tilt counts per
- * revolution and 1.284e-3 N m per duty step (the motor and H-bridge model), as
- * hil/scenarios/balance.toml shows. */
+ * ASSUMED, not measured, so the default keeps the margin) - the conversion of
+ * gyrocart.model.compensation.FIRMWARE_DEFAULT for that cart, which a test checks.
+ * The disturbance observer (obs_*) rests the same carts at a ninth of the dither's
+ * duty (docs/friction.md) but is off by default: with it on from boot, the first
+ * parameter set while balancing did not take effect in the HIL (docs/friction.md);
+ * its model defaults (obs_k5, obs_cm, obs_h) are the cart file's.  No Coulomb or
+ * viscous feedforward (the gimbal rate estimate cannot resolve the friction band,
+ * docs/control.md); converted to firmware units for 11800 gimbal and 7200 tilt
+ * counts per revolution and 1.284e-3 N m per duty step (the motor and H-bridge
+ * model), as hil/scenarios/balance.toml shows. */
 /* U(UNIT_ID, TEXT): every unit a parameter has, once (TEXT <= 11 characters, as
  * PARAM_DESC sends it).  Units repeat across the table; flash holds each text once
  * and an entry its unit's index.  Append here too: the order is not on the wire,
@@ -156,7 +161,7 @@
      * phi_rate does not explain, low-passed at obs_hz (0: off), |f^| <= obs_max. \
      * Tuned like the gains: LIVE. */ \
     X(OBS_HZ,       "obs_hz",       PT_U16, HZ,                 0,   500,      0,  0, LIVE) \
-    X(OBS_K5,       "obs_k5",       PT_U16, DUTY_TICK2_PER_COUNT, 0, 32767,  7226,  4, LIVE) \
+    X(OBS_K5,       "obs_k5",       PT_U16, DUTY_TICK2_PER_COUNT, 0, 32767,  7231,  4, LIVE) \
     X(OBS_CM,       "obs_cm",       PT_U16, DUTY_TICK_PER_COUNT,  0, 32767,    71,  4, LIVE) \
     X(OBS_H,        "obs_h",        PT_I16, DUTY_TICK_PER_COUNT, -32768, 32767,  3017, 4, LIVE) \
     X(OBS_MAX,      "obs_max",      PT_U16, DUTY,               0, 12784,   2492,  4, LIVE)

@@ -188,12 +188,13 @@ def balancing(cart, tab=None, rpm=5000, gains_zero=False, m2=0):
     the index (upright = state 0 for --index-state 0) and comes back to it, the flywheel
     turns at rpm (tach edges), ARM starts the flywheel (SPINUP), the speed measurement
     reaches wheel_arm (READY), ARM balances.  With gains_zero the law's gains and the
-    friction compensation's dither are set to 0 first, so the gimbal duty is exactly m2
+    friction compensation (dither, observer) are set to 0 first, so the gimbal duty is exactly m2
     (a known driver input)."""
     if tab is None:
         tab = table(cart)
     if gains_zero:
-        set_params(cart, tab, {"k_alpha": 0, "c_alpha": 0, "k_phi": 0, "k_phidot": 0, "m2": m2, "dither": 0})
+        set_params(cart, tab, {"k_alpha": 0, "c_alpha": 0, "k_phi": 0, "k_phidot": 0, "m2": m2, "dither": 0,
+                                "obs_hz": 0})
     cart.step(TICK, tilt=1.5)          # off the index
     cart.step(TICK, tilt=0.5)          # back across it: index edge, reference latched
     cart.wheel_rpm(rpm, tab_default(tab, "wheel_cpr"))

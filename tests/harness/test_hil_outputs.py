@@ -3,7 +3,7 @@
 The motor outputs are checked in the states the real firmware reaches (supervisor.h):
 INIT brakes the gimbal and lets the flywheel coast, SPINUP drives the flywheel,
 BALANCING drives the gimbal.  To know the exact duty the driver is given, the law's
-gains and the friction compensation's dither are set to 0 over the protocol, so the
+gains and the friction compensation (dither, observer) are set to 0 over the protocol, so the
 gimbal duty is M_2 (control.h: rounded bias, no other term), and the flywheel loop is
 made to saturate at wheel_duty.  What
 the test then checks is the driver: Timer1 registers (read back by the harness) and
@@ -92,7 +92,7 @@ def test_duty_dir_brake_through_the_states(fw_elf, syms):
         tab = link.table(c)
         # gimbal duty = m2; flywheel loop saturates at wheel_duty as soon as the set point
         # ramps above the (still) wheel
-        link.set_params(c, tab, {"k_alpha": 0, "c_alpha": 0, "k_phi": 0, "k_phidot": 0, "dither": 0,
+        link.set_params(c, tab, {"k_alpha": 0, "c_alpha": 0, "k_phi": 0, "k_phidot": 0, "dither": 0, "obs_hz": 0,
                                  "m2": 400, "duty_max": TOP, "wheel_kp": 32767,
                                  "wheel_ki": 0, "wheel_duty": 250})
         assert outputs(c) == (TOP + 1, 0, hc.PIN_GIMBAL_BRAKE | hc.PIN_WHEEL_BRAKE)   # INIT

@@ -1,10 +1,13 @@
 """The cart comes to rest against its gimbal gearhead's friction (HIL, the firmware ELF).
 
-The default balance, the same on a plant with a sharp friction law (omega_c = 0.03 rad/s)
-and with twice the Coulomb friction, must hold |phi| < 0.1 deg and |alpha| < 1 deg from
-3 s on; with the compensation off the same cart cycles (stick-slip), so the rest check is
-seen to fail there; and the compensation is live-tunable: switched on by PARAM_SET while
-BALANCING, it is accepted and stops the cycle.
+The default balance (the 0.2 N m dither, the firmware's default compensation), the same on
+a plant with a sharp friction law (omega_c = 0.03 rad/s) and with twice the Coulomb
+friction, and each of the three with the disturbance observer alone instead (160 Hz, the
+dither off; balance_observer.toml is the first), must hold |phi| < 0.1 deg and |alpha| < 1
+deg from 3 s on, the observer at a fraction of the dither's RMS duty; with the compensation off the same cart
+cycles (stick-slip), so the rest check is seen to fail there; and the compensation is
+live-tunable: the dither or the observer switched on by PARAM_SET while BALANCING, it is
+accepted and stops the cycle.
 """
 
 import pytest
@@ -26,12 +29,21 @@ def _run(scn, elf, binary, table):
     return run, summary, results.check_criteria(run, summary, lim)
 
 
+def _with_observer(scn, table):
+    from gyrocart.hil.gains import compensation_to_raw
+    from gyrocart.model.cart import load_cart
+    from gyrocart.model.compensation import Compensation
+    conv = compensation_to_raw(load_cart(scn.cart_path), Compensation(observer_hz=160, observer_max=0.2), table)
+    return scn.with_(firmware=dict(scn.firmware, params=dict(scn.firmware["params"], **conv)))
+
+
+@pytest.mark.parametrize("which", ["dither", "observer"])
 @pytest.mark.parametrize("name,override", [
     ("balance", {}),
     ("balance_sharp", {"gimbal_motor": {"omega_c": 0.03}}),
     ("balance_friction2x", {"gimbal_motor": {"tau_c": 7.0e-3}}),
 ])
-def test_comes_to_rest(name, override, protocol_elf, hil_binary, root):
+def test_comes_to_rest(name, override, which, protocol_elf, hil_binary, root):
     table = load_table(protocol_elf)
     scn = load_scenario(name, str(root), table)
     # the scenario asks for rest with the issue's limits, on the plant it says
@@ -40,17 +52,30 @@ def test_comes_to_rest(name, override, protocol_elf, hil_binary, root):
     if override:
         motor = scn.make_cart().gimbal_motor
         assert all(getattr(motor, k) == v for k, v in override["gimbal_motor"].items())
+    if which == "observer":
+        scn = _with_observer(scn, table)
+    p = scn.firmware["params"]
+    assert (p["obs_hz"], p["dither"]) == ((160, 0) if which == "observer" else (0, 2492))
     run, s, crit = _run(scn, protocol_elf, hil_binary, table)
     rest = s["rest"]
     assert s["final_state"] == "BALANCING"
     assert rest["max_abs_phi_deg"] < 0.1 and rest["max_abs_alpha_deg"] < 1.0, rest
     assert [ok for n, ok, _ in crit if n == "rest"] == [True]
+    # what holding it costs: the dither's square wave about 20 % RMS, the observer under 4 %
+    assert rest["gimbal_duty_rms_pct"] < 4.0 if which == "observer" else rest["gimbal_duty_rms_pct"] > 15.0
+
+
+def test_the_observer_scenario_is_the_default_balance_with_the_observer(root):
+    table = load_table(str(root / "firmware" / "build" / "gyrocart.elf"))
+    a = _with_observer(load_scenario("balance", str(root), table), table)
+    b = load_scenario("balance_observer", str(root), table)
+    assert a.firmware["params"] == b.firmware["params"] and a.initial == b.initial
 
 
 def test_without_compensation_it_cycles(protocol_elf, hil_binary, root):
     table = load_table(protocol_elf)
     scn = load_scenario("balance_nocomp", str(root), table)
-    assert all(scn.firmware["params"][n] == 0 for n in ("ff_coulomb", "ff_viscous", "dither"))
+    assert all(scn.firmware["params"][n] == 0 for n in ("ff_coulomb", "ff_viscous", "dither", "obs_hz"))
     run, s, crit = _run(scn, protocol_elf, hil_binary, table)
     failed = ["%s: %s" % (n, d) for n, ok, d in crit if not ok]
     assert not failed, "; ".join(failed)
@@ -63,13 +88,14 @@ def test_without_compensation_it_cycles(protocol_elf, hil_binary, root):
     assert [ok for n, ok, _ in crit2 if n == "rest"] == [False]
 
 
-def test_compensation_set_live_while_balancing(protocol_elf, hil_binary, root):
+@pytest.mark.parametrize("which", ["observer", "dither"])
+def test_compensation_set_live_while_balancing(which, protocol_elf, hil_binary, root):
     """PARAM_SET of the compensation while BALANCING (LIVE class): accepted, and it takes
-    effect - the cycling cart without compensation comes to rest once the dither is on."""
+    effect - the cycling cart without compensation comes to rest once the observer (its
+    bandwidth: the model is the cart's already) or the 0.2 N m dither is switched on."""
     table = load_table(protocol_elf)
     base = load_scenario("balance_nocomp", str(root), table)
-    on = {"dither": table["dither"].default, "dither_ticks": table["dither_ticks"].default,
-          "ff_width": table["ff_width"].default}
+    on = {"obs_hz": 160} if which == "observer" else {"dither": 2492, "dither_ticks": 10}
     t_set = 2.0
     scn = base.with_(serial=list(base.serial) + [{"t": t_set, "send": "params", "params": on}],
                      criteria=dict(base.criteria, rest_after_s=t_set + 3.0, cycle_phi_deg=0.0))

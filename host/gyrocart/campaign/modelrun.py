@@ -26,7 +26,7 @@ from ..model.motor import duty_for_torque
 DT = 1e-3
 WHEEL_GAIN = 0.05              # closedloop.run's flywheel speed loop (duty per rad/s)
 LAW_PARAMS = ("k_alpha", "c_alpha", "k_phi", "k_phidot", "m2", "rate_cutoff", "duty_max",
-              "gmotor_sign") + fwlaw.FRICTION_PARAMS
+              "gmotor_sign") + fwlaw.FRICTION_PARAMS + fwlaw.OBSERVER_PARAMS
 ANGLE_PARAMS = ("tilt_sign", "tilt_trim", "gimbal_sign", "phi_limit", "alpha_limit")
 
 

@@ -114,3 +114,7 @@ class DisturbanceObserver:
 
 
 NONE = Compensation()
+# The firmware's default compensation (param_table.h): the 0.2 N m dither, 10 ticks, the
+# observer off (its limit 0.2 N m); the table's ff_*, dither* and obs_* defaults are its
+# conversion for the shipped cart file (tests/gyrocart/hil/test_scenario_files.py checks it).
+FIRMWARE_DEFAULT = Compensation(dither=0.2, dither_ticks=10, observer_max=0.2)

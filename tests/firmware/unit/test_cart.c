@@ -111,14 +111,16 @@ int main(void)
     tick(SUP_CMD_NONE);
     CHECK_EQ_INT(out.phi, 5 * p.TILT_SIGN + p.TILT_TRIM, "phi counts from the index");
 
+    /* The default compensation is the dither alone (155.75 duty, 10 ticks per half period,
+     * no Coulomb or viscous part, the observer off). */
+    CHECK(p.DITHER > 0 && p.OBS_HZ == 0 && p.FF_COULOMB == 0 && p.FF_VISCOUS == 0,
+          "the default compensation is the dither");
     ticks(50);
     tick(SUP_CMD_ARM);
     CHECK_EQ_INT(out.state, SUP_BALANCING, "ARM from READY with the index: balancing");
     CHECK_EQ_INT(out.gimbal_mode, GIMBAL_DRIVE, "gimbal driven while balancing");
-    /* The friction compensation's dither (the default: 155.75 duty, 10 ticks per half
-     * period, no Coulomb or viscous part) rides on the law from the first driven tick,
-     * with s = +1 there: u - law is +dither on ticks 0..9, -dither on 10..19. */
-    CHECK(p.DITHER > 0 && p.FF_COULOMB == 0 && p.FF_VISCOUS == 0, "the default compensation is the dither");
+    /* The dither rides on the law from the first driven tick, with s = +1 there: u - law
+     * is +dither on ticks 0..9, -dither on 10..19. */
     int dfail = 0;
     for (int k = 0; k < 25; k++) {
         if (k)

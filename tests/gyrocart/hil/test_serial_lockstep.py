@@ -95,12 +95,15 @@ def test_unstable_gains_over_serial_fall_and_the_gimbal_is_cut(balance, protocol
     # K_alpha > 0 (the paper's unstable case), a gain: live, set while balancing; the
     # gimbal limit out of the way (as in hil/scenarios/unstable.toml) so that it is the
     # fall the supervisor must catch - a limit, of class idle: set before the arming.
-    # k_alpha +529 mirrors the default -529 (unstable pole +1.5 /s; with the default dither
-    # the gearhead does not stick and it falls about 3 s after the set: an 8 s run)
+    # k_alpha +529 mirrors the default -529 (unstable pole +1.5 /s; with the 0.2 N m dither
+    # the gearhead does not stick and it falls about 3 s after the set: an 8 s run).  The
+    # dither, not the default observer: with the observer this cart did not fall within
+    # 25 s in the HIL (the observer's model feeds the rates back; docs/friction.md)
     serial = [{"t": T_SET, "send": "params", "params": {"k_alpha": 529}}]
     crit = dict(balance.criteria, final_state="fallen", settle_within_s=-1.0, max_phi_deg=1e9,
                 gimbal_safe_after_s=0.01, rest_after_s=-1.0)
-    fw = dict(balance.firmware, params=dict(balance.firmware["params"], alpha_limit=30000))
+    fw = dict(balance.firmware, params=dict(balance.firmware["params"], alpha_limit=30000, obs_hz=0,
+                                            dither=2492, dither_ticks=10))
     scn = balance.with_(serial=serial, criteria=crit, duration=8.0, firmware=fw)
     run = Runner(scn, protocol_elf, binary=hil_binary).run()
     lim = results.phi_limit_rad(scn, table, scn.make_cart())
