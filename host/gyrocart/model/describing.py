@@ -405,13 +405,24 @@ def predict(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None, r
     cycles: every amplitude at which the loop with N(A) has a pair of poles on the
     imaginary axis, each with its stability; limit_cycle: the stable one of largest
     amplitude (what the cart settles into), or None; verdict: "none", "cycle",
-    "unstable" (the linear loop itself), or "grows" (no bounded cycle in the range scanned).
+    "unstable" (the linear loop itself), "grows" (no bounded cycle in the range scanned), or
+    "not modelled" with the disturbance observer on (it is not in the linearized loop: no
+    prediction at all, rather than a wrong "none").
     refine=False skips the harmonic balance (the verdict is the same, the figures first-harmonic).
     """
     comp = NONE if comp is None else comp
+    Tc, wc = friction_parameters(cart)
+    if comp.observer_hz:
+        # the observer's model feeds the rates back: the loop with it is not this loop
+        return dict(method="describing function, 1 + N(A) G(jw) = 0, G: torque at the gimbal axis to alphadot",
+                    friction=dict(coulomb_Nm=Tc, width_rad_s=wc, max_damping=Tc / wc),
+                    compensation=comp.as_dict(), compensation_active=True,
+                    included=["not included: the disturbance observer (observer_hz %g), so nothing is predicted"
+                              % comp.observer_hz],
+                    dither_rate_amplitude=None, linear_decay_rate=None, max_describing_function=None,
+                    verdict="not modelled", limit_cycle=None, cycles=[])
     lp = loop(cart, gains, comp, dt, rate_cutoff_hz, psidot)
     f, d = effective_friction(cart, lp, comp, dt)
-    Tc, wc = friction_parameters(cart)
     cycles, lam, N = _first_harmonic(lp, f, full=True)
     lin = _critical(lp, 0.0)[0]
     for c in cycles:
@@ -459,4 +470,7 @@ def summary_line(pr):
         return "friction limit cycle (describing function): none"
     if pr["verdict"] == "grows":
         return "friction limit cycle (describing function): none bounded, the motion grows beyond the range scanned"
+    if pr["verdict"] == "not modelled":
+        return ("friction limit cycle (describing function): not predicted - the disturbance observer is not "
+                "in the linearized loop; check the set on the nonlinear plant (`gyrocart model design`)")
     return "friction limit cycle (describing function): not analyzed, the linear loop is unstable"
