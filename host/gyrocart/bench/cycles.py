@@ -270,13 +270,16 @@ def schedule_cost(elf, scenario="balance", duration=None):
     return out
 
 
-# The friction compensation's three configurations (raw firmware parameters,
-# firmware/logic/friction.h): off, the default (the dither alone) and every term on
-# (ff_coulomb = N tau_c of the scaled cart, ff_width 0.05 rad/s, a small viscous part).
+# The friction compensation's configurations (raw firmware parameters,
+# firmware/logic/friction.h, observer.h): off, the default (the dither alone), every
+# feedforward term on (ff_coulomb = N tau_c of the scaled cart, ff_width 0.05 rad/s, a
+# small viscous part), and the disturbance observer alone at 160 Hz (its model the table's
+# defaults, the scaled cart's).
 COMP_CONFIGS = {
-    "off": {"ff_coulomb": 0, "ff_viscous": 0, "dither": 0},
+    "off": {"ff_coulomb": 0, "ff_viscous": 0, "dither": 0, "obs_hz": 0},
     "dither (default)": {},
     "all three terms": {"ff_coulomb": 257, "ff_width": 385, "ff_viscous": 16},
+    "observer 160 Hz": {"dither": 0, "obs_hz": 160},
 }
 
 
