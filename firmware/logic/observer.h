@@ -23,7 +23,8 @@
  * This is q <- q + a (m - C_m r + H s + g r - q), f^ = q - g r with g = k5 / tau,
  * tau = 1 / (2 pi f_Q), written for f^ itself: no state holds the large g r, the
  * state is the bounded estimate, and the limit L on it is a limit on f^ that
- * cannot wind up.  f^ starts at 0 (observer_restart, with the dither); since the
+ * cannot wind up.  f^ starts at 0 (observer_restart, with the dither: control_reset,
+ * and friction_restart_idle while the observer is on); since the
  * rate's step r_k - r_k-1 is what enters, a gimbal already moving then kicks
  * nothing.  H is for the design wheel speed (the cart file's): docs/friction.md
  * measures the observer at rest with the wheel 20 % slower.

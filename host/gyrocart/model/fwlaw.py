@@ -25,7 +25,8 @@ same way here):
 
 The dither's tick count restarts (s = +1 on the next tick), and the observer from zero, on
 control_reset and, as cart.c applies it, before every tick that follows a tick in which the
-gimbal was not driven: Controller.tick(..., driven_last=False).
+gimbal was not driven: Controller.tick(..., driven_last=False) (there the observer only
+while it is on, as friction_restart_idle).
 
 tests/gyrocart/campaign/test_fwlaw.py compiles control.c, filter.c, friction.c and
 observer.c for the host and compares every output and state with this module on random
@@ -201,6 +202,13 @@ class FricState:
         self.n, self.neg = 0, 0
         self.obs.restart()
 
+    def restart_idle(self, observer_on):
+        """friction_restart_idle (cart_tick's, after a tick that did not drive the gimbal):
+        the dither always, the observer only while it is on."""
+        self.n, self.neg = 0, 0
+        if observer_on:
+            self.obs.restart()
+
 
 class Law:
     """struct ctl_config from the parameters' raw values (control_configure, then
@@ -275,7 +283,7 @@ class Controller:
         restart first (cart_tick's rule)."""
         lw = self.law
         if not driven_last:
-            self.fric.restart()
+            self.fric.restart_idle(lw.obs.on)
         phi, alpha = wrap16(phi), wrap16(alpha)
         pr = self.phi_f.step(lw.rate_a, phi)
         r0 = self.alpha_f.y

@@ -299,6 +299,29 @@ static void test_tick_adds_it(void)
     CHECK(moved > 10000, "and f^ moved u on %ld of them", moved);
 }
 
+/* cart_tick's restart after an undriven tick: the dither always, the observer only while on */
+static void test_idle_restart(void)
+{
+    struct fric_config c;
+    struct fric_state st;
+    friction_configure(&c, 0, 385, 0, 160, 10);
+    observer_configure(&c.obs, 160, 7231, 71, 3017, 2492);
+    friction_restart(&st);
+    st.n = 3;
+    st.neg = 1;
+    st.obs.f = 12345;
+    st.obs.m = -77;
+    st.obs.u = 5;
+    friction_restart_idle(&c, &st);
+    CHECK(st.n == 0 && st.neg == 0 && st.obs.f == 0 && st.obs.m == 0 && st.obs.u == 0,
+          "on: the idle restart zeroes the dither and the observer");
+    observer_configure(&c.obs, 0, 7231, 71, 3017, 2492);
+    st.n = 3;
+    st.obs.f = 12345;
+    friction_restart_idle(&c, &st);
+    CHECK(st.n == 0 && st.obs.f == 12345, "off: the dither only (the observer's step does not run)");
+}
+
 int main(void)
 {
     test_table_ranges_match();
@@ -306,5 +329,6 @@ int main(void)
     test_against_exact();
     test_fixed_point();
     test_tick_adds_it();
+    test_idle_restart();
     return check_done();
 }
