@@ -167,7 +167,7 @@ void cart_tick(struct cart *c, const struct cart_config *cfg, const struct cart_
     /* the dither's k counts from the first driven tick (s = +1 there): restart it
      * while the last tick did not drive the gimbal */
     if (out->gimbal_mode != GIMBAL_DRIVE)
-        friction_restart_idle(&cfg->ctl.fric, &c->ctl.fric);
+        friction_restart(&c->ctl.fric);
     static struct ctl_output co;
     control_tick_gains(&cfg->ctl, &c->gains, &c->ctl, &a, &co);
 

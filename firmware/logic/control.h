@@ -90,7 +90,9 @@ void control_configure(struct ctl_config *cfg, int16_t k_alpha, int16_t c_alpha,
 void control_set_law(struct ctl_config *cfg, const struct ctl_gains *g, int16_t m2,
                      uint16_t duty_max);
 
-/* Start the rate filters at rest at the given angles, and the dither at k = 0. */
+/* Start the rate filters at rest at the given angles, the dither at k = 0 and the
+ * observer from zero (observer_restart: its residues, below one step, are kept - zero
+ * from the C start-up in the firmware). */
 void control_reset(struct ctl_state *st, const struct ctl_input *in);
 
 /* The law alone on given rates (no state), with cfg's gains, M_2 and

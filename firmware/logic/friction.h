@@ -88,18 +88,6 @@ TICK_INLINE void friction_restart(struct fric_state *st)
     observer_restart(&st->obs);
 }
 
-/* The same as cart_tick runs it on every tick the gimbal was not driven: the observer's
- * state only while it is on (off, its step does not run; switched on live it starts from
- * the state it had when it was last running, |f^| <= obs_max, which its Q forgets within a
- * few ticks).  Off - the default - the idle tick is then the dither's alone. */
-TICK_INLINE void friction_restart_idle(const struct fric_config *c, struct fric_state *st)
-{
-    st->n = 0;
-    st->neg = 0;
-    if (c->obs.on)
-        observer_restart(&st->obs);
-}
-
 /* M_c in Q11 duty for the filtered gimbal rate (counts/tick Q8); advances k. */
 TICK_INLINE int32_t friction_step(const struct fric_config *c, struct fric_state *st, int16_t rate)
 {

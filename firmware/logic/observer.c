@@ -12,6 +12,10 @@ void observer_configure(struct obs_config *c, uint16_t obs_hz, uint16_t obs_k5, 
     c->cm = (int16_t)(obs_cm > 32767u ? 32767u : obs_cm);
     c->h = obs_h;
     c->lim = (int32_t)(obs_max > OBS_MAX_MAX ? OBS_MAX_MAX : obs_max) * 256;   /* Q4 -> Q12 */
+    c->a = 0;               /* off: a and G are what the formulas give at f_Q = 0 */
+    c->g = 0;
+    if (!hz)
+        return;
     c->a = rate_coef(hz, CONTROL_HZ);
     /* G = (1 - a) k5 w, w = 2 pi f_Q / f_tick, in 32 bits: k5 (1 - a) Q4 (floor, so
      * <= 32767) x w Q14 (floor, <= 2 pi 2^13 for f_Q <= f_tick / 2) < 2^31; Q18 -> Q4

@@ -23,8 +23,7 @@
  * This is q <- q + a (m - C_m r + H s + g r - q), f^ = q - g r with g = k5 / tau,
  * tau = 1 / (2 pi f_Q), written for f^ itself: no state holds the large g r, the
  * state is the bounded estimate, and the limit L on it is a limit on f^ that
- * cannot wind up.  f^ starts at 0 (observer_restart, with the dither: control_reset,
- * and friction_restart_idle while the observer is on); since the
+ * cannot wind up.  f^ starts at 0 (observer_restart, with the dither); since the
  * rate's step r_k - r_k-1 is what enters, a gimbal already moving then kicks
  * nothing.  H is for the design wheel speed (the cart file's): docs/friction.md
  * measures the observer at rest with the wheel 20 % slower.
@@ -90,13 +89,13 @@ struct obs_state {
 void observer_configure(struct obs_config *c, uint16_t obs_hz, uint16_t obs_k5, uint16_t obs_cm,
                         int16_t obs_h, uint16_t obs_max);
 
-/* f^ = 0, m = 0, u = 0: the start at arming (friction_restart calls it). */
+/* f^ = 0, m = 0, u = 0: the start at arming (friction_restart calls it).  The two
+ * residues are left as they are: below one step of f^ and m, they are what the exact
+ * recursion would round away, and zeroing them would cost every undriven tick. */
 TICK_INLINE void observer_restart(struct obs_state *st)
 {
     st->f = 0;
-    st->ffrac = 0;
     st->m = 0;
-    st->mfrac = 0;
     st->u = 0;
 }
 

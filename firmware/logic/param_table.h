@@ -52,8 +52,9 @@
  * ASSUMED, not measured, so the default keeps the margin) - the conversion of
  * gyrocart.model.compensation.FIRMWARE_DEFAULT for that cart, which a test checks.
  * The disturbance observer (obs_*) rests the same carts at a ninth of the dither's
- * duty (docs/friction.md) but is off by default: with it on from boot, the first
- * parameter set while balancing did not take effect in the HIL (docs/friction.md);
+ * duty (docs/friction.md) but is off by default: with one build of it on from boot,
+ * the first parameter set while balancing did not take effect in the HIL, a fault not
+ * yet understood (docs/friction.md);
  * its model defaults (obs_k5, obs_cm, obs_h) are the cart file's.  No Coulomb or
  * viscous feedforward (the gimbal rate estimate cannot resolve the friction band,
  * docs/control.md); converted to firmware units for 11800 gimbal and 7200 tilt

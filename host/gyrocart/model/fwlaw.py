@@ -25,8 +25,7 @@ same way here):
 
 The dither's tick count restarts (s = +1 on the next tick), and the observer from zero, on
 control_reset and, as cart.c applies it, before every tick that follows a tick in which the
-gimbal was not driven: Controller.tick(..., driven_last=False) (there the observer only
-while it is on, as friction_restart_idle).
+gimbal was not driven: Controller.tick(..., driven_last=False).
 
 tests/gyrocart/campaign/test_fwlaw.py compiles control.c, filter.c, friction.c and
 observer.c for the host and compares every output and state with this module on random
@@ -180,11 +179,12 @@ class ObsState:
     __slots__ = ("f", "ffrac", "m", "mfrac", "u")
 
     def __init__(self):
+        self.ffrac = self.mfrac = 0
         self.restart()
 
     def restart(self):
-        """observer_restart."""
-        self.f = self.ffrac = self.m = self.mfrac = self.u = 0
+        """observer_restart: f^, m and u zeroed, the residues kept."""
+        self.f = self.m = self.u = 0
 
 
 class FricState:
@@ -202,12 +202,6 @@ class FricState:
         self.n, self.neg = 0, 0
         self.obs.restart()
 
-    def restart_idle(self, observer_on):
-        """friction_restart_idle (cart_tick's, after a tick that did not drive the gimbal):
-        the dither always, the observer only while it is on."""
-        self.n, self.neg = 0, 0
-        if observer_on:
-            self.obs.restart()
 
 
 class Law:
@@ -273,6 +267,7 @@ class Controller:
         self.fric = FricState()
 
     def reset(self, phi, alpha):
+        """control_reset: the filters, the dither and the observer (its residues kept)."""
         self.phi_f.reset(phi)
         self.alpha_f.reset(alpha)
         self.fric.restart()
@@ -283,7 +278,7 @@ class Controller:
         restart first (cart_tick's rule)."""
         lw = self.law
         if not driven_last:
-            self.fric.restart_idle(lw.obs.on)
+            self.fric.restart()
         phi, alpha = wrap16(phi), wrap16(alpha)
         pr = self.phi_f.step(lw.rate_a, phi)
         r0 = self.alpha_f.y

@@ -160,7 +160,7 @@ static void test_against_exact(void)
             q.max = 2492;
         }
         struct obs_config c;
-        struct obs_state st;
+        struct obs_state st = {0};
         observer_configure(&c, (uint16_t)q.hz, (uint16_t)q.k5, (uint16_t)q.cm, (int16_t)q.h, (uint16_t)q.max);
         observer_restart(&st);
         struct exact x = {0.0, 0.0};
@@ -215,7 +215,7 @@ static void test_against_exact(void)
 static void test_fixed_point(void)
 {
     struct obs_config c;
-    struct obs_state st;
+    struct obs_state st = {0};
     observer_configure(&c, 160, 7226, 71, 3017, 2492);
     long fails = 0;
     const int U[5] = {0, 1, -37, 150, -799};
@@ -248,7 +248,7 @@ static void test_fixed_point(void)
 static void test_tick_adds_it(void)
 {
     struct ctl_config cfg;
-    struct ctl_state st;
+    struct ctl_state st = {0};
     struct ctl_output out;
     long fails = 0, moved = 0, n = 0;
     for (int run = 0; run < 200; run++) {
@@ -261,8 +261,10 @@ static void test_tick_adds_it(void)
                            (uint16_t)rnd(0, 2000), (int16_t)rnd(-20000, 20000), (uint16_t)rnd(0, 12784));
         struct ctl_input in = {(int16_t)rnd(-200, 200), (int16_t)rnd(-2000, 2000)};
         control_reset(&st, &in);
-        struct fric_state shadow;
+        struct fric_state shadow = {0};
         friction_restart(&shadow);
+        shadow.obs.ffrac = st.fric.obs.ffrac;     /* the residues control_reset keeps */
+        shadow.obs.mfrac = st.fric.obs.mfrac;
         int16_t r_prev = 0;
         for (int t = 0; t < 500; t++) {
             in.phi = (int16_t)(in.phi + rnd(-4, 4));
@@ -299,27 +301,20 @@ static void test_tick_adds_it(void)
     CHECK(moved > 10000, "and f^ moved u on %ld of them", moved);
 }
 
-/* cart_tick's restart after an undriven tick: the dither always, the observer only while on */
-static void test_idle_restart(void)
+/* observer_restart (through friction_restart): f^, m and u zeroed, the residues kept */
+static void test_restart(void)
 {
-    struct fric_config c;
     struct fric_state st;
-    friction_configure(&c, 0, 385, 0, 160, 10);
-    observer_configure(&c.obs, 160, 7231, 71, 3017, 2492);
-    friction_restart(&st);
     st.n = 3;
     st.neg = 1;
     st.obs.f = 12345;
     st.obs.m = -77;
     st.obs.u = 5;
-    friction_restart_idle(&c, &st);
-    CHECK(st.n == 0 && st.neg == 0 && st.obs.f == 0 && st.obs.m == 0 && st.obs.u == 0,
-          "on: the idle restart zeroes the dither and the observer");
-    observer_configure(&c.obs, 0, 7231, 71, 3017, 2492);
-    st.n = 3;
-    st.obs.f = 12345;
-    friction_restart_idle(&c, &st);
-    CHECK(st.n == 0 && st.obs.f == 12345, "off: the dither only (the observer's step does not run)");
+    st.obs.ffrac = 4321;
+    st.obs.mfrac = 99;
+    friction_restart(&st);
+    CHECK(st.n == 0 && st.neg == 0 && st.obs.f == 0 && st.obs.m == 0 && st.obs.u == 0 &&
+          st.obs.ffrac == 4321 && st.obs.mfrac == 99, "restart: dither and observer zeroed, residues kept");
 }
 
 int main(void)
@@ -329,6 +324,6 @@ int main(void)
     test_against_exact();
     test_fixed_point();
     test_tick_adds_it();
-    test_idle_restart();
+    test_restart();
     return check_done();
 }

@@ -22,8 +22,6 @@ SHIM = """#include "logic/friction.h"
 int32_t shim_friction_step(const struct fric_config *c, struct fric_state *st, int16_t rate)
 { return friction_step(c, st, rate); }
 void shim_friction_restart(struct fric_state *st) { friction_restart(st); }
-void shim_friction_restart_idle(const struct fric_config *c, struct fric_state *st)
-{ friction_restart_idle(c, st); }
 void shim_observer_step(const struct obs_config *c, struct obs_state *st, uint16_t a, int16_t r,
                         int16_t s, int16_t dr)
 { observer_step(c, st, a, r, s, dr); }
@@ -93,7 +91,6 @@ def lib(tmp_path_factory):
     L.shim_friction_step.restype = I32
     L.shim_friction_step.argtypes = [ctypes.POINTER(FricConfig), ctypes.POINTER(FricState), I16]
     L.shim_friction_restart.argtypes = [ctypes.POINTER(FricState)]
-    L.shim_friction_restart_idle.argtypes = [ctypes.POINTER(FricConfig), ctypes.POINTER(FricState)]
     L.observer_configure.argtypes = [ctypes.POINTER(ObsConfig), U16, U16, U16, I16, U16]
     L.shim_observer_step.argtypes = [ctypes.POINTER(ObsConfig), ctypes.POINTER(ObsState), U16, I16, I16, I16]
     assert (L.shim_sizeof(0), L.shim_sizeof(1)) == (ctypes.sizeof(Config), ctypes.sizeof(State))
@@ -192,11 +189,12 @@ def test_observer_configuration_and_steps(lib):
         lib.observer_configure(ctypes.byref(c), *(o[n] for n in fwlaw.OBSERVER_PARAMS))
         mine = fwlaw.Observer(*(o[n] for n in fwlaw.OBSERVER_PARAMS))
         assert tuple(getattr(mine, k) for k in OBS_FIELDS) == tuple(getattr(c, k) for k in OBS_FIELDS), o
-        st, ms = ObsState(), fwlaw.ObsState()
+        fs, ms = FricState(), fwlaw.ObsState()
+        st = fs.obs
         span = rng.choice([16129, 2000, 50])
         for _ in range(300):
             if rng.random() < 0.01:
-                st = ObsState()
+                lib.shim_friction_restart(ctypes.byref(fs))     # observer_restart through it
                 ms.restart()
             st.u = ms.u = rng.randint(-799, 799)
             a = rng.choice([rng.randint(0, 65535), fwlaw.rate_coef(40, 1000)])
@@ -250,7 +248,7 @@ def test_ticks_with_their_filter_states(lib):
             alpha = fwlaw.wrap16(alpha + rng.choice([rng.randint(-3, 3), rng.randint(-200, 200)]))
             inp.phi, inp.alpha = phi, alpha
             if not driven:
-                lib.shim_friction_restart_idle(ctypes.byref(cfg.fric), ctypes.byref(st.fric))
+                lib.shim_friction_restart(ctypes.byref(st.fric))
             lib.control_tick(ctypes.byref(cfg), ctypes.byref(st), ctypes.byref(inp), ctypes.byref(out))
             got = ctl.tick(phi, alpha, driven_last=driven)
             assert got == (out.u, out.duty, out.phi_rate, out.alpha_rate, out.saturated), p

@@ -50,7 +50,7 @@ static void run_vectors(unsigned n_law, unsigned n_ticks)
         EMIT16(s);
     }
     /* control ticks on a random trajectory, random cutoffs */
-    struct ctl_state st;
+    struct ctl_state st = {0};   /* the observer's residues: control_reset keeps them */
     struct ctl_output out;
     struct ctl_input in = {0, 0};
     control_configure(&cfg, -322, 503, 2383, 40, 3, (uint16_t)(1u + vec_next() % 400u), 700, -1);
@@ -99,7 +99,7 @@ static void run_vectors(unsigned n_law, unsigned n_ticks)
     }
     /* the observer alone: random (also out-of-range) parameters; rates and steps over
      * the rate filter's whole range (|r|, |s| <= 16129, |dr| <= 32258: observer.h) */
-    struct obs_state os;
+    struct obs_state os = {0};
     observer_restart(&os);
     for (unsigned t = 0; t < n_ticks; t++) {
         if ((t & 15u) == 0u)
