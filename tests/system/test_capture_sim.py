@@ -139,7 +139,7 @@ def test_capture_refusals_and_an_interrupted_capture(tmp_path):
             r = cart.request(msg.MsgType.CAPTURE_READ, lambda s: msg.capture_read(s, 0))
             assert r.status == msg.Status.E_RANGE and r.values == []     # nothing taken yet
 
-            st = cart.capture_start(0x01, 255, 1000)                  # ~255 s: still running
+            st = cart.capture_start(0x01, 255, min(1000, cap))        # ~255 s: still running
             assert st.state == msg.CAPTURE_RUNNING
             with pytest.raises(DeviceRefused, match="already recording"):
                 cart.capture_start(0x01, 1, 10)
