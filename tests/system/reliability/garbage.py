@@ -9,12 +9,17 @@ random bytes (often with sync pairs).  The whole stream is checked with the host
 decoder (gyrocart.protocol, the same rules as the firmware's): an item that would form a
 valid frame is regenerated, so nothing in it is a valid request.  Right after the last
 item (no idle gap) come STATUS and PARAM_GET of every parameter (pipelined no deeper than
-the receive ring allows, docs/protocol.md).
+the receive ring allows, docs/protocol.md), sent as docs/protocol.md tells a host to: a
+request without a reply after 100 ms goes again, the same frame with the same SEQ.  The
+last garbage bytes may still fill the receive ring when the first requests arrive at the
+line rate, and what finds it full is lost (uart_overruns) - on some seeds the first
+PARAM_GET, with any firmware: the retry is the protocol's answer to that, and at most
+MAX_RETRIES are allowed.
 
 Expected: no reply to anything in the garbage; the parameters exactly as the scenario
 set them; no missed control deadline (STATUS deadline_misses, no late tick); the cart
 balancing and upright (the scenario's criteria, |phi| bounded, no reset); STATUS and
-PARAM_GET answered."""
+PARAM_GET answered, each within MAX_RETRIES resends."""
 
 import random
 from dataclasses import dataclass, field
@@ -33,6 +38,8 @@ REQ_TYPES = [int(t) for t in MsgType if int(t) <= 0x3F]
 
 GET_MAX_IDS = 31         # ids in one PARAM_GET (docs/protocol.md)
 GET_GAP_STEPS = 10       # ms between pipelined PARAM_GETs: a 31-id reply takes ~4 ms
+RETRY_STEPS = 100        # ms without a reply before a resend (docs/protocol.md's timeout)
+MAX_RETRIES = 2          # resends allowed per request after the garbage
 
 def _valid_request(rng, n_params):
     t = rng.choice(REQ_TYPES + [MsgType.PARAM_SET] * 4)
@@ -116,6 +123,7 @@ class GarbageResult:
     resets: int = 0
     reset_causes: list = field(default_factory=list)   # MCUCSR in the BOOT frames after a reset
     first_reset_s: object = None
+    retries: int = 0            # resends of the requests after the garbage (docs/protocol.md)
 
     @property
     def ok(self):
@@ -134,8 +142,29 @@ def run(n_items, seed=7, elf=paths.FW_ELF, kinds=KINDS, bytes_per_step=BYTES_PER
     scn = base.with_(duration=START_S + 0.1 + n_steps / 1000.0 + 0.5,
                      criteria=dict(base.criteria, rest_after_s=-1.0))
     res_out = GarbageResult(items=n_items, bytes=len(stream), kinds=kinds, regenerated=regen)
-    state = {"pos": 0, "asked": None, "later": [], "at": 0}
+    state = {"pos": 0, "asked": None, "later": [], "at": 0, "retries": 0, "over": False}
     sent = set()                 # (type, seq) of every valid request the runner queued
+    # the requests after the garbage: seq -> [reply type, frame, step sent last, resends]
+    waiting = {}
+
+    def ask(runner, step_i, mtype, payload=b""):
+        seq = runner.request(mtype, payload)
+        waiting[seq] = [mtype | 0x80, frames.encode(mtype, seq, payload), step_i, 0]
+        return seq
+
+    def resend_unanswered(runner, step_i):
+        answered = {(fr.type, fr.seq) for _, fr in runner.res.replies}
+        for seq, w in list(waiting.items()):
+            if (w[0], seq) in answered:
+                del waiting[seq]
+            elif step_i - w[2] >= RETRY_STEPS:
+                if w[3] >= MAX_RETRIES:
+                    state["over"] = True
+                    del waiting[seq]
+                    continue
+                runner.inject(w[1])         # the same frame, the same SEQ
+                w[2], w[3] = step_i, w[3] + 1
+                state["retries"] += 1
 
     def hook(runner):
         runner.on_request = lambda frame_bytes: sent.add((frame_bytes[3], frame_bytes[4]))
@@ -149,7 +178,7 @@ def run(n_items, seed=7, elf=paths.FW_ELF, kinds=KINDS, bytes_per_step=BYTES_PER
                 state["pos"] = p + bytes_per_step
             elif state["asked"] is None:
                 # straight after the garbage: STATUS, and every parameter
-                st_seq = runner.request(frames.STATUS)
+                st_seq = ask(runner, step_i, frames.STATUS)
                 get_seqs = []
                 # one PARAM_GET holds 31 ids; a host may pipeline only what the receive
                 # ring holds (64 bytes, docs/protocol.md), so STATUS and the first
@@ -157,12 +186,14 @@ def run(n_items, seed=7, elf=paths.FW_ELF, kinds=KINDS, bytes_per_step=BYTES_PER
                 # previous reply has left (46 parameters: 67 bytes at once overran it)
                 chunks = [bytes(range(lo, min(n_params, lo + GET_MAX_IDS)))
                           for lo in range(0, n_params, GET_MAX_IDS)]
-                get_seqs.append(runner.request(frames.PARAM_GET, chunks.pop(0)))
+                get_seqs.append(ask(runner, step_i, frames.PARAM_GET, chunks.pop(0)))
                 state["asked"] = (st_seq, get_seqs, h.ideal)
                 state["later"], state["at"] = chunks, step_i
-            elif state["later"] and step_i >= state["at"] + GET_GAP_STEPS:
-                state["asked"][1].append(runner.request(frames.PARAM_GET, state["later"].pop(0)))
-                state["at"] = step_i
+            else:
+                resend_unanswered(runner, step_i)
+                if state["later"] and step_i >= state["at"] + GET_GAP_STEPS:
+                    state["asked"][1].append(ask(runner, step_i, frames.PARAM_GET, state["later"].pop(0)))
+                    state["at"] = step_i
         runner.pause_hook = pause
 
     res, summary, crit = hilrun.run(scn, elf, runner_hook=hook)
@@ -176,11 +207,18 @@ def run(n_items, seed=7, elf=paths.FW_ELF, kinds=KINDS, bytes_per_step=BYTES_PER
     stray = [(t, fr.type, fr.seq) for t, fr, _ in reps
              if fr.type != frames.BOOT and (fr.type & 0x3F, fr.seq) not in sent]
     checks.append(("no reply to the garbage", not stray, "%d stray replies %s" % (len(stray), stray[:5])))
-    st = [p for t, fr, p in reps if fr.seq == st_seq and fr.type == 0x82]
-    got = [p for t, fr, p in reps if fr.seq in get_seqs and fr.type == 0x91]
+    # one reply per request (a resend whose original was answered after all gets one more)
+    st = list({fr.seq: p for t, fr, p in reps if fr.seq == st_seq and fr.type == 0x82}.values())
+    got = list({fr.seq: p for t, fr, p in reps if fr.seq in get_seqs and fr.type == 0x91}.values())
+    res_out.retries = state["retries"]
     checks.append(("STATUS after the garbage answered", len(st) == 1, "%d replies" % len(st)))
     checks.append(("PARAM_GET after the garbage answered", len(got) == len(get_seqs) and bool(got),
                    "%d replies to %d requests" % (len(got), len(get_seqs))))
+    answered = {(fr.type, fr.seq) for t, fr, p in reps}
+    unanswered = [seq for seq, w in waiting.items() if (w[0], seq) not in answered]
+    checks.append(("each answered within %d resends" % MAX_RETRIES, not state["over"] and not unanswered,
+                   "%d resends in all%s" % (state["retries"], ", some unanswered after the last"
+                                            if state["over"] or unanswered else "")))
     if st:
         s = st[0]
         res_out.status = s
