@@ -23,6 +23,7 @@ STILL_RPM = 30           # the flywheel is at rest below this
 TILT_MAX_DEG = 10.0      # the cart held upright within this
 REST_RECORDS = 1         # a gimbal segment must begin with a record at rest before its pulse
 PRE_TICKS = 20           # ticks recorded before each pulse (the MOTOR_TEST request's latency)
+MIN_SETTLE_MS = 150      # of plan.SETTLE_MS, the least kept after a pulse when the buffer is short
 
 
 class Prompt:
@@ -108,11 +109,18 @@ def gimbal_experiment(cart, person, scale=1.0):
                "GIMBAL: hold the cart upright and still, the flywheel at rest; leave the gimbal "
                "free (hands off the cage and the flywheel). %d short motor pulses swing it up to "
                "about 40 deg either way, %.0f s in all." % (len(pulses), plan.gimbal_seconds(scale)))
+    # records of 2 channels the cart's buffer holds (it shrinks as the firmware's static
+    # data grows): a record's settling after the pulse is cut to fit, the pulse never
+    room = cart.capture_status().capacity // 2
+    longest = max(ms for _, ms in pulses)
+    if PRE_TICKS + longest + MIN_SETTLE_MS > room:
+        raise DeviceRefused("identify gimbal: the cart's capture buffer holds %d records of 2 channels; "
+                            "the longest pulse needs %d" % (room, PRE_TICKS + longest + MIN_SETTLE_MS))
     segs = []
     try:
         for i, (duty, ms) in enumerate(pulses):
             progress("gimbal pulse %d of %d: duty %+d for %d ms" % (i + 1, len(pulses), duty, ms))
-            rec = capture(cart, ["alpha", "gimbal_duty"], PRE_TICKS + ms + plan.SETTLE_MS,
+            rec = capture(cart, ["alpha", "gimbal_duty"], min(PRE_TICKS + ms + plan.SETTLE_MS, room),
                           during=lambda: cart.motor_test(duty, ms))
             u = rec["gimbal_duty"] * sign
             a = rec["alpha"]
