@@ -194,8 +194,15 @@ def test_stream_log_plot(g, tmp_path):
     out = ok(g, "stream", "--count", "20", "--json")
     frames = [json.loads(x) for x in out.splitlines()]
     assert len(frames) == 20 and all(f["state"] == 3 for f in frames), frames[:2]
+    # 20 Hz default, none lost: the frame counter counts every frame, sent or dropped.  Each
+    # frame samples the tick at which the main loop sends it, a tick late when a request kept
+    # the loop busy past its due tick (proto.c send_telemetry keeps the rate, not the
+    # phase), so one interval may be 49 or 51 - the rate over the 20 frames stays 50.
+    seqs = [f["seq"] for f in frames]
+    assert all((b - a) & 0xFFFF == 1 for a, b in zip(seqs, seqs[1:])), seqs
     ticks = [f["tick"] for f in frames]
-    assert all(b - a == 50 for a, b in zip(ticks, ticks[1:]))   # 20 Hz default, none lost
+    assert all(abs(b - a - 50) <= 1 for a, b in zip(ticks, ticks[1:])), ticks
+    assert abs(ticks[-1] - ticks[0] - 19 * 50) <= 1, ticks
     table = ok(g, "stream", "--count", "3")
     assert table.splitlines()[0].split()[:3] == ["tick", "phi", "alpha"]
     log = tmp_path / "run.csv"
