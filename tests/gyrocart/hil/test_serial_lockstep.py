@@ -97,8 +97,8 @@ def test_unstable_gains_over_serial_fall_and_the_gimbal_is_cut(balance, protocol
     # fall the supervisor must catch - a limit, of class idle: set before the arming.
     # k_alpha +529 mirrors the default -529 (unstable pole +1.5 /s; with the 0.2 N m dither
     # the gearhead does not stick and it falls about 3 s after the set: an 8 s run).  The
-    # dither, not the default observer: with the observer this cart did not fall within
-    # 25 s in the HIL (the observer's model feeds the rates back; docs/friction.md)
+    # dither pinned: this checks the law's own fall (with the observer it falls too, within
+    # 3.5 s of the set; the observer's model feeds the rates back: docs/friction.md)
     serial = [{"t": T_SET, "send": "params", "params": {"k_alpha": 529}}]
     crit = dict(balance.criteria, final_state="fallen", settle_within_s=-1.0, max_phi_deg=1e9,
                 gimbal_safe_after_s=0.01, rest_after_s=-1.0)
