@@ -23,9 +23,6 @@ against the HIL's own record of the same ticks.
 
 import csv
 import os
-import select
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -51,20 +48,7 @@ class Sim(B.Sim):
     """bringup_bench.Sim with the run's rows streamed to a CSV file (--csv)."""
 
     def __init__(self, scenario, eeprom, cwd, csv_path):
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "gyrocart", "sim", scenario, "--pty", "--hand", "--speed",
-             str(B.SPEED), "--eeprom", eeprom, "--csv", csv_path],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=cwd)
-        ready, _, _ = select.select([self.proc.stdout], [], [], 60)
-        lines = [self.proc.stdout.readline().strip(), self.proc.stdout.readline().strip()] \
-            if ready else ["", ""]
-        if not all(x.startswith("/dev/") for x in lines):
-            self.stop()
-            raise AssertionError("gyrocart sim --pty --hand printed %r, stderr %s" % (lines, self.err))
-        self.port, hand_path = lines
-        self.hfd = os.open(hand_path, os.O_RDWR | os.O_NOCTTY)
-        self._buf = b""
-        self.err = ""
+        super().__init__(scenario, eeprom, cwd, ["--csv", csv_path])
 
 
 def read_rows(path):
