@@ -46,17 +46,19 @@
  * paper as modelled in host/gyrocart/data/scaled-cart.toml and bring it to
  * rest against its gearhead's friction with the default compensation: the LQR
  * design of `gyrocart model design --max-alpha 10` (K_alpha = -0.31145 N m/rad,
- * C_alpha = 0.048773 N m s/rad, K_phi = 2.90987 N m/rad) and a dither of 0.2 N m
- * at the gimbal, 10 ticks per half period (twice the 0.0958 N m `design` picks as
- * the smallest that rests at 0.5-2x the cart file's friction: that friction is
- * ASSUMED, not measured, so the default keeps the margin) - the conversion of
- * gyrocart.model.compensation.FIRMWARE_DEFAULT for that cart, which a test checks.
- * The disturbance observer (obs_*) rests the same carts at a ninth of the dither's
- * duty (docs/friction.md) but is off by default: with one build of it on from boot,
- * the first parameter set while balancing did not take effect in the HIL, a fault not
- * yet understood (docs/friction.md);
- * its model defaults (obs_k5, obs_cm, obs_h) are the cart file's.  No Coulomb or
- * viscous feedforward (the gimbal rate estimate cannot resolve the friction band,
+ * C_alpha = 0.048773 N m s/rad, K_phi = 2.90987 N m/rad) and the disturbance
+ * observer on the gimbal axis (obs_*): obs_hz 160, its estimate limited to
+ * obs_max 0.2 N m, its model (obs_k5, obs_cm, obs_h) the cart file's k5, C_m and H
+ * at 5000 rpm.  Measured (docs/friction.md), it rests the cart at 0.5-2x the cart
+ * file's friction (that friction is ASSUMED, not measured) and with the sharp
+ * friction law, needing neither the friction's size nor its shape, at about a
+ * ninth of the RMS duty of the 0.2 N m dither that was the default before (the
+ * winding's current goes with it).  The dither (dither, dither_ticks) is 0 by
+ * default and stays available (dither_ticks keeps its 10 ticks per half period) -
+ * the conversion of gyrocart.model.compensation.FIRMWARE_DEFAULT for that cart,
+ * which a test checks.  (`design` chooses a cart's compensation by its residual
+ * alpha, and for this cart file takes a 0.0958 N m dither: docs/model.md.)  No
+ * Coulomb or viscous feedforward (the gimbal rate estimate cannot resolve the friction band,
  * docs/control.md); converted to firmware units for 11800 gimbal and 7200 tilt
  * counts per revolution and 1.284e-3 N m per duty step (the motor and H-bridge
  * model), as hil/scenarios/balance.toml shows. */
@@ -155,13 +157,13 @@
     X(FF_COULOMB,   "ff_coulomb",   PT_U16, DUTY,               0,  4095,      0,  4, LIVE) \
     X(FF_WIDTH,     "ff_width",     PT_U16, COUNT_PER_TICK,     128,  8191,    385, 12, LIVE) \
     X(FF_VISCOUS,   "ff_viscous",   PT_U16, DUTY_TICK_PER_COUNT,      0, 32767,      0,  6, LIVE) \
-    X(DITHER,       "dither",       PT_U16, DUTY,               0, 12784,   2492,  4, LIVE) \
+    X(DITHER,       "dither",       PT_U16, DUTY,               0, 12784,      0,  4, LIVE) \
     X(DITHER_TICKS, "dither_ticks", PT_U8,  TICK,               1,   255,     10,  0, LIVE) \
     /* disturbance observer on the gimbal axis, added like M_c (logic/observer.h): \
      * f^ of the torque the model obs_k5 alphadd = u - obs_cm alpha_rate + obs_h \
      * phi_rate does not explain, low-passed at obs_hz (0: off), |f^| <= obs_max. \
      * Tuned like the gains: LIVE. */ \
-    X(OBS_HZ,       "obs_hz",       PT_U16, HZ,                 0,   500,      0,  0, LIVE) \
+    X(OBS_HZ,       "obs_hz",       PT_U16, HZ,                 0,   500,    160,  0, LIVE) \
     X(OBS_K5,       "obs_k5",       PT_U16, DUTY_TICK2_PER_COUNT, 0, 32767,  7231,  4, LIVE) \
     X(OBS_CM,       "obs_cm",       PT_U16, DUTY_TICK_PER_COUNT,  0, 32767,    71,  4, LIVE) \
     X(OBS_H,        "obs_h",        PT_I16, DUTY_TICK_PER_COUNT, -32768, 32767,  3017, 4, LIVE) \

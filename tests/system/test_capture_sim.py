@@ -10,9 +10,10 @@ against the HIL's own record of the same ticks.
   before the step's end); phi is the tilt count exactly; the flywheel stays still.
 - While balancing (a batch run, deterministic): the run is the same, row for row, as
   the run without a capture through the capture's start and recording (the read-back
-  after it is link traffic like any other request's); phi and both duties are exact against the HIL's record,
-  alpha against its bracket, and phi, alpha, wheel_rpm equal the telemetry frames the
-  firmware sent for the same ticks.
+  after it is link traffic like any other request's); both duties are exact against the HIL's
+  record, phi and alpha against the counts of the step holding the tick's snapshot (an edge
+  in that step may come after the snapshot), and phi, alpha, wheel_rpm equal the telemetry
+  frames the firmware sent for the same ticks.
 - The flywheel experiment with the existing modes: SPINUP with the ramp and the speed
   loop's gain at their maxima drives the wheel at exactly wheel_duty from the second
   speed-loop period on; DISARM then lets it coast (duty 0, speed falling).
@@ -167,7 +168,14 @@ def test_capture_while_balancing_is_exact_and_changes_nothing():
     ticks = st.first_tick + np.arange(160)
     i = np.array([at[int(t)] for t in ticks])
     assert set(R["state"][i]) == {3}                                  # BALANCING throughout
-    assert list(rec["phi"]) == list(R["tilt_count"][i].astype(int))
+    # phi: the HIL's tilt count of the step holding the tick's snapshot - or, in a step in
+    # which the tilt encoder passed a count, the count before it: the snapshot comes before
+    # the step's end, as for alpha below (measured with the observer, the default: one such
+    # record of 160, the count going -34 -> -33 in that step after the snapshot; the run is
+    # the same with and without the capture, so it is the timing of the edge, not the capture)
+    tc = R["tilt_count"].astype(int)
+    assert all(p == tc[j] or (tc[j - 1] != tc[j] and p == tc[j - 1]) for p, j in zip(rec["phi"], i))
+    assert sum(p == tc[j] for p, j in zip(rec["phi"], i)) >= 150
     assert [CB.bridge_duty(R, j + 1) for j in i] == list(rec["gimbal_duty"])
     assert [CB.bridge_duty(R, j + 1, "wheel") for j in i] == list(rec["wheel_duty"])
     assert len(set(rec["gimbal_duty"])) > 20 and np.count_nonzero(rec["wheel_duty"]) > 0

@@ -1,13 +1,13 @@
 """The cart comes to rest against its gimbal gearhead's friction (HIL, the firmware ELF).
 
-The default balance (the 0.2 N m dither, the firmware's default compensation), the same on
-a plant with a sharp friction law (omega_c = 0.03 rad/s) and with twice the Coulomb
-friction, and each of the three with the disturbance observer alone instead (160 Hz, the
-dither off; balance_observer.toml is the first), must hold |phi| < 0.1 deg and |alpha| < 1
-deg from 3 s on, the observer at a fraction of the dither's RMS duty; with the compensation off the same cart
-cycles (stick-slip), so the rest check is seen to fail there; and the compensation is
-live-tunable: the dither or the observer switched on by PARAM_SET while BALANCING, it is
-accepted and stops the cycle.
+The default balance (the disturbance observer at 160 Hz, the firmware's default
+compensation), the same on a plant with a sharp friction law (omega_c = 0.03 rad/s) and with
+twice the Coulomb friction, and each of the three with the 0.2 N m dither alone instead (the
+observer off; balance_dither.toml is the first), must hold |phi| < 0.1 deg and |alpha| < 1
+deg from 3 s on, the observer at a fraction of the dither's RMS duty; with the compensation
+off the same cart cycles (stick-slip), so the rest check is seen to fail there; and the
+compensation is live-tunable: the dither or the observer switched on by PARAM_SET while
+BALANCING, it is accepted and stops the cycle.
 """
 
 import pytest
@@ -29,15 +29,15 @@ def _run(scn, elf, binary, table):
     return run, summary, results.check_criteria(run, summary, lim)
 
 
-def _with_observer(scn, table):
+def _with_dither(scn, table):
     from gyrocart.hil.gains import compensation_to_raw
     from gyrocart.model.cart import load_cart
     from gyrocart.model.compensation import Compensation
-    conv = compensation_to_raw(load_cart(scn.cart_path), Compensation(observer_hz=160, observer_max=0.2), table)
+    conv = compensation_to_raw(load_cart(scn.cart_path), Compensation(dither=0.2, dither_ticks=10), table)
     return scn.with_(firmware=dict(scn.firmware, params=dict(scn.firmware["params"], **conv)))
 
 
-@pytest.mark.parametrize("which", ["dither", "observer"])
+@pytest.mark.parametrize("which", ["observer", "dither"])
 @pytest.mark.parametrize("name,override", [
     ("balance", {}),
     ("balance_sharp", {"gimbal_motor": {"omega_c": 0.03}}),
@@ -52,8 +52,8 @@ def test_comes_to_rest(name, override, which, protocol_elf, hil_binary, root):
     if override:
         motor = scn.make_cart().gimbal_motor
         assert all(getattr(motor, k) == v for k, v in override["gimbal_motor"].items())
-    if which == "observer":
-        scn = _with_observer(scn, table)
+    if which == "dither":
+        scn = _with_dither(scn, table)
     p = scn.firmware["params"]
     assert (p["obs_hz"], p["dither"]) == ((160, 0) if which == "observer" else (0, 2492))
     run, s, crit = _run(scn, protocol_elf, hil_binary, table)
@@ -65,11 +65,21 @@ def test_comes_to_rest(name, override, which, protocol_elf, hil_binary, root):
     assert rest["gimbal_duty_rms_pct"] < 4.0 if which == "observer" else rest["gimbal_duty_rms_pct"] > 15.0
 
 
-def test_the_observer_scenario_is_the_default_balance_with_the_observer(root):
+def test_the_dither_scenario_is_the_default_balance_with_the_dither(root):
     table = load_table(str(root / "firmware" / "build" / "gyrocart.elf"))
-    a = _with_observer(load_scenario("balance", str(root), table), table)
-    b = load_scenario("balance_observer", str(root), table)
+    a = _with_dither(load_scenario("balance", str(root), table), table)
+    b = load_scenario("balance_dither", str(root), table)
     assert a.firmware["params"] == b.firmware["params"] and a.initial == b.initial
+
+
+def test_the_default_balance_runs_the_firmwares_default_compensation(root):
+    """balance.toml states the firmware's defaults for every compensation parameter."""
+    table = load_table(str(root / "firmware" / "build" / "gyrocart.elf"))
+    p = load_scenario("balance", str(root), table).firmware["params"]
+    names = ("ff_coulomb", "ff_width", "ff_viscous", "dither", "dither_ticks", "obs_hz", "obs_k5", "obs_cm",
+             "obs_h", "obs_max")
+    assert {n: p[n] for n in names} == {n: table[n].default for n in names}
+    assert (p["obs_hz"], p["dither"]) == (160, 0)
 
 
 def test_without_compensation_it_cycles(protocol_elf, hil_binary, root):

@@ -93,7 +93,7 @@ def test_save_load_defaults_backup_restore(g, tmp_path):
     ok(g, "defaults")
 
 
-def test_design_lqr_push_gives_the_firmware_defaults_with_their_dither(g, tmp_path):
+def test_design_lqr_push_gives_the_firmware_default_gains_and_the_designed_compensation(g, tmp_path):
     rows = {r["name"]: r for r in js(g, "params")}
 
     def raw_default(n):
@@ -107,16 +107,35 @@ def test_design_lqr_push_gives_the_firmware_defaults_with_their_dither(g, tmp_pa
     # firmware's authors (firmware/logic/param_table.h)
     gains = ("k_alpha", "c_alpha", "k_phi", "k_phidot")
     assert {n: d["raw"][n] for n in gains} == {n: raw_default(n) for n in gains}
-    # checked at rest on the nonlinear plant with its own dither - the smallest robust one,
-    # below the default 0.2 N m - pushed in the same set, and the cart file's speeds: only
-    # those the cart does not hold already (wheel_sag)
+    # checked at rest on the nonlinear plant with the compensation designed with them: on
+    # the shipped cart the rule takes the 0.0958 N m dither (its worst residual alpha over
+    # the frictions is smaller than the observer's by more than a gimbal count), below the
+    # 0.2 N m the dither's default was; pushed in the same set as the whole compensation -
+    # the observer off (obs_hz 0, the firmware's default 160), its model the cart file's -
+    # and the cart file's speeds: only those the cart does not hold already (wheel_sag)
     assert d["check"]["at_rest"] and d["compensation_in_firmware"]
-    assert 0 < d["raw"]["dither"] < raw_default("dither") and d["raw"]["dither_ticks"] == 10
+    assert [c["name"] for c in d["compensation_candidates"]] == ["observer 160 Hz", "dither 0.0958 N m"]
+    assert 0 < d["raw"]["dither"] < 2492 and d["raw"]["dither_ticks"] == 10
+    assert d["raw"]["obs_hz"] == 0 and raw_default("obs_hz") == 160 and raw_default("dither") == 0
+    assert {n: d["raw"][n] for n in ("obs_cm", "obs_h", "obs_max", "ff_coulomb", "ff_viscous")} == \
+        {n: raw_default(n) for n in ("obs_cm", "obs_h", "obs_max", "ff_coulomb", "ff_viscous")}
+    # obs_k5 through the firmware's own gimbal counts (gimbal_gear 1510/256: 11797 per rev,
+    # the table's default was converted with the cart file's 11800): 0.03 % apart
+    assert abs(d["raw"]["obs_k5"] - raw_default("obs_k5")) <= 0.0005 * raw_default("obs_k5")
     assert d["flywheel"]["changed"] == ["wheel_sag"] and d["raw"]["wheel_sag"] == d["flywheel"]["wheel_sag"]
     got = js(g, "get", *d["raw"])
     assert {n: round(got[n] * 2 ** rows[n]["q"]) for n in d["raw"]} == d["raw"]
     # the exact test on the held gains: all poles in the left half plane
     assert all(re < 0 for re, _ in d["poles"])
+    # the observer given instead: pushed as the whole compensation, the dither zeroed in the same set
+    do = js(g, "design", "--cart", CART, "--observer-hz", "160", "--push")
+    assert do["pushed"] and not do["compensation_designed"] and do["check"]["at_rest"]
+    assert (do["raw"]["obs_hz"], do["raw"]["dither"], do["raw"]["obs_max"]) == (160, 0, 2492)
+    back = js(g, "get", "obs_hz", "dither", "obs_k5", "obs_cm", "obs_h")
+    assert {n: round(back[n] * 2 ** rows[n]["q"]) for n in back} == {n: do["raw"][n] for n in back}
+    ok(g, "set", "k_alpha=-0.1", "c_alpha=10", "k_phi=1")
+    d = js(g, "design", "--cart", CART, "--push")
+    got = js(g, "get", *d["raw"])
     # the old weights without compensation: linearly stable, but they cycle - status 5,
     # nothing sent
     status, out, err = g("--json", "design", "--cart", CART, "--max-alpha", "30", "--dither", "0", "--push")

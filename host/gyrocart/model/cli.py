@@ -352,6 +352,8 @@ def _design_robust(args):
                                           if k in g), comp.dither, comp.dither_ticks)
     if comp.coulomb or comp.viscous:
         push += " --ff-coulomb %.6g --ff-width %.6g --ff-viscous %.6g" % (comp.coulomb, comp.width, comp.viscous)
+    if comp.observer_hz:     # (not given: off - options given are the whole compensation)
+        push += " --observer-hz %d --observer-max %.6g" % (comp.observer_hz, comp.observer_max)
     text = r["text"] + "\n  set it on the cart: %s --push" % push
     out = dict(method="robust", campaign=args.robust, gains=g, compensation=comp.as_dict(),
                fresh=res["stage2"][best], campaigns_own=res["stage2"][0],
@@ -366,16 +368,8 @@ def _check_conditions(c):
 
 
 def _compensation_text(res):
-    c = res["compensation"]
-    parts = []
-    if c["dither"]:
-        parts.append("dither %.3g N m, half period %d ticks" % (c["dither"], c["dither_ticks"]))
-    if c["coulomb"]:
-        parts.append("Coulomb feedforward %.3g N m over %.3g rad/s" % (c["coulomb"], c["width"]))
-    if c["viscous"]:
-        parts.append("viscous feedforward %.3g N m s/rad" % c["viscous"])
-    how = ("designed with the gains: %s" % res["compensation_note"]) if res["compensation_designed"] else "given"
-    return "friction compensation: %s (%s)" % (", ".join(parts) or "none", how)
+    from .designcheck import compensation_lines
+    return "\n".join(compensation_lines(res))
 
 
 def _flywheel_text(f):

@@ -11,7 +11,9 @@ difference, y += a (x - y) with a = 1 - exp(-2 pi fc dt) (firmware/logic/filter.
 `comp` (compensation.Compensation) adds the firmware's friction compensation to M_u, driven
 by the same gimbal rate estimate the law uses; its tick counter starts at the release; its
 disturbance observer (observer_hz > 0) runs on the rate estimates and the torque applied the
-tick before, with the firmware's rate filter if rate_cutoff_hz is given (else unfiltered).
+tick before, with the firmware's rate filter if rate_cutoff_hz is given (else unfiltered);
+its model (k5, C_m, H) is `observer_cart`'s, the cart file the firmware's obs_k5, obs_cm, obs_h
+were converted from (None: `cart` itself) - the plant may differ from it.
 `addon` (an object with torque(k, meas)) adds a further torque to M_u at tick k, from meas:
 the measured phi, alpha, phidot, alphadot and M_applied, the torque applied the tick before
 (after the duty clamp) - the hook the friction study's observer and integrator use.
@@ -29,7 +31,7 @@ from .sensors import TWO_PI
 
 
 def run(cart, gains, x0, duration, dt=1e-3, psidot=None, sigma=None, sensors=False, wheel_gain=0.05,
-        phi_limit=math.radians(60), comp=None, rate_cutoff_hz=None, addon=None):
+        phi_limit=math.radians(60), comp=None, rate_cutoff_hz=None, addon=None, observer_cart=None):
     """Returns dict(t, X (phi, alpha, phidot, alphadot, Omega), duty_gimbal, i_gimbal, fell)."""
     G = as_gains(gains)
     gm, wm, br = cart.gimbal_motor, cart.wheel_motor, cart.bridge
@@ -45,7 +47,7 @@ def run(cart, gains, x0, duration, dt=1e-3, psidot=None, sigma=None, sensors=Fal
     cur = np.full(n + 1, np.nan)
     X[0] = [p.phi, p.alpha, p.phidot, p.alphadot, p.Omega]
     comp = NONE if comp is None else comp
-    obs = comp.observer(cart, dt, rate_cutoff_hz if rate_cutoff_hz is not None else 1e9)
+    obs = comp.observer(cart if observer_cart is None else observer_cart, dt, rate_cutoff_hz if rate_cutoff_hz is not None else 1e9)
     a = None if rate_cutoff_hz is None else 1.0 - math.exp(-2.0 * math.pi * rate_cutoff_hz * dt)
     rates = [0.0, 0.0]
     prev = None

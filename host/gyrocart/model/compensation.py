@@ -114,7 +114,8 @@ class DisturbanceObserver:
 
 
 NONE = Compensation()
-# The firmware's default compensation (param_table.h): the 0.2 N m dither, 10 ticks, the
-# observer off (its limit 0.2 N m); the table's ff_*, dither* and obs_* defaults are its
-# conversion for the shipped cart file (tests/gyrocart/hil/test_scenario_files.py checks it).
-FIRMWARE_DEFAULT = Compensation(dither=0.2, dither_ticks=10, observer_max=0.2)
+# The firmware's default compensation (param_table.h): the disturbance observer at 160 Hz, its
+# estimate limited to 0.2 N m, no dither (dither_ticks 10 kept), no feedforward; the table's
+# ff_*, dither* and obs_* defaults are its conversion for the shipped cart file, whose k5, C_m
+# and H are the observer's model (tests/gyrocart/hil/test_scenario_files.py checks it).
+FIRMWARE_DEFAULT = Compensation(observer_hz=160, observer_max=0.2, dither_ticks=10)

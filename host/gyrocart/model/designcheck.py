@@ -9,15 +9,25 @@ from the paper's initial conditions (phi0 2 deg, alpha0 25 deg) for 10 s, and it
 oscillation after 3 s is held against the rest criterion: |phi| < 0.1 deg and
 |alpha| < 1 deg from 3 s on, without falling.
 
-The compensation designed with the gains is a square-wave dither (docs/model.md, "Friction
-in design", the measurements behind the choice): the smoothed-sign feedforward cannot work
-with the firmware's rate estimate (one gimbal count per tick is 0.53 rad/s, the friction
-band is 0.05 rad/s at the gimbal), the dither can, whatever the friction's size and shape.
-Its half period is DITHER_TICKS; its amplitude the smallest step of a ladder that keeps the
-cart at rest on the cart with the file's friction scaled by each of FRICTION_SPAN and with
-the sharp friction law - the file's friction known only to +-50 %, and the HIL's 2x.  The
-ladder starts at the estimate dither_estimate() (the torque that beats twice the friction
-and swings the gimbal's rate by DITHER_SWING in a half period).
+The compensation designed with the gains (design_compensation; docs/model.md, "Friction in
+design") is chosen by measurement among three candidates, each checked on every cart of
+friction_carts() - the cart file with its gimbal friction scaled by each of FRICTION_SPAN and
+twice it with the sharp friction law: the file's friction known only to +-50 %, and the HIL's
+2x:
+- the disturbance observer (OBSERVER_HZ, its estimate limited to OBSERVER_MAX, its model the
+  cart file's k5, C_m, H), the firmware's default;
+- the observer plus the smallest dither on the ladder that brings it to rest on all of them
+  (only where the observer alone does not);
+- the square-wave dither alone, the smallest on the ladder that does (half period
+  DITHER_TICKS; the ladder starts at dither_estimate(): the torque that beats twice the
+  friction and swings the gimbal's rate by DITHER_SWING in a half period, and steps by
+  LADDER).
+Of those at rest on every friction cart the one with the smallest worst-case residual alpha
+is taken, residuals within one gimbal count of the smallest counting as a tie, won by the
+smaller RMS gimbal duty (choose()); if none rests everywhere, the smallest worst-case
+residual, and the note says so.  The smoothed-sign feedforward is not a candidate: it cannot
+work with the firmware's rate estimate (one gimbal count per tick is 0.53 rad/s, the friction
+band is 0.05 rad/s at the gimbal).
 """
 
 import dataclasses
@@ -43,6 +53,8 @@ SHARP_OMEGA_C = 0.03                  # ... and twice it with this sharper law (
 DITHER_SWING = 0.5                    # rad/s at the gimbal: the estimate's rate swing per half period
 LADDER = 1.25                         # ratio of neighbouring amplitudes tried
 LADDER_STEPS = 6                      # at most this many more amplitudes tried
+OBSERVER_HZ = 160                     # the disturbance observer's bandwidth (Hz) and ...
+OBSERVER_MAX = 0.2                    # ... its estimate's limit (N m): the firmware's defaults
 
 
 def x0():
@@ -69,16 +81,22 @@ def residual(t, X, fell):
     return phi_max, alpha_max, settle
 
 
-def check(cart, gains, comp=None, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ):
-    """The gains (and compensation) on the nonlinear plant with friction and quantized sensors.
-    dict(at_rest, fell_at, phi_max_deg, alpha_max_deg, settle_s, verdict, ...)."""
+def check(cart, gains, comp=None, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ, observer_cart=None):
+    """The gains (and compensation) on the nonlinear plant with friction and quantized sensors;
+    the disturbance observer's model is observer_cart's (None: cart's own).
+    dict(at_rest, fell_at, phi_max_deg, alpha_max_deg, settle_s, rms_duty, verdict, ...);
+    rms_duty is the gimbal duty's RMS from REST_FROM_S on (a fraction of full duty: the cost)."""
     comp = NONE if comp is None else comp
     r = run(cart, gains, x0(), DURATION_S, psidot=psidot, sensors=True, comp=comp,
-            rate_cutoff_hz=rate_cutoff_hz)
+            rate_cutoff_hz=rate_cutoff_hz, observer_cart=observer_cart)
     phi_max, alpha_max, settle = residual(r["t"], r["X"], r["fell"])
     at_rest = r["fell"] is None and phi_max < REST_PHI_DEG and alpha_max < REST_ALPHA_DEG
+    rms = None
+    if r["fell"] is None:
+        d = r["duty_gimbal"][(r["t"] >= REST_FROM_S) & np.isfinite(r["duty_gimbal"])]
+        rms = float(np.sqrt(np.mean(d * d)))
     out = dict(at_rest=bool(at_rest), fell_at=r["fell"], phi_max_deg=phi_max, alpha_max_deg=alpha_max,
-               settle_s=settle, from_s=REST_FROM_S, duration_s=DURATION_S, phi0_deg=PHI0_DEG,
+               settle_s=settle, rms_duty=rms, from_s=REST_FROM_S, duration_s=DURATION_S, phi0_deg=PHI0_DEG,
                alpha0_deg=ALPHA0_DEG, rate_cutoff_hz=rate_cutoff_hz,
                criterion=dict(phi_deg=REST_PHI_DEG, alpha_deg=REST_ALPHA_DEG),
                compensation=comp.as_dict())
@@ -125,6 +143,67 @@ def dither_estimate(cart, ticks=DITHER_TICKS, dt=1e-3):
     return max(FRICTION_SPAN) * gimbal_friction(cart) + cart.k["k5"] * DITHER_SWING / (ticks * dt)
 
 
+def _alpha(r):
+    """The residual alpha of a check (deg), inf when it fell."""
+    return math.inf if r["fell_at"] is not None else r["alpha_max_deg"]
+
+
+def on_frictions(carts, gains, comp, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ, observer_cart=None,
+                 full=True):
+    """comp with these gains on every (label, cart) of `carts`: dict(robust (at rest on all),
+    worst (the label of the first not at rest, else of the largest residual alpha), verdict
+    (its), alpha_max_deg (the largest residual alpha, inf if one falls), rms_duty (the largest
+    RMS gimbal duty), results {label: check}).  full=False stops at the first cart not at rest
+    (a ladder's trial: the rest is not needed to reject it)."""
+    results = {}
+    for label, c in carts:
+        results[label] = r = check(c, gains, comp, psidot, rate_cutoff_hz, observer_cart)
+        if not r["at_rest"] and not full:
+            break
+    failed = [label for label, r in results.items() if not r["at_rest"]]
+    worst = failed[0] if failed else max(results, key=lambda label: _alpha(results[label]))
+    duties = [r["rms_duty"] for r in results.values() if r["rms_duty"] is not None]
+    return dict(robust=not failed and len(results) == len(carts), worst=worst,
+                verdict=results[worst]["verdict"], alpha_max_deg=max(_alpha(r) for r in results.values()),
+                rms_duty=max(duties) if duties else None, results=results)
+
+
+def _ladder(cart, gains, base, psidot, rate_cutoff_hz, progress, what):
+    """(Compensation, trials, robust): `base` plus the smallest dither on the ladder that brings
+    every cart of friction_carts() to rest with these gains; if none does, the largest tried.
+    Each trial's on_frictions() result is under its "result" (complete where it is robust)."""
+    # the friction most likely to defeat a small dither first: a failure ends the trial early
+    carts = sorted(friction_carts(cart), key=lambda lc: -lc[1].gimbal_motor.tau_c / lc[1].gimbal_motor.omega_c)
+    trials = []
+
+    def robust(amp):
+        comp = dataclasses.replace(base, dither=float("%.3g" % amp), dither_ticks=DITHER_TICKS)
+        if progress:
+            progress("%s %.3g N m: checking it on %d frictions" % (what, comp.dither, len(carts)))
+        r = on_frictions(carts, gains, comp, psidot, rate_cutoff_hz, full=False)
+        trials.append(dict(dither=comp.dither, observer_hz=comp.observer_hz, robust=r["robust"],
+                           worst=r["worst"], verdict=r["verdict"], result=r))
+        return r["robust"], comp
+
+    amp = dither_estimate(cart)
+    ok, comp = robust(amp)
+    if ok:                       # step down while it still works
+        best = comp
+        for _ in range(LADDER_STEPS):
+            amp /= LADDER
+            ok, comp = robust(amp)
+            if not ok:
+                break
+            best = comp
+        return best, trials, True
+    for _ in range(LADDER_STEPS):  # step up to the first that works
+        amp *= LADDER
+        ok, comp = robust(amp)
+        if ok:
+            return comp, trials, True
+    return comp, trials, False
+
+
 def design_dither(cart, gains, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ, progress=None):
     """(Compensation, trials, note): the smallest dither on the ladder that brings every cart
     of friction_carts() to rest with these gains; if none does, the largest tried (the check
@@ -137,54 +216,137 @@ def design_dither(cart, gains, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ, progre
     if not bare["at_rest"]:
         return NONE, [], ("without any friction these gains are not at rest either (%s): no dither "
                           "can help; the slow pole must be faster (LQR: a smaller --max-alpha)" % bare["verdict"])
-    # the friction most likely to defeat a small dither first: a failure ends the trial early
-    carts = sorted(friction_carts(cart), key=lambda lc: -lc[1].gimbal_motor.tau_c / lc[1].gimbal_motor.omega_c)
-    trials = []
-
-    def robust(amp):
-        comp = Compensation(dither=float("%.3g" % amp), dither_ticks=DITHER_TICKS)
-        if progress:
-            progress("dither %.3g N m: checking it on %d frictions" % (comp.dither, len(carts)))
-        worst = None
-        for label, c in carts:
-            r = check(c, gains, comp, psidot, rate_cutoff_hz)
-            if not r["at_rest"]:
-                worst = (label, r)
-                break
-            if worst is None or r["alpha_max_deg"] > worst[1]["alpha_max_deg"]:
-                worst = (label, r)
-        ok = worst[1]["at_rest"]
-        trials.append(dict(dither=comp.dither, robust=ok, worst=worst[0], verdict=worst[1]["verdict"]))
-        return ok, comp
-
-    amp = dither_estimate(cart)
-    ok, comp = robust(amp)
-    if ok:                       # step down while it still works
-        best = comp
-        for _ in range(LADDER_STEPS):
-            amp /= LADDER
-            ok, comp = robust(amp)
-            if not ok:
-                break
-            best = comp
-        return best, trials, "the smallest dither on the ladder at rest on every friction tried"
-    for _ in range(LADDER_STEPS):  # step up to the first that works
-        amp *= LADDER
-        ok, comp = robust(amp)
-        if ok:
-            return comp, trials, "the smallest dither on the ladder at rest on every friction tried"
+    comp, trials, ok = _ladder(cart, gains, NONE, psidot, rate_cutoff_hz, progress, "dither")
+    trials = [{k: v for k, v in t.items() if k != "result"} for t in trials]
+    if ok:
+        return comp, trials, "the smallest dither on the ladder at rest on every friction tried"
     return comp, trials, "no dither tried (up to %.3g N m) is at rest on every friction" % comp.dither
 
 
+def alpha_tie_deg(cart):
+    """Residual alphas closer than this (one gimbal encoder count, deg) are a tie: the firmware
+    cannot tell them apart."""
+    return 360.0 / cart.gimbal_cpr
+
+
+def _candidate(name, comp, r, trials=()):
+    return dict(name=name, compensation=comp.as_dict(), robust=r["robust"], worst=r["worst"],
+                verdict=r["verdict"], alpha_max_deg=r["alpha_max_deg"], rms_duty=r["rms_duty"],
+                frictions={label: c["verdict"] for label, c in r["results"].items()},
+                trials=[{k: v for k, v in t.items() if k != "result"} for t in trials])
+
+
+def _ladder_candidate(cart, gains, base, psidot, rate_cutoff_hz, progress, what, carts):
+    """The ladder's answer on top of `base`, checked on every friction cart (the ladder's own
+    checks reused where they are complete)."""
+    comp, trials, ok = _ladder(cart, gains, base, psidot, rate_cutoff_hz, progress, what)
+    done = [t["result"] for t in trials if t["dither"] == comp.dither and len(t["result"]["results"]) == len(carts)]
+    r = done[-1] if done else on_frictions(carts, gains, comp, psidot, rate_cutoff_hz)
+    name = "%sdither %.3g N m" % ("observer %d Hz + " % comp.observer_hz if comp.observer_hz else "", comp.dither)
+    return _candidate(name, comp, r, trials)
+
+
+def choose(candidates, tie_deg):
+    """(index, note) of the candidate the design rule takes.  Among those at rest on every
+    friction cart: the smallest worst-case residual alpha, residuals within tie_deg of the
+    smallest counting as equal and then the smallest RMS duty; if none rests everywhere, the
+    smallest worst-case residual alpha."""
+    robust = [i for i, c in enumerate(candidates) if c["robust"]]
+    pool = robust or list(range(len(candidates)))
+    best = min(candidates[i]["alpha_max_deg"] for i in pool)
+    close = [i for i in pool if candidates[i]["alpha_max_deg"] <= best + tie_deg]
+    pick = min(close, key=lambda i: (candidates[i]["rms_duty"] if candidates[i]["rms_duty"] is not None
+                                     else math.inf, candidates[i]["alpha_max_deg"]))
+    c = candidates[pick]
+    if robust:
+        why = "at rest on every friction tried"
+        if len(robust) > 1:
+            why += ", the smallest worst-case residual alpha (%.2f deg, on %s) of the %d that are" % (
+                c["alpha_max_deg"], c["worst"], len(robust))
+            if len(close) > 1:
+                why += " (within one gimbal count, %.3f deg, of the smallest: the least RMS duty, %.3f)" % (
+                    tie_deg, c["rms_duty"])
+        return pick, why
+    return pick, ("NONE of the %d candidates is at rest on every friction tried; this one has the smallest "
+                  "worst-case residual alpha (%s on %s)" % (
+                      len(candidates), "%.2f deg" % c["alpha_max_deg"] if math.isfinite(c["alpha_max_deg"])
+                      else "falls", c["worst"]))
+
+
+def design_compensation(cart, gains, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ, progress=None):
+    """(Compensation, candidates, note): the friction compensation designed with the gains.
+    The candidates, each checked on every cart of friction_carts(): the disturbance observer
+    (OBSERVER_HZ, its limit OBSERVER_MAX, its model the cart file's); the observer plus the
+    smallest dither on the ladder that brings it to rest on all of them (no dither if the
+    observer alone does); the dither alone (the ladder, design_dither).  choose() takes one.
+    No compensation when the file has no gimbal friction; when the gains do not come to rest
+    even without friction (a slow pole), no dither can help: the observer alone and none are
+    the candidates."""
+    if gimbal_friction(cart) <= 0:
+        return NONE, [], "no gimbal friction in the cart file: no compensation"
+    carts = friction_carts(cart)
+    observer = Compensation(observer_hz=OBSERVER_HZ, observer_max=OBSERVER_MAX)
+    if progress:
+        progress("observer %d Hz: checking it on %d frictions" % (observer.observer_hz, len(carts)))
+    obs = on_frictions(carts, gains, observer, psidot, rate_cutoff_hz)
+    candidates = [_candidate("observer %d Hz" % observer.observer_hz, observer, obs)]
+    bare = check(with_friction(cart, 0.0), gains, NONE, psidot, rate_cutoff_hz)
+    if not bare["at_rest"]:
+        none = on_frictions(carts, gains, NONE, psidot, rate_cutoff_hz)
+        candidates.append(_candidate("none", NONE, none))
+        pick, note = choose(candidates, alpha_tie_deg(cart))
+        return (Compensation(**candidates[pick]["compensation"]), candidates,
+                note + "; without any friction these gains are not at rest either (%s): no dither can help, "
+                "the slow pole must be faster (LQR: a smaller --max-alpha)" % bare["verdict"])
+    if not obs["robust"]:
+        candidates.append(_ladder_candidate(cart, gains, observer, psidot, rate_cutoff_hz, progress,
+                                            "observer + dither", carts))
+    candidates.append(_ladder_candidate(cart, gains, NONE, psidot, rate_cutoff_hz, progress, "dither", carts))
+    pick, note = choose(candidates, alpha_tie_deg(cart))
+    return Compensation(**candidates[pick]["compensation"]), candidates, note
+
+
 def design_and_check(cart, gains, comp=None, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ, progress=None):
-    """The compensation (given, or designed with the gains) and the check of both:
-    dict(compensation, designed (bool), trials, check)."""
+    """The compensation (given, or designed with the gains: design_compensation) and the check
+    of both: dict(compensation, compensation_designed (bool), compensation_note (which and why),
+    compensation_candidates (each with its trials), check)."""
     designed = comp is None
-    trials, note = [], "given"
+    candidates, note = [], "given"
     if designed:
-        comp, trials, note = design_dither(cart, gains, psidot, rate_cutoff_hz, progress)
+        comp, candidates, note = design_compensation(cart, gains, psidot, rate_cutoff_hz, progress)
     if progress:
         progress("checking the set on the nonlinear plant (%g s)" % DURATION_S)
     return dict(compensation=comp.as_dict(), compensation_designed=designed, compensation_note=note,
-                dither_trials=trials,
+                compensation_candidates=candidates,
                 check=check(cart, gains, comp, psidot, rate_cutoff_hz))
+
+
+def compensation_text(c):
+    """One phrase for a Compensation's dict: its parts that are on, or "none"."""
+    parts = []
+    if c["observer_hz"]:
+        parts.append("disturbance observer %d Hz (estimate limited to %.3g N m)" % (c["observer_hz"],
+                                                                                   c["observer_max"]))
+    if c["dither"]:
+        parts.append("dither %.3g N m, half period %d ticks" % (c["dither"], c["dither_ticks"]))
+    if c["coulomb"]:
+        parts.append("Coulomb feedforward %.3g N m over %.3g rad/s" % (c["coulomb"], c["width"]))
+    if c["viscous"]:
+        parts.append("viscous feedforward %.3g N m s/rad" % c["viscous"])
+    return " + ".join(parts) or "none"
+
+
+def compensation_lines(res):
+    """The report of design_and_check's compensation: which, why, and the candidates tried."""
+    how = ("designed with the gains: %s" % res["compensation_note"]) if res["compensation_designed"] else "given"
+    lines = ["friction compensation: %s (%s)" % (compensation_text(res["compensation"]), how)]
+    for c in res.get("compensation_candidates") or ():
+        alpha = "%.2f deg" % c["alpha_max_deg"] if math.isfinite(c["alpha_max_deg"]) else "falls"
+        lines.append("  candidate %s: %s; worst residual alpha %s (%s), RMS duty up to %s" % (
+            c["name"], "at rest on every friction" if c["robust"] else "NOT at rest on " + c["worst"],
+            alpha, c["worst"], "%.3f" % c["rms_duty"] if c["rms_duty"] is not None else "-"))
+        if c["trials"]:
+            lines.append("    ladder: %s" % ", ".join(
+                "%.3g N m %s" % (t["dither"], "at rest" if t["robust"] else "not on " + t["worst"])
+                for t in c["trials"]))
+    return lines

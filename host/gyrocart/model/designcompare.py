@@ -1,11 +1,14 @@
-"""The designed set (LQR gains + the dither designed with them) against the firmware's defaults,
-on carts drawn at random around the shipped one: the table in docs/model.md.
+"""The designed set (LQR gains + the friction compensation designed with them) against the
+firmware's defaults, on carts drawn at random around the shipped one: the table in docs/model.md.
 
 Each cart: the shipped cart file with its body roll inertia I_B11 (x 0.5 .. 1.5), its
 centre-of-mass height d1 (x 0.7 .. 1.3) and its flywheel speed (3000 .. 6000 rpm) drawn -
 the cart file a user would design from - and the cart actually built: that file with its
 gimbal friction drawn in 0.5x .. 2x (log-uniform), which the design does not know.  Every
-set is checked on the built cart (designcheck.check).
+set is checked on the built cart (designcheck.check).  A disturbance observer carries the
+model of the cart file it was converted from: the designed set's, the drawn file's; the
+firmware defaults', the shipped file's (the firmware's obs_k5, obs_cm, obs_h defaults), whatever
+cart they run on.
 
     python -m gyrocart.model.designcompare --carts 12 --seed 1     # the docs table (markdown)
 """
@@ -18,14 +21,18 @@ import numpy as np
 
 from . import designcheck as D
 from .cart import load_cart
-from .compensation import Compensation
+from .compensation import FIRMWARE_DEFAULT, Compensation
 from .design import lqr
 from .gains import Gains
 
 # The firmware's default gains before the friction compensation, uncompensated
 OLD_DEFAULTS = (Gains(-0.1434, 0.0558, 3.1765), Compensation())
-# ... and with it: the LQR set with alpha weighted at 10 deg, and a 0.2 N m 50 Hz dither
-NEW_DEFAULTS = (Gains(-0.31145, 0.048773, 2.90987), Compensation(dither=0.2, dither_ticks=10))
+# ... and today's: the LQR set with alpha weighted at 10 deg and the firmware's default
+# compensation, the disturbance observer (160 Hz, limit 0.2 N m; its model the shipped cart's)
+NEW_DEFAULTS = (Gains(-0.31145, 0.048773, 2.90987), FIRMWARE_DEFAULT)
+# ... and the same gains with the compensation that was the default before the observer: the
+# 0.2 N m 50 Hz dither (a column of the table, for comparison)
+DITHER_DEFAULTS = (Gains(-0.31145, 0.048773, 2.90987), Compensation(dither=0.2, dither_ticks=10))
 
 RANGES = dict(I_B11=(0.5, 1.5), d1=(0.7, 1.3), rpm=(3000.0, 6000.0), friction=(0.5, 2.0))
 
@@ -53,19 +60,32 @@ def shipped():
 
 
 def compare(carts, maxima=None, progress=None):
-    """Per cart: the designed set's and both defaults' checks on the built cart."""
+    """Per cart: the designed set's and the defaults' checks on the built cart."""
     rows = []
+    shipped_file = load_cart(None)
     for k, c in enumerate(carts):
         if progress:
             progress("%s (%d of %d): designing" % (c["label"], k + 1, len(carts)))
         G = Gains(**lqr(c["file"], maxima)["gains"])
-        comp, _, _ = D.design_dither(c["file"], G)
-        row = dict(label=c["label"], draw=c["draw"], gains=G.as_dict(), compensation=comp.as_dict())
-        for name, (g, cp) in (("designed", (G, comp)), ("old_defaults", OLD_DEFAULTS),
-                              ("new_defaults", NEW_DEFAULTS)):
-            row[name] = D.check(c["built"], g, cp)
+        comp, candidates, note = D.design_compensation(c["file"], G)
+        row = dict(label=c["label"], draw=c["draw"], gains=G.as_dict(), compensation=comp.as_dict(),
+                   compensation_note=note, candidates=candidates)
+        for name, (g, cp), model in (("designed", (G, comp), c["file"]),
+                                     ("old_defaults", OLD_DEFAULTS, shipped_file),
+                                     ("new_defaults", NEW_DEFAULTS, shipped_file),
+                                     ("dither_defaults", DITHER_DEFAULTS, shipped_file)):
+            row[name] = D.check(c["built"], g, cp, observer_cart=model)
         rows.append(row)
     return rows
+
+
+def _comp_cell(c):
+    parts = []
+    if c["observer_hz"]:
+        parts.append("observer %d Hz" % c["observer_hz"])
+    if c["dither"]:
+        parts.append("dither %.3g N m" % c["dither"])
+    return " + ".join(parts) or "none"
 
 
 def _cell(r):
@@ -77,16 +97,18 @@ def _cell(r):
 
 
 def markdown(rows):
-    head = ("| cart | I_B11 | d1 | rpm | friction | dither N m | designed | new defaults | old defaults |\n"
-            "|---|---|---|---|---|---|---|---|---|")
+    head = ("| cart | I_B11 | d1 | rpm | friction | designed compensation | designed | new defaults (observer) "
+            "| dither defaults | old defaults |\n"
+            "|---|---|---|---|---|---|---|---|---|---|")
     lines = [head]
     for r in rows:
         d = r["draw"]
-        lines.append("| %s | %.2fx | %.2fx | %.0f | %.2fx | %.3g | %s | %s | %s |" % (
-            r["label"], d["I_B11"], d["d1"], d["rpm"], d["friction"], r["compensation"]["dither"],
-            _cell(r["designed"]), _cell(r["new_defaults"]), _cell(r["old_defaults"])))
+        lines.append("| %s | %.2fx | %.2fx | %.0f | %.2fx | %s | %s | %s | %s | %s |" % (
+            r["label"], d["I_B11"], d["d1"], d["rpm"], d["friction"], _comp_cell(r["compensation"]),
+            _cell(r["designed"]), _cell(r["new_defaults"]), _cell(r["dither_defaults"]),
+            _cell(r["old_defaults"])))
     tally = []
-    for name in ("designed", "new_defaults", "old_defaults"):
+    for name in ("designed", "new_defaults", "dither_defaults", "old_defaults"):
         rest = sum(r[name]["at_rest"] for r in rows)
         falls = sum(r[name]["fell_at"] is not None for r in rows)
         tally.append("%s: at rest on %d of %d, falls on %d" % (name.replace("_", " "), rest, len(rows), falls))

@@ -197,8 +197,9 @@ def run(args):
             _report(args, rows, result, placement)
             raise DoesNotComeToRest("the set does not come to rest on the nonlinear plant (%s)%s" % (
                 result["check"]["verdict"], ": not pushed" if args.push else ""))
-        if comp_assigns is None and comp.active:
-            lack = "this firmware has no friction compensation parameters, and the set is at rest only with it"
+        if comp_assigns is None and comp.enabled:
+            lack = ("this firmware lacks the friction compensation parameters of the designed compensation, "
+                    "and the set is at rest only with it")
             if args.push:
                 _report(args, rows, result, placement)
                 raise DoesNotComeToRest(lack + ": not pushed")
@@ -224,12 +225,19 @@ def _rate_cutoff(model, cart, tbl):
 
 def _compensation_assigns(tbl, scales, comp):
     """[(Param, raw)] of the compensation in the firmware's units (the gains' scales, rounded
-    and range-checked by the firmware's own descriptions), or None when the firmware has no
-    compensation parameters."""
+    and range-checked by the firmware's own descriptions), or None when the firmware lacks a
+    parameter the compensation needs.  The whole compensation, as one set: the parts not used
+    are zeroed (dither 0, obs_hz 0, no feedforward), the observer's model (obs_k5, obs_cm,
+    obs_h) is the cart file's.  A firmware without the observer's parameters gets the others
+    alone when the observer is off."""
     fw = scales.compensation_to_firmware(comp.coulomb, comp.width, comp.viscous, comp.dither,
-                                         comp.dither_ticks)
+                                         comp.dither_ticks, comp.observer_hz, comp.observer_max)
     if not all(n in tbl.by_name for n in fw):
-        return None
+        if comp.observer_hz:
+            return None
+        fw = {n: v for n, v in fw.items() if not n.startswith("obs_")}
+        if not all(n in tbl.by_name for n in fw):
+            return None
     return tbl.raw_assignments(fw)
 
 
@@ -255,14 +263,9 @@ def _report(args, rows, result, placement=()):
         print("on the nonlinear plant (friction, quantized sensors, %g Hz rate filter; from phi %g deg, "
               "alpha %g deg, %g s): %s" % (chk["rate_cutoff_hz"], chk["phi0_deg"], chk["alpha0_deg"],
                                           chk["duration_s"], chk["verdict"]))
-        c = result["compensation"]
-        print("friction compensation: %s (%s)" % (
-            ", ".join(x for x in (
-                "dither %.3g N m, half period %d ticks" % (c["dither"], c["dither_ticks"]) if c["dither"] else "",
-                "Coulomb feedforward %.3g N m over %.3g rad/s" % (c["coulomb"], c["width"]) if c["coulomb"] else "",
-                "viscous feedforward %.3g N m s/rad" % c["viscous"] if c["viscous"] else "") if x) or "none",
-            "designed with the gains: " + result["compensation_note"] if result["compensation_designed"]
-            else "given"))
+        from ..model.designcheck import compensation_lines
+        for line in compensation_lines(result):
+            print(line)
     f = result.get("flywheel")
     if f is not None:
         print("flywheel from the cart file: wheel_rpm %d, wheel_arm %d, wheel_sag %d (gains stable down to "

@@ -111,10 +111,16 @@ int main(void)
     tick(SUP_CMD_NONE);
     CHECK_EQ_INT(out.phi, 5 * p.TILT_SIGN + p.TILT_TRIM, "phi counts from the index");
 
-    /* The default compensation is the dither alone (155.75 duty, 10 ticks per half period,
-     * no Coulomb or viscous part, the observer off). */
-    CHECK(p.DITHER > 0 && p.OBS_HZ == 0 && p.FF_COULOMB == 0 && p.FF_VISCOUS == 0,
-          "the default compensation is the dither");
+    /* The default compensation is the disturbance observer alone (160 Hz, its estimate
+     * limited to 155.75 duty; no dither, no Coulomb or viscous part). */
+    CHECK(p.OBS_HZ == 160 && p.OBS_MAX > 0 && p.DITHER == 0 && p.FF_COULOMB == 0 && p.FF_VISCOUS == 0,
+          "the default compensation is the observer");
+    /* The dither's sequence, checked with the dither set explicitly (the observer off, so
+     * that u - law is the dither alone): 155.75 duty, 10 ticks per half period. */
+    p.DITHER = 2492;
+    p.DITHER_TICKS = 10;
+    p.OBS_HZ = 0;
+    cart_configure(&cfg, &p);
     ticks(50);
     tick(SUP_CMD_ARM);
     CHECK_EQ_INT(out.state, SUP_BALANCING, "ARM from READY with the index: balancing");

@@ -57,9 +57,12 @@ def test_a_good_file_and_its_samples(tmp_path, table):
     assert c.params[3].dist.a == load_cart().gimbal_motor.tau_c
     # the scenario's gains, converted with the nominal cart: the scenario's own raw values
     assert (c.fw_params["k_alpha"], c.fw_params["c_alpha"], c.fw_params["k_phi"]) == (-529, 1011, 8101)
-    # ... and its [compensation] (0.2 N m of dither, 10 ticks), as the scenario converts it
-    assert (c.fw_params["dither"], c.fw_params["dither_ticks"], c.fw_params["ff_coulomb"]) == (2492, 10, 0)
-    assert c.compensation.dither == 0.2
+    # ... and its [compensation] (the default: the observer at 160 Hz, limited to 0.2 N m, no
+    # dither), as the scenario converts it, the observer's model the nominal cart's
+    assert (c.fw_params["obs_hz"], c.fw_params["obs_max"], c.fw_params["dither"], c.fw_params["ff_coulomb"]) == \
+        (160, 2492, 0, 0)
+    assert (c.fw_params["obs_k5"], c.fw_params["obs_cm"], c.fw_params["obs_h"]) == (7231, 71, 3017)
+    assert c.compensation.observer_hz == 160 and c.compensation.dither == 0
     seed = sampling.run_seed(c.seed, 3)
     v = sampling.draw(c.params, seed)
     assert v == sampling.draw(c.params, seed)            # the seed alone gives the values
@@ -75,7 +78,8 @@ def test_a_good_file_and_its_samples(tmp_path, table):
     assert scn.initial["phi_deg"] == v["initial.phi_deg"] and scn.seed == seed
     assert scn.disturbances[-1] == {"t": 3.0, "duration": 0.05, "force_n": v["push.force_n"]}
     assert scn.criteria["settle_within_s"] == 6.0 and scn.criteria["max_phi_deg"] == 6.0
-    assert scn.firmware["params"]["k_phi"] == 8101 and scn.firmware["params"]["dither"] == 2492
+    assert scn.firmware["params"]["k_phi"] == 8101 and scn.firmware["params"]["obs_hz"] == 160
+    assert scn.firmware["params"]["dither"] == 0
     assert "compensation" not in scn_doc          # the raw values only: not converted again
 
 

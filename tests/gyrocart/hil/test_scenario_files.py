@@ -182,14 +182,16 @@ def test_si_observer_becomes_firmware_units(tmp_path, table):
 
 def test_firmware_defaults_are_the_shipped_carts_compensation(table, root):
     """The firmware's compensation defaults (ff_*, dither*, obs_*) are the conversion of
-    model.compensation.FIRMWARE_DEFAULT (the 0.2 N m dither, the observer off with its model
-    the cart's) for the shipped cart file, and the default balance scenario states the same."""
+    model.compensation.FIRMWARE_DEFAULT (the disturbance observer at 160 Hz, limited to 0.2 N m,
+    its model the cart's; no dither) for the shipped cart file, and the default balance scenario
+    states the same."""
     from gyrocart.hil.gains import compensation_to_raw
     from gyrocart.model.cart import load_cart
     from gyrocart.model.compensation import FIRMWARE_DEFAULT
     want = compensation_to_raw(load_cart(), FIRMWARE_DEFAULT, table)
     assert {n: table[n].default for n in want} == want
-    assert want["obs_hz"] == 0 and want["dither"] == 2492 and want["obs_k5"] == 7231
+    assert want["obs_hz"] == 160 and want["obs_max"] == 2492 and want["obs_k5"] == 7231
+    assert want["dither"] == 0 and want["ff_coulomb"] == 0 and want["ff_viscous"] == 0
     scn = S.load_scenario("balance", str(root), table)
     assert {n: scn.firmware["params"][n] for n in want} == want
 
