@@ -276,15 +276,17 @@ def schedule_cost(elf, scenario="balance", duration=None):
 
 
 # The friction compensation's configurations (raw firmware parameters,
-# firmware/logic/friction.h, observer.h): off, the default (the dither alone), every
-# feedforward term on (ff_coulomb = N tau_c of the scaled cart, ff_width 0.05 rad/s, a
-# small viscous part), and the disturbance observer alone at 160 Hz (its model the table's
-# defaults, the scaled cart's).
+# firmware/logic/friction.h, observer.h), each stated whole over the scenario's (the
+# default balance runs the observer): off, the 0.2 N m dither alone, every feedforward term
+# on with the dither (ff_coulomb = N tau_c of the scaled cart, ff_width 0.05 rad/s, a small
+# viscous part), and the disturbance observer alone at 160 Hz, the default (its model the
+# table's defaults, the scaled cart's).
 COMP_CONFIGS = {
     "off": {"ff_coulomb": 0, "ff_viscous": 0, "dither": 0, "obs_hz": 0},
-    "dither (default)": {},
-    "all three terms": {"ff_coulomb": 257, "ff_width": 385, "ff_viscous": 16},
-    "observer 160 Hz": {"dither": 0, "obs_hz": 160},
+    "dither": {"ff_coulomb": 0, "ff_viscous": 0, "dither": 2492, "dither_ticks": 10, "obs_hz": 0},
+    "all three terms": {"ff_coulomb": 257, "ff_width": 385, "ff_viscous": 16, "dither": 2492, "dither_ticks": 10,
+                        "obs_hz": 0},
+    "observer 160 Hz (default)": {"ff_coulomb": 0, "ff_viscous": 0, "dither": 0, "obs_hz": 160},
 }
 
 

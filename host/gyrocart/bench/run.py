@@ -173,8 +173,8 @@ def report(b):
             stat_s(a), s["ticks_recomputing"], s["ticks_compared"])))
         out.append(fmt_row("added, all ticks (min / median / max)", "%+d / %+g / %+d" % (
             s["added_isr_min_all_ticks"], s["added_isr_median_all_ticks"], s["added_isr_max_all_ticks"])))
-    out.append("1c. gimbal friction compensation (same scenario, compensation off / default / all terms / "
-               "observer: cycles)")
+    out.append("1c. gimbal friction compensation (same scenario, compensation off / dither / all terms / "
+               "observer, the default: cycles)")
     if not failed("compensation"):
         for name, v in r["compensation"].items():
             out.append(fmt_row("control_tick, %s" % name, "%s  (%+g median, %+d max)" % (
