@@ -230,8 +230,10 @@ def alpha_tie_deg(cart):
 
 
 def _candidate(name, comp, r, trials=()):
+    """A candidate as the report has it (alpha_max_deg None where one of the carts falls)."""
+    alpha = r["alpha_max_deg"] if math.isfinite(r["alpha_max_deg"]) else None
     return dict(name=name, compensation=comp.as_dict(), robust=r["robust"], worst=r["worst"],
-                verdict=r["verdict"], alpha_max_deg=r["alpha_max_deg"], rms_duty=r["rms_duty"],
+                verdict=r["verdict"], alpha_max_deg=alpha, rms_duty=r["rms_duty"],
                 frictions={label: c["verdict"] for label, c in r["results"].items()},
                 trials=[{k: v for k, v in t.items() if k != "result"} for t in trials])
 
@@ -251,12 +253,16 @@ def choose(candidates, tie_deg):
     friction cart: the smallest worst-case residual alpha, residuals within tie_deg of the
     smallest counting as equal and then the smallest RMS duty; if none rests everywhere, the
     smallest worst-case residual alpha."""
+    def alpha(i):            # None: one of the carts fell
+        a = candidates[i]["alpha_max_deg"]
+        return math.inf if a is None else a
+
     robust = [i for i, c in enumerate(candidates) if c["robust"]]
     pool = robust or list(range(len(candidates)))
-    best = min(candidates[i]["alpha_max_deg"] for i in pool)
-    close = [i for i in pool if candidates[i]["alpha_max_deg"] <= best + tie_deg]
+    best = min(alpha(i) for i in pool)
+    close = [i for i in pool if alpha(i) <= best + tie_deg]
     pick = min(close, key=lambda i: (candidates[i]["rms_duty"] if candidates[i]["rms_duty"] is not None
-                                     else math.inf, candidates[i]["alpha_max_deg"]))
+                                     else math.inf, alpha(i)))
     c = candidates[pick]
     if robust:
         why = "at rest on every friction tried"
@@ -269,7 +275,7 @@ def choose(candidates, tie_deg):
         return pick, why
     return pick, ("NONE of the %d candidates is at rest on every friction tried; this one has the smallest "
                   "worst-case residual alpha (%s on %s)" % (
-                      len(candidates), "%.2f deg" % c["alpha_max_deg"] if math.isfinite(c["alpha_max_deg"])
+                      len(candidates), "%.2f deg" % c["alpha_max_deg"] if c["alpha_max_deg"] is not None
                       else "falls", c["worst"]))
 
 
@@ -341,7 +347,7 @@ def compensation_lines(res):
     how = ("designed with the gains: %s" % res["compensation_note"]) if res["compensation_designed"] else "given"
     lines = ["friction compensation: %s (%s)" % (compensation_text(res["compensation"]), how)]
     for c in res.get("compensation_candidates") or ():
-        alpha = "%.2f deg" % c["alpha_max_deg"] if math.isfinite(c["alpha_max_deg"]) else "falls"
+        alpha = "%.2f deg" % c["alpha_max_deg"] if c["alpha_max_deg"] is not None else "falls"
         lines.append("  candidate %s: %s; worst residual alpha %s (%s), RMS duty up to %s" % (
             c["name"], "at rest on every friction" if c["robust"] else "NOT at rest on " + c["worst"],
             alpha, c["worst"], "%.3f" % c["rms_duty"] if c["rms_duty"] is not None else "-"))

@@ -124,7 +124,7 @@ def test_design_rule_picks_the_smallest_worst_case_residual_then_the_least_duty(
     # only those at rest everywhere count
     assert D.choose([cand("observer", False, 0.30, 0.03), dith], 0.03)[0] == 1
     # none at rest everywhere: the smallest worst-case residual, said so
-    i, note = D.choose([cand("observer", False, 1.4, 0.03), cand("dither", False, math.inf, None)], 0.03)
+    i, note = D.choose([cand("observer", False, 1.4, 0.03), cand("dither", False, None, None)], 0.03)
     assert i == 0 and note.startswith("NONE of the 2 candidates")
 
 
