@@ -241,10 +241,26 @@ def _friction_text(pr):
     lc = pr["limit_cycle"]
     if lc is not None:
         fh = lc["first_harmonic"]
-        how = ("refined by harmonic balance (%d odd harmonics)" % lc["harmonics"] if lc["harmonic_balance"]
-               else "first harmonic only: the harmonic balance did not converge, the period may be short by a third")
-        lines.append("  first harmonic: alpha +-%.3g deg, period %.3g s; %s" % (
-            fh["alpha_amplitude_deg"], fh["period"], how))
+        if fh is None:
+            lines.append("  found by continuation in the observer's limit from 0 (harmonic balance, %d odd harmonics)"
+                         % lc["harmonics"])
+        else:
+            how = ("refined by harmonic balance (%d odd harmonics)" % lc["harmonics"] if lc["harmonic_balance"]
+                   else "first harmonic only: the harmonic balance did not converge, the period may be short by a third")
+            lines.append("  first harmonic: alpha +-%.3g deg, period %.3g s; %s" % (
+                fh["alpha_amplitude_deg"], fh["period"], how))
+        if lc.get("near_resolution"):
+            lines.append("  alpha +-%.2g gimbal counts: at the encoders' resolution the quantization (not in the loop) "
+                         "decides the motion; the plant's may be larger" % lc["alpha_counts"])
+    ob = pr.get("observer")
+    if ob is not None:
+        peak = "" if lc is None or "observer_peak" not in lc else (
+            "; its estimate in the cycle peaks at %.3g N m%s" % (lc["observer_peak"], " (clamped)"
+                                                                  if lc.get("observer_clamped") else ""))
+        lines.append("  disturbance observer %g Hz, limit %g N m, model k5 %.4g kg m^2 (%s; in discrete time it acts "
+                     "as %.4g)%s" % (ob["hz"], ob["limit"], ob["k5"], "the plant's" if ob["model_is_plant"]
+                                     else "not the plant's", ob["k5_eff"], peak))
+        lines.append("  the observer's limit: %s" % ob["clamp"])
     fr = pr["friction"]
     lines.append("  gimbal friction %.4g N m, width %.4g rad/s at the gimbal axis; compensation %s" % (
         fr["coulomb_Nm"], fr["width_rad_s"], ", ".join("%s %g" % kv for kv in pr["compensation"].items())
@@ -256,14 +272,36 @@ def _friction_text(pr):
 
 
 def cmd_analyze(args):
-    from .describing import predict
+    from .describing import loop_stability, predict
     from .linear import analyze
     cart = load_cart(args.cart)
     G = _gains(args)
     an = analyze(cart, G, args.psidot, args.order)
-    an["friction_cycle"] = predict(cart, G, compensation_from(args), rate_cutoff_hz=args.rate_cutoff,
-                                   psidot=args.psidot)
-    _emit(args, an, "\n".join([_analysis_text(an)] + _friction_text(an["friction_cycle"])))
+    comp = compensation_from(args)
+    an["loop"] = loop_stability(cart, G, comp, rate_cutoff_hz=args.rate_cutoff, psidot=args.psidot)
+    an["friction_cycle"] = predict(cart, G, comp, rate_cutoff_hz=args.rate_cutoff, psidot=args.psidot)
+    _emit(args, an, "\n".join([_analysis_text(an)] + _loop_text(an["loop"]) + _friction_text(an["friction_cycle"])))
+
+
+def _loop_text(lp):
+    """The linearized loop through the actuator (describing.loop_stability) under the ideal law's analysis."""
+    what = "sensors, %s, the 1 ms tick" % ("rate filter %g Hz" % lp["rate_cutoff_hz"] if lp["rate_cutoff_hz"]
+                                          else "no rate filter")
+    ob = lp["observer"]
+    if ob is not None:
+        what += ", disturbance observer %g Hz" % ob["hz"]
+    lines = ["loop through the actuator (%s; no friction): %s, slow poles %s" % (
+        what, "STABLE" if lp["stable"] else "UNSTABLE",
+        ", ".join("%.4g%+.4gj" % (re, im) for re, im in lp["slow_poles"])),
+        "  min damping %.3f, decay rate %.4g 1/s" % (lp["min_damping"], lp["decay_rate"])]
+
+    def rng(v):
+        return "nothing (unstable)" if v is None else "(%s, %s)" % (
+            "<1e-3" if v[0] is None else "%.4g" % v[0], ">1e3" if v[1] is None else "%.4g" % v[1])
+    lines.append("  gains may be scaled by: " + ", ".join("%s %s" % (k, rng(v)) for k, v in lp["gain_margins"].items()))
+    if ob is not None:
+        lines.append("  the observer's model k5 may be scaled by %s" % rng(ob["k5_margin"]))
+    return lines
 
 
 def cmd_friction_study(args):

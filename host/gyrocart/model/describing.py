@@ -43,7 +43,7 @@ import numpy as np
 
 from .compensation import NONE
 from .gains import as_gains
-from .linear import open_loop
+from .linear import damping, open_loop
 from .motor import motor_damping
 from .sensors import tilt_cutoff
 
@@ -71,12 +71,49 @@ def _pade_delay(tau):
     return 2.0 / tau
 
 
-def loop(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=None, psidot=None):
+def observer_model(cart, comp, dt=1e-3, observer_cart=None):
+    """The disturbance observer's continuous equivalent, or None with it off.
+
+    The firmware's recursion (firmware/logic/observer.h, compensation.DisturbanceObserver)
+    f_k = (1 - a) f_k-1 + a w_k - G (r_k - r_k-1), w = m - C_m r + H s, is
+    f = Q(z) (w - (G/a) (1 - 1/z) r) with Q(z) = a / (1 - (1 - a)/z).  Mapped with 1/z = 1 - s dt
+    (backward Euler, which Q(z) is: its phase at 50 Hz within a degree for f_Q = 160 Hz, where
+    the pole-matched 2 pi f_Q / (s + 2 pi f_Q) lags 7 degrees more):
+        f = (w - k5_eff s r) / (1 + s tau),  tau = dt (1 - a)/a,  k5_eff = G dt / a.
+    With a = 1 - exp(-2 pi f_Q dt), G = (1 - a) k5 2 pi f_Q: k5_eff = k5 2 pi f_Q tau, which is
+    k5 for f_Q << 1/dt and 0.58 k5 at 160 Hz (the discrete observer's model of the gimbal
+    is lighter than its k5).  k5, C_m, H: the observer's model, from `observer_cart` (default
+    the plant's cart, as the firmware's obs_* defaults are the cart file's; a cart or a dict, see
+    observer_parameters())."""
+    if not comp.observer_hz:
+        return None
+    model = observer_parameters(cart if observer_cart is None else observer_cart)
+    a = 1.0 - math.exp(-2.0 * math.pi * comp.observer_hz * dt)
+    G = (1.0 - a) * model["k5"] * 2.0 * math.pi * comp.observer_hz
+    tau = dt * (1.0 - a) / a
+    return dict(model, hz=float(comp.observer_hz), limit=float(comp.observer_max), a=a, G=G, tau=tau,
+                k5_eff=G * dt / a, model_is_plant=observer_cart is None)
+
+
+def observer_parameters(model):
+    """dict(k5, C_m, H) of the observer's model: a cart's (its k5, motor damping, H at its wheel
+    speed, as compensation.DisturbanceObserver takes them), or a dict with those keys."""
+    if isinstance(model, dict):
+        return dict(k5=float(model["k5"]), C_m=float(model["C_m"]), H=float(model["H"]))
+    return dict(k5=float(model.k["k5"]), C_m=float(motor_damping(model.gimbal_motor, model.bridge)),
+                H=float(model.H))
+
+
+def loop(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=None, psidot=None, observer_cart=None):
     """The linearized loop from a torque u at the gimbal axis (added to M_u) to the state.
 
-    Returns dict(A, B, names): x' = A x + B u, x = (phi, alpha, phidot, alphadot, tilt, rate_phi,
-    rate_alpha, z_rate, z_hold); x[3] is alphadot, x[0] phi.  See the module docstring for
-    what it holds.
+    Returns dict(A, B, names, observer): x' = A x + B u, x = (phi, alpha, phidot, alphadot,
+    tilt, rate_phi, rate_alpha, z_rate, z_hold) and, with the disturbance observer on
+    (comp.observer_hz), (m, f_hat): the applied torque through the rate filter and the
+    observer's estimate (observer_model()); x[3] is alphadot, x[0] phi; observer: the
+    observer's model (None when off) with "row", the state's index of f_hat; B_obs: the input
+    of a torque added to f_hat where the law takes it (the clamp, observerclamp.py).  See the module
+    docstring for what it holds.
     """
     G = as_gains(gains)
     comp = NONE if comp is None else comp
@@ -85,14 +122,15 @@ def loop(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=None, psidot=None):
     b = Bu[3, 0]                                   # 1/k5
     Cm = motor_damping(cart.gimbal_motor, cart.bridge)
     wt = tilt_cutoff(cart)
+    ob = observer_model(cart, comp, dt, observer_cart)
     # the rate filter y += a (x - y) per tick is a pole at -ln(1 - a)/dt = 2 pi fc; without
     # it the rates are the per-tick difference, a delay of half a tick and nothing else
     wf = None if rate_cutoff_hz is None else 2.0 * math.pi * rate_cutoff_hz
     p = _pade_delay(dt / 2.0)
-    n = 9
+    n = 9 if ob is None else 11
     A = np.zeros((n, n))
     A[:4, :4] = A0
-    PHI, ALPHA, PHID, ALPHAD, TILT, RP, RA, ZR, ZM = range(n)
+    PHI, ALPHA, PHID, ALPHAD, TILT, RP, RA, ZR, ZM = range(9)
     A[TILT, PHI], A[TILT, TILT] = wt, -wt
     # the measured rates: d/dt of the measured angles (tilt' and alphadot), low-passed
     tilt_rate = np.zeros(n)
@@ -110,6 +148,12 @@ def loop(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=None, psidot=None):
     m_rate = np.zeros(n)
     m_rate[RP] = G.K_phidot
     m_rate[RA] = -(G.C_alpha - Cm) + comp.viscous
+    if ob is not None:
+        # the observer's inputs are the law's: the rates and m (the applied torque through the
+        # same filter, as the rates are the angles' differences through it), so f_hat is
+        # computed from RP, RA, M and added to the law where its rates part is, delayed with it
+        M, F = 9, 10
+        m_rate[F] = 1.0
     A[ZR] += p * m_rate
     A[ZR, ZR] -= p
     m_rate_d = -m_rate.copy()
@@ -121,13 +165,107 @@ def loop(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=None, psidot=None):
     A[ZM, ZM] -= p
     m_applied = -m_tot
     m_applied[ZM] += 2.0
+    if ob is not None:
+        A[M] += wf * m_applied
+        A[M, M] -= wf
+        # tau f' = m - C_m r + H s - k5_eff r' - f, r' the rate state's own derivative
+        w = np.zeros(n)
+        w[M], w[RA], w[RP] = 1.0, -ob["C_m"], ob["H"]
+        w -= ob["k5_eff"] * A[RA]
+        w[F] -= 1.0
+        A[F] = w / ob["tau"]
+        ob = dict(ob, row=F)
     # the gimbal: alphadd += (M_applied - C_m alphadot + u)/k5
     A[ALPHAD] += b * m_applied
     A[ALPHAD, ALPHAD] -= b * Cm
     B = np.zeros(n)
     B[ALPHAD] = b
-    return dict(A=A, B=B, names=("phi", "alpha", "phidot", "alphadot", "tilt", "rate_phi", "rate_alpha",
-                                 "z_rate", "z_hold"))
+    names = ("phi", "alpha", "phidot", "alphadot", "tilt", "rate_phi", "rate_alpha", "z_rate", "z_hold")
+    B_obs = None
+    if ob is not None:
+        names += ("m", "f_hat")
+        # a torque d added to the observer's output where the law takes it (the clamp's
+        # correction sat(f_hat) - f_hat): every row f_hat enters but its own
+        B_obs = A[:, F].copy()
+        B_obs[F] = 0.0
+    return dict(A=A, B=B, names=names, observer=ob, B_obs=B_obs)
+
+
+# the loop's slow poles shown in the text (the filters' and the delays' are far left)
+SLOW_POLES = 6
+MARGIN_FACTORS = np.geomspace(1e-3, 1e3, 241)
+MARGIN_BISECTIONS = 40
+
+
+def _loop_rightmost(cart, gains, comp, dt, rate_cutoff_hz, psidot, observer_cart):
+    return float(np.max(np.linalg.eigvals(loop(cart, gains, comp, dt, rate_cutoff_hz, psidot, observer_cart)["A"]).real))
+
+
+def _factor_range(stable):
+    """(lo, hi): the factors m about 1 with stable(m) (None = beyond MARGIN_FACTORS' ends), or
+    None if stable(1) is false."""
+    if not stable(1.0):
+        return None
+    s = np.array([stable(m) for m in MARGIN_FACTORS])
+    i1 = int(np.searchsorted(MARGIN_FACTORS, 1.0))
+    edges = []
+    for direction in (-1, 1):
+        i = i1 if direction == 1 else i1 - 1
+        while 0 <= i < len(MARGIN_FACTORS) and s[i]:
+            i += direction
+        if not 0 <= i < len(MARGIN_FACTORS):
+            edges.append(None)
+            continue
+        good, bad = 1.0, float(MARGIN_FACTORS[i])
+        for _ in range(MARGIN_BISECTIONS):
+            mid = math.sqrt(good * bad)
+            if stable(mid):
+                good = mid
+            else:
+                bad = mid
+        edges.append(good)
+    return tuple(edges)
+
+
+def loop_stability(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None, observer_cart=None):
+    """The linearized loop of loop() (the law through the actuator, sensors, rate filter and the
+    tick's delays, the disturbance observer if on; the friction not in it) at rest: its poles,
+    decay rate, damping, and the factors each gain (and, with the observer, its model's k5) may
+    be scaled by with the loop still stable.  A JSON-ready dict."""
+    G = as_gains(gains)
+    comp = NONE if comp is None else comp
+    lp = loop(cart, G, comp, dt, rate_cutoff_hz, psidot, observer_cart)
+    p = np.linalg.eigvals(lp["A"])
+    p = p[np.argsort(-p.real)]
+    zeta = damping(p)
+    slow = p[np.argsort(np.abs(p))][:SLOW_POLES]
+    slow = slow[np.argsort(-slow.real)]
+    base = G.as_dict()
+
+    def scaled(name):
+        def st(m):
+            g = dict(base)
+            g[name] = base[name] * m
+            return _loop_rightmost(cart, g, comp, dt, rate_cutoff_hz, psidot, observer_cart) < 0
+        return st
+
+    margins = {name: _factor_range(scaled(name)) for name in ("K_alpha", "C_alpha", "K_phi", "K_phidot")
+               if base[name] != 0.0}
+    ob = lp["observer"]
+    obs = None
+    if ob is not None:
+        model = observer_parameters(cart if observer_cart is None else observer_cart)
+
+        def k5_scaled(m):
+            return _loop_rightmost(cart, G, comp, dt, rate_cutoff_hz, psidot, dict(model, k5=model["k5"] * m)) < 0
+        obs = dict((k, ob[k]) for k in ("hz", "limit", "k5", "C_m", "H", "k5_eff", "tau", "model_is_plant"))
+        obs["k5_margin"] = _factor_range(k5_scaled)
+    return dict(states=list(lp["names"]), stable=bool(p.real.max() < 0),
+                poles=[[float(z.real), float(z.imag)] for z in p],
+                slow_poles=[[float(z.real), float(z.imag)] for z in slow],
+                decay_rate=float(-p.real.max()), min_damping=float(zeta.min()),
+                gain_margins={k: (None if v is None else list(v)) for k, v in margins.items()},
+                observer=obs, rate_cutoff_hz=rate_cutoff_hz, dt=dt)
 
 
 def response(lp, w):
@@ -360,6 +498,22 @@ def _balance(cart, lp, comp, dt, omega, rate_amplitude):
     return hb
 
 
+def _state_waveform(lp, f, hb, row):
+    """One period of state `row` in the cycle hb (harmonic_balance's answer), sampled as its rate."""
+    n = hb["harmonics"]
+    x = hb["x"]
+    c = np.empty(n, dtype=complex)
+    c[0] = -1j * x[1]
+    c[1:] = x[2::2] + 1j * x[3::2]
+    M = len(hb["rate"])
+    E = _basis(n, M)
+    Fk = (2.0 / M) * (E.conj().T @ f(np.real(E @ c)))
+    ks = np.arange(1, 2 * n, 2)
+    g = np.array([np.linalg.solve(1j * k * hb["omega"] * np.eye(len(lp["B"])) - lp["A"], lp["B"].astype(complex))[row]
+                  for k in ks])
+    return np.real(E @ (-g * Fk))
+
+
 def _half_range(y):
     return 0.5 * float(np.max(y) - np.min(y))
 
@@ -399,44 +553,59 @@ def _first_harmonic(lp, f, full=False):
     return [c for c in cycles if c["stable"]]
 
 
-def predict(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None, refine=True):
+def predict(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None, refine=True, observer_cart=None):
     """The describing-function prediction, as a JSON-ready dict.
 
     cycles: every amplitude at which the loop with N(A) has a pair of poles on the
     imaginary axis, each with its stability; limit_cycle: the stable one of largest
     amplitude (what the cart settles into), or None; verdict: "none", "cycle",
-    "unstable" (the linear loop itself), "grows" (no bounded cycle in the range scanned), or
-    "not modelled" with the disturbance observer on (it is not in the linearized loop: no
-    prediction at all, rather than a wrong "none").
+    "unstable" (the linear loop itself), "grows" (no bounded cycle in the range scanned).
+    With the disturbance observer on (comp.observer_hz) it is in the loop (loop(),
+    observer_model(); its model from observer_cart, default the plant's) and its limit
+    |f^| <= observer_max is the second nonlinearity (observerclamp.py): where the first
+    harmonic finds no cycle and the limit is below CLAMP_SCAN times the gimbal friction, the
+    clamp's cycle is followed from limit 0 (observerclamp.continue_in_limit); "observer" says
+    what was done.  A cycle whose alpha is within QUANTIZATION_COUNTS of the gimbal encoder's
+    resolution is flagged (quantization, not in the loop, then sets the motion).
     refine=False skips the harmonic balance (the verdict is the same, the figures first-harmonic).
     """
     comp = NONE if comp is None else comp
     Tc, wc = friction_parameters(cart)
-    if comp.observer_hz:
-        # the observer's model feeds the rates back: the loop with it is not this loop
-        return dict(method="describing function, 1 + N(A) G(jw) = 0, G: torque at the gimbal axis to alphadot",
-                    friction=dict(coulomb_Nm=Tc, width_rad_s=wc, max_damping=Tc / wc),
-                    compensation=comp.as_dict(), compensation_active=True,
-                    included=["not included: the disturbance observer (observer_hz %g), so nothing is predicted"
-                              % comp.observer_hz],
-                    dither_rate_amplitude=None, linear_decay_rate=None, max_describing_function=None,
-                    verdict="not modelled", limit_cycle=None, cycles=[])
-    lp = loop(cart, gains, comp, dt, rate_cutoff_hz, psidot)
+    lp = loop(cart, gains, comp, dt, rate_cutoff_hz, psidot, observer_cart)
     f, d = effective_friction(cart, lp, comp, dt)
-    cycles, lam, N = _first_harmonic(lp, f, full=True)
+    ob = lp["observer"]
+    if ob is None:
+        cycles, lam, N = _first_harmonic(lp, f, full=True)
+    else:
+        from . import observerclamp
+        cycles, lam, N = observerclamp.first_harmonic(lp, f)
     lin = _critical(lp, 0.0)[0]
     for c in cycles:
         if not (c["stable"] and refine):
             continue
-        hb = _balance(cart, lp, comp, dt, c["omega"], c["rate_amplitude"])
+        if ob is None:
+            hb = _balance(cart, lp, comp, dt, c["omega"], c["rate_amplitude"])
+        else:
+            # the observer's linear loop first; where its estimate stays inside the limit that
+            # is the answer (the clamp's balance has twice the unknowns)
+            hb = None
+            if c["observer_gain"] >= 1.0:
+                hb = _balance(cart, lp, comp, dt, c["omega"], c["rate_amplitude"])
+                if hb is not None:
+                    hb["f_hat"] = _state_waveform(lp, f, hb, ob["row"])
+                    if np.max(np.abs(hb["f_hat"])) > ob["limit"]:
+                        hb = None
+            if hb is None:
+                hb = observerclamp.balance(cart, lp, comp, dt, c)
         c["harmonics"] = 1
         c["first_harmonic"] = dict((k, c[k]) for k in ("omega", "period", "alpha_amplitude_deg", "phi_amplitude_deg"))
         c["harmonic_balance"] = hb is not None
         if hb is not None:
-            c.update(omega=hb["omega"], period=hb["period"], harmonics=hb["harmonics"],
-                     alpha_amplitude_deg=math.degrees(_half_range(hb["alpha"])),
-                     phi_amplitude_deg=math.degrees(_half_range(hb["phi"])),
-                     rate_peak=float(np.max(np.abs(hb["rate"]))))
+            _from_balance(c, hb)
+    for c in cycles:
+        c.pop("observer_y1", None)          # complex: not for JSON
+        if ob is not None:
+            c["observer_clamped"] = bool(c["observer_peak"] >= ob["limit"] * (1.0 - 1e-9))
     stable = [c for c in cycles if c["stable"]]
     if lin > 0 and not cycles:
         verdict = "unstable"
@@ -446,31 +615,80 @@ def predict(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None, r
         verdict = "cycle"
     else:
         verdict = "none"
+    observer = None
+    if ob is not None:
+        observer = dict((k, ob[k]) for k in ("hz", "limit", "k5", "C_m", "H", "k5_eff", "tau", "model_is_plant"))
+        observer["clamp"] = "first harmonic"
+        if verdict == "none" and refine and ob["limit"] < CLAMP_SCAN * Tc:
+            hb, followed = observerclamp.continue_in_limit(cart, gains, lp, comp, dt, rate_cutoff_hz, psidot, f, Tc)
+            if hb is not None:
+                c = dict(stable=True, rate_amplitude=float(hb["x"][1]), damping_added=None, first_harmonic=None,
+                         harmonic_balance=True, harmonics=1, observer_clamped=True, found_by="continuation in the limit")
+                _from_balance(c, hb)
+                cycles.append(c)
+                stable.append(c)
+                verdict = "cycle"
+                observer["clamp"] = "followed from limit 0 to %g N m: the cycle goes on" % ob["limit"]
+            elif followed is None:
+                observer["clamp"] = "no cycle even with the observer clamped to 0"
+            else:
+                observer["clamp"] = ("followed from limit 0: the cycle ends at %.3g N m, below the limit %g N m"
+                                     % (followed, ob["limit"]))
+            observer["clamp_cycle_ends_at"] = followed
+        elif verdict == "none":
+            observer["clamp"] = ("limit %g N m >= %g x the gimbal friction %.3g N m: the clamp not followed"
+                                 % (ob["limit"], CLAMP_SCAN, Tc))
     lc = max(stable, key=lambda c: c["rate_amplitude"]) if verdict == "cycle" else None
+    if lc is not None:
+        counts = math.radians(lc["alpha_amplitude_deg"]) / (2.0 * math.pi / cart.gimbal_cpr)
+        lc["alpha_counts"] = counts
+        lc["near_resolution"] = bool(counts < QUANTIZATION_COUNTS)
+        from .designcheck import REST_ALPHA_DEG, REST_PHI_DEG
+        lc["inside_rest_criterion"] = bool(lc["phi_amplitude_deg"] < REST_PHI_DEG
+                                           and lc["alpha_amplitude_deg"] < REST_ALPHA_DEG)
     included = ["corrected linear plant, k5 with N^2 J_m", "back-EMF and viscous damping C_m on the true rate",
                 "tilt sensor low-pass %g Hz" % cart.tilt_bandwidth_hz,
                 "zero-order hold and rate difference as delays of dt/2 each (Pade), dt = %g s" % dt,
-                ("rate filter %g Hz" % rate_cutoff_hz) if rate_cutoff_hz else "no rate filter",
-                "not included: quantization, the wheel's speed loop"]
+                ("rate filter %g Hz" % rate_cutoff_hz) if rate_cutoff_hz else "no rate filter"]
+    if ob is not None:
+        included.append("disturbance observer %g Hz (its filter as 1/(1 + %.3g ms s), its model k5 %.4g -> %.4g "
+                        "kg m^2 in discrete time, C_m %.4g, H %.4g%s), its limit %g N m as a second nonlinearity"
+                        % (ob["hz"], 1e3 * ob["tau"], ob["k5"], ob["k5_eff"], ob["C_m"], ob["H"],
+                           "" if ob["model_is_plant"] else ", not the plant's", ob["limit"]))
+    included.append("not included: quantization, the wheel's speed loop")
     return dict(method="describing function, 1 + N(A) G(jw) = 0, G: torque at the gimbal axis to alphadot",
                 friction=dict(coulomb_Nm=Tc, width_rad_s=wc, max_damping=Tc / wc),
-                compensation=comp.as_dict(), compensation_active=comp.active, included=included,
+                compensation=comp.as_dict(), compensation_active=comp.enabled, included=included,
                 dither_rate_amplitude=None if d is None else float(np.max(np.abs(d))),
                 linear_decay_rate=-lin, max_describing_function=float(N.max()),
-                verdict=verdict, limit_cycle=lc, cycles=cycles)
+                verdict=verdict, limit_cycle=lc, cycles=cycles, observer=observer)
+
+
+# the clamp's cycle is followed (observerclamp.continue_in_limit) only for limits below this many
+# times the gimbal friction: above, the cycle ended far below (docs/model.md, analyze: at 0.45x)
+CLAMP_SCAN = 2.0
+# a predicted cycle of alpha within this many gimbal counts: the encoders' quantization decides
+QUANTIZATION_COUNTS = 10.0
+
+
+def _from_balance(c, hb):
+    c.update(omega=hb["omega"], period=hb["period"], harmonics=hb["harmonics"],
+             alpha_amplitude_deg=math.degrees(_half_range(hb["alpha"])),
+             phi_amplitude_deg=math.degrees(_half_range(hb["phi"])),
+             rate_peak=float(np.max(np.abs(hb["rate"]))))
+    if "f_hat" in hb:
+        c["observer_peak"] = float(np.max(np.abs(hb["f_hat"])))
 
 
 def summary_line(pr):
     """One line: the predicted cycle or none."""
     lc = pr["limit_cycle"]
     if pr["verdict"] == "cycle":
-        return ("friction limit cycle (describing function): phi +-%.3g deg, alpha +-%.3g deg, period %.3g s"
-                % (lc["phi_amplitude_deg"], lc["alpha_amplitude_deg"], lc["period"]))
+        return ("friction limit cycle (describing function): phi +-%.3g deg, alpha +-%.3g deg, period %.3g s%s"
+                % (lc["phi_amplitude_deg"], lc["alpha_amplitude_deg"], lc["period"],
+                   " (inside the rest criterion)" if lc.get("inside_rest_criterion") else ""))
     if pr["verdict"] == "none":
         return "friction limit cycle (describing function): none"
     if pr["verdict"] == "grows":
         return "friction limit cycle (describing function): none bounded, the motion grows beyond the range scanned"
-    if pr["verdict"] == "not modelled":
-        return ("friction limit cycle (describing function): not predicted - the disturbance observer is not "
-                "in the linearized loop; check the set on the nonlinear plant (`gyrocart model design`)")
     return "friction limit cycle (describing function): not analyzed, the linear loop is unstable"

@@ -108,17 +108,3 @@ def test_analyze_refuses_bad_compensation(capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert "dither-ticks" in err[-1] and "Traceback" not in "".join(err)
-
-
-def test_the_observer_is_not_modelled_and_says_so():
-    """With the disturbance observer on, the analysis predicts nothing (its model feeds the
-    rates back, so the linearized loop without it is not the firmware's loop): the verdict
-    is "not modelled", never "none", and the text says why."""
-    from gyrocart.model.cart import load_cart
-    from gyrocart.model.compensation import Compensation
-    from gyrocart.model.describing import predict, summary_line
-    from gyrocart.model.gains import Gains
-    pr = predict(load_cart(None), Gains(K_alpha=-0.31145, C_alpha=0.048773, K_phi=2.90987),
-                 Compensation(observer_hz=160), refine=False)
-    assert pr["verdict"] == "not modelled" and pr["limit_cycle"] is None
-    assert "not in the linearized loop" in summary_line(pr)
