@@ -301,6 +301,11 @@ def _loop_text(lp):
     lines.append("  gains may be scaled by: " + ", ".join("%s %s" % (k, rng(v)) for k, v in lp["gain_margins"].items()))
     if ob is not None:
         lines.append("  the observer's model k5 may be scaled by %s" % rng(ob["k5_margin"]))
+    down = lp["stable_down_to_rpm"]
+    if down is not None:
+        lines.append("  stable with the flywheel slowed from %.0f down to %.0f rpm%s" % (
+            lp["wheel_rpm"], down, " (the observer's H kept at %.0f rpm, as the firmware's obs_h)" % lp["wheel_rpm"]
+            if ob is not None else ""))
     return lines
 
 

@@ -230,8 +230,9 @@ def _factor_range(stable):
 def loop_stability(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None, observer_cart=None):
     """The linearized loop of loop() (the law through the actuator, sensors, rate filter and the
     tick's delays, the disturbance observer if on; the friction not in it) at rest: its poles,
-    decay rate, damping, and the factors each gain (and, with the observer, its model's k5) may
-    be scaled by with the loop still stable.  A JSON-ready dict."""
+    decay rate, damping, the factors each gain (and, with the observer, its model's k5) may
+    be scaled by with the loop still stable, and the flywheel speed it stays stable down to
+    (_stable_down_to_rpm).  A JSON-ready dict."""
     G = as_gains(gains)
     comp = NONE if comp is None else comp
     lp = loop(cart, G, comp, dt, rate_cutoff_hz, psidot, observer_cart)
@@ -253,6 +254,7 @@ def loop_stability(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=
                if base[name] != 0.0}
     ob = lp["observer"]
     obs = None
+    down = _stable_down_to_rpm(cart, G, comp, dt, rate_cutoff_hz, psidot, observer_cart)
     if ob is not None:
         model = observer_parameters(cart if observer_cart is None else observer_cart)
 
@@ -265,7 +267,40 @@ def loop_stability(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=
                 slow_poles=[[float(z.real), float(z.imag)] for z in slow],
                 decay_rate=float(-p.real.max()), min_damping=float(zeta.min()),
                 gain_margins={k: (None if v is None else list(v)) for k, v in margins.items()},
-                observer=obs, rate_cutoff_hz=rate_cutoff_hz, dt=dt)
+                observer=obs, rate_cutoff_hz=rate_cutoff_hz, dt=dt, stable_down_to_rpm=down,
+                wheel_rpm=cart.Omega * 60.0 / (2.0 * math.pi))
+
+
+SPEED_STEP_RPM = 25.0
+
+
+def _stable_down_to_rpm(cart, gains, comp, dt, rate_cutoff_hz, psidot, observer_cart):
+    """The lowest flywheel speed (rpm) from which up to the cart's the loop stays stable: the
+    plant's H at that speed, the observer's model H at the cart's (the firmware's obs_h is
+    one number).  Stepped down by SPEED_STEP_RPM, then bisected; None if the loop is unstable
+    at the cart's speed, 0 if stable down to a stopped wheel."""
+    rpm = cart.Omega * 60.0 / (2.0 * math.pi)
+    model = cart if observer_cart is None else observer_cart
+
+    def stable(r):
+        c = cart.with_(Omega=r * 2.0 * math.pi / 60.0)
+        return _loop_rightmost(c, gains, comp, dt, rate_cutoff_hz, psidot, model) < 0
+
+    if not stable(rpm):
+        return None
+    good = rpm
+    while good > SPEED_STEP_RPM and stable(good - SPEED_STEP_RPM):
+        good -= SPEED_STEP_RPM
+    if good <= SPEED_STEP_RPM:
+        return 0.0
+    bad = good - SPEED_STEP_RPM
+    for _ in range(12):
+        mid = 0.5 * (good + bad)
+        if stable(mid):
+            good = mid
+        else:
+            bad = mid
+    return float(good)
 
 
 def response(lp, w):
@@ -665,7 +700,8 @@ def predict(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None, r
 
 
 # the clamp's cycle is followed (observerclamp.continue_in_limit) only for limits below this many
-# times the gimbal friction: above, the cycle ended far below (docs/model.md, analyze: at 0.45x)
+# times the gimbal friction: above, the cycle ended far below (docs/model.md, analyze: the carts
+# measured end at 0.17 to 0.68 times it)
 CLAMP_SCAN = 2.0
 # a predicted cycle of alpha within this many gimbal counts: the encoders' quantization decides
 QUANTIZATION_COUNTS = 10.0

@@ -29,7 +29,7 @@ from .describing import (A_MAX, A_MIN, A_POINTS, HB_HARMONICS, HB_LAMBDA_STEP, H
 N_L_BISECTIONS = 30
 CONTINUATION_HARMONICS = 24     # odd harmonics in the continuation (half the harmonic balance's: speed)
 CONTINUATION_FIRST = 8.0        # the first step of the continuation in the limit: friction / 8
-CONTINUATION_SMALLEST = 512.0   # the smallest: friction / 512 (then the cycle has ended)
+CONTINUATION_SMALLEST = 128.0   # the smallest: friction / 128 (then the cycle has ended)
 CONTINUATION_MAXFEV = 40       # Newton's evaluations per step
 CROSSING_BISECTIONS = 40
 
