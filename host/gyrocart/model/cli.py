@@ -245,7 +245,9 @@ def _friction_text(pr):
             lines.append("  found by continuation in the observer's limit from 0 (harmonic balance, %d odd harmonics)"
                          % lc["harmonics"])
         else:
-            how = ("refined by harmonic balance (%d odd harmonics)" % lc["harmonics"] if lc["harmonic_balance"]
+            how = ("refined by harmonic balance (%d odd harmonics%s)" % (
+                lc["harmonics"], ", followed from the observer's limit 0" if lc.get("found_by") else "")
+                if lc["harmonic_balance"]
                    else "first harmonic only: the harmonic balance did not converge, the period may be short by a third")
             lines.append("  first harmonic: alpha +-%.3g deg, period %.3g s; %s" % (
                 fh["alpha_amplitude_deg"], fh["period"], how))

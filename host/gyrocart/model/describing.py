@@ -632,6 +632,11 @@ def predict(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None, r
                         hb = None
             if hb is None:
                 hb = observerclamp.balance(cart, lp, comp, dt, c)
+            if hb is None and c["observer_gain"] < 1.0:
+                # the clamp's balance did not converge from the first harmonic: from limit 0
+                hb = observerclamp.continue_in_limit(cart, gains, lp, comp, dt, rate_cutoff_hz, psidot, f, Tc)[0]
+                if hb is not None:
+                    c["found_by"] = "continuation in the limit"
         c["harmonics"] = 1
         c["first_harmonic"] = dict((k, c[k]) for k in ("omega", "period", "alpha_amplitude_deg", "phi_amplitude_deg"))
         c["harmonic_balance"] = hb is not None
@@ -653,7 +658,7 @@ def predict(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None, r
     observer = None
     if ob is not None:
         observer = dict((k, ob[k]) for k in ("hz", "limit", "k5", "C_m", "H", "k5_eff", "tau", "model_is_plant"))
-        observer["clamp"] = "first harmonic"
+        observer["clamp"] = "not reached"
         if verdict == "none" and refine and ob["limit"] < CLAMP_SCAN * Tc:
             hb, followed = observerclamp.continue_in_limit(cart, gains, lp, comp, dt, rate_cutoff_hz, psidot, f, Tc)
             if hb is not None:
@@ -674,6 +679,10 @@ def predict(cart, gains, comp=None, dt=1e-3, rate_cutoff_hz=40.0, psidot=None, r
             observer["clamp"] = ("limit %g N m >= %g x the gimbal friction %.3g N m: the clamp not followed"
                                  % (ob["limit"], CLAMP_SCAN, Tc))
     lc = max(stable, key=lambda c: c["rate_amplitude"]) if verdict == "cycle" else None
+    if lc is not None and ob is not None and lc["observer_clamped"] and "found_by" not in lc:
+        observer["clamp"] = "reached in the cycle (its describing function, the harmonic balance on both)"
+    elif lc is not None and ob is not None and "found_by" in lc:
+        observer["clamp"] = "reached in the cycle (followed from limit 0 by harmonic balance)"
     if lc is not None:
         counts = math.radians(lc["alpha_amplitude_deg"]) / (2.0 * math.pi / cart.gimbal_cpr)
         lc["alpha_counts"] = counts

@@ -283,6 +283,8 @@ def continue_in_limit(cart, gains, lp, comp, dt, rate_cutoff_hz, psidot, f, torq
     the limit, or (None, L) with L the largest limit the cycle was followed to (past it the
     stable cycle ends: a fold), (None, None) if there is no cycle at limit 0."""
     from .describing import _balance, _first_harmonic, loop
+    if not torque_scale > 0:
+        return None, None
     target = lp["observer"]["limit"]
     off = dataclasses.replace(comp, observer_hz=0)
     lp_off = loop(cart, gains, off, dt, rate_cutoff_hz, psidot)

@@ -201,3 +201,12 @@ def test_summary_line_marks_a_cycle_inside_the_rest_criterion():
     pr = predict(cart(tau_c=2.0), NEW, Compensation(observer_hz=160))
     assert pr["verdict"] == "cycle" and pr["limit_cycle"]["inside_rest_criterion"]
     assert summary_line(pr).endswith("(inside the rest criterion)")
+
+
+def test_a_limit_of_zero_is_the_loop_without_the_observer():
+    """The observer clamped to nothing leaves the cycle of the loop without it, to 1e-6."""
+    off = predict(SHIPPED, NEW, None)["limit_cycle"]
+    zero = predict(SHIPPED, NEW, Compensation(observer_hz=160, observer_max=0.0))["limit_cycle"]
+    assert zero["observer_clamped"] and zero["observer_peak"] == 0.0
+    for k in ("phi_amplitude_deg", "alpha_amplitude_deg", "period"):
+        assert zero[k] == pytest.approx(off[k], rel=1e-6)
