@@ -43,10 +43,16 @@ def register(subparsers):
     a = command(sub, "analyze", "paper's conditions, exact test, poles, margins, K_phi window",
                 "A gain set against the linearized cart: the paper's stability conditions "
                 "(necessary only), the exact Routh-Hurwitz test, the poles, damping and decay, "
-                "the stable K_phi window, gain margins and the critical turn rate.",
+                "the stable K_phi window, gain margins and the critical turn rate.\n\n"
+                "Then the loop through the actuator (sensors, rate filter, the 1 ms tick and the "
+                "compensation given, the disturbance observer with --observer-hz): its poles, "
+                "margins and the flywheel speed it stays stable down to; and the gimbal "
+                "friction's limit cycle by describing function on that loop (docs/model.md).",
                 ["gyrocart model analyze --K-alpha -0.1434 --C-alpha 0.0558 --K-phi 3.18",
                  "gyrocart model analyze --cart my-cart.toml --K-alpha -0.1 --C-alpha 0.05 "
-                 "--K-phi 3 --psidot -0.5 --json"])
+                 "--K-phi 3 --psidot -0.5 --json",
+                 "gyrocart model analyze --K-alpha -0.31145 --C-alpha 0.048773 --K-phi 2.90987 "
+                 "--observer-hz 160"])
     common(a)
     a.add_argument("--psidot", type=finite, help="turn rate, rad/s (default: from the cart's track)")
     a.add_argument("--order", type=int, choices=(1, 2), default=1,

@@ -23,8 +23,11 @@ The linear loop (loop()) is the paper's law through the real actuator, about x =
     difference through the firmware's first-order rate filter when rate_cutoff_hz is given);
     the 1 ms tick as delays (half a tick for the zero-order hold, another half for the
     difference of the rates), each a first-order Pade; the compensation's viscous part on
-    the filtered rate.  Quantization is not in it (it is not linear): the check against the
-    nonlinear plant with quantized sensors is in the tests and docs/friction.md.
+    the filtered rate; with the disturbance observer on, the observer (observer_model(): its
+    discrete filter and model k5, C_m, H, on the same rates and the applied torque through the
+    same filter).  Quantization is not in it (it is not linear): the check against the
+    nonlinear plant with quantized sensors is in the tests, docs/friction.md and docs/model.md.
+    loop_stability() gives its poles and margins at rest (no friction).
 
 The nonlinearity (net_friction()) is the plant's friction minus the compensation's smoothed
 sign of the rate (taken on the true rate: the rate filter's lag at the cycle's frequency is
@@ -33,7 +36,7 @@ describing function: the dither drives a fast periodic gimbal rate d(t) (compute
 linear loop's response at the square wave's odd harmonics), and the slow motion sees the
 friction averaged over it, f_d(v) = mean over t of f(v + d(t)), which is nearly linear and
 flat for |v| below d's amplitude.  Where the dither removes the cycle the analysis says
-"none".
+"none".  The observer's limit |f^| <= obs_max is a second nonlinearity (observerclamp.py).
 """
 
 import dataclasses
