@@ -29,7 +29,6 @@ from .pwm import duty_fraction
 NAMES = ("I_G33", "K_t", "b_m", "tau_c")
 TICK = 1e-3
 MAX_STEP = 20e-3
-GROUP_RECORDS = 25     # records per group of the cluster-robust covariance (fitting.py)
 
 
 def edges_per_rev(cart):
@@ -200,9 +199,10 @@ def fit_flywheel(prior, rec, names=NAMES):
         return np.concatenate(res)
 
     n_pieces = 2 if coast is not None else 1
-    idx = np.concatenate([np.arange(meas.size)[spin]] + ([np.arange(meas.size)[coast]] if coast else []))
-    groups = idx // GROUP_RECORDS
-    res = fit(residuals, names, priors, n_nuisance=n_pieces, profiled=n_pieces, groups=groups)
+    # the robust covariance's blocks lie within a piece (fitting.py)
+    segs = np.concatenate([np.zeros(np.arange(meas.size)[spin].size, dtype=int)] +
+                          ([np.ones(np.arange(meas.size)[coast].size, dtype=int)] if coast else []))
+    res = fit(residuals, names, priors, n_nuisance=n_pieces, profiled=n_pieces, segments=segs)
     res.pieces = layout(res.nuisance)
     return res
 

@@ -125,7 +125,7 @@ def fit_gimbal(prior, segments, names=NAMES, delay=DELAY):
     # each segment's count offset (where the encoder stood) is profiled out: its best
     # value for given parameters is the mean difference, so it is subtracted
     groups = np.concatenate([np.full(m.size, i) for i, m in enumerate(meas)])
-    res = fit(residuals, names, priors, profiled=len(segments), groups=groups)
+    res = fit(residuals, names, priors, profiled=len(segments), segments=groups)
     add_b_m_uncertainty(prior, res)
     return res
 

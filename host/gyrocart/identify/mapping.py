@@ -7,6 +7,11 @@ gimbal (experiment a): k5 -> cage.I_C22 = k5 - I_G11 - N^2 J_m (I_G11 and J_m at
   shipped cart), R and N are the person's measurements in the prior file.
 flywheel (experiment b): I_G33 (wheel + rotor) -> wheel.I_G33 = I - J_m (J_m's prior);
   K_t -> wheel_motor.K_t and K_e; b_m, tau_c as they are; omega_c keeps its prior.
+body (experiment c): J = k9 + k4 and k7 g -> body.d1 = (k7 - d2 (m_C + m_G)) / m_B and
+  body.I_B11 = J - k4 - k8 - the load's part (k4, k8's other terms, the masses at the
+  values in force: k4 the prior's, the new d1 in k8); m_B, d2 and the masses keep their
+  priors (only k7 and J are seen).  I_B11's sigma comes from J's and k7 g's with their
+  correlation (the fit's covariance).
 A rigid body's principal moments obey the triangle inequality (cart.py checks it): when an
 identified moment breaks it against priors, the priors move just enough (the wheel's I_G11
 to I_G33 / 2, the cage's I_C11 and I_C33 to keep I_C22 <= I_C11 + I_C33 and each below the
@@ -15,12 +20,16 @@ stays what was identified.  A value the fit gives only to worse than MAX_REL (om
 width of the smoothed Coulomb law, on some carts) is written as not determined, prior kept.
 """
 
+import math
+
+from .body import body_fields
 from .cartfile import Entries
 from .flywheel import with_wheel
 from .gimbal import with_gimbal
 
 GIMBAL = "gimbal"
 FLYWHEEL = "flywheel"
+BODY = "body"
 MARGIN = 1e-5        # a moved moment clears the triangle inequality by this (the file's 6 digits)
 MAX_REL = 0.10       # a fitted value known to worse than this (1 sigma) is not determined: prior kept
 
@@ -34,7 +43,25 @@ def _vague(res, key, experiment):
                                                              abs(res.values[key]))
 
 
-def entries_for(prior, gimbal=None, flywheel=None):
+def _triangle(e, section, what, mine, others, keys):
+    """Move the two other principal moments `others` (values, in `keys` order) so that
+    the identified moment `mine` keeps the body rigid; returns the new pair."""
+    a, b = others
+    if mine > (a + b) * (1.0 - MARGIN):
+        f = mine / (a + b) * (1.0 + MARGIN)
+        a, b = a * f, b * f
+    if a > (mine + b) * (1.0 - MARGIN):
+        a = (mine + b) * (1.0 - MARGIN)
+    if b > (mine + a) * (1.0 - MARGIN):
+        b = (mine + a) * (1.0 - MARGIN)
+    for key, new, old in zip(keys, (a, b), others):
+        if new != old:
+            e.move(section, key, new, "moved so that the %s stays a rigid body with the "
+                   "identified %s (not measured)" % (section if section != "body" else "body", what))
+    return a, b
+
+
+def entries_for(prior, gimbal=None, flywheel=None, body=None):
     """(Entries, identified Cart) from the FitResults of the experiments that ran."""
     e = Entries()
     cart = prior
@@ -86,4 +113,23 @@ def entries_for(prior, gimbal=None, flywheel=None):
                 e.move("cage", key, new, "moved so that the cage stays a rigid body with the "
                        "identified I_C22 (not measured)")
         cart = cart.with_(I_C11=c11, I_C33=c33)
+    if body is not None:
+        v = body.values
+        I_B11, d1 = body_fields(cart, v)
+        g = cart.g
+        # absolute covariance of (J, k7 g) from the fit's (of their logarithms)
+        C = body.cov if body.cov is not None else [[body.rel("J") ** 2, 0.0], [0.0, body.rel("k7g") ** 2]]
+        cJJ = C[0][0] * v["J"] ** 2
+        ckk = C[1][1] * v["k7g"] ** 2
+        cJk = C[0][1] * v["J"] * v["k7g"]
+        dk = -2.0 * d1 / g                  # d I_B11 / d (k7 g), through k8 = m_B d1^2 + ...
+        s_I = math.sqrt(max(cJJ + dk * dk * ckk + 2.0 * dk * cJk, 0.0))
+        s_d1 = body.sigma["k7g"] / (g * cart.m_B)
+        e.fit("body", "I_B11", I_B11, s_I, BODY, "J = k9 + k4 = %.5g kg m^2 less k4, k8 and the load's "
+              "part" % v["J"])
+        e.fit("body", "d1", d1, s_d1, BODY, "k7 g = %.5g N m: d1 with m_B, d2, m_C, m_G at their "
+              "priors" % v["k7g"])
+        e.keep("body", "m_B", "only k7 = d1 m_B + d2 (m_C + m_G) is seen")
+        b22, b33 = _triangle(e, "body", "I_B11", I_B11, (cart.I_B22, cart.I_B33), ("I_B22", "I_B33"))
+        cart = cart.with_(I_B11=I_B11, d1=d1, I_B22=b22, I_B33=b33)
     return e, cart

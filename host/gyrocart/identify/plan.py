@@ -11,6 +11,13 @@ a large part of the torque).  On the shipped cart each pulse moves the gimbal 15
 Flywheel: one WHEEL_TEST: the wheel driven at a fixed duty for SPIN_S (about three of the
 shipped wheel's electrical time constants, 1.7 s), then coasting for COAST_S while the
 recording goes on.
+
+Body: steps of the balance law's trim m2 while the cart balances, +60, 0, -60, 0 duty twice
+(relative to the m2 found): each moves the gimbal to a new equilibrium, alpha = m2 / k_alpha
+(about 14 degrees on the shipped cart), and the body sways on the way.  Each step is
+recorded from just before it for BODY_RECORDS ticks (the transient: the nutation and the
+quasi-static lean), then the cart settles for BODY_REST_MS (the slowest closed-loop pole of
+the shipped cart is 2.3 /s).
 """
 
 GIMBAL_PULSES = ((200, 30), (120, 50), (60, 110), (35, 220))    # (duty steps, ms)
@@ -37,3 +44,14 @@ def gimbal_pulses(scale=1.0):
 def gimbal_seconds(scale=1.0):
     """Cart time of the gimbal experiment (pulses, settling, rest), s."""
     return sum(ms + SETTLE_MS + REST_MS for _, ms in gimbal_pulses(scale)) / 1000.0
+
+
+BODY_STEPS = (60, 0, -60, 0, 60, 0, -60, 0)    # m2 (duty steps) relative to the value found
+BODY_RECORDS = 200     # ticks per step recorded (fewer if the capture's buffer is smaller)
+BODY_MIN_RECORDS = 150
+BODY_REST_MS = 1500
+
+
+def body_seconds(steps=BODY_STEPS):
+    """Cart time of the body experiment, s."""
+    return len(steps) * (BODY_RECORDS + BODY_REST_MS) / 1000.0

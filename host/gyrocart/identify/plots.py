@@ -83,6 +83,39 @@ def flywheel_figure(path, prior, rec, model, result):
     return _save(plt, fig, path)
 
 
+def body_figure(path, prior, curves, result):
+    """All m2 steps one after another: the tilt and the gimbal angle, recorded against the
+    fitted model's, and both residuals in counts."""
+    plt = _plt()
+    fig, (ax, axa, axr) = plt.subplots(3, 1, sharex=True, figsize=(10, 8),
+                                       gridspec_kw=dict(height_ratios=(2, 2, 1)))
+    tdeg, adeg = 360.0 / prior.tilt_cpr, 360.0 / prior.gimbal_cpr
+    t0 = 0.0
+    for i, ((tm, tr), (am, ar)) in enumerate(curves):
+        t = t0 + np.arange(tr.size) * 1e-3
+        ax.plot(t, (tr - result.phi_zero) * tdeg, color="C0", lw=1.0, label="recorded" if i == 0 else None)
+        ax.plot(t, (tm - result.phi_zero) * tdeg, color="C3", lw=0.9, ls="--",
+                label="fitted model (open loop, recorded duty)" if i == 0 else None)
+        axa.plot(t, ar * adeg, color="C0", lw=1.0)
+        axa.plot(t, am * adeg, color="C3", lw=0.9, ls="--")
+        axr.plot(t, tr - tm, color="C2", lw=0.6, label="tilt" if i == 0 else None)
+        axr.plot(t, ar - am, color="C4", lw=0.6, label="gimbal" if i == 0 else None)
+        t0 = t[-1] + 0.03
+    ax.set_ylabel("tilt phi [deg]")
+    axa.set_ylabel("gimbal alpha [deg]")
+    axr.set_ylabel("residual [counts]")
+    axr.set_xlabel("time [s] (the m2 steps one after another)")
+    v, s = result.values, result.sigma
+    ax.set_title("body experiment: J = %.4g +- %.2g kg m^2, k7 g = %.4g +- %.2g N m"
+                 % (v["J"], s["J"], v["k7g"], s["k7g"]), fontsize=9)
+    ax.legend(loc="upper right", fontsize=8)
+    axr.legend(loc="upper right", fontsize=8)
+    for a in (ax, axa, axr):
+        a.grid(True, alpha=0.3)
+    fig.tight_layout()
+    return _save(plt, fig, path)
+
+
 def plot_dir(path):
     """--plot DIR exists (made if missing) and is writable."""
     try:

@@ -1,7 +1,9 @@
 """The experiments on the cart: preconditions, what the person holds, what is sent, what
 is recorded (the firmware's capture at the tick rate: gyrocart.device.capture).
 
-Safety: nothing here arms the cart to balance or saves a parameter.  The gimbal is driven
+Safety: nothing here arms the cart to balance or saves a parameter.  The body experiment
+needs the cart balancing: the person arms it (`gyrocart arm`) and lets go before; identify
+only steps the law's trim m2 (a LIVE parameter, RAM only) and puts it back in every case.  The gimbal is driven
 only by MOTOR_TEST pulses (bounded and ended by the firmware itself, refused while
 balancing); the flywheel by the firmware's own spin-up (ARM in INIT starts SPINUP only),
 with three spin-up parameters changed in RAM and put back in every case.  On any error or
@@ -80,6 +82,79 @@ def check_idle(cart, what):
         raise DeviceRefused("identify %s: the cart leans %.1f deg; hold it upright (within %g deg)"
                             % (what, tilt, TILT_MAX_DEG))
     return x
+
+
+WHEEL_AT_SPEED = 0.05    # the body experiment wants the flywheel within this of wheel_rpm
+
+
+def check_balancing(cart, what="body"):
+    """The body experiment's preconditions: BALANCING, the flywheel at its wheel_rpm, the
+    cart near upright."""
+    x = snapshot(cart)
+    if x.state != names.BALANCING:
+        raise DeviceRefused("identify %s: the cart is in %s; it must be balancing: hold it upright, "
+                            "`gyrocart arm`, let go, then run the body experiment"
+                            % (what, names.state_name(x.state)))
+    target = cart.get(["wheel_rpm"])["wheel_rpm"] if "wheel_rpm" in cart.params().by_name else None
+    if target and abs(x.wheel_rpm - target) > WHEEL_AT_SPEED * target:
+        raise DeviceRefused("identify %s: the flywheel turns at %d rpm, not at its wheel_rpm %d: wait "
+                            "until it is at speed" % (what, x.wheel_rpm, target))
+    tilt = tilt_deg(cart, x.phi)
+    if abs(tilt) > TILT_MAX_DEG:
+        raise DeviceRefused("identify %s: the cart leans %.1f deg (more than %g)" % (what, tilt, TILT_MAX_DEG))
+    return x
+
+
+BODY_CHANNELS = ("phi", "alpha", "gimbal_duty", "wheel_duty", "wheel_count")
+
+
+def body_experiment(cart, person, steps=None):
+    """Steps of the law's trim m2 while the cart balances; returns [dict(phi, alpha,
+    gimbal_duty (law sense), wheel_duty, wheel_count (unwrapped))], one per step, counts and PWM steps
+    per tick.  m2 is put back to the value found, whatever happens (error, Ctrl-C, the
+    cart falling); the cart is left in the state it was in."""
+    capture = _capture()
+    steps = plan.BODY_STEPS if steps is None else steps
+    check_balancing(cart)
+    table = cart.params()
+    if "m2" not in table.by_name:
+        raise UsageError("identify body: this firmware has no m2")
+    m2 = table.lookup("m2")
+    (base,) = cart.get_raw([m2])
+    sign = int(cart.get(["gmotor_sign"])["gmotor_sign"]) if "gmotor_sign" in table.by_name else 1
+    room = cart.capture_status().capacity // len(BODY_CHANNELS)
+    records = min(room, plan.BODY_RECORDS)
+    if records < plan.BODY_MIN_RECORDS:
+        raise DeviceRefused("identify body: the cart's capture buffer holds %d records of %d channels; "
+                            "the body experiment needs %d" % (room, len(BODY_CHANNELS), plan.BODY_MIN_RECORDS))
+    person.ask("identify.body",
+               "BODY: the cart balances by itself now: hands off the cart, the cage and the flywheel, "
+               "nothing for it to lean on, but stay ready to catch it. The trim m2 steps %s duty "
+               "(the gimbal moves to a new angle, the cart sways briefly); %.0f s in all."
+               % (", ".join("%+d" % v for v in steps), plan.body_seconds(steps)))
+    segs = []
+    try:
+        for i, value in enumerate(steps):
+            raw = int(max(m2.min, min(m2.max, base + value)))
+            progress("body step %d of %d: m2 %+d" % (i + 1, len(steps), raw))
+            rec = capture(cart, BODY_CHANNELS, records, during=lambda: cart.set_raw([(m2, raw)]))
+            state = snapshot(cart).state
+            if state != names.BALANCING:
+                raise DeviceRefused("identify body: the cart stopped balancing at step %d (now %s): "
+                                    "m2 put back, nothing written" % (i + 1, names.state_name(state)))
+            segs.append(dict(phi=np.asarray(rec["phi"]), alpha=np.asarray(rec["alpha"]),
+                             gimbal_duty=np.asarray(rec["gimbal_duty"]) * sign,
+                             wheel_duty=np.asarray(rec["wheel_duty"]),
+                             wheel_count=unwrap16(rec["wheel_count"])))
+            _rest(cart, plan.BODY_REST_MS)
+    finally:
+        try:
+            cart.set_raw([(m2, base)])
+        except Exception as exc:
+            raise DeviceError("identify body: could not put m2 back to %d (%s): it holds the "
+                              "experiment's value in RAM until the cart restarts (the EEPROM was "
+                              "not written)" % (base, exc)) from None
+    return segs
 
 
 def _stop_motor(cart):
