@@ -13,7 +13,9 @@ covariance is the cluster-robust ("sandwich") one,
     B^-1 (sum over blocks of s_b s_b^T) B^-1 G/(G-1),   B = J^T J,  s_b = J_b^T r_b,
 over G blocks of consecutive residuals, each block long compared with the correlation
 length measured on the residuals themselves (correlation_length: the integrated
-autocorrelation time, windowed as Sokal's), BLOCK_TAUS of them; a block never spans two
+autocorrelation time, windowed as Sokal's; the longest of the residuals' and of each
+global parameter's gradient terms J_ij r_i, which is what the sum above adds up),
+BLOCK_TAUS of them; a block never spans two
 recordings (the caller says which residuals form one recording in time order: `segments`).
 Parameters that act on one recording only (its initial state, its offset) are profiled
 out first (the global parameters' Jacobian is projected, recording by recording, off the
@@ -194,7 +196,10 @@ def fit(residuals, names, priors, n_nuisance=0, nuisance0=None, max_nfev=400, pr
     n_glob = int((~local).sum())
     Binv = np.linalg.pinv(Jo.T @ Jo)
     cov = (Binv * s2)[:n_glob, :n_glob]
-    tau = correlation_length(r, runs)
+    # the correlation length that matters to the sandwich is that of each residual's
+    # contribution to the gradient (J_i r_i): the residuals' own, or longer where a
+    # parameter's sensitivity oscillates with them (the body's nutation)
+    tau = max([correlation_length(r, runs)] + [correlation_length(Jo[:, j] * r, runs) for j in range(n_glob)])
     length = int(np.ceil(BLOCK_TAUS * tau))
     shortest = max(1, int(np.ceil(2 * tau)))
     robust, used = None, 0

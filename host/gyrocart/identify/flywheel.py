@@ -28,6 +28,7 @@ from .pwm import duty_fraction
 
 NAMES = ("I_G33", "K_t", "b_m", "tau_c")
 TICK = 1e-3
+SKIP_REST = True
 MAX_STEP = 20e-3
 
 
@@ -190,17 +191,26 @@ def fit_flywheel(prior, rec, names=NAMES):
             out.append((coast, [(t[coast.start], 0.0)], W0 * (1.0 + nu[1])))
         return out
 
+    # the records at rest before the drive are simulated but not fitted: the count's
+    # quantization error is the same in all of them (the wheel does not move), half a
+    # count from its mean over the moving records on average, and the profiled offset
+    # would carry that as a step at the start (a bias of ~1e-4 in I_G33)
+    first = int(np.flatnonzero(meas[:i0 + 1] != meas[0])[0]) - 1 if np.any(meas[:i0 + 1] != meas[0]) else i0
+    first = max(first, 0) if SKIP_REST else 0
+
     def residuals(v, nu):
         cart = with_wheel(prior, dict(priors, **v))
         res = []
-        for sl, ev, w0 in layout(nu):
+        for p, (sl, ev, w0) in enumerate(layout(nu)):
             r = simulate(cart, t[sl], ev, Omega0=w0) * cpr / TWO_PI - meas[sl]
+            if p == 0:
+                r = r[first:]
             res.append(r - r.mean())        # the piece's count offset, profiled out
         return np.concatenate(res)
 
     n_pieces = 2 if coast is not None else 1
     # the robust covariance's blocks lie within a piece (fitting.py)
-    segs = np.concatenate([np.zeros(np.arange(meas.size)[spin].size, dtype=int)] +
+    segs = np.concatenate([np.zeros(np.arange(meas.size)[spin].size - first, dtype=int)] +
                           ([np.ones(np.arange(meas.size)[coast].size, dtype=int)] if coast else []))
     res = fit(residuals, names, priors, n_nuisance=n_pieces, profiled=n_pieces, segments=segs)
     res.pieces = layout(res.nuisance)

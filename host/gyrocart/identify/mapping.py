@@ -31,6 +31,7 @@ GIMBAL = "gimbal"
 FLYWHEEL = "flywheel"
 BODY = "body"
 MARGIN = 1e-5        # a moved moment clears the triangle inequality by this (the file's 6 digits)
+MIN_I_B11 = 0.5      # of the prior's I_B11: below, the body's unmeasured m_B moves (entries_for)
 MAX_REL = 0.10       # a fitted value known to worse than this (1 sigma) is not determined: prior kept
 
 
@@ -116,6 +117,20 @@ def entries_for(prior, gimbal=None, flywheel=None, body=None):
     if body is not None:
         v = body.values
         I_B11, d1 = body_fields(cart, v)
+        if I_B11 < MIN_I_B11 * prior.I_B11:
+            # J holds less than the prior's m_B and d1 make of k8: the split is not seen, so
+            # the unmeasured m_B moves (up: d1 = k7 / m_B shrinks, and k8 with it) until
+            # I_B11 is the prior's share
+            m_cg = cart.m_C + cart.m_G
+            k7 = v["k7g"] / cart.g
+            room = (v["J"] - cart.k["k4"] - cart.I_L11 - (cart.y_l ** 2 + cart.z_l ** 2) * cart.m_L
+                    - MIN_I_B11 * prior.I_B11 - cart.d2 ** 2 * m_cg)
+            if room > 0 and k7 > cart.d2 * m_cg:
+                m_B = (k7 - cart.d2 * m_cg) ** 2 / room
+                e.move("body", "m_B", m_B, "raised so that I_B11 stays positive with the identified "
+                       "J and k7 (not measured: only k7 and J are seen)")
+                cart = cart.with_(m_B=m_B)
+                I_B11, d1 = body_fields(cart, v)
         g = cart.g
         # absolute covariance of (J, k7 g) from the fit's (of their logarithms)
         C = body.cov if body.cov is not None else [[body.rel("J") ** 2, 0.0], [0.0, body.rel("k7g") ** 2]]
@@ -129,7 +144,8 @@ def entries_for(prior, gimbal=None, flywheel=None, body=None):
               "part" % v["J"])
         e.fit("body", "d1", d1, s_d1, BODY, "k7 g = %.5g N m: d1 with m_B, d2, m_C, m_G at their "
               "priors" % v["k7g"])
-        e.keep("body", "m_B", "only k7 = d1 m_B + d2 (m_C + m_G) is seen")
+        if ("body", "m_B") not in e.moved:
+            e.keep("body", "m_B", "only k7 = d1 m_B + d2 (m_C + m_G) is seen")
         b22, b33 = _triangle(e, "body", "I_B11", I_B11, (cart.I_B22, cart.I_B33), ("I_B22", "I_B33"))
         cart = cart.with_(I_B11=I_B11, d1=d1, I_B22=b22, I_B33=b33)
     return e, cart

@@ -49,3 +49,28 @@ def test_flywheel_recovers_its_combinations(seed):
     rec = synth.flywheel_recording(truth, noise_counts=0.3, seed=2, offset_counts=-1234)
     r = flywheel.fit_flywheel(prior, rec)
     check(r, flywheel.wheel_values(truth))
+
+
+BODY_TOL = 0.05
+
+
+@pytest.mark.parametrize("seed", CARTS)
+def test_body_recovers_J_and_k7g(seed):
+    """The body experiment on model data (synth_body.py: the Plant balancing under an LQR
+    law, m2 steps, the wheel in a speed loop, noise on both encoders): J and k7 g within
+    5 % and three sigmas; the prior holds the truth's gimbal and wheel values (what the
+    other two experiments give) and the shipped body."""
+    import synth_body
+    from gyrocart.identify import body
+    from gyrocart.model.cart import load_cart
+    truth, _ = truth_and_prior(seed)
+    ship = load_cart()
+    prior = truth.with_(I_B11=ship.I_B11, d1=ship.d1, m_B=ship.m_B)
+    segs = synth_body.body_segments(truth, noise_counts=0.3, seed=5)
+    r = body.fit_body(prior, segs)
+    tv = body.body_values(truth)
+    bad = ["%s: %.5g +- %.2g, true %.5g (%.2f %%)" % (k, r.values[k], r.sigma[k], tv[k],
+                                                     100 * (r.values[k] - tv[k]) / tv[k])
+           for k in r.names if abs(r.values[k] - tv[k]) > min(BODY_TOL * tv[k], COVER * r.sigma[k])]
+    assert not bad, "; ".join(bad)
+    assert 0.3 < r.rms < 0.6, r.rms          # quantization and the noise, in counts

@@ -72,7 +72,7 @@ def run(capsys, *argv):
 
 
 @pytest.mark.parametrize("argv, status, words", [
-    (["--experiment", "body"], exits.USAGE, "--experiment"),
+    (["--experiment", "wheel"], exits.USAGE, "--experiment"),
     (["--from-recording", "{tmp}/missing.npz"], exits.INPUT_FILE, "no such recording"),
     (["--from-recording", "{tmp}/junk.npz"], exits.INPUT_FILE, "not a recording"),
     (["--from-recording", "{rec}", "--out", "{tmp}/no/such/dir/x.toml"], exits.OUTPUT_FILE, "--out"),
@@ -86,3 +86,38 @@ def test_mistakes_are_one_line(capsys, recorded, tmp_path, argv, status, words):
         if "--out" not in argv else run(capsys, "identify", *argv)
     assert got == status and words in line, line
     assert not (tmp_path / "out.toml").exists()
+
+
+def test_identify_body_from_a_recording(gyrocart, tmp_path):
+    """The body experiment's recording (model data): the file gets body.I_B11 and body.d1
+    with +- and "from the body experiment", m_B kept or moved and said so; J and k7 as identified
+    (near the truth); the plot is written."""
+    import synth_body
+    text, truth = randcart.draw(22)
+    ship = load_cart()
+    ptext = randcart.set_values(text, {("body", "I_B11"): ship.I_B11, ("body", "d1"): ship.d1,
+                                       ("body", "m_B"): ship.m_B})
+    (tmp_path / "prior.toml").write_text(ptext)
+    segs = synth_body.body_segments(truth, noise_counts=0.3, seed=6, steps=(60, 0, -60, 0, 60, 0))
+    icli.save_recording(str(tmp_path / "rec.npz"), dict(body=segs))
+    out, plots = tmp_path / "identified.toml", tmp_path / "plots"
+    status, stdout, err = gyrocart("identify", "--from-recording", tmp_path / "rec.npz", "--prior",
+                                   tmp_path / "prior.toml", "--out", out, "--plot", plots,
+                                   "--experiment", "body")
+    assert status == 0, err
+    cart = load_cart(str(out))
+    assert math.isclose(cart.k["J"], truth.k["J"], rel_tol=0.05)
+    assert math.isclose(cart.k["k7"], truth.k["k7"], rel_tol=0.05)
+    text = out.read_text()
+    fitted = [l for l in text.splitlines() if "from the body experiment" in l]
+    assert sorted(l.split("=")[0].strip() for l in fitted) == ["I_B11", "d1"], fitted
+    assert all("+-" in l and "ASSUMED" not in l for l in fitted), fitted
+    # m_B is not seen: kept, or moved where the prior's would leave I_B11 negative
+    assert re.search(r"\nm_B = [^\n]*(not determined by identify|ASSUMED, moved from)", text)
+    assert (plots / "body.png").stat().st_size > 10000
+
+
+def test_body_with_others_on_the_cart_is_one_line(capsys, tmp_path):
+    status, _, line = run(capsys, "identify", "--port", "/dev/null", "--experiment", "flywheel,body",
+                          "--out", tmp_path / "out.toml")
+    assert status == exits.USAGE and "body runs on its own" in line, line
