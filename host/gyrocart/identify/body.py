@@ -29,7 +29,12 @@ jumps with its speed measurement's resolution; holding the speed or the duty con
 instead biases J by a few tenths of a per cent), and its tachometer count is fitted with the
 angles (it fixes the speed, so H).  Nuisances: per segment the initial state (phi, phi',
 alpha, alpha', Omega); for all, the tilt count at which the body is upright (the tilt
-encoder's zero against gravity).  The gimbal count's zero is
+encoder's zero against gravity), and the duties' lag within the tick.  That lag (the
+sensors are read at the tick's entry, a duty reaches the bridge a little after the next
+one's: the interrupt's latency, the PWM period it waits for) is not known to better than
+a few hundredths of a tick, and J depends on it steeply (the gimbal's torque against the
+nutation's phase: about -4 % per tick on the shipped cart): fitted, its uncertainty goes
+into J's, as it must (fixed at 0, J came out 0.1-0.2 % high in the HIL at 3-5 sigma).  The gimbal count's zero is
 taken as the gimbal's centre (it enters only through cos alpha).
 """
 
@@ -45,6 +50,13 @@ from .pwm import duty_fraction
 
 NAMES = ("J", "k7g")
 N_STATE = 5              # nuisances per segment: phi, phi', alpha, alpha', Omega at its start
+G = 2                    # global nuisances: the tilt count at upright, the duties' lag within a tick
+LAG0 = 0.05              # its starting value (ticks)
+MAX_LAG = 0.5            # |lag| below this (fitted through a tanh: a whole tick more is DELAY's)
+
+
+def _lag(u):
+    return MAX_LAG * float(np.tanh(u))
 DT = 1e-3
 RATE_TICKS = 10          # the initial rates are fitted in counts per RATE_TICKS ticks (scaling)
 START_RECORDS = 12       # records over which the starting point's initial state is estimated
@@ -75,12 +87,15 @@ def edges_per_rev(cart):
     return cart.tach_cpr // 4
 
 
-def simulate(cart, seg, state, delay=DELAY):
+def simulate(cart, seg, state, delay=DELAY, lag=0.0):
     """(tilt, alpha, wheel angle) in rad at each record of the segment from record `delay`
     on (the duties that drive the first step are then recorded ones), the cart free from
     `state` (phi, phidot, alpha, alphadot, Omega) at that record, both bridges driven by
-    their recorded duties `delay` ticks late (a wheel duty of 0: the bridge coasts)."""
+    their recorded duties `delay` ticks late and `lag` of a tick more (the first `lag` of
+    each tick still at the duty before; a negative lag: the last of it already at the next
+    duty; a wheel duty of 0: the bridge coasts)."""
     phi0, phid0, a0, ad0, Om0 = state
+    lag = min(max(float(lag), -0.999), 0.999)
     p = Plant(cart, phi=phi0, alpha=a0, phidot=phid0, alphadot=ad0, Omega=Om0)
     p.tilt = phi0 - phid0 / (TWO_PI * cart.tilt_bandwidth_hz)    # the sensor filter in its steady lag
     d = duty_fraction(seg["gimbal_duty"])
@@ -90,7 +105,16 @@ def simulate(cart, seg, state, delay=DELAY):
     step = p.step
     for k in range(n):
         tilt[k], alpha[k], theta[k] = p.tilt, p.alpha, p.theta
-        step(DT, d[k], False, w[k], w[k] == 0.0)
+        if lag > 0.0:
+            j = max(k - 1, 0)
+            step(lag * DT, d[j], False, w[j], w[j] == 0.0)
+            step((1.0 - lag) * DT, d[k], False, w[k], w[k] == 0.0)
+        elif lag < 0.0:             # (a duty ahead of the tick: smooth through 0 for the fit)
+            j = min(k + 1, d.size - 1)
+            step((1.0 + lag) * DT, d[k], False, w[k], w[k] == 0.0)
+            step(-lag * DT, d[j], False, w[j], w[j] == 0.0)
+        else:
+            step(DT, d[k], False, w[k], w[k] == 0.0)
     return tilt, alpha, theta
 
 
@@ -131,11 +155,11 @@ def fit_body(prior, segments, names=NAMES, delay=DELAY):
     wheel_count)] (counts and PWM steps per tick, the cart balancing).  Nuisances: the
     tilt count at upright (one), and per segment its initial state; each segment's
     tachometer offset is profiled out.  Returns a FitResult with .states (per segment,
-    SI) and .phi_zero (counts)."""
+    SI), .phi_zero (counts) and .lag (ticks)."""
     priors = body_values(prior)
     meas = _measured(segments, delay)
     phi_zero = float(np.median(np.concatenate([m[0] for m in meas])))
-    nu0 = [phi_zero] + [x for m in meas for x in start_state(m[0], m[1], m[2], phi_zero)]
+    nu0 = [phi_zero, float(np.arctanh(LAG0 / MAX_LAG))] + [x for m in meas for x in start_state(m[0], m[1], m[2], phi_zero)]
     S = len(segments)
 
     def residuals(v, nu):
@@ -143,8 +167,8 @@ def fit_body(prior, segments, names=NAMES, delay=DELAY):
         sp, sa, sw = _scales(cart)
         out = []
         for i, s in enumerate(segments):
-            tilt, alpha, theta = simulate(cart, s, _state(cart, nu[1 + N_STATE * i:1 + N_STATE * (i + 1)]),
-                                          delay)
+            tilt, alpha, theta = simulate(cart, s, _state(cart, nu[G + N_STATE * i:G + N_STATE * (i + 1)]),
+                                          delay, _lag(nu[1]))
             out.append(tilt * sp + nu[0] - meas[i][0])
             out.append(alpha * sa - meas[i][1])
             rw = theta * sw - meas[i][2]
@@ -156,20 +180,21 @@ def fit_body(prior, segments, names=NAMES, delay=DELAY):
     sizes = [3 * m[0].size for m in meas]
     n = sum(sizes)
     m = len(names)
-    sparsity = np.zeros((n, m + 1 + N_STATE * S), dtype=bool)
-    sparsity[:, :m + 1] = True
+    sparsity = np.zeros((n, m + G + N_STATE * S), dtype=bool)
+    sparsity[:, :m + G] = True
     row = 0
     for i, k in enumerate(sizes):
-        sparsity[row:row + k, m + 1 + N_STATE * i:m + 1 + N_STATE * (i + 1)] = True
+        sparsity[row:row + k, m + G + N_STATE * i:m + G + N_STATE * (i + 1)] = True
         row += k
     # one recording per step (its initial state is local to it): the tilt's records in
     # time, then the gimbal's, then the tachometer's
     segs = np.concatenate([np.full(k, i) for i, k in enumerate(sizes)])
-    res = fit(residuals, names, priors, n_nuisance=1 + N_STATE * S, nuisance0=nu0, segments=segs,
+    res = fit(residuals, names, priors, n_nuisance=G + N_STATE * S, nuisance0=nu0, segments=segs,
               jac_sparsity=sparsity, profiled=S)
     cart = with_body(prior, res.values)
     res.phi_zero = float(res.nuisance[0])
-    res.states = [_state(cart, res.nuisance[1 + N_STATE * i:1 + N_STATE * (i + 1)]) for i in range(S)]
+    res.lag = _lag(res.nuisance[1])
+    res.states = [_state(cart, res.nuisance[G + N_STATE * i:G + N_STATE * (i + 1)]) for i in range(S)]
     return res
 
 
@@ -179,6 +204,6 @@ def fitted_curves(prior, segments, result, delay=DELAY):
     sp, sa, _ = _scales(cart)
     out = []
     for s, st, m in zip(segments, result.states, _measured(segments, delay)):
-        tilt, alpha, _ = simulate(cart, s, st, delay)
+        tilt, alpha, _ = simulate(cart, s, st, delay, result.lag)
         out.append(((tilt * sp + result.phi_zero, m[0]), (alpha * sa, m[1])))
     return out
