@@ -28,7 +28,6 @@ from .pwm import duty_fraction
 
 NAMES = ("I_G33", "K_t", "b_m", "tau_c")
 TICK = 1e-3
-SKIP_REST = True
 MAX_STEP = 20e-3
 
 
@@ -195,8 +194,9 @@ def fit_flywheel(prior, rec, names=NAMES):
     # quantization error is the same in all of them (the wheel does not move), half a
     # count from its mean over the moving records on average, and the profiled offset
     # would carry that as a step at the start (a bias of ~1e-4 in I_G33)
-    first = int(np.flatnonzero(meas[:i0 + 1] != meas[0])[0]) - 1 if np.any(meas[:i0 + 1] != meas[0]) else i0
-    first = max(first, 0) if SKIP_REST else 0
+    # (the last record at rest is kept: where the count first moves)
+    moved = np.flatnonzero(meas[:i0 + 1] != meas[0])
+    first = max(int(moved[0]) - 1, 0) if moved.size else i0
 
     def residuals(v, nu):
         cart = with_wheel(prior, dict(priors, **v))
