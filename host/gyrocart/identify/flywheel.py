@@ -29,7 +29,6 @@ from .pwm import duty_fraction
 NAMES = ("I_G33", "K_t", "b_m", "tau_c")
 TICK = 1e-3
 MAX_STEP = 20e-3
-GROUP_RECORDS = 25     # records per group of the cluster-robust covariance (fitting.py)
 
 
 def edges_per_rev(cart):
@@ -191,18 +190,29 @@ def fit_flywheel(prior, rec, names=NAMES):
             out.append((coast, [(t[coast.start], 0.0)], W0 * (1.0 + nu[1])))
         return out
 
+    # the records at rest before the drive are simulated but not fitted: the count's
+    # quantization error is the same in all of them (the wheel does not move), half a
+    # count from its mean over the moving records on average, and the profiled offset
+    # would carry that as a step at the start (a bias of ~1e-4 in I_G33)
+    # (the last record at rest is kept: where the count first moves)
+    moved = np.flatnonzero(meas[:i0 + 1] != meas[0])
+    first = max(int(moved[0]) - 1, 0) if moved.size else i0
+
     def residuals(v, nu):
         cart = with_wheel(prior, dict(priors, **v))
         res = []
-        for sl, ev, w0 in layout(nu):
+        for p, (sl, ev, w0) in enumerate(layout(nu)):
             r = simulate(cart, t[sl], ev, Omega0=w0) * cpr / TWO_PI - meas[sl]
+            if p == 0:
+                r = r[first:]
             res.append(r - r.mean())        # the piece's count offset, profiled out
         return np.concatenate(res)
 
     n_pieces = 2 if coast is not None else 1
-    idx = np.concatenate([np.arange(meas.size)[spin]] + ([np.arange(meas.size)[coast]] if coast else []))
-    groups = idx // GROUP_RECORDS
-    res = fit(residuals, names, priors, n_nuisance=n_pieces, profiled=n_pieces, groups=groups)
+    # the robust covariance's blocks lie within a piece (fitting.py)
+    segs = np.concatenate([np.zeros(np.arange(meas.size)[spin].size - first, dtype=int)] +
+                          ([np.ones(np.arange(meas.size)[coast].size, dtype=int)] if coast else []))
+    res = fit(residuals, names, priors, n_nuisance=n_pieces, profiled=n_pieces, segments=segs)
     res.pieces = layout(res.nuisance)
     return res
 
