@@ -286,9 +286,9 @@ class LoopEngine:
         lock = r.lock
         # held: by the scenario until its release (a hand, or the release on drive, is the runner's)
         held = r.held and (r.hand is not None or r.release_on_drive or r.release is None)
-        # the tachometer's edge jitter (pushes.TachJitter) is the runner's alone: with it on,
+        # the sensors' edge jitter (pushes.EdgeJitter) is the runner's alone: with it on,
         # every step is the runner's
-        return not (held or r.noise.tach is not None or r.grounded or lock.relock or lock.boundary is not None or out.hold_left
+        return not (held or r.noise.edges_on or r.grounded or lock.relock or lock.boundary is not None or out.hold_left
                     or r.resume is not None or r._tx or r.stopping or r.final_seq is not None
                     or r.pause_hook or r.reply_hook or (r.pacer is not None and r.pacer.pending))
 

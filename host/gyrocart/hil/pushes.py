@@ -24,12 +24,22 @@ class Disturbances:
 
 class Noise:
     """Gaussian noise on the encoder positions (counts), from the scenario's seed, and
-    the tachometer's edges displaced (TachJitter, tach_pulses > 0)."""
+    each sensor's edges displaced (EdgeJitter: tilt_edge, gimbal_edge in counts,
+    tach_edge in pulses; 0 is none)."""
 
-    def __init__(self, seed, tilt_counts, gimbal_counts, tach_pulses=0.0):
+    def __init__(self, seed, tilt_counts, gimbal_counts, tilt_edge=0.0, gimbal_edge=0.0, tach_edge=0.0):
         self.rng = np.random.default_rng(seed)
         self.n_tilt, self.n_gim = tilt_counts, gimbal_counts
-        self.tach = TachJitter(seed, tach_pulses) if tach_pulses else None
+        self.jitter = [EdgeJitter(seed, w, per, salt) if w else None
+                       for w, per, salt in ((tilt_edge, 1, SALT_TILT), (gimbal_edge, 1, SALT_GIMBAL),
+                                            (tach_edge, 2, SALT_TACH))]
+        self.edges_on = any(self.jitter)
+
+    @classmethod
+    def from_scenario(cls, seed, noise):
+        g = noise.get
+        return cls(seed, noise["tilt_counts"], noise["gimbal_counts"], g("tilt_edge_counts", 0.0),
+                   g("gimbal_edge_counts", 0.0), g("tach_edge_pulses", 0.0))
 
     def apply(self, tilt_pts, gim_pts):
         if self.n_tilt and tilt_pts:
@@ -40,15 +50,17 @@ class Noise:
             gim_pts = [(o, p + dz) for (o, p), dz in zip(gim_pts, z)]
         return tilt_pts, gim_pts
 
-    def apply_tach(self, wheel_pts):
-        """The tachometer's points (pulses) as its displaced edges put them."""
-        if self.tach is None or not wheel_pts:
-            return wheel_pts
-        pos = self.tach.position
-        return [(o, pos(p)) for o, p in wheel_pts]
+    def apply_edges(self, tilt_pts, gim_pts, wheel_pts):
+        """The three sensors' points (tilt and gimbal in states, the tach in pulses) as
+        their displaced edges put them."""
+        if not self.edges_on:
+            return tilt_pts, gim_pts, wheel_pts
+        return tuple(pts if j is None or not pts else [(o, j.position(p)) for o, p in pts]
+                     for j, pts in zip(self.jitter, (tilt_pts, gim_pts, wheel_pts)))
 
 
 _M64 = (1 << 64) - 1
+SALT_TILT, SALT_GIMBAL, SALT_TACH = 0x74696C74, 0x67696D62, 0x74616368     # one draw per sensor
 
 
 def _mix64(x):
@@ -59,37 +71,38 @@ def _mix64(x):
     return x ^ (x >> 31)
 
 
-class TachJitter:
-    """The tachometer's edges, each displaced by its own draw, uniform within +-`pulses`
-    of a pulse period (0 <= pulses < MAX_PULSES).
+class EdgeJitter:
+    """A sensor's edges, each displaced by its own draw, uniform within +-`width` (in the
+    sensor's unit: x4 counts of an encoder, pulses of the tachometer), 0 <= width <
+    max_width(per_unit); the edges lie at every 1/per_unit of the unit (a quadrature
+    state per count; the tachometer's rising and falling edge per pulse: 2).
 
-    A single-channel tachometer's error is where its edges fall: the code wheel's line
-    and pulse-width errors and the comparator's threshold move each edge by a fraction of
-    a pulse.  Edge j (the j-th half pulse of the unwrapped position, rising and falling
-    alike) lies at j + e_j half pulses, e_j a function of (seed, j) only (splitmix64, not
-    the encoders' generator, whose draws stay as they were): the same edge is where it
-    was when the wheel comes back over it, a wheel at rest makes no edges, the edges keep
-    their order (|e_j| < 1/2 half pulse), and the count up to any instant is the true
-    count within one (a window's, within two).  position(u) maps the true position (pulses) to the one whose integer
-    half pulses are the displaced edges: linear between them, so the harness, which
+    An incremental encoder's error is where its edges fall: the code wheel's line and
+    pulse-width errors and the comparator's threshold move each edge by a fraction of a
+    state.  Edge j (the j-th of the unwrapped position) lies at j + e_j edge spacings,
+    e_j a function of (seed, sensor, j) only (splitmix64, not the Gaussian noise's
+    generator, whose draws stay as they were): the same edge is where it was when the
+    sensor comes back over it, a sensor at rest makes no edges (no chatter), the edges
+    keep their order (|e_j| < 1/2 spacing), and the count up to any instant is the true
+    count within one (a window's, within two).  position(u) maps the true position to the
+    one whose edges are the displaced ones: linear between them, so the harness, which
     moves linearly between the points it is given and times every edge, puts the edges
     at the step's points where they belong."""
 
-    MAX_PULSES = 0.25
-
-    def __init__(self, seed, pulses):
-        if not 0.0 <= pulses < self.MAX_PULSES:
-            raise ValueError("tach_pulses: 0 <= pulses < %g, got %g" % (self.MAX_PULSES, pulses))
-        self.a = 2.0 * pulses                       # in half pulses
-        self.key = _mix64((int(seed) ^ 0x7461636820656467) & _M64)
+    def __init__(self, seed, width, per_unit=1, salt=SALT_TACH):
+        if not 0.0 <= width < max_width(per_unit):
+            raise ValueError("edge jitter: 0 <= width < %g, got %g" % (max_width(per_unit), width))
+        self.per = float(per_unit)
+        self.a = width * per_unit                   # in edge spacings
+        self.key = _mix64((int(seed) ^ (salt << 32) ^ 0x6564676521) & _M64)
 
     def edge(self, j):
-        """Edge j's displacement in half pulses, uniform in [-a, a)."""
+        """Edge j's displacement in edge spacings, uniform in [-a, a)."""
         u = (_mix64(self.key ^ (j & _M64)) >> 11) * (1.0 / (1 << 53))
         return self.a * (2.0 * u - 1.0)
 
     def position(self, u):
-        v = 2.0 * u
+        v = self.per * u
         j = math.floor(v)
         e = self.edge
         lo = j + e(j)
@@ -100,4 +113,9 @@ class TachJitter:
             k = j
             if v >= hi:
                 k, lo, hi = j + 1, hi, j + 2 + e(j + 2)
-        return 0.5 * (k + (v - lo) / (hi - lo))
+        return (k + (v - lo) / (hi - lo)) / self.per
+
+
+def max_width(per_unit):
+    """The largest edge jitter (exclusive) that keeps the edges in order: half a spacing."""
+    return 0.5 / per_unit

@@ -290,8 +290,7 @@ class Runner:
 
         self.dist = Disturbances(scn.disturbances)
         self.faults = Faults(scn.faults, enc, res.events, self.elf)
-        self.noise = Noise(scn.seed, scn.noise["tilt_counts"], scn.noise["gimbal_counts"],
-                           scn.noise.get("tach_pulses", 0.0))
+        self.noise = Noise.from_scenario(scn.seed, scn.noise)
         self.serial, self.si = self._serial_schedule(), 0
         self.end_t = self.duration   # None: until stopped (pty)
         self.recorder = Recorder(self.keep_rows, self.stream_csv)
@@ -450,7 +449,7 @@ class Runner:
         if sf.stuck:
             tilt_pts = []
         tilt_pts, gim_pts = self.noise.apply(tilt_pts, gim_pts)
-        wheel_pts = self.noise.apply_tach(wheel_pts)
+        tilt_pts, gim_pts, wheel_pts = self.noise.apply_edges(tilt_pts, gim_pts, wheel_pts)
         uart = self._uart_in()
         plant = self.plant
         i_g, i_w = plant.i_gimbal, plant.i_wheel

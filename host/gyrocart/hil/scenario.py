@@ -63,9 +63,12 @@ SECTIONS = {
     "noise": {
         "tilt_counts": (_NONNEG, 0.0),   # std dev of the tilt encoder position noise (x4 counts)
         "gimbal_counts": (_NONNEG, 0.0),
-        # the tachometer's edges each displaced by a uniform draw within +- this fraction of
-        # a pulse (pushes.TachJitter; below 0.25, so that the edges keep their order)
-        "tach_pulses": (_NONNEG, 0.0),
+        # each edge displaced by its own uniform draw within +- this (pushes.EdgeJitter): the
+        # encoders' in x4 counts (below 0.5), the tachometer's in pulses (below 0.25), so
+        # that the edges keep their order
+        "tilt_edge_counts": (_NONNEG, 0.0),
+        "gimbal_edge_counts": (_NONNEG, 0.0),
+        "tach_edge_pulses": (_NONNEG, 0.0),
     },
     "plant": {
         "ground_deg": (_POS, 30.0),      # the cart lies on the ground at this |phi|
@@ -405,10 +408,12 @@ def parse_scenario(doc, path, param_table):
     if sec["firmware"]["spin"] and sec["initial"]["hold_s"] < 0.15:
         _fail(path, "initial.hold_s", "must be at least 0.15 s: the flywheel is started 0.1 s "
               "into the hold (or set firmware.spin = false)")
-    from .pushes import TachJitter
-    if not sec["noise"]["tach_pulses"] < TachJitter.MAX_PULSES:
-        _fail(path, "noise.tach_pulses", "must be below %g (a fraction of a pulse: the edges keep "
-              "their order), got %g" % (TachJitter.MAX_PULSES, sec["noise"]["tach_pulses"]))
+    from .pushes import max_width
+    for key, per, unit in (("tilt_edge_counts", 1, "count"), ("gimbal_edge_counts", 1, "count"),
+                           ("tach_edge_pulses", 2, "pulse")):
+        if not sec["noise"][key] < max_width(per):
+            _fail(path, "noise." + key, "must be below %g (a fraction of a %s: the edges keep their "
+                  "order), got %g" % (max_width(per), unit, sec["noise"][key]))
     if sec["plant"]["wheel_supply_to"] > 1.0:
         _fail(path, "plant.wheel_supply_to", "a sag: at most 1 (the cart file's supply), got %g"
               % sec["plant"]["wheel_supply_to"])

@@ -14,11 +14,20 @@ HIL = os.path.join(ROOT, "hil", "build", "gyrocart-hil")
 SPEED = 30.0
 
 
-def write_scenario(path, cart_path):
+def write_scenario(path, cart_path, noise=None, seed=None, params=None):
+    """The bench scenario on the cart file cart_path; noise: {key: value} of its [noise]
+    section (tilt_counts, gimbal_counts, gimbal_edge_counts, ...: docs/sim.md), seed: its
+    noise seed, params: {wire name: raw} the firmware is given at boot ([firmware] params)."""
     with open(SCENARIO) as f:
         text = f.read()
+    if params:
+        assert text.count("\n[firmware]\n") == 1
+        text = text.replace("\n[firmware]\n", "\n[firmware]\nparams = { %s }\n" % ", ".join(
+            "%s = %d" % kv for kv in sorted(params.items())))
+    head = 'cart = "%s"\n' % cart_path + ("seed = %d\n" % seed if seed is not None else "")
+    tail = "\n[noise]\n" + "".join("%s = %r\n" % kv for kv in noise.items()) if noise else ""
     with open(path, "w") as f:
-        f.write('cart = "%s"\n' % cart_path + text)
+        f.write(head + text + tail)
     return path
 
 

@@ -70,3 +70,28 @@ def prior_for(truth_text):
     vals = {(sec, key): doc[sec][key] for sec, keys in MEASURED.items() for key in keys}
     text = set_values(shipped_text(), vals)
     return text, parse_cart(tomllib.loads(text), "prior")
+
+
+def top_rpm(cart):
+    """The flywheel's steady speed (rpm) at full duty: its motor's torque at the supply
+    against its back-EMF, viscous and Coulomb friction (model/motor.py's steady state)."""
+    m, b = cart.wheel_motor, cart.bridge
+    R_t = m.R + 2 * b.R_ds_on
+    W = (b.V_s * m.K_t / R_t - m.tau_c) / (m.K_t * m.K_e / R_t + m.b_m)
+    return W * 30.0 / 3.141592653589793
+
+
+def operating_speed(text, keep=0.96, lower_to=0.85):
+    """(text, Cart) with the flywheel's operating speed wheel.Omega_rpm lowered, when it
+    is above `keep` of the speed the wheel motor reaches at full duty (the shipped cart
+    runs at 5000 of its 5230 rpm: 0.956), to `lower_to` of that speed (to 100 rpm): the
+    operating speed is the person's choice (like the gains), and a drawn motor with a
+    larger back-EMF constant may not reach the shipped 5000 rpm at all (the firmware then
+    never gets to READY).  Unchanged otherwise."""
+    cart = parse_cart(tomllib.loads(text), "cart")
+    rpm = tomllib.loads(text)["wheel"]["Omega_rpm"]
+    top = top_rpm(cart)
+    if rpm <= keep * top:
+        return text, cart
+    new = set_values(text, {("wheel", "Omega_rpm"): 100.0 * int(lower_to * top / 100.0)})
+    return new, parse_cart(tomllib.loads(new), "cart")

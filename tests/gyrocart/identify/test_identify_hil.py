@@ -5,10 +5,11 @@ off (an offset).  identify starts from the prior a person would have (the shippe
 file with the measured R and N) and must recover each identified value within 5 % of the
 truth (friction within 15 %), with the truth inside four of its reported sigmas (COVER).
 
-The HIL's gimbal encoder has no noise of its own (its edges are timed to the cycle; the
-HIL adds noise to the tilt encoder only): noise on the recorded angle is tested on model
-data (test_fit_model.py).  Also here: Ctrl-C in the middle of the experiment leaves the
-cart in INIT with the gimbal braked and no capture running."""
+These runs have no sensor noise (the HIL's encoders, edges timed to the cycle, are exact
+unless the scenario's [noise] says otherwise); with noise on the gimbal encoder, the tilt
+encoder and the tachometer, and both encoders' zeros off: test_identify_hil_noise.py (and
+on model data test_fit_model.py).  Also here: Ctrl-C in the middle of the experiment
+leaves the cart in INIT with the gimbal braked and no capture running."""
 
 import os
 import re
