@@ -66,7 +66,7 @@ include hil/plant/plant.mk
 include tests/tests.mk
 include bench/bench.mk
 
-.PHONY: all help deps deps-fw deps-host firmware host-tests test sim bench reliability docs flash fuses eeprom-dump fw-vars fresh-check clean distclean
+.PHONY: all help deps deps-fw deps-host firmware host-tests test sim bench reliability docs flash fuses eeprom-dump fw-vars fresh-check clean distclean identify-plots
 .DEFAULT_GOAL := firmware
 
 all: firmware host-tests
@@ -83,6 +83,7 @@ help:
 	@echo "make fuses         write the Robostix fuse bytes (see firmware/fuses.mk)"
 	@echo "make eeprom-dump   read the EEPROM into $(FW_BUILD)/eeprom-dump.hex"
 	@echo "make docs          regenerate generated documentation (docs/pins.md, docs/hardware.md, docs/protocol.md)"
+	@echo "make identify-plots  docs/figures/identify/*.png: identify's plots from a simulated run"
 	@echo "make fresh-check   README's make sim + make test in a pristine Debian 12 (root, slow)"
 	@echo "make clean         remove build outputs (keeps .venv)"
 
@@ -194,6 +195,10 @@ reliability: deps firmware $(HIL_BIN)
 docs: docs/pins.md $(FW_ELF) | $(DEPS_HOST)
 	$(PYTHON) firmware/tools/hardware_doc.py docs/hardware.md
 	$(VPY) firmware/tools/protocol_doc.py --elf $(FW_ELF)
+
+# identify's plots of a simulated run of the shipped cart, for docs/identify.md
+identify-plots: deps firmware hil
+	$(VPY) tools/identify-plots.py docs/figures/identify
 
 docs/pins.md: firmware/board.h firmware/tools/board_table.py | $(STAMPS)/apt-host
 	$(PYTHON) firmware/tools/board_table.py > $@
