@@ -123,7 +123,7 @@ def rests_on_the_true_cart(s, key, name):
 BODY_XFAIL = {
     3: "the body experiment is not there yet: random 3's identified file keeps the shipped body, "
        "J +134 %, k7 +140 % off its own, and the design made on it cycles on the true cart "
-       "(+-0.19 deg phi, +-2.7 deg alpha after 3 s); with its true body (the other test) it rests",
+       "(about +-0.2 deg phi, +-2.7 deg alpha after 3 s); with its true body (the other test) it rests",
 }
 
 
