@@ -288,8 +288,8 @@ class LoopEngine:
         held = r.held and (r.hand is not None or r.release_on_drive or r.release is None)
         # the sensors' edge jitter (pushes.EdgeJitter) is the runner's alone: with it on,
         # every step is the runner's
-        return not (held or r.noise.edges_on or r.grounded or lock.relock or lock.boundary is not None or out.hold_left
-                    or r.resume is not None or r._tx or r.stopping or r.final_seq is not None
+        return not (held or r.noise.edges_on or r.grounded or lock.relock or lock.boundary is not None
+                    or out.hold_left or r.resume is not None or r._tx or r.stopping or r.final_seq is not None
                     or r.pause_hook or r.reply_hook or (r.pacer is not None and r.pacer.pending))
 
     def _max_steps(self, c0):

@@ -1,6 +1,6 @@
 """What a scenario adds to the plant and its sensors besides faults: the pushes
-(a force on the cart over a time window), Gaussian noise on the encoders, and the
-tachometer's edge jitter."""
+(a force on the cart over a time window), Gaussian noise on the encoders, and every
+sensor's edge jitter."""
 
 import math
 
@@ -33,7 +33,7 @@ class Noise:
         self.jitter = [EdgeJitter(seed, w, per, salt) if w else None
                        for w, per, salt in ((tilt_edge, 1, SALT_TILT), (gimbal_edge, 1, SALT_GIMBAL),
                                             (tach_edge, 2, SALT_TACH))]
-        self.edges_on = any(self.jitter)
+        self.edges_on = any(j is not None for j in self.jitter)
 
     @classmethod
     def from_scenario(cls, seed, noise):
