@@ -198,7 +198,7 @@ docs: docs/pins.md $(FW_ELF) | $(DEPS_HOST)
 
 # identify's plots of a simulated run of the shipped cart, for docs/identify.md
 identify-plots: deps firmware hil
-	$(VPY) tools/identify-plots.py docs/figures/identify
+	$(VPY) tests/gyrocart/identify/identify_plots.py docs/figures/identify
 
 docs/pins.md: firmware/board.h firmware/tools/board_table.py | $(STAMPS)/apt-host
 	$(PYTHON) firmware/tools/board_table.py > $@

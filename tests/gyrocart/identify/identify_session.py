@@ -1,6 +1,5 @@
 """What a person does with `gyrocart identify` and `gyrocart design` at the simulated
-cart, end to end (the design test and tools/identify-plots.py; imported by name, as
-hilsim).
+cart, end to end (the design test and identify_plots.py; imported by name, as hilsim).
 
 session(workdir, truth_text): the truth's cart file runs in `gyrocart sim bringup --pty
 --hand`; `gyrocart identify` (both experiments, one session: the hand leaves the gimbal

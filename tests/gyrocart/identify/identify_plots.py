@@ -6,7 +6,8 @@ The shipped cart file runs in `gyrocart sim bringup --pty --hand`; `gyrocart ide
 identify_session.py) from the shipped file as the prior writes the plots into a
 temporary directory; they are copied to the output directory (default docs/figures/
 identify) when each is under 150 KB.  Needs the built firmware and HIL (`make sim` builds
-them).  About a minute.
+them).  About a minute.  (Here, not in tools/: it drives the simulated cart with the
+tests' own helpers, and only the tests may import those.)
 """
 
 import os
@@ -14,7 +15,7 @@ import shutil
 import sys
 import tempfile
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", ".."))
 sys.path[:0] = [os.path.join(ROOT, "tests", "support"), os.path.join(ROOT, "tests", "gyrocart", "identify")]
 
 import identify_session  # noqa: E402
