@@ -86,9 +86,11 @@ def register(subparsers):
     except ImportError:       # a model without its designer: `model design` fails when run
         DEFAULT_MAX = dict(phi=0.0, alpha=0.0, phidot=0.0, alphadot=0.0, M_u=0.0)
     for name, unit, dflt in (("phi", "deg", math.degrees(DEFAULT_MAX["phi"])),
-                             ("alpha", "deg", math.degrees(DEFAULT_MAX["alpha"])),
                              ("phidot", "deg/s", math.degrees(DEFAULT_MAX["phidot"]))):
         d.add_argument("--max-%s" % name, type=positive, default=dflt, help="LQR: largest %s, %s (default %g)" % (name, unit, dflt))
+    d.add_argument("--max-alpha", type=positive, default=None, metavar="DEG",
+                   help="LQR: largest alpha, deg, used as given (default: %s, stepped down while the designed "
+                        "set does worse than the firmware's defaults)" % ", ".join("%g" % a for a in _alpha_rungs()))
     d.add_argument("--max-alphadot", type=positive, default=DEFAULT_MAX["alphadot"],
                    help="LQR: largest alphadot, rad/s (default %g)" % DEFAULT_MAX["alphadot"])
     d.add_argument("--max-torque", type=positive, default=DEFAULT_MAX["M_u"],
@@ -290,6 +292,14 @@ def _at_least_one(text):
     return v
 
 
+def _alpha_rungs():
+    try:
+        from .designcheck import ALPHA_RUNGS_DEG
+    except ImportError:
+        return ()
+    return ALPHA_RUNGS_DEG
+
+
 ROBUST_ONLY = ("robust_runs", "workers", "scheduler", "out", "elf")
 
 
@@ -309,16 +319,25 @@ def cmd_design(args):
         except ValueError:
             raise UsageError("--poles: cannot read %r (example: -60,-8,-6+3j,-6-3j)" % args.poles) from None
         res = design.place(cart, poles, args.phidot_gain, args.psidot)
-    else:
-        maxima = dict(phi=math.radians(args.max_phi), alpha=math.radians(args.max_alpha),
-                      phidot=math.radians(args.max_phidot), alphadot=args.max_alphadot, M_u=args.max_torque)
-        res = design.lqr(cart, maxima, args.phidot_gain, args.psidot)
     from ..progress import progress
     from .comp_args import compensation_from
-    from .designcheck import design_and_check
+    from .designcheck import ALPHA_RUNGS_DEG, comparison_lines, design_on_rungs
     from .wheelspeeds import flywheel_params
+    if args.method == "place":
+        rungs, designs = [None], {None: res}
+    else:
+        # not given: the alpha weight is stepped down while the set does worse than the defaults
+        rungs = ALPHA_RUNGS_DEG if args.max_alpha is None else [args.max_alpha]
+        designs = {}
+        for a in rungs:
+            maxima = dict(phi=math.radians(args.max_phi), alpha=math.radians(a), phidot=math.radians(args.max_phidot),
+                          alphadot=args.max_alphadot, M_u=args.max_torque)
+            designs[a] = design.lqr(cart, maxima, args.phidot_gain, args.psidot)
+    rung, checked = design_on_rungs(cart, lambda a: Gains(**designs[a]["gains"]), rungs, compensation_from(args),
+                                    args.psidot, progress=progress)
+    res = designs[rung]
     G = Gains(**res["gains"])
-    res.update(design_and_check(cart, G, compensation_from(args), args.psidot, progress=progress))
+    res.update(checked)
     res["flywheel"] = flywheel_params(cart, G, args.psidot)
     at_rest = res["check"]["at_rest"]
     lines = _analysis_text(res["analysis"]).splitlines()
@@ -329,7 +348,7 @@ def cmd_design(args):
                       "result: %s" % ("at rest" if at_rest else "does NOT come to rest (" + res["check"]["verdict"]
                                       + "): the linear test's STABLE is not enough")]
                      + design.placement_lines(res) + lines
-                     + [_compensation_text(res), _flywheel_text(res["flywheel"])])
+                     + [_compensation_text(res)] + comparison_lines(res) + [_flywheel_text(res["flywheel"])])
     _emit(args, res, text)
     return exits.OK if at_rest else exits.CHECK_FAILED
 

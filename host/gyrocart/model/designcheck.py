@@ -22,12 +22,19 @@ twice it with the sharp friction law: the file's friction known only to +-50 %, 
   DITHER_TICKS; the ladder starts at dither_estimate(): the torque that beats twice the
   friction and swings the gimbal's rate by DITHER_SWING in a half period, and steps by
   LADDER).
-Of those at rest on every friction cart the one with the smallest worst-case residual alpha
-is taken, residuals within one gimbal count of the smallest counting as a tie, won by the
-smaller RMS gimbal duty (choose()); if none rests everywhere, the smallest worst-case
-residual, and the note says so.  The smoothed-sign feedforward is not a candidate: it cannot
+Of those at rest on every friction cart the one with the smallest worst-case RMS gimbal duty
+is taken (choose(): the cost, winding current and heat; the residual is the rest criterion's
+business); if none rests everywhere, the smallest worst-case residual, and the note says so.
+The smoothed-sign feedforward is not a candidate: it cannot
 work with the firmware's rate estimate (one gimbal count per tick is 0.53 rad/s, the friction
 band is 0.05 rad/s at the gimbal).
+
+The designed set is compared with the firmware's defaults (FIRMWARE_GAINS + FIRMWARE_DEFAULT, the
+observer carrying the shipped cart's model as the firmware does) on the same friction carts
+(at_least_as_well); when the user gives no alpha weight, design_on_rungs() steps the LQR alpha
+weight down ALPHA_RUNGS_DEG while the designed set does worse and takes the first rung that does
+at least as well (at rest, the tilt encoder one count off holds alpha at K_phi/|K_alpha| times
+it: a heavier alpha weight lowers that floor).
 """
 
 import dataclasses
@@ -36,7 +43,8 @@ import math
 import numpy as np
 
 from .closedloop import run
-from .compensation import NONE, Compensation
+from .compensation import FIRMWARE_DEFAULT, NONE, Compensation
+from .gains import Gains
 
 PHI0_DEG, ALPHA0_DEG = 2.0, 25.0      # the paper's initial conditions
 DURATION_S = 10.0
@@ -55,6 +63,12 @@ LADDER = 1.25                         # ratio of neighbouring amplitudes tried
 LADDER_STEPS = 6                      # at most this many more amplitudes tried
 OBSERVER_HZ = 160                     # the disturbance observer's bandwidth (Hz) and ...
 OBSERVER_MAX = 0.2                    # ... its estimate's limit (N m): the firmware's defaults
+ALPHA_RUNGS_DEG = (10.0, 7.0, 5.0)    # the LQR alpha weights design steps down (docs/model.md)
+DEFAULTS_MARGIN_DEG = 0.1             # at least as well: worst residual alpha at most this above the defaults'
+# The firmware's default gains in SI on the shipped cart (k_alpha, c_alpha, k_phi of
+# firmware/logic/param_table.h through the gains' scales; a test compares them): the LQR set
+# with alpha weighted at 10 deg.
+FIRMWARE_GAINS = Gains(-0.31145, 0.048773, 2.90987)
 
 
 def x0():
@@ -223,10 +237,9 @@ def design_dither(cart, gains, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ, progre
     return comp, trials, "no dither tried (up to %.3g N m) is at rest on every friction" % comp.dither
 
 
-def alpha_tie_deg(cart):
-    """Residual alphas closer than this (one gimbal encoder count, deg) are a tie: the firmware
-    cannot tell them apart."""
-    return 360.0 / cart.gimbal_cpr
+def brief(c):
+    """A check's verdict and numbers (what at_least_as_well needs)."""
+    return {k: c[k] for k in ("at_rest", "fell_at", "phi_max_deg", "alpha_max_deg", "rms_duty", "verdict")}
 
 
 def _candidate(name, comp, r, trials=()):
@@ -235,6 +248,7 @@ def _candidate(name, comp, r, trials=()):
     return dict(name=name, compensation=comp.as_dict(), robust=r["robust"], worst=r["worst"],
                 verdict=r["verdict"], alpha_max_deg=alpha, rms_duty=r["rms_duty"],
                 frictions={label: c["verdict"] for label, c in r["results"].items()},
+                checks={label: brief(c) for label, c in r["results"].items()},
                 trials=[{k: v for k, v in t.items() if k != "result"} for t in trials])
 
 
@@ -248,31 +262,30 @@ def _ladder_candidate(cart, gains, base, psidot, rate_cutoff_hz, progress, what,
     return _candidate(name, comp, r, trials)
 
 
-def choose(candidates, tie_deg):
+def choose(candidates):
     """(index, note) of the candidate the design rule takes.  Among those at rest on every
-    friction cart: the smallest worst-case residual alpha, residuals within tie_deg of the
-    smallest counting as equal and then the smallest RMS duty; if none rests everywhere, the
-    smallest worst-case residual alpha."""
+    friction cart: the smallest worst-case RMS gimbal duty (the cost: winding current and heat;
+    a tie, the smaller residual alpha); if none rests everywhere, the smallest worst-case
+    residual alpha."""
     def alpha(i):            # None: one of the carts fell
         a = candidates[i]["alpha_max_deg"]
         return math.inf if a is None else a
 
+    def duty(i):
+        d = candidates[i]["rms_duty"]
+        return math.inf if d is None else d
+
     robust = [i for i, c in enumerate(candidates) if c["robust"]]
-    pool = robust or list(range(len(candidates)))
-    best = min(alpha(i) for i in pool)
-    close = [i for i in pool if alpha(i) <= best + tie_deg]
-    pick = min(close, key=lambda i: (candidates[i]["rms_duty"] if candidates[i]["rms_duty"] is not None
-                                     else math.inf, alpha(i)))
-    c = candidates[pick]
     if robust:
+        pick = min(robust, key=lambda i: (duty(i), alpha(i)))
+        c = candidates[pick]
         why = "at rest on every friction tried"
         if len(robust) > 1:
-            why += ", the smallest worst-case residual alpha (%.2f deg, on %s) of the %d that are" % (
-                c["alpha_max_deg"], c["worst"], len(robust))
-            if len(close) > 1:
-                why += " (within one gimbal count, %.3f deg, of the smallest: the least RMS duty, %.3f)" % (
-                    tie_deg, c["rms_duty"])
+            why += ", the least worst-case RMS gimbal duty (%.3f; residual alpha %.2f deg on %s) of the %d that are" % (
+                c["rms_duty"], c["alpha_max_deg"], c["worst"], len(robust))
         return pick, why
+    pick = min(range(len(candidates)), key=lambda i: (alpha(i), duty(i)))
+    c = candidates[pick]
     return pick, ("NONE of the %d candidates is at rest on every friction tried; this one has the smallest "
                   "worst-case residual alpha (%s on %s)" % (
                       len(candidates), "%.2f deg" % c["alpha_max_deg"] if c["alpha_max_deg"] is not None
@@ -300,7 +313,7 @@ def design_compensation(cart, gains, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ, 
     if not bare["at_rest"]:
         none = on_frictions(carts, gains, NONE, psidot, rate_cutoff_hz)
         candidates.append(_candidate("none", NONE, none))
-        pick, note = choose(candidates, alpha_tie_deg(cart))
+        pick, note = choose(candidates)
         return (Compensation(**candidates[pick]["compensation"]), candidates,
                 note + "; without any friction these gains are not at rest either (%s): no dither can help, "
                 "the slow pole must be faster (LQR: a smaller --max-alpha)" % bare["verdict"])
@@ -308,7 +321,7 @@ def design_compensation(cart, gains, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ, 
         candidates.append(_ladder_candidate(cart, gains, observer, psidot, rate_cutoff_hz, progress,
                                             "observer + dither", carts))
     candidates.append(_ladder_candidate(cart, gains, NONE, psidot, rate_cutoff_hz, progress, "dither", carts))
-    pick, note = choose(candidates, alpha_tie_deg(cart))
+    pick, note = choose(candidates)
     return Compensation(**candidates[pick]["compensation"]), candidates, note
 
 
@@ -325,6 +338,143 @@ def design_and_check(cart, gains, comp=None, psidot=0.0, rate_cutoff_hz=RATE_CUT
     return dict(compensation=comp.as_dict(), compensation_designed=designed, compensation_note=note,
                 compensation_candidates=candidates,
                 check=check(cart, gains, comp, psidot, rate_cutoff_hz))
+
+
+def at_least_as_well(designed, defaults, margin_deg=DEFAULTS_MARGIN_DEG):
+    """(bool, why): does the designed set do at least as well as the defaults?  designed,
+    defaults: {label: check} on the same carts.  On every cart: at rest where the defaults are,
+    not falling where they do not, and its residual alpha no larger than the defaults' +
+    margin_deg (not compared where the defaults fall, nor where it rests and they do not)."""
+    worst = None
+    for label, d in defaults.items():
+        s = designed[label]
+        if d["at_rest"] and not s["at_rest"]:
+            return False, "not at rest on %s, where the defaults are (%s)" % (label, s["verdict"])
+        if d["fell_at"] is None and s["fell_at"] is not None:
+            return False, "falls on %s, where the defaults do not (%s)" % (label, s["verdict"])
+        if d["fell_at"] is not None or (s["at_rest"] and not d["at_rest"]):
+            continue
+        excess = s["alpha_max_deg"] - d["alpha_max_deg"]
+        if excess > margin_deg:
+            return False, "residual alpha %.2f deg on %s, more than the defaults' %.2f + %g deg" % (
+                s["alpha_max_deg"], label, d["alpha_max_deg"], margin_deg)
+        if worst is None or excess > worst[0]:
+            worst = (excess, label, s["alpha_max_deg"], d["alpha_max_deg"])
+    if worst is None:
+        return True, "at rest wherever the defaults are not (or they fall)"
+    return True, "residual alpha within %g deg of the defaults' on every friction (closest: %.2f against %.2f deg, " \
+        "on %s)" % (margin_deg, worst[2], worst[3], worst[1])
+
+
+def defaults_on_frictions(cart, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ, defaults=None, progress=None):
+    """The firmware's defaults on friction_carts(cart): on_frictions' dict plus gains and
+    compensation.  defaults: (Gains, Compensation), None: FIRMWARE_GAINS + FIRMWARE_DEFAULT; the
+    observer's model is the shipped cart's, as the firmware's obs_* defaults are."""
+    from .cart import load_cart
+    G, comp = (FIRMWARE_GAINS, FIRMWARE_DEFAULT) if defaults is None else defaults
+    if progress:
+        progress("the firmware's defaults: checking them on %d frictions" % len(friction_carts(cart)))
+    r = on_frictions(friction_carts(cart), G, comp, psidot, rate_cutoff_hz, observer_cart=load_cart(None))
+    return dict(r, gains=G.as_dict(), compensation=comp.as_dict())
+
+
+def _badness(designed, defaults):
+    """How far from at_least_as_well: (carts where the rest or fall condition fails, worst alpha)."""
+    n = sum((d["at_rest"] and not designed[k]["at_rest"]) or (d["fell_at"] is None and designed[k]["fell_at"] is not None)
+            for k, d in defaults.items())
+    return n, max(_alpha(r) for r in designed.values())
+
+
+def design_on_rungs(cart, gains_for, rungs, comp=None, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ, progress=None,
+                    defaults=None):
+    """(rung, result): the designed set on each rung in turn, stopping at the first that does at
+    least as well as the firmware's defaults on friction_carts(cart) (at_least_as_well); if none
+    does, the best (the fewest carts where the defaults rest and it does not, then the smallest
+    worst residual alpha), and the result says so.  rungs: the LQR alpha weights (deg) to try,
+    or one None for gains not laddered; gains_for(rung) -> Gains.  comp: the compensation given
+    (None: designed with each rung's gains, design_compensation).  result: design_and_check's
+    dict for the rung taken, plus "comparison": dict(laddered, rungs [each: alpha_deg, gains,
+    compensation, note, robust, alpha_max_deg, rms_duty, at_least_as_well, why], taken (index),
+    stopped (why), defaults (their on_frictions summary))."""
+    rungs = list(rungs)
+    dflt = defaults_on_frictions(cart, psidot, rate_cutoff_hz, defaults, progress)
+    dflt_checks = {label: brief(c) for label, c in dflt["results"].items()}
+    carts = friction_carts(cart)
+    tried = []
+    for k, rung in enumerate(rungs):
+        what = "LQR alpha weight %g deg" % rung if rung is not None else "the gains"
+        if progress:
+            progress("%s (%d of %d): designing the compensation and checking it against the firmware's defaults"
+                     % (what, k + 1, len(rungs)))
+        G = gains_for(rung)
+        cands, note = [], "given"
+        if comp is None:
+            c, cands, note = design_compensation(cart, G, psidot, rate_cutoff_hz, progress)
+        else:
+            c = comp
+        done = [x["checks"] for x in cands if x["compensation"] == c.as_dict()]
+        checks = done[0] if done else {label: brief(r) for label, r in
+                                       on_frictions(carts, G, c, psidot, rate_cutoff_hz)["results"].items()}
+        ok, why = at_least_as_well(checks, dflt_checks)
+        tried.append(dict(alpha_deg=rung, gains=G.as_dict(), compensation=c.as_dict(), note=note, candidates=cands,
+                          checks=checks, robust=all(r["at_rest"] for r in checks.values()),
+                          alpha_max_deg=_finite(max(_alpha(r) for r in checks.values())),
+                          rms_duty=max((r["rms_duty"] for r in checks.values() if r["rms_duty"] is not None),
+                                       default=None), at_least_as_well=ok, why=why))
+        if ok:
+            break
+    if tried[-1]["at_least_as_well"]:
+        taken = len(tried) - 1
+        stopped = ("%s does at least as well as the firmware's defaults" % _rung_name(tried[-1])
+                   + ("" if taken == 0 else " (the heavier weights before it do not)"))
+    else:
+        taken = min(range(len(tried)), key=lambda i: _badness(tried[i]["checks"], dflt_checks))
+        stopped = ("NONE of the %d rungs tried does at least as well as the firmware's defaults; %s is the "
+                   "closest (%s)" % (len(tried), _rung_name(tried[taken]), tried[taken]["why"])
+                   if len(tried) > 1 else "%s does NOT do as well as the firmware's defaults (%s)" % (
+                       _rung_name(tried[0]), tried[0]["why"]))
+    t = tried[taken]
+    G, c = Gains(**t["gains"]), Compensation(**t["compensation"])
+    if progress:
+        progress("checking the set on the nonlinear plant (%g s)" % DURATION_S)
+    res = dict(compensation=c.as_dict(), compensation_designed=comp is None, compensation_note=t["note"],
+               compensation_candidates=t["candidates"], check=check(cart, G, c, psidot, rate_cutoff_hz))
+    res["comparison"] = dict(
+        laddered=len(rungs) > 1, taken=taken, stopped=stopped, margin_deg=DEFAULTS_MARGIN_DEG,
+        rungs=[{k: v for k, v in x.items() if k not in ("candidates", "checks")} for x in tried],
+        defaults=dict(gains=dflt["gains"], compensation=dflt["compensation"], robust=dflt["robust"],
+                      alpha_max_deg=_finite(dflt["alpha_max_deg"]), rms_duty=dflt["rms_duty"], checks=dflt_checks))
+    return rungs[taken], res
+
+
+def _finite(x):
+    return x if math.isfinite(x) else None
+
+
+def _rung_name(t):
+    return "alpha weight %g deg" % t["alpha_deg"] if t["alpha_deg"] is not None else "the set"
+
+
+def comparison_lines(res):
+    """The report of design_on_rungs' comparison with the firmware's defaults: rungs and why it stopped."""
+    cmp_ = res.get("comparison")
+    if not cmp_:
+        return []
+    d = cmp_["defaults"]
+    lines = ["against the firmware's defaults (%s; %s) on the same frictions: %s; worst residual alpha %s, "
+             "RMS duty up to %s" % (
+                 ", ".join("%s %.5g" % kv for kv in d["gains"].items() if kv[0] != "K_phidot" or kv[1]),
+                 compensation_text(d["compensation"]),
+                 "at rest on every friction" if d["robust"] else "NOT at rest on every friction",
+                 "%.2f deg" % d["alpha_max_deg"] if d["alpha_max_deg"] is not None else "falls",
+                 "%.3f" % d["rms_duty"] if d["rms_duty"] is not None else "-")]
+    for i, t in enumerate(cmp_["rungs"]):
+        lines.append("  %s %s: %s, %s; %s: %s" % (
+            "*" if i == cmp_["taken"] else "-", _rung_name(t), compensation_text(t["compensation"]),
+            "at rest on every friction" if t["robust"] else "NOT at rest on every friction",
+            "at least as well" if t["at_least_as_well"] else "worse", t["why"]))
+    lines.append("  %s" % cmp_["stopped"])
+    return lines
 
 
 def compensation_text(c):

@@ -29,10 +29,10 @@ from .gains import Gains
 OLD_DEFAULTS = (Gains(-0.1434, 0.0558, 3.1765), Compensation())
 # ... and today's: the LQR set with alpha weighted at 10 deg and the firmware's default
 # compensation, the disturbance observer (160 Hz, limit 0.2 N m; its model the shipped cart's)
-NEW_DEFAULTS = (Gains(-0.31145, 0.048773, 2.90987), FIRMWARE_DEFAULT)
+NEW_DEFAULTS = (D.FIRMWARE_GAINS, FIRMWARE_DEFAULT)
 # ... and the same gains with the compensation that was the default before the observer: the
 # 0.2 N m 50 Hz dither (a column of the table, for comparison)
-DITHER_DEFAULTS = (Gains(-0.31145, 0.048773, 2.90987), Compensation(dither=0.2, dither_ticks=10))
+DITHER_DEFAULTS = (D.FIRMWARE_GAINS, Compensation(dither=0.2, dither_ticks=10))
 
 RANGES = dict(I_B11=(0.5, 1.5), d1=(0.7, 1.3), rpm=(3000.0, 6000.0), friction=(0.5, 2.0))
 
@@ -66,10 +66,15 @@ def compare(carts, maxima=None, progress=None):
     for k, c in enumerate(carts):
         if progress:
             progress("%s (%d of %d): designing" % (c["label"], k + 1, len(carts)))
-        G = Gains(**lqr(c["file"], maxima)["gains"])
-        comp, candidates, note = D.design_compensation(c["file"], G)
-        row = dict(label=c["label"], draw=c["draw"], gains=G.as_dict(), compensation=comp.as_dict(),
-                   compensation_note=note, candidates=candidates)
+        # design's own rule: the alpha weight stepped down while the set does worse than the
+        # defaults on the file's friction carts (D.design_on_rungs)
+        rungs = D.ALPHA_RUNGS_DEG if not (maxima or {}).get("alpha") else [math.degrees(maxima["alpha"])]
+        designs = {a: Gains(**lqr(c["file"], dict(maxima or {}, alpha=math.radians(a)))["gains"]) for a in rungs}
+        rung, res = D.design_on_rungs(c["file"], designs.__getitem__, rungs)
+        G, comp = designs[rung], Compensation(**res["compensation"])
+        row = dict(label=c["label"], draw=c["draw"], gains=G.as_dict(), alpha_deg=rung, compensation=comp.as_dict(),
+                   compensation_note=res["compensation_note"], candidates=res["compensation_candidates"],
+                   comparison=res["comparison"])
         for name, (g, cp), model in (("designed", (G, comp), c["file"]),
                                      ("old_defaults", OLD_DEFAULTS, shipped_file),
                                      ("new_defaults", NEW_DEFAULTS, shipped_file),
@@ -88,6 +93,12 @@ def _comp_cell(c):
     return " + ".join(parts) or "none"
 
 
+def _alpha_cell(r):
+    """The alpha weight taken, with an asterisk where no rung did as well as the defaults."""
+    return "%g deg%s" % (r["alpha_deg"], "" if r["comparison"]["rungs"][r["comparison"]["taken"]]["at_least_as_well"]
+                         else " *")
+
+
 def _cell(r):
     if r["fell_at"] is not None:
         return "falls %.1f s" % r["fell_at"]
@@ -97,14 +108,14 @@ def _cell(r):
 
 
 def markdown(rows):
-    head = ("| cart | I_B11 | d1 | rpm | friction | designed compensation | designed | new defaults (observer) "
-            "| dither defaults | old defaults |\n"
-            "|---|---|---|---|---|---|---|---|---|---|")
+    head = ("| cart | I_B11 | d1 | rpm | friction | alpha weight | designed compensation | designed "
+            "| new defaults (observer) | dither defaults | old defaults |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|")
     lines = [head]
     for r in rows:
         d = r["draw"]
-        lines.append("| %s | %.2fx | %.2fx | %.0f | %.2fx | %s | %s | %s | %s | %s |" % (
-            r["label"], d["I_B11"], d["d1"], d["rpm"], d["friction"], _comp_cell(r["compensation"]),
+        lines.append("| %s | %.2fx | %.2fx | %.0f | %.2fx | %s | %s | %s | %s | %s | %s |" % (
+            r["label"], d["I_B11"], d["d1"], d["rpm"], d["friction"], _alpha_cell(r), _comp_cell(r["compensation"]),
             _cell(r["designed"]), _cell(r["new_defaults"]), _cell(r["dither_defaults"]),
             _cell(r["old_defaults"])))
     tally = []
@@ -112,6 +123,9 @@ def markdown(rows):
         rest = sum(r[name]["at_rest"] for r in rows)
         falls = sum(r[name]["fell_at"] is not None for r in rows)
         tally.append("%s: at rest on %d of %d, falls on %d" % (name.replace("_", " "), rest, len(rows), falls))
+    same = sum(D.at_least_as_well({"built": r["designed"]}, {"built": r["new_defaults"]})[0] for r in rows)
+    tally.append("designed at least as well as the new defaults (at rest where they are, residual alpha at most "
+                 "%g deg above theirs) on %d of %d" % (D.DEFAULTS_MARGIN_DEG, same, len(rows)))
     return "\n".join(lines) + "\n\n" + "; ".join(tally) + "\n"
 
 

@@ -122,12 +122,14 @@ def lqr_maxima(args):
                 alphadot=args.max_alphadot, M_u=args.max_torque)
 
 
-def si_gains(args, model, cartm, psidot):
+def si_gains(args, model, cartm, psidot, alpha_deg=None):
     """(SI gains, how they were obtained, the designer's result or None) - asked for,
-    or designed by the model."""
+    or designed by the model (alpha_deg: this LQR alpha weight instead of --max-alpha)."""
     if args.gains:
         return parse_gains(args.gains), "given", None
     maxima = lqr_maxima(args)
+    if alpha_deg is not None:
+        maxima["alpha"] = math.radians(alpha_deg)
     poles = parse_poles(args.poles) if args.method == "place" else None
     si, res = model_link.design(model, cartm, args.method, maxima, poles, args.phidot_gain, psidot)
     return si, res["method"], res
@@ -147,21 +149,44 @@ def run(args):
     model = model_link.load()
     cartm = model.cart.load_cart(args.cart)
     psidot = cartm.psidot if args.psidot is None else args.psidot
-    si, how, designed = si_gains(args, model, cartm, psidot)   # before connecting: nothing to undo
-    placement = model.design.placement_lines(designed) if designed else []
+    # LQR without --max-alpha: the alpha weight is stepped down while the designed set does worse
+    # than the firmware's defaults (model.designcheck.design_on_rungs); otherwise one set
+    laddered = not args.gains and args.method == "lqr" and args.max_alpha is None
+    rungs = list(model.designcheck.ALPHA_RUNGS_DEG) if laddered else [None]
+    sets = {a: si_gains(args, model, cartm, psidot, a) for a in rungs}   # before connecting: nothing to undo
     with open_cart(args) as cart:
         tbl = cart.params()
         scales, warnings = model_link.gain_scales(model, cartm, encoders(cart),
                                                   cart.identity().control_hz)
         for w in warnings:
             warn(w)
-        fw = scales.to_firmware(*si)
-        # rounded to 2^-Q and range-checked by the firmware's own descriptions
-        # (ParameterError, status 18, before anything is sent)
-        assigns = tbl.raw_assignments({n: fw[n] for n in FW_NAMES})
-        held = [p.scaled(raw) for p, raw in assigns]
-        si_held = scales.to_si(*held)
-        stable, poles, window = model_link.stability(model, cartm, si_held, psidot)
+        held_sets = {}
+
+        def hold(rung):
+            """The rung's gains as the firmware would hold them, and the exact test."""
+            si, how, designed = sets[rung]
+            fw = scales.to_firmware(*si)
+            # rounded to 2^-Q and range-checked by the firmware's own descriptions
+            # (ParameterError, status 18, before anything is sent)
+            assigns = tbl.raw_assignments({n: fw[n] for n in FW_NAMES})
+            si_held = scales.to_si(*[p.scaled(raw) for p, raw in assigns])
+            held_sets[rung] = (si, how, designed, assigns, si_held,
+                               model_link.stability(model, cartm, si_held, psidot))
+            return held_sets[rung]
+
+        for rung in rungs:
+            stable = hold(rung)[5][0]
+            if not stable:
+                break
+        if stable:
+            # the firmware's defaults as it runs them on this cart: its default gains through the scales
+            dflt = scales.to_si(*[tbl.by_name[n].scaled(tbl.by_name[n].default) for n in FW_NAMES])
+            defaults = (model.gains.Gains(*dflt), model.compensation.FIRMWARE_DEFAULT)
+            rung, checked = model.designcheck.design_on_rungs(
+                cartm, lambda a: model.gains.Gains(*held_sets[a][4]), rungs,
+                model.comp_args.compensation_from(args), psidot, _rate_cutoff(model, cart, tbl), progress, defaults)
+        si, how, designed, assigns, si_held, (stable, poles, window) = held_sets[rung]
+        placement = model.design.placement_lines(designed) if designed else []
         rows = [(sn, "%.6g" % a, p.name, format_value(p, raw), raw, "%.6g" % b,
                  "%.2g" % (abs(b - a) / abs(a) if a else abs(b)))
                 for sn, a, (p, raw), b in zip(SI_NAMES, si, assigns, si_held)]
@@ -174,6 +199,8 @@ def run(args):
                   "rad_per_tilt_count": scales.rad_per_tilt_count,
                   "rad_per_gimbal_count": scales.rad_per_gimbal_count,
                   "pushed": False, "saved": False}
+        if rung is not None:
+            result["max_alpha_deg"] = rung
         if designed and "requested_poles" in designed:
             result.update({k: designed[k] for k in ("requested_poles", "placement_error", "placed")})
         if not stable:
@@ -181,8 +208,7 @@ def run(args):
             raise model_link.UnstableGains(
                 "the gains as the firmware would hold them are unstable for this cart: not pushed")
         G_held = model.gains.Gains(*si_held)
-        result.update(model.designcheck.design_and_check(cartm, G_held, model.comp_args.compensation_from(args),
-                                                         psidot, _rate_cutoff(model, cart, tbl), progress))
+        result.update(checked)
         comp = model.compensation.Compensation(**result["compensation"])
         speeds = model.wheelspeeds.flywheel_params(cartm, G_held, psidot, tbl.by_name["wheel_sag"].min)
         now = {n: int(v) for n, v in cart.get(list(SPEED_NAMES)).items()}
@@ -263,8 +289,8 @@ def _report(args, rows, result, placement=()):
         print("on the nonlinear plant (friction, quantized sensors, %g Hz rate filter; from phi %g deg, "
               "alpha %g deg, %g s): %s" % (chk["rate_cutoff_hz"], chk["phi0_deg"], chk["alpha0_deg"],
                                           chk["duration_s"], chk["verdict"]))
-        from ..model.designcheck import compensation_lines
-        for line in compensation_lines(result):
+        from ..model.designcheck import comparison_lines, compensation_lines
+        for line in compensation_lines(result) + comparison_lines(result):
             print(line)
     f = result.get("flywheel")
     if f is not None:

@@ -16,6 +16,9 @@ Used from the model:
     dynamics.make_rhs(cart, gains, M_2=...)   -> f(t, x), x = (phi, alpha, phidot, alphadot)
     designcheck.design_and_check(cart, gains, comp, psidot, rate_cutoff_hz, progress)
                                               -> {"compensation", "check": {"at_rest", "verdict", ...}}
+    designcheck.design_on_rungs(cart, gains_for, rungs, comp, psidot, rate_cutoff_hz, progress, defaults)
+                                              -> (rung, the same + "comparison" with the defaults)
+    designcheck.ALPHA_RUNGS_DEG, compensation.FIRMWARE_DEFAULT
     wheelspeeds.flywheel_params(cart, gains, psidot, hysteresis) -> {wheel_rpm, wheel_arm, wheel_sag}
     comp_args.compensation_from(args), compensation.Compensation, gains.Gains
 """

@@ -48,19 +48,18 @@ def test_designed_dither_is_the_smallest_robust_one(cart):
 
 
 def test_designed_compensation_on_the_shipped_cart(cart):
-    """The rule on the shipped cart: the observer (160 Hz) rests on every friction at a third of
-    the dither's RMS duty, but the 0.0958 N m dither's worst residual alpha is smaller by more
-    than a gimbal count (0.37 against 0.49 deg, at 2x friction): the dither is designed, and
-    the report has both candidates with their verdicts."""
+    """The rule on the shipped cart: the observer (160 Hz) and the 0.0958 N m dither both rest on
+    every friction; the dither's worst residual alpha is smaller (0.36 against 0.49 deg) but the
+    observer costs a third of its RMS duty: the observer, the firmware's default, is designed,
+    and the report has both candidates with their verdicts and checks."""
     G = Gains(**lqr(cart)["gains"])
     comp, cands, note = D.design_compensation(cart, G)
     assert [c["name"] for c in cands] == ["observer 160 Hz", "dither 0.0958 N m"]
     obs, dith = cands
-    assert obs["robust"] and dith["robust"] and len(obs["frictions"]) == 4
-    assert obs["rms_duty"] < dith["rms_duty"] / 2
-    assert dith["alpha_max_deg"] < obs["alpha_max_deg"] - D.alpha_tie_deg(cart)
-    assert comp == Compensation(dither=0.0958, dither_ticks=D.DITHER_TICKS)
-    assert note.startswith("at rest on every friction tried, the smallest worst-case residual alpha")
+    assert obs["robust"] and dith["robust"] and len(obs["frictions"]) == 4 and len(obs["checks"]) == 4
+    assert obs["rms_duty"] < dith["rms_duty"] / 2 and dith["alpha_max_deg"] < obs["alpha_max_deg"]
+    assert comp == Compensation(observer_hz=D.OBSERVER_HZ, observer_max=D.OBSERVER_MAX)
+    assert note.startswith("at rest on every friction tried, the least worst-case RMS gimbal duty")
 
 
 def _rank(r):
@@ -72,31 +71,19 @@ def seed7_rows():
     return C.compare([C.shipped()] + C.draw(3, seed=7))
 
 
-# Seed 7's cart 3 (I_B11 1.30x, 3909 rpm, friction 0.74x): the designed set rests (the 0.187 N m
-# dither: 0.50 deg alpha) but the defaults' observer rests at 0.34 deg.  Measured, the gap is the
-# gains', not the compensation's: with no friction and no compensation at all the designed gains
-# (K_phi/K_alpha 12.0) stay at 0.42 deg and the default gains (9.3) at 0.34 deg - the tilt
-# encoder's count times K_phi/K_alpha; every candidate that rests on all four frictions is at
-# 0.49-0.50 deg on the built cart (the observer at 160, 200, 250, 320 or 400 Hz, with or without
-# dither); the LQR weight alpha 7 deg instead of 10 brings the gains' floor to 0.35 deg.
-GAINS_FLOOR = pytest.mark.xfail(strict=True, reason=(
-    "seed 7 cart 3: the designed gains' quantization floor (0.42 deg alpha without friction) is above the "
-    "default gains' (0.34 deg); no compensation closes it (docs/model.md)"))
-
-
-@pytest.mark.parametrize("i", [0, 1, 2, pytest.param(3, marks=GAINS_FLOOR)])
+@pytest.mark.parametrize("i", [0, 1, 2, 3])
 def test_random_carts_designed_set_does_at_least_as_well_as_the_defaults(seed7_rows, i):
     """Carts drawn (seeded) in the ranges of designcompare.RANGES, friction unknown to the design: on
     each the designed set is at least as good as the old defaults (uncompensated), the new ones
     (alpha-10 gains + the disturbance observer, its model the shipped cart's) and the dither
-    defaults (the same gains + 0.2 N m dither): at rest where they are, not falling where they
-    do not, and its residual alpha at most 0.1 deg larger when both are at rest."""
+    defaults (the same gains + 0.2 N m dither): designcheck.at_least_as_well, the rule design
+    itself uses - at rest where they are, not falling where they do not, and its residual alpha
+    at most 0.1 deg larger."""
     r = seed7_rows[i]
+    assert D.DEFAULTS_MARGIN_DEG == 0.1
     for name in ("old_defaults", "new_defaults", "dither_defaults"):
-        assert _rank(r["designed"]) >= _rank(r[name]), (r["label"], name, r["designed"]["verdict"])
-        if r["designed"]["at_rest"] and r[name]["at_rest"]:
-            assert r["designed"]["alpha_max_deg"] <= r[name]["alpha_max_deg"] + 0.1, (
-                r["label"], name, r["designed"]["verdict"], r[name]["verdict"])
+        ok, why = D.at_least_as_well({"built": r["designed"]}, {"built": r[name]})
+        assert ok, (r["label"], name, why, r["designed"]["verdict"], r[name]["verdict"])
 
 
 def test_random_carts_designed_set_rests_where_the_defaults_do_not(seed7_rows):
@@ -114,18 +101,91 @@ def test_random_carts_designed_set_rests_where_the_defaults_do_not(seed7_rows):
     assert names[0] == "observer 160 Hz" and not cart2["candidates"][0]["robust"]
 
 
-def test_design_rule_picks_the_smallest_worst_case_residual_then_the_least_duty():
+def test_design_rule_takes_the_least_duty_among_those_at_rest_everywhere():
     def cand(name, robust, alpha, duty):
         return dict(name=name, robust=robust, alpha_max_deg=alpha, rms_duty=duty, worst="2x friction")
     obs, both, dith = cand("observer", True, 0.49, 0.03), cand("both", True, 0.47, 0.05), cand("dither", True, 0.36, 0.10)
-    assert D.choose([obs, both, dith], 0.03)[0] == 2
-    # within one gimbal count of the smallest: the least RMS duty
-    assert D.choose([cand("observer", True, 0.38, 0.03), dith], 0.03)[0] == 0
-    # only those at rest everywhere count
-    assert D.choose([cand("observer", False, 0.30, 0.03), dith], 0.03)[0] == 1
+    i, note = D.choose([obs, both, dith])
+    assert i == 0 and "least worst-case RMS gimbal duty (0.030" in note
+    assert D.choose([dith, both])[0] == 1
+    # only those at rest everywhere count, however cheap or quiet the others
+    assert D.choose([cand("observer", False, 0.30, 0.01), dith])[0] == 1
     # none at rest everywhere: the smallest worst-case residual, said so
-    i, note = D.choose([cand("observer", False, 1.4, 0.03), cand("dither", False, None, None)], 0.03)
+    i, note = D.choose([cand("observer", False, 1.4, 0.03), cand("dither", False, None, None)])
     assert i == 0 and note.startswith("NONE of the 2 candidates")
+
+
+def _verdict(alpha):
+    return dict(at_rest=alpha < 1.0, fell_at=None, phi_max_deg=0.01, alpha_max_deg=alpha, rms_duty=0.03,
+                verdict="AT REST" if alpha < 1.0 else "CYCLES")
+
+
+def test_at_least_as_well():
+    rest, quiet, cycle = _verdict(0.4), _verdict(0.3), _verdict(2.0)
+    fell = dict(cycle, at_rest=False, fell_at=1.2, phi_max_deg=None, alpha_max_deg=None, rms_duty=None, verdict="FALLS")
+    assert D.at_least_as_well({"a": _verdict(0.5), "b": quiet}, {"a": rest, "b": quiet})[0]
+    ok, why = D.at_least_as_well({"a": _verdict(0.51), "b": quiet}, {"a": rest, "b": quiet})
+    assert not ok and "0.51 deg on a, more than the defaults' 0.40 + 0.1 deg" in why
+    ok, why = D.at_least_as_well({"a": cycle, "b": quiet}, {"a": rest, "b": _verdict(2.5)})
+    assert not ok and why.startswith("not at rest on a, where the defaults are")
+    assert not D.at_least_as_well({"a": fell}, {"a": cycle})[0]
+    assert D.at_least_as_well({"a": cycle, "b": rest}, {"a": fell, "b": rest})[0]
+
+
+@pytest.fixture
+def fake_check(monkeypatch):
+    """designcheck.check replaced by a fast stand-in: the defaults (whose observer carries the
+    shipped cart's model) rest at 0.8 deg alpha; a designed set at 0.1 K_phi/|K_alpha| deg, the
+    tilt count's floor (LQR, shipped cart: 0.93 at the 10 deg weight, 0.76 at 7, 0.66 at 5)."""
+    class Fake:
+        defaults_alpha = 0.8
+
+    def check(cart, gains, comp=None, psidot=0.0, rate_cutoff_hz=D.RATE_CUTOFF_HZ, observer_cart=None):
+        alpha = Fake.defaults_alpha if observer_cart is not None else 0.1 * gains.K_phi / abs(gains.K_alpha)
+        return dict(_verdict(alpha), settle_s=1.0, from_s=D.REST_FROM_S, duration_s=D.DURATION_S,
+                    phi0_deg=D.PHI0_DEG, alpha0_deg=D.ALPHA0_DEG, rate_cutoff_hz=rate_cutoff_hz)
+    monkeypatch.setattr(D, "check", check)
+    return Fake
+
+
+def test_the_ladder_stops_at_the_first_rung_at_least_as_good(cart, fake_check):
+    designs = {a: Gains(**lqr(cart, dict(alpha=math.radians(a)))["gains"]) for a in D.ALPHA_RUNGS_DEG}
+    asked = []
+
+    def gains_for(a):
+        asked.append(a)
+        return designs[a]
+    rung, res = D.design_on_rungs(cart, gains_for, D.ALPHA_RUNGS_DEG)
+    assert rung == 7.0 and asked == [10.0, 7.0]
+    cmp_ = res["comparison"]
+    assert cmp_["laddered"] and cmp_["taken"] == 1 and [t["alpha_deg"] for t in cmp_["rungs"]] == [10.0, 7.0]
+    assert [t["at_least_as_well"] for t in cmp_["rungs"]] == [False, True]
+    assert "more than the defaults' 0.80 + 0.1 deg" in cmp_["rungs"][0]["why"]
+    assert cmp_["stopped"].startswith("alpha weight 7 deg does at least as well")
+    assert res["compensation"]["observer_hz"] == D.OBSERVER_HZ       # the cheapest at rest everywhere
+    # no rung as good (defaults at 0.5 deg): all three tried, the closest taken, said so
+    fake_check.defaults_alpha = 0.5
+    del asked[:]
+    rung, res = D.design_on_rungs(cart, gains_for, D.ALPHA_RUNGS_DEG)
+    assert rung == 5.0 and asked == [10.0, 7.0, 5.0]
+    assert res["comparison"]["stopped"].startswith("NONE of the 3 rungs tried does at least as well")
+
+
+def test_cli_design_ladders_only_without_max_alpha(fake_check, capsys):
+    assert main(["model", "design", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    c = r["comparison"]
+    assert c["laddered"] and [t["alpha_deg"] for t in c["rungs"]] == [10.0, 7.0] and c["taken"] == 1
+    assert r["gains"]["K_alpha"] == pytest.approx(c["rungs"][1]["gains"]["K_alpha"])
+    # given, the weight is used as it is: one rung, the comparison reported all the same
+    assert main(["model", "design", "--json", "--max-alpha", "10"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    c = r["comparison"]
+    assert not c["laddered"] and len(c["rungs"]) == 1 and not c["rungs"][0]["at_least_as_well"]
+    assert c["stopped"].startswith("alpha weight 10 deg does NOT do as well as the firmware's defaults")
+    assert main(["model", "design", "--max-alpha", "10"]) == 0
+    out = capsys.readouterr().out
+    assert "against the firmware's defaults" in out and "does NOT do as well" in out
 
 
 def test_lqr_continues_from_a_faster_flywheel_where_its_starts_fail(cart):
@@ -164,9 +224,16 @@ def test_flywheel_speeds_follow_the_cart_file(cart):
 def test_cli_design_reports_the_check_and_exits_5_when_it_cycles(capsys):
     assert main(["model", "design", "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
-    assert r["check"]["at_rest"] and r["compensation"]["dither"] > 0 and r["compensation_designed"]
+    assert r["check"]["at_rest"] and r["compensation"]["observer_hz"] == 160 and r["compensation_designed"]
+    assert r["compensation"]["dither"] == 0
     assert [c["name"] for c in r["compensation_candidates"]] == ["observer 160 Hz", "dither 0.0958 N m"]
     assert r["compensation_note"].startswith("at rest on every friction tried")
+    # the shipped cart: the first rung (alpha 10 deg, the firmware's default gains) does as well
+    # as the firmware's defaults
+    c = r["comparison"]
+    assert c["laddered"] and c["taken"] == 0 and len(c["rungs"]) == 1 and c["rungs"][0]["at_least_as_well"]
+    assert r["gains"]["K_alpha"] == pytest.approx(D.FIRMWARE_GAINS.K_alpha, rel=1e-4)
+    assert c["defaults"]["robust"] and c["defaults"]["compensation"]["observer_hz"] == 160
     assert r["flywheel"]["wheel_rpm"] == 5000
     # the old weights: linearly stable, but the cycle - reported as such, never as "stable"
     assert main(["model", "design", "--max-alpha", "30"]) == 5
