@@ -56,8 +56,9 @@
  * winding's current goes with it).  The dither (dither, dither_ticks) is 0 by
  * default and stays available (dither_ticks keeps its 10 ticks per half period) -
  * the conversion of gyrocart.model.compensation.FIRMWARE_DEFAULT for that cart,
- * which a test checks.  (`design` chooses a cart's compensation by its residual
- * alpha, and for this cart file takes a 0.0958 N m dither: docs/model.md.)  No
+ * which a test checks.  (`design` chooses a cart's compensation by its cost, the
+ * least RMS gimbal duty of those at rest on every friction, and for this cart file
+ * takes this observer: docs/model.md.)  No
  * Coulomb or viscous feedforward (the gimbal rate estimate cannot resolve the friction band,
  * docs/control.md); converted to firmware units for 11800 gimbal and 7200 tilt
  * counts per revolution and 1.284e-3 N m per duty step (the motor and H-bridge

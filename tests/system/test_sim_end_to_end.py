@@ -107,18 +107,19 @@ def test_design_lqr_push_gives_the_firmware_default_gains_and_the_designed_compe
     # firmware's authors (firmware/logic/param_table.h)
     gains = ("k_alpha", "c_alpha", "k_phi", "k_phidot")
     assert {n: d["raw"][n] for n in gains} == {n: raw_default(n) for n in gains}
-    # checked at rest on the nonlinear plant with the compensation designed with them: on
-    # the shipped cart the rule takes the 0.0958 N m dither (its worst residual alpha over
-    # the frictions is smaller than the observer's by more than a gimbal count), below the
-    # 0.2 N m the dither's default was; pushed in the same set as the whole compensation -
-    # the observer off (obs_hz 0, the firmware's default 160), its model the cart file's -
-    # and the cart file's speeds: only those the cart does not hold already (wheel_sag)
+    # checked at rest on the nonlinear plant with the compensation designed with them: on the
+    # shipped cart the observer and the 0.0958 N m dither both rest on every friction, and the
+    # rule takes the one with the least RMS gimbal duty, the observer - the firmware's default;
+    # the first rung of the alpha weights (10 deg) does at least as well as the firmware's
+    # defaults, so design stops there.  Pushed in the same set as the whole compensation - the
+    # dither off, the observer's model the cart file's - and the cart file's speeds: only those
+    # the cart does not hold already (wheel_sag)
     assert d["check"]["at_rest"] and d["compensation_in_firmware"]
     assert [c["name"] for c in d["compensation_candidates"]] == ["observer 160 Hz", "dither 0.0958 N m"]
-    assert 0 < d["raw"]["dither"] < 2492 and d["raw"]["dither_ticks"] == 10
-    assert d["raw"]["obs_hz"] == 0 and raw_default("obs_hz") == 160 and raw_default("dither") == 0
-    assert {n: d["raw"][n] for n in ("obs_cm", "obs_h", "obs_max", "ff_coulomb", "ff_viscous")} == \
-        {n: raw_default(n) for n in ("obs_cm", "obs_h", "obs_max", "ff_coulomb", "ff_viscous")}
+    assert d["comparison"]["laddered"] and d["comparison"]["taken"] == 0 and len(d["comparison"]["rungs"]) == 1
+    assert d["comparison"]["rungs"][0]["at_least_as_well"] and d["max_alpha_deg"] == 10
+    assert d["raw"]["dither"] == 0 and d["raw"]["dither_ticks"] == 10
+    assert d["raw"]["obs_hz"] == 160 == raw_default("obs_hz") and raw_default("dither") == 0
     # obs_k5 through the firmware's own gimbal counts (gimbal_gear 1510/256: 11797 per rev,
     # the table's default was converted with the cart file's 11800): 0.03 % apart
     assert abs(d["raw"]["obs_k5"] - raw_default("obs_k5")) <= 0.0005 * raw_default("obs_k5")
