@@ -152,7 +152,8 @@ def run(args):
     # LQR without --max-alpha: the alpha weight is stepped down while the designed set does worse
     # than the firmware's defaults (model.designcheck.design_on_rungs); otherwise one set
     laddered = not args.gains and args.method == "lqr" and args.max_alpha is None
-    rungs = list(model.designcheck.ALPHA_RUNGS_DEG) if laddered else [None]
+    given = not args.gains and args.method == "lqr" and args.max_alpha is not None
+    rungs = list(model.designcheck.ALPHA_RUNGS_DEG) if laddered else [args.max_alpha] if given else [None]
     sets = {a: si_gains(args, model, cartm, psidot, a) for a in rungs}   # before connecting: nothing to undo
     with open_cart(args) as cart:
         tbl = cart.params()

@@ -202,6 +202,20 @@ def test_rate_cutoff_is_the_firmwares_default():
     assert load_table(default_elf(ROOT))["rate_cutoff"].default == D.RATE_CUTOFF_HZ
 
 
+def test_firmware_gains_are_the_firmwares_defaults(cart):
+    """designcheck.FIRMWARE_GAINS (the defaults design compares with) are k_alpha, c_alpha, k_phi
+    of the firmware's table through the gains' scales for the shipped cart, to their rounding."""
+    from gyrocart.device.units import GainScales
+    from gyrocart.hil.fwparams import default_elf, load_table
+    from gyrocart.model import motor
+    from repo_paths import ROOT
+    table = load_table(default_elf(ROOT))
+    fw = [table[n].scaled(table[n].default) for n in ("k_alpha", "c_alpha", "k_phi", "k_phidot")]
+    si = GainScales.for_cart(cart, motor).to_si(*fw)
+    G = D.FIRMWARE_GAINS
+    assert si == pytest.approx((G.K_alpha, G.C_alpha, G.K_phi, G.K_phidot), rel=1e-3, abs=1e-9)
+
+
 def test_flywheel_speeds_follow_the_cart_file(cart):
     G = Gains(**lqr(cart)["gains"])
     f = flywheel_params(cart, G)
