@@ -372,18 +372,19 @@ def cmd_design(args):
         res = design.place(cart, poles, args.phidot_gain, args.psidot)
     from ..progress import progress
     from .comp_args import compensation_from
-    from .designcheck import ALPHA_RUNGS_DEG, comparison_lines, design_on_rungs
+    from .designcheck import ALPHA_RUNGS_DEG, comparison_lines, design_on_rungs, designable
     from .wheelspeeds import flywheel_params
     if args.method == "place":
         rungs, designs = [None], {None: res}
     else:
         # not given: the alpha weight is stepped down while the set does worse than the defaults
         rungs = ALPHA_RUNGS_DEG if args.max_alpha is None else [args.max_alpha]
-        designs = {}
-        for a in rungs:
+        def one(a):
             maxima = dict(phi=math.radians(args.max_phi), alpha=math.radians(a), phidot=math.radians(args.max_phidot),
                           alphadot=args.max_alphadot, M_u=args.max_torque)
-            designs[a] = design.lqr(cart, maxima, args.phidot_gain, args.psidot)
+            return design.lqr(cart, maxima, args.phidot_gain, args.psidot)
+        designs = designable(rungs, one)          # a weight without a design is left out
+        rungs = list(designs)
     rung, checked = design_on_rungs(cart, lambda a: Gains(**designs[a]["gains"]), rungs, compensation_from(args),
                                     args.psidot, progress=progress)
     res = designs[rung]

@@ -21,6 +21,11 @@ from ..errors import InputFileError, UsageError
 from .gains import Gains
 from .linear import analyze, char_coeffs, entries, is_stable, open_loop
 
+
+class NoDesign(UsageError):
+    """The weights asked for have no stabilizing design (a user's error when they were asked
+    for; a rung to leave out when design steps through several: designcheck.designable)."""
+
 DEFAULT_MAX = dict(phi=math.radians(2.0), alpha=math.radians(10.0), phidot=math.radians(30.0),
                    alphadot=3.0, M_u=0.5)
 
@@ -173,7 +178,7 @@ def lqr(cart, maxima=None, use_phidot=False, psidot=0.0, start=None, _continued=
         if G is not None:
             return lqr(cart, maxima, False, psidot, G, True)
     if best is None or best.fun >= 1e30:
-        raise UsageError("no stabilizing three-gain LQR design found for these weights")
+        raise NoDesign("no stabilizing three-gain LQR design found for these weights")
     out = _checked(cart, Gains(*[float(v) for v in best.x]), psidot, "lqr (3 gains, optimal output feedback)")
     out["maxima"] = m
     out["cost"] = best.fun

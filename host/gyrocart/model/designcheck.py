@@ -385,6 +385,24 @@ def _badness(designed, defaults):
     return n, max(_alpha(r) for r in designed.values())
 
 
+def designable(rungs, design_one):
+    """{rung: design_one(rung)} for the rungs of the ladder that have a design (an LQR weight
+    can have none: design.NoDesign); a single rung, or none designable, raises the error."""
+    from .design import NoDesign
+    rungs = list(rungs)
+    out, first = {}, None
+    for rung in rungs:
+        try:
+            out[rung] = design_one(rung)
+        except NoDesign as e:
+            if len(rungs) == 1:
+                raise
+            first = first or e
+    if not out:
+        raise first
+    return out
+
+
 def design_on_rungs(cart, gains_for, rungs, comp=None, psidot=0.0, rate_cutoff_hz=RATE_CUTOFF_HZ, progress=None,
                     defaults=None):
     """(rung, result): the designed set on each rung in turn, stopping at the first that does at

@@ -69,7 +69,8 @@ def compare(carts, maxima=None, progress=None):
         # design's own rule: the alpha weight stepped down while the set does worse than the
         # defaults on the file's friction carts (D.design_on_rungs)
         rungs = D.ALPHA_RUNGS_DEG if not (maxima or {}).get("alpha") else [math.degrees(maxima["alpha"])]
-        designs = {a: Gains(**lqr(c["file"], dict(maxima or {}, alpha=math.radians(a)))["gains"]) for a in rungs}
+        designs = D.designable(rungs, lambda a: Gains(**lqr(c["file"], dict(maxima or {}, alpha=math.radians(a)))["gains"]))
+        rungs = list(designs)
         rung, res = D.design_on_rungs(c["file"], designs.__getitem__, rungs)
         G, comp = designs[rung], Compensation(**res["compensation"])
         row = dict(label=c["label"], draw=c["draw"], gains=G.as_dict(), alpha_deg=rung, compensation=comp.as_dict(),

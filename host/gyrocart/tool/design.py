@@ -154,7 +154,9 @@ def run(args):
     laddered = not args.gains and args.method == "lqr" and args.max_alpha is None
     given = not args.gains and args.method == "lqr" and args.max_alpha is not None
     rungs = list(model.designcheck.ALPHA_RUNGS_DEG) if laddered else [args.max_alpha] if given else [None]
-    sets = {a: si_gains(args, model, cartm, psidot, a) for a in rungs}   # before connecting: nothing to undo
+    # before connecting: nothing to undo; a weight without a design is left out of the ladder
+    sets = model.designcheck.designable(rungs, lambda a: si_gains(args, model, cartm, psidot, a))
+    rungs = list(sets)
     with open_cart(args) as cart:
         tbl = cart.params()
         scales, warnings = model_link.gain_scales(model, cartm, encoders(cart),

@@ -291,3 +291,21 @@ def test_the_tools_and_the_scenarios_compensation_conversions_agree():
     comp = Compensation(coulomb=0.02, width=0.07, viscous=0.001, dither=0.0958, dither_ticks=7)
     fw = GainScales.for_cart(cart, motor).compensation_to_firmware(**comp.as_dict())
     assert {n: nearest_raw(v, table[n].q) for n, v in fw.items()} == compensation_to_raw(cart, comp, table)
+
+
+def test_a_rung_without_a_design_is_left_out_of_the_ladder():
+    """An LQR weight with no stabilizing design (seen on a cart with a slow flywheel at 5 deg)
+    drops out of the ladder instead of ending the design; alone, or with no rung designable,
+    its error is the user's (status 2)."""
+    from gyrocart.model.design import NoDesign
+
+    def one(a):
+        if a == 5.0:
+            raise NoDesign("no stabilizing three-gain LQR design found for these weights")
+        return a * 2
+
+    assert D.designable((10.0, 7.0, 5.0), one) == {10.0: 20.0, 7.0: 14.0}
+    with pytest.raises(NoDesign):
+        D.designable([5.0], one)
+    with pytest.raises(NoDesign):
+        D.designable((5.0, 5.0), one)
