@@ -203,7 +203,7 @@ def gimbal_experiment(cart, person, scale=1.0):
                 raise DeviceRefused("identify gimbal: pulse %d did not run (the gimbal at its "
                                     "alpha_limit?)" % (i + 1))
             first = int(np.argmax(u != 0))
-            if first < REST_RECORDS or np.any(a[:first] != a[0]):
+            if not at_rest_before(a, first):
                 progress("gimbal pulse %d: the gimbal was not at rest when it began: left out" % (i + 1))
                 continue
             segs.append(dict(duty=u, alpha=a, tick=rec["tick"]))
@@ -215,6 +215,18 @@ def gimbal_experiment(cart, person, scale=1.0):
         raise DeviceRefused("identify gimbal: only %d of %d pulses usable (the gimbal kept "
                             "moving: is it free, the cart held still?)" % (len(segs), len(pulses)))
     return segs
+
+
+def at_rest_before(alpha, first):
+    """Was the gimbal at rest over the records before the pulse began (record `first`; at
+    least REST_RECORDS of them)?  At rest is within one count: an encoder that stopped on the edge between two
+    counts may chatter between them with the least vibration (a real cart's does; so does
+    the HIL's with position noise), and that is still rest - the fit's offset per pulse
+    takes the half count."""
+    if first < REST_RECORDS:
+        return False
+    before = np.asarray(alpha[:first])
+    return int(before.max()) - int(before.min()) <= 1
 
 
 def _rest(cart, ms):

@@ -12,10 +12,10 @@ not exactly where its lines are) -
   state: the upper end of the state-width errors motor-encoder data sheets give), so the
   count the firmware reads is the true count or one off, either way;
 - tachometer: within +-0.1 of a pulse (+-36 electrical degrees: pulse-width error).
-Not Gaussian position noise (the HIL's tilt_counts, gimbal_counts), which also chatters a
-count at rest: identify's gimbal experiment leaves out a pulse whose 20 records before it
-change at all, and with Gaussian noise of 0.2 counts or more on the gimbal most pulses of
-the random carts are left out and identify refuses (docs/identify.md, "Noise and offsets").
+Also Gaussian position noise on the gimbal (the HIL's gimbal_counts), which chatters a
+count at rest when the encoder stopped near an edge: identify takes a pulse whose records
+before it stay within one count (identify.run.at_rest_before); when it took only still
+ones, 0.5 counts of it left 2 of 16 pulses on random cart 1 and identify refused.
 The offsets (the cart file the HIL runs): the gimbal encoder's zero 0.0037 rad off (as
 the noise-free gimbal test), the tilt encoder's 0.5 deg (0.0087 rad: the cart is held at
 the encoder's 10 counts, not at 0)."""
@@ -48,23 +48,23 @@ def truth_text(seed):
     return randcart.set_values(text, OFFSETS)
 
 
-def noisy_bench(tmp_path, text, gimbal, seed):
+def noisy_bench(tmp_path, text, gimbal, seed, noise=None):
     """The simulated cart held upright with NOISE on its sensors (the HIL's noise seed
     `seed`); the gimbal free or held at 0, as the prompts ask."""
     truth = tmp_path / "truth.toml"
     truth.write_text(text)
-    scn = hilsim.write_scenario(str(tmp_path / "bench.toml"), str(truth), noise=NOISE, seed=seed)
+    scn = hilsim.write_scenario(str(tmp_path / "bench.toml"), str(truth), noise=noise or NOISE, seed=seed)
     sim = hilsim.Sim(scn, str(tmp_path), str(tmp_path / "eeprom.bin"))
     sim.hand("tilt 0")
     sim.hand("gimbal " + gimbal)
     return sim
 
 
-def run_identify(tmp_path, text, experiment, gimbal, seed):
+def run_identify(tmp_path, text, experiment, gimbal, seed, noise=None):
     ptext, _ = randcart.prior_for(text)
     prior = tmp_path / "prior.toml"
     prior.write_text(ptext)
-    sim = noisy_bench(tmp_path, text, gimbal, seed)
+    sim = noisy_bench(tmp_path, text, gimbal, seed, noise)
     try:
         with Cart(sim.port, timeout=float(REPLY_TIMEOUT)) as cart:
             before = cart.get(list(SPIN_PARAMS))
@@ -134,4 +134,16 @@ def test_flywheel_experiment_with_noise_and_offsets(tmp_path, seed):
     text = truth_text(seed)
     ptext, out = run_identify(tmp_path, text, "flywheel", "0", seed=11 if seed is None else seed)
     bad = flywheel_misses(text, ptext, tmp_path / "out.toml")
+    assert not bad, "; ".join(bad) + "\n" + out
+
+
+def test_gimbal_experiment_with_gaussian_position_noise(tmp_path):
+    """Random cart 1 with 0.5 counts of Gaussian position noise on the gimbal encoder (and the
+    offsets): enough pulses count as at rest for identify to go on (with only still records
+    as rest it refused here), and the values are recovered as above."""
+    text = truth_text(1)
+    ptext, out = run_identify(tmp_path, text, "gimbal", "free", seed=1, noise={"gimbal_counts": 0.5})
+    left_out = out.count("not at rest when it began")
+    bad = gimbal_misses(text, ptext, tmp_path / "out.toml")
+    print("pulses left out: %d of 16" % left_out)
     assert not bad, "; ".join(bad) + "\n" + out
