@@ -8,8 +8,10 @@ prompts ask) from the prior a person has (randcart.prior_for: the shipped file w
 truth's measured R and N; and its operating speed wheel.Omega_rpm, the person's choice)
 writes identified.toml (and, with plot_dir, the plots); then `gyrocart design --cart
 identified.toml --push --json` against the same cart (with true_body, first the same with
-identified-true-body.toml: the identified file with the truth's body values, which
-identify does not measure yet).  Returns a dict: identify's and design's output, design's
+identified-true-body.toml: the identified file with the truth's body values).  With body:
+then, as docs/identify.md has the person do, the cart armed and let go under that design,
+`gyrocart identify --experiment body --prior identified.toml` writes identified-body.toml,
+and `gyrocart design --cart identified-body.toml --push` on the cart back on the stand.  Returns a dict: identify's and design's output, design's
 JSON (None when it refused: its exit status and stderr are there), and the paths.
 """
 
@@ -98,7 +100,40 @@ def bench_params(rpm):
     return {"wheel_rpm": int(round(rpm)), "wheel_arm": int(round(0.8 * rpm))}
 
 
-def session(workdir, truth_text, plot_dir=None, design=True, true_body=False):
+def arm_and_release(sim, timeout=120):
+    """`gyrocart arm` with the hand holding the cart upright and the gimbal at its centre, then
+    the hand lets go (what docs/identify.md asks before the body experiment); the cart must be
+    BALANCING 1.5 s later: (True, "") or (False, why)."""
+    from gyrocart.device import Cart, names
+    sim.hand("tilt 0")
+    sim.hand("gimbal 0")
+    r = subprocess.run(_gyrocart(sim.port, "arm"), capture_output=True, text=True, timeout=timeout)
+    if r.returncode != 0:
+        return False, "gyrocart arm: status %d: %s%s" % (r.returncode, r.stdout, r.stderr)
+    sim.hand("gimbal free")
+    sim.hand("release")
+    with Cart(sim.port, timeout=float(REPLY_TIMEOUT)) as cart:
+        with cart.stream(50) as s:
+            xs = list(s.samples(ticks=1500))
+    if xs[-1].state != names.BALANCING:
+        return False, "not balancing 1.5 s after the release: %s" % names.state_name(xs[-1].state)
+    return True, ""
+
+
+def identify_body(sim, workdir, prior, out, plot_dir=None, timeout=300):
+    """`gyrocart identify --experiment body` on the balancing cart: (returncode, stdout, stderr)."""
+    answers = os.path.join(workdir, "answers-body")
+    with open(answers, "w") as f:
+        f.write("\n" * 4)                   # Enter at every prompt: the person is ready
+    cmd = _gyrocart(sim.port, "identify", "--experiment", "body", "--prior", str(prior), "--out", str(out),
+                    "--answers", answers)
+    if plot_dir:
+        cmd += ["--plot", str(plot_dir)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    return p.returncode, p.stdout, p.stderr
+
+
+def session(workdir, truth_text, plot_dir=None, design=True, true_body=False, body=False):
     workdir = str(workdir)
     truth = os.path.join(workdir, "truth.toml")
     with open(truth, "w") as f:
@@ -130,6 +165,26 @@ def session(workdir, truth_text, plot_dir=None, design=True, true_body=False):
         if rc == 0 and design:
             rc, res, dout, derr = design_push(sim, identified)
             out.update(design_rc=rc, design=res, design_out=dout, design_err=derr)
+        if rc == 0 and design and body:
+            # the body experiment needs the cart balancing: with the design just pushed (made
+            # on the body of the prior), armed and let go; then the file it writes is designed
+            # from again, with the cart back on the stand (a new run of the same bench)
+            ok, why = arm_and_release(sim)
+            out.update(body_armed=ok, body_arm_why=why)
+            if ok:
+                with_body = os.path.join(workdir, "identified-body.toml")
+                rc_i, text_i, err_i = identify_body(sim, workdir, identified, with_body, plot_dir)
+                out.update(body_rc=rc_i, body_out=text_i, body_err=err_i, identified_body=with_body)
+                sim.stop()
+                sim = None
+                if rc_i == 0:
+                    sim = hilsim.Sim(scn, workdir, os.path.join(workdir, "eeprom.bin"))
+                    sim.hand("tilt 0")
+                    sim.hand("gimbal 0")
+                    rc_b, res_b, dout_b, derr_b = design_push(sim, with_body)
+                    out.update(design_body_rc=rc_b, design_body=res_b, design_body_out=dout_b,
+                               design_body_err=derr_b)
     finally:
-        sim.stop()
+        if sim is not None:
+            sim.stop()
     return out

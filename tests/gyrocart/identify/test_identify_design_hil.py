@@ -12,22 +12,21 @@ the friction criteria: balancing at the end, and from 3 s on |phi| < 0.1 deg and
 < 1 deg.
 
 The carts: the shipped one and three drawn at random within +-50 % of every mechanical
-and motor value, friction included (randcart.py, seeds 1-3).  The flywheel's operating
-speed (wheel.Omega_rpm, the person's choice, in the prior as in the truth) stays 5000 rpm
-where the drawn wheel motor reaches it at full duty with a margin, else 0.85 of the speed
-it reaches (randcart.operating_speed): random 3's motor (K_e +47 %) tops out at 3637 rpm,
-and no design balances a cart whose firmware never gets to READY.  randcart draws the BODY's values too (m_B, I_B11.., d1), and identify has no body
-experiment yet: the identified file keeps the prior's (the shipped) body, every body value
-marked ASSUMED, so for the random carts the design is made on a model whose body is off -
-the roll inertia J and the gravity term k7 of the identified file against the truth's:
-random 1 -23 %, +3 %; random 2 +13 %, +18 %; random 3 +134 %, +140 % (as on a real cart
-whose body was never measured).  Not hidden, and not mixed up with what identify measured:
-- test_design_from_the_identified_file_...: the file as identify writes it.  Random 3's
-  design cycles on the true cart: an expected failure (BODY_XFAIL, strict) until the body
-  experiment is there;
-- test_design_with_the_true_body_...: the identified file with the truth's body values
-  put in (what a body experiment has to deliver): every cart must come to rest.
-One identify session and both designs per cart (module fixture), about 1.5 min each.
+and motor value, friction included (randcart.py, seeds 1-3), the body's values (m_B,
+I_B11.., d1) too.  The flywheel's operating speed (wheel.Omega_rpm, the person's choice,
+in the prior as in the truth) stays 5000 rpm where the drawn wheel motor reaches it at
+full duty with a margin, else 0.85 of the speed it reaches (randcart.operating_speed):
+random 3's motor (K_e +47 %) tops out at 3637 rpm, and no design balances a cart whose
+firmware never gets to READY.
+
+The procedure has two rounds, as docs/identify.md gives it: the gimbal and flywheel
+experiments on the stand write identified.toml, whose body is still the prior's (the
+shipped body: for random 3 its J and k7 are 2.3 times the truth's), and the design from it
+is pushed; with that design the cart is armed and let go, the body experiment writes
+identified-body.toml, and the design from that is the one checked here.  The first
+round's design is checked too, for what it is: it must balance the true cart without
+falling (the body experiment needs that), not necessarily rest.
+One identify session (three experiments) and two designs per cart (module fixture).
 """
 
 import json
@@ -81,17 +80,20 @@ def body_differences(truth, identified):
 
 @pytest.fixture(scope="module", params=CARTS, ids=lambda s: "shipped" if s is None else "random%d" % s)
 def session(request, tmp_path_factory):
-    """One identify and two designs per cart, shared by the tests of that cart."""
+    """One identify session and two designs per cart, shared by the tests of that cart."""
     seed = request.param
     text = randcart.shipped_text() if seed is None else randcart.operating_speed(randcart.draw(seed)[0])[0]
     d = tmp_path_factory.mktemp("design%s" % ("shipped" if seed is None else seed))
-    s = identify_session.session(d, text, true_body=True)
+    s = identify_session.session(d, text, body=True)
     s["seed"], s["dir"] = seed, d
     assert s["identify_rc"] == 0, s["identify_out"] + s["identify_err"]
     body = body_differences(s["truth"], s["identified"])
     s["what"] = "cart %s (%d rpm; the identified file's body off the truth: J %+.0f %%, k7 %+.0f %%)" % (
         "shipped" if seed is None else "random %d" % seed, round(load_cart(s["truth"]).Omega * 30 / 3.14159265),
         100 * body["J"], 100 * body["k7"])
+    if s.get("body_rc") == 0:
+        b = body_differences(s["truth"], s["identified_body"])
+        s["what"] += "; after the body experiment: J %+.2f %%, k7 %+.2f %%" % (100 * b["J"], 100 * b["k7"])
     return s
 
 
@@ -120,25 +122,18 @@ def rests_on_the_true_cart(s, key, name):
     return p.returncode == 0 and not failed, line
 
 
-BODY_XFAIL = {
-    3: "the body experiment is not there yet: random 3's identified file keeps the shipped body, "
-       "J +134 %, k7 +140 % off its own, and the design made on it cycles on the true cart "
-       "(about +-0.2 deg phi, +-2.7 deg alpha after 3 s); with its true body (the other test) it rests",
-}
+def test_the_first_rounds_design_balances_the_true_cart(session):
+    """The design from the gimbal and flywheel experiments alone (the body the prior's) keeps
+    the true cart up - the body experiment runs on it - and the cart armed and balancing."""
+    res_d = session["design"]
+    assert session["design_rc"] == 0 and res_d is not None and res_d["pushed"], session["design_err"]
+    assert session.get("body_armed"), session["what"] + ": " + session.get("body_arm_why", "not armed")
 
 
-def test_design_from_the_identified_file_brings_the_true_cart_to_rest(session, request):
-    """The file as identify writes it (the body at the prior's values).  Where that body is
-    too far off for the design to hold, the failure is expected (BODY_XFAIL, strict: when
-    the body experiment makes it pass, the mark must go)."""
-    if session["seed"] in BODY_XFAIL:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=BODY_XFAIL[session["seed"]]))
-    ok, line = rests_on_the_true_cart(session, "design", "identified.toml")
+def test_design_from_the_identified_file_brings_the_true_cart_to_rest(session):
+    """The file as the whole procedure writes it (gimbal, flywheel, then body)."""
+    assert session.get("body_rc") == 0, "%s: the body experiment: %s %s %s" % (
+        session["what"], session.get("body_arm_why", ""), session.get("body_out", ""), session.get("body_err", ""))
+    ok, line = rests_on_the_true_cart(session, "design_body", "identified-body.toml")
     assert ok, line
 
-
-def test_design_with_the_true_body_brings_the_true_cart_to_rest(session):
-    """The identified file with the truth's body values (what a body experiment has to
-    deliver): everything the gimbal and flywheel experiments measured, as they measured it."""
-    ok, line = rests_on_the_true_cart(session, "design_tb", "identified-true-body.toml")
-    assert ok, line
