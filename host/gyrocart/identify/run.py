@@ -106,12 +106,6 @@ def check_balancing(cart, what="body"):
 
 
 BODY_CHANNELS = ("phi", "alpha", "gimbal_duty", "wheel_duty", "wheel_count")
-# During the body steps (raw firmware values, RAM only, put back afterwards): the 0.2 N m
-# (shipped cart) square-wave dither and no observer.  The open-loop fit's friction model
-# holds while the dither keeps the gimbal from sticking; with the observer alone the gimbal
-# creeps at the friction's edge between steps and J came out 4 % low (14 sigma) on one of
-# the random test carts, where with the dither it is within 0.2 %.
-BODY_COMPENSATION = {"dither": 2492, "obs_hz": 0}
 
 
 def body_experiment(cart, person, steps=None):
@@ -127,11 +121,6 @@ def body_experiment(cart, person, steps=None):
         raise UsageError("identify body: this firmware has no m2")
     m2 = table.lookup("m2")
     (base,) = cart.get_raw([m2])
-    # the friction compensation the experiment was validated with (docs/identify.md, "The
-    # body experiment"): the square-wave dither, the observer off; put back with m2
-    comp = [table.lookup(n) for n in BODY_COMPENSATION if n in table.by_name]
-    comp_base = list(cart.get_raw(comp)) if comp else []
-    comp_exp = [(p, int(max(p.min, min(p.max, BODY_COMPENSATION[p.name])))) for p in comp]
     sign = int(cart.get(["gmotor_sign"])["gmotor_sign"]) if "gmotor_sign" in table.by_name else 1
     room = cart.capture_status().capacity // len(BODY_CHANNELS)
     records = min(room, plan.BODY_RECORDS)
@@ -145,9 +134,6 @@ def body_experiment(cart, person, steps=None):
                % (", ".join("%+d" % v for v in steps), plan.body_seconds(steps)))
     segs = []
     try:
-        if comp_exp:
-            cart.set_raw(comp_exp)
-            _rest(cart, plan.BODY_REST_MS)
         for i, value in enumerate(steps):
             raw = int(max(m2.min, min(m2.max, base + value)))
             progress("body step %d of %d: m2 %+d" % (i + 1, len(steps), raw))
@@ -163,13 +149,11 @@ def body_experiment(cart, person, steps=None):
             _rest(cart, plan.BODY_REST_MS)
     finally:
         try:
-            cart.set_raw([(m2, base)] + list(zip(comp, comp_base)))
+            cart.set_raw([(m2, base)])
         except Exception as exc:
-            raise DeviceError("identify body: could not put m2 and the friction compensation back "
-                              "(m2 %d; %s): the cart holds the experiment's values in RAM until it "
-                              "restarts (the EEPROM was not written)" % (
-                                  base, ", ".join("%s %d" % (p.name, v) for p, v in zip(comp, comp_base)) or "-",
-                                  exc)) from None
+            raise DeviceError("identify body: could not put m2 back to %d (%s): it holds the "
+                              "experiment's value in RAM until the cart restarts (the EEPROM was "
+                              "not written)" % (base, exc)) from None
     return segs
 
 

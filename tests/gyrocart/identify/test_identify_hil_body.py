@@ -8,11 +8,10 @@ identify starts from a prior that holds what the gimbal and flywheel experiments
 truth's k5, gimbal motor, I_G33 and wheel motor: those tests check them) and the shipped
 body (I_B11, d1, m_B).  The identified J = k9 + k4 and k7 (from the file written: body.I_B11
 and body.d1 with the prior's other values) must lie within 5 % of the truth and within COVER
-of their sigmas; m2 is back as it was and the cart still balances.  The carts balance under
-the firmware's default friction compensation (the observer); the experiment runs its steps
-with the dither (identify.run.BODY_COMPENSATION) and puts the default back.  Also: Ctrl-C in
-the middle of the steps (m2 and the compensation put back, the cart balancing, nothing
-written), and the refusal when the cart is not balancing."""
+of their sigmas; m2 is back as it was and the cart still balances.  Also: the observer as
+the friction compensation instead of the dither (shipped cart), Ctrl-C in the middle of the
+steps (m2 put back, the cart balancing, nothing written), and the refusal when the cart is
+not balancing."""
 
 import math
 import os
@@ -133,17 +132,21 @@ def test_body_experiment_recovers_the_truth(tmp_path, seed):
     check_body(truth, out, log)
 
 
+def test_body_experiment_with_the_observer(tmp_path):
+    """The friction compensation by the disturbance observer (no dither): the fit uses the
+    duty the bridge got, whatever made it."""
+    truth, out, log = run_body(tmp_path, None, observer=True)
+    check_body(truth, out, log)
+
+
 def test_ctrl_c_puts_m2_back(tmp_path):
-    """Ctrl-C during the steps: exit status 130; m2 and the friction compensation as they
-    were, the cart still balancing,
+    """Ctrl-C during the steps: exit status 130; m2 as it was, the cart still balancing,
     no capture recording, nothing written."""
     from gyrocart.protocol import messages as msg
     text = randcart.shipped_text()
     sim = bench(tmp_path, text, gimbal="0")
     try:
         m2 = balance(sim, cart_of(text))
-        with Cart(sim.port, timeout=float(REPLY_TIMEOUT)) as cart:
-            comp = cart.get(["dither", "obs_hz"])         # the experiment changes both
         p = identify(sim, tmp_path, randcart.SCALED_CART, experiment="body",
                      env=dict(os.environ, GYROCART_PROGRESS="1"))
         seen = ""
@@ -156,7 +159,6 @@ def test_ctrl_c_puts_m2_back(tmp_path):
         assert p.returncode == exits.INTERRUPTED, out + err
         with Cart(sim.port, timeout=float(REPLY_TIMEOUT)) as cart:
             assert cart.get(["m2"])["m2"] == m2
-            assert cart.get(["dither", "obs_hz"]) == comp
             assert cart.status().state == names.BALANCING
             assert cart.capture_status().state != msg.CAPTURE_RUNNING
     finally:

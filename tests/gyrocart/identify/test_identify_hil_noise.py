@@ -1,6 +1,5 @@
 """`gyrocart identify` against the simulated firmware with sensor noise and encoder
-offsets: each experiment on the shipped cart (random carts 1 and 2 measured as well:
-docs/identify.md), and the gimbal's with Gaussian position noise on random cart 1,
+offsets: each experiment on the shipped cart and two of the random carts (randcart.py),
 the HIL adding noise to every sensor the firmware reads and the cart file putting the
 encoders' zeros off.  The same checks as the noise-free tests (test_identify_hil.py,
 test_identify_hil_flywheel.py): each identified value within 5 % of the truth (friction
@@ -34,9 +33,7 @@ from test_identify_hil_flywheel import SPIN_PARAMS, WHEEL_TOL
 
 NOISE = {"tilt_edge_counts": 0.4, "gimbal_edge_counts": 0.4, "tach_edge_pulses": 0.1}
 OFFSETS = {("gimbal_encoder", "offset"): 0.0037, ("tilt_encoder", "offset"): 0.0087}
-# None: the shipped cart; else randcart.draw(seed).  Random carts 1 and 2 were measured too
-# (docs/identify.md's table); the suite runs the shipped cart for its time
-CARTS = [None]
+CARTS = [None, 1, 2]          # None: the shipped cart; else randcart.draw(seed)
 
 
 @pytest.fixture(autouse=True)
